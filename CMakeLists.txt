@@ -1,0 +1,31 @@
+cmake_minimum_required(VERSION 3.25)
+project(drillsim VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DRILLSIM_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(DRILLSIM_BUILD_TESTS "Build the test suite" ON)
+option(DRILLSIM_BUILD_BENCH "Build the benchmarks" ON)
+
+include(cmake/options.cmake)
+include(cmake/version.cmake)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6.4 REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+
+add_subdirectory(drillstring)
+add_subdirectory(app)
+
+if(DRILLSIM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DRILLSIM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

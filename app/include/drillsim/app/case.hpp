@@ -1,0 +1,85 @@
+#pragma once
+// A validated case: the TOML file parsed against the schema of its scene(s), with --set
+// overrides applied and every default filled in. All validation errors are InputError.
+#include "drillsim/app/schema.hpp"
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace drillsim::app {
+
+/// Bad input: names the file, the field, the value and what is allowed. Exit code 2.
+class InputError : public std::runtime_error {
+ public:
+  explicit InputError(const std::string& msg) : std::runtime_error(msg) {}
+};
+
+/// Build the standard message
+/// "FILE: field 'bit.radius_m' = -0.1 is out of range: allowed (0, 1] [m] — bit radius"
+/// (value and detail are left out when empty). FILE is "--set" for command-line overrides.
+std::string input_message(const std::string& file, const std::string& field,
+                          const std::string& value, const std::string& allowed,
+                          const std::string& detail = {});
+
+/// One table of a case with defaults filled in; getters throw std::logic_error on a name that
+/// is not in the schema (a programming error, not an input error).
+class CaseTable {
+ public:
+  CaseTable() = default;
+  CaseTable(std::string path, std::string file, std::map<std::string, Value> values)
+      : values_(std::move(values)), path_(std::move(path)), file_(std::move(file)) {}
+  double real(const std::string& name) const;
+  long integer(const std::string& name) const;
+  bool boolean(const std::string& name) const;
+  const std::string& str(const std::string& name) const;
+  const std::vector<double>& list(const std::string& name) const;
+  /// True when the user wrote the key (file or --set) rather than taking the default.
+  bool given(const std::string& name) const;
+  const std::string& path() const { return path_; }  ///< "bit" or "string.section[2]"
+  /// InputError naming this table's field (for cross-field checks in the scene layer), e.g.
+  /// t.fail("id_m", "< od_m = 0.127 [m]", "inner diameter") gives
+  /// "FILE: field 'string.section[1].id_m' = 0.13 is out of range: allowed < od_m = 0.127 [m]
+  /// — inner diameter". Names "--set" as the source when the value came from an override.
+  [[noreturn]] void fail(const std::string& name, const std::string& allowed,
+                         const std::string& detail = {}) const;
+
+  std::map<std::string, Value> values_;
+  std::vector<std::string> given_;
+  std::vector<std::string> overridden_;  ///< the given_ names that came from --set
+
+
+ private:
+  std::string path_, file_;
+};
+
+class Case {
+ public:
+  const std::string& file() const { return file_; }
+  const std::string& text() const { return text_; }      ///< case file text as read
+  const std::string& overrides_text() const { return overrides_; }  ///< the --set lines
+  const std::vector<std::string>& scenes() const { return scenes_; }
+  const std::string& title() const { return title_; }
+  const CaseTable& table(const std::string& path) const;  ///< non-array table
+  const std::vector<CaseTable>& array(const std::string& path) const;  ///< array of tables
+
+  // Filled by load_case.
+  std::string file_, text_, overrides_, title_;
+  std::vector<std::string> scenes_;
+  std::map<std::string, CaseTable> tables_;
+  std::map<std::string, std::vector<CaseTable>> arrays_;
+};
+
+/// Parse and validate. overrides are "key=value" with dotted keys ("bit.radius_m=0.1",
+/// "string.section.2.length_m=300" (0-based item index; the item must exist),
+/// "scene=string_time"); values are parsed as TOML values, and a value that is not valid TOML
+/// is taken as a string ("solver.method=adams").
+/// Errors: TOML syntax (with line/column), unknown keys (naming the closest valid key), wrong
+/// types, values out of range, array sizes, unknown scene names.
+Case load_case(const std::string& path, const std::vector<std::string>& overrides,
+               const SchemaRegistry& reg = registry());
+Case load_case_text(const std::string& text, const std::string& name,
+                    const std::vector<std::string>& overrides,
+                    const SchemaRegistry& reg = registry());
+
+}  // namespace drillsim::app

@@ -1,0 +1,23 @@
+#pragma once
+// The drillsim command line: run / check / schema / --help / --version.
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace drillsim::app {
+
+/// Process exit codes of drillsim.
+inline constexpr int kExitOk = 0;           ///< success
+inline constexpr int kExitRunFailed = 1;    ///< the run failed (integrator gave up, I/O, ...)
+inline constexpr int kExitBadInput = 2;     ///< bad command line or case file
+inline constexpr int kExitInterrupted = 130;  ///< Ctrl-C: partial results kept, marked so
+
+/// What main() calls: argv[0] is the program name. Returns the exit code.
+int cli_main(int argc, char** argv);
+/// The same with the arguments after the program name and explicit streams (tests). Progress
+/// lines go to the process's stderr (only when it is a terminal and --quiet is not given).
+int cli_main(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
+std::string usage_text();  ///< the --help text
+
+}  // namespace drillsim::app

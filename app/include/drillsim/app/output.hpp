@@ -1,0 +1,98 @@
+#pragma once
+// Run outputs: one HDF5 file per run (written as NAME.h5.tmp, renamed to NAME.h5 when closed),
+// datasets carrying "unit" and "doc" attributes, appendable time series flushed as they grow,
+// and summary.json with the headline numbers. Every HDF5 id is owned by an RAII handle.
+#include <Eigen/Dense>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace drillsim::app {
+
+/// Appendable 2D table (rows × columns) in one chunked dataset plus per-column unit attributes.
+/// Rows are buffered (up to one chunk) and written by append() when the buffer is full, by
+/// flush() (which also calls H5Fflush so that the file on disk holds every row so far), by the
+/// destructor, and by Output::close(). Using a writer after its Output closed is a logic_error.
+class SeriesWriter {
+ public:
+  SeriesWriter();
+  ~SeriesWriter();
+  SeriesWriter(SeriesWriter&&) noexcept;
+  SeriesWriter& operator=(SeriesWriter&&) noexcept;
+  void append(const std::vector<double>& row);  ///< row.size() == number of columns
+  void flush();
+  std::size_t rows() const;
+  struct Impl;
+ private:
+  std::unique_ptr<Impl> impl_;
+  friend class Output;
+};
+
+class Output {
+ public:
+  /// Opens DIR/NAME.h5.tmp for writing; creates DIR if needed. Writes the root attributes
+  /// drillsim_version, created (ISO 8601 UTC) and status = "running" (replaced by close()).
+  /// Errors (directory, HDF5) are std::runtime_error.
+  Output(const std::string& dir, const std::string& name = "drillsim");
+  ~Output();  ///< if not closed: closes as incomplete (status "failed"), keeps the file
+  Output(const Output&) = delete;
+  Output& operator=(const Output&) = delete;
+
+  const std::string& dir() const;
+  std::string h5_path() const;  ///< final path DIR/NAME.h5
+  std::string tmp_path() const;  ///< DIR/NAME.h5.tmp, the file while it is being written
+  std::string summary_path() const;  ///< DIR/summary.json
+  bool is_closed() const;
+
+  /// Groups are created on demand ("/string_time/series"; a path without the leading '/' is
+  /// taken from the root). Writing to the path of an existing dataset replaces it. Every
+  /// dataset gets the string attributes "unit" and "doc".
+  void write(const std::string& path, const Eigen::VectorXd& v, const std::string& unit,
+             const std::string& doc);
+  void write(const std::string& path, const Eigen::MatrixXd& m, const std::string& unit,
+             const std::string& doc);  ///< row-major on disk, shape (rows, cols)
+  void write(const std::string& path, const std::vector<double>& v, const std::string& unit,
+             const std::string& doc);
+  void write(const std::string& path, const Eigen::VectorXcd& v, const std::string& unit,
+             const std::string& doc);  ///< complex as (n, 2) [re, im] with attribute "layout"
+  void write_scalar(const std::string& path, double v, const std::string& unit,
+                    const std::string& doc);
+  void write_int(const std::string& path, long v, const std::string& doc,
+                 const std::string& unit = "-");
+  /// Variable-length UTF-8 string (scalar dataset); unit "".
+  void write_string(const std::string& path, const std::string& s, const std::string& doc = {});
+  void write_strings(const std::string& path, const std::vector<std::string>& s,
+                     const std::string& doc = {});
+  /// Attribute on an existing group or dataset (created if it is a group path). Replaces an
+  /// attribute of the same name. "/" is the root group.
+  void attr(const std::string& path, const std::string& name, const std::string& value);
+  void attr(const std::string& path, const std::string& name, double value);
+  void attr_int(const std::string& path, const std::string& name, long value);  ///< int64
+
+  /// Appendable series at path with named columns and their units.
+  SeriesWriter series(const std::string& path, const std::vector<std::string>& columns,
+                      const std::vector<std::string>& units, const std::string& doc);
+
+  void flush();
+
+  /// Summary entries (summary.json): "scene.key" -> number / string, nested by the dots
+  /// ({"scene": {"key": ...}}), in insertion order. The keys written by close() (status,
+  /// wall_time_s, drillsim_version, h5_file) are reserved; a key that would turn an existing
+  /// entry into an object (or the reverse) is a logic_error.
+  void summary(const std::string& key, double value);
+  void summary(const std::string& key, const std::string& value);
+
+  /// Close the file and write summary.json. status: "complete", "interrupted" or "failed".
+  /// Root attributes written here: status, wall_time_s. The file is renamed to NAME.h5 in every
+  /// case so that an interrupted or failed run keeps what it had (marked by its status).
+  /// summary.json is written as summary.json.tmp and renamed. Closing twice is a logic_error.
+  void close(const std::string& status, double wall_time_s);
+
+  struct Impl;
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace drillsim::app

@@ -1,0 +1,34 @@
+#pragma once
+// Time-series metrics of drill-string runs: dominant frequency (FFT), oscillation amplitude,
+// stick fraction and the exponential growth rate of an oscillation envelope.
+#include <Eigen/Dense>
+
+#include <vector>
+
+namespace drillsim::ds {
+
+struct Spectrum {
+  Eigen::VectorXd frequency_Hz;
+  Eigen::VectorXd amplitude;  ///< single-sided amplitude spectrum (same unit as the signal)
+};
+
+/// One-sided amplitude spectrum of a uniformly sampled signal (mean removed, Hann window,
+/// amplitude-corrected so a pure tone of amplitude A reads ≈ A).
+Spectrum amplitude_spectrum(const Eigen::VectorXd& x, double sample_rate_Hz);
+
+/// Frequency of the largest spectral peak above f_min, refined by parabolic interpolation.
+double dominant_frequency(const Spectrum& s, double f_min_Hz = 0.0);
+
+/// Half the peak-to-peak range of x over [i0, end): the oscillation amplitude.
+double oscillation_amplitude(const Eigen::VectorXd& x, int i0 = 0);
+
+/// Fraction of samples with |ω| below the threshold.
+double stick_fraction(const Eigen::VectorXd& omega, double threshold_rad_s, int i0 = 0);
+
+/// Growth rate σ of an oscillation x(t) ≈ A e^{σt} cos(ωt + ϕ): least-squares slope of the
+/// log of the local peak magnitudes (|x − mean| at local extrema) over [t0, t1].
+/// Returns NaN when fewer than 4 peaks lie in the window.
+double envelope_growth_rate(const Eigen::VectorXd& t, const Eigen::VectorXd& x, double t0,
+                            double t1, double mean = 0.0);
+
+}  // namespace drillsim::ds

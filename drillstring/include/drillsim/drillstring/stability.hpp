@@ -1,0 +1,73 @@
+#pragma once
+// Linear stability of steady drilling. The state matrix A = ∂f/∂y at the operating point
+// carries the bit torque slope ∂TOB/∂Ω at the bit node and, with axial DOFs, the
+// axial–torsional coupling through the depth of cut. Its eigenvalues give per-mode growth
+// rates Re(λ); next to them the analytical criterion of Hohl et al. (J. Sound Vib. 342, 2015):
+//   mode i is self-excited when  −(∂T/∂Ω) φ_{i,bit}² > 2 D_i ω_i   (φ mass-normalised),
+// with first-order growth rate σ_i ≈ (−(∂T/∂Ω) φ_{i,bit}² − 2 D_i ω_i) / 2.
+#include "drillsim/drillstring/system.hpp"
+
+#include <Eigen/Dense>
+
+#include <vector>
+
+namespace drillsim::ds {
+
+enum class StabilityMethod { Full, Modal };
+
+struct StabilityOptions {
+  /// Full: eigenvalues of the complete state matrix. Modal: Galerkin projection onto the
+  /// lowest `modes` undamped modes of each bar (delay cells kept in full) — much faster,
+  /// exact in the limit of all modes; its error is measured against Full in the tests/docs.
+  StabilityMethod method = StabilityMethod::Full;
+  int modes = 40;
+};
+
+struct ModeStability {
+  double frequency_Hz = 0;        ///< undamped torsional mode of the free string (incl. PI spring)
+  double bit_amplitude = 0;       ///< φ_bit (mass-normalised) [1/√(kg·m²)]
+  double damping_ratio = 0;       ///< D_i = φᵢᵀCφᵢ / (2ω_i)
+  double hohl_excitation = 0;     ///< −(∂T/∂Ω) φ_bit² [1/s]
+  double hohl_damping = 0;        ///< 2 D_i ω_i [1/s]
+  bool hohl_unstable = false;
+  double hohl_growth_rate = 0;    ///< first-order σ_i [1/s]
+  double growth_rate = 0;         ///< Re λ of the matched eigenvalue [1/s]
+  double eig_frequency_Hz = 0;    ///< Im λ / 2π of the matched eigenvalue
+};
+
+struct StabilityPoint {
+  double rpm = 0, wob_N = 0, tob_N_m = 0, doc_m = 0;
+  double torque_slope = 0;        ///< ∂TOB/∂Ω at constant WOB [N·m·s/rad]
+  double max_growth_rate = 0;     ///< max Re λ over oscillatory eigenvalues [1/s]
+  double max_growth_frequency_Hz = 0;
+  bool stable = true;
+  Eigen::VectorXcd eigenvalues;   ///< upper half plane (Im ≥ 0), sorted by frequency
+  std::vector<ModeStability> modes;  ///< lowest torsional modes (count = requested)
+};
+
+class StabilityAnalyzer {
+ public:
+  /// sys is copied; its operating point is moved per query.
+  StabilityAnalyzer(const DrillStringSystem& sys, const StabilityOptions& opt, int report_modes);
+  /// Linearise at (rpm, wob) (TopVelocity mode: wob is ignored, the top velocity of the
+  /// system is kept) and analyse.
+  StabilityPoint at(double rpm, double wob_N);
+  /// Full state matrix at the current operating point.
+  Eigen::MatrixXd state_matrix() const;
+  const DrillStringSystem& system() const { return sys_; }
+
+ private:
+  Eigen::MatrixXd reduced_state_matrix() const;
+  DrillStringSystem sys_;
+  StabilityOptions opt_;
+  int report_modes_;
+  // Torsional modes of the free string (for Hohl and matching).
+  Eigen::VectorXd w_t_;
+  Eigen::MatrixXd phi_t_;  ///< on free torsional DOFs
+  Eigen::MatrixXd C_t_total_;
+  // Modal projection (method Modal): y ≈ R z, z = L y, A_r = L A R.
+  Eigen::MatrixXd R_, L_, Alin_r_;
+  Eigen::VectorXd uT_r_, uW_r_;
+};
+
+}  // namespace drillsim::ds

@@ -1,0 +1,121 @@
+#pragma once
+// Drill-string geometry and its finite-element discretisation (torsional and axial bars).
+// Nodes run from the top (node 0, at the top drive) to the bit (last node). Coordinates:
+// torsion positive in the drilling direction, axial positive downhole. SI units throughout.
+// Bar elements: k = GJ/L (torsion), EA/L (axial); lumped mass ρJL/2, ρAL/2 per end, or the
+// consistent mass ρJL/6·[2 1; 1 2] (e.g. Cook et al., Concepts and Applications of FEA, §2.3).
+#include <Eigen/Dense>
+
+#include <cmath>
+
+#include <string>
+#include <vector>
+
+namespace drillsim::ds {
+
+struct Section {
+  std::string name;             ///< e.g. "drill pipe", "HWDP", "collars"
+  double length_m = 0.0;
+  double od_m = 0.0;            ///< outer diameter
+  double id_m = 0.0;            ///< inner diameter
+  double youngs_modulus_Pa = 210e9;
+  double shear_modulus_Pa = 80.8e9;
+  double density_kg_m3 = 7850.0;
+  double max_element_m = 10.0;  ///< largest element length in this section
+
+  double polar_moment_m4() const;  ///< J = π(OD⁴ − ID⁴)/32
+  double area_m2() const;          ///< A = π(OD² − ID²)/4
+  double torsional_wave_speed_m_s() const { return std::sqrt(shear_modulus_Pa / density_kg_m3); }
+  double axial_wave_speed_m_s() const { return std::sqrt(youngs_modulus_Pa / density_kg_m3); }
+};
+
+enum class TopMode { PI, Prescribed };
+enum class AxialMode { ConstantWob, HookLoad, TopVelocity };
+enum class MassModel { Lumped, Consistent };
+
+struct TopDrive {
+  TopMode mode = TopMode::PI;
+  double rpm = 120.0;            ///< reference (set-point) speed [rev/min]
+  double inertia_kg_m2 = 500.0;  ///< top-drive rotor inertia (PI mode)
+  double kp_N_m_s = 1000.0;      ///< proportional gain [N·m/(rad/s)]
+  double ki_N_m = 5000.0;        ///< integral gain [N·m/rad]
+  double omega_rad_s() const;
+};
+
+struct Axial {
+  AxialMode mode = AxialMode::ConstantWob;
+  double wob_N = 100e3;            ///< ConstantWob / HookLoad: weight on bit in steady drilling
+  double top_velocity_m_s = 0.0;   ///< TopVelocity: prescribed top (block) speed
+  double top_mass_kg = 10e3;       ///< HookLoad: travelling block + top drive mass
+  double gravity_m_s2 = 9.81;
+  double mud_density_kg_m3 = 1200.0;  ///< buoyancy of the string (vertical well)
+};
+
+struct Bit {
+  double radius_m = 0.108;      ///< 8½-in bit
+  double inertia_kg_m2 = 2.0;   ///< added at the bit node
+  double mass_kg = 100.0;
+  int blades = 5;
+};
+
+struct Damping {
+  /// Modal damping ratios per elastic mode (the last value applies to all higher modes).
+  std::vector<double> torsional_ratios{0.01};
+  std::vector<double> axial_ratios{0.02};
+  double torsional_viscous_N_m_s = 0.0;  ///< distributed, per metre and per rad/s [N·m·s/m]
+  double axial_viscous_N_s_m2 = 0.0;     ///< distributed, per metre and per m/s [N·s/m²]
+};
+
+struct StringParams {
+  std::vector<Section> sections;  ///< top to bottom
+  MassModel mass = MassModel::Lumped;
+  TopDrive top;
+  Axial axial;
+  Bit bit;
+  Damping damping;
+};
+
+/// Validate geometry and physical ranges; throws std::invalid_argument naming the item.
+void validate(const StringParams& p);
+
+/// One bar (torsional or axial) discretised: full node set 0..N (N = bit).
+struct BarModel {
+  Eigen::VectorXd z_m;      ///< node depth below the top [m]
+  Eigen::MatrixXd K;        ///< stiffness (n×n, tridiagonal)
+  Eigen::MatrixXd M;        ///< mass incl. lumped ends (n×n, diagonal or tridiagonal)
+  Eigen::VectorXd node_length_m;  ///< length of string attributed to each node (for distributed loads)
+  Eigen::VectorXd weight_N;       ///< axial: buoyed gravity load per node (lumped)
+};
+
+struct StringFE {
+  BarModel torsion;  ///< incl. top-drive inertia at node 0 (PI mode), bit inertia at node N
+  BarModel axial;    ///< incl. top mass at node 0 (HookLoad mode), bit mass at node N
+  std::vector<int> section_of_element;
+  int nodes() const { return static_cast<int>(torsion.z_m.size()); }
+  double total_length_m() const { return torsion.z_m[torsion.z_m.size() - 1]; }
+};
+
+StringFE discretise(const StringParams& p);
+
+/// Free DOFs of a bar: all nodes, or all but node 0 when the top is prescribed.
+struct Partition {
+  int first = 0;  ///< first free node (0 or 1)
+  int n = 0;      ///< number of free DOFs
+};
+
+/// Modal damping matrix C = M Φ diag(2ζ_k ω_k) Φᵀ M over the elastic (ω > 0) modes of (K, M),
+/// so that Φᵀ C Φ = diag(2ζ_k ω_k) (Φ mass-normalised). Rigid modes get no damping.
+Eigen::MatrixXd modal_damping_matrix(const Eigen::MatrixXd& K, const Eigen::MatrixXd& M,
+                                     const std::vector<double>& ratios);
+
+struct Modes {
+  Eigen::VectorXd omega_rad_s;  ///< natural angular frequencies, ascending (rigid modes ≈ 0)
+  Eigen::MatrixXd shapes;       ///< mass-normalised mode shapes (columns) on the free DOFs
+  Eigen::VectorXd bit_amplitude;  ///< φ_k at the bit node (mass-normalised) [1/√(kg·m²)] or [1/√kg]
+  Eigen::VectorXd frequency_Hz() const { return omega_rad_s / (2.0 * M_PI); }
+};
+
+/// Generalised symmetric eigenproblem K φ = ω² M φ on the free DOFs [first, N].
+Modes modal_analysis(const Eigen::MatrixXd& K, const Eigen::MatrixXd& M, int first);
+
+}  // namespace drillsim::ds

@@ -1,0 +1,84 @@
+#include "drillsim/drillstring/metrics.hpp"
+
+#include <unsupported/Eigen/FFT>
+
+#include <cmath>
+#include <complex>
+#include <limits>
+
+namespace drillsim::ds {
+
+Spectrum amplitude_spectrum(const Eigen::VectorXd& x, double fs) {
+  const int n = static_cast<int>(x.size());
+  Spectrum s;
+  if (n < 4) return s;
+  const double mean = x.mean();
+  std::vector<double> w(n);
+  double wsum = 0;
+  for (int i = 0; i < n; ++i) {
+    const double h = 0.5 - 0.5 * std::cos(2 * M_PI * i / (n - 1));  // Hann
+    w[i] = (x[i] - mean) * h;
+    wsum += h;
+  }
+  Eigen::FFT<double> fft;
+  std::vector<std::complex<double>> X;
+  fft.fwd(X, w);
+  const int nf = n / 2 + 1;
+  s.frequency_Hz.resize(nf);
+  s.amplitude.resize(nf);
+  for (int k = 0; k < nf; ++k) {
+    s.frequency_Hz[k] = k * fs / n;
+    s.amplitude[k] = (k == 0 ? 1.0 : 2.0) * std::abs(X[k]) / wsum;
+  }
+  return s;
+}
+
+double dominant_frequency(const Spectrum& s, double f_min) {
+  int best = -1;
+  for (int k = 1; k + 1 < s.amplitude.size(); ++k)
+    if (s.frequency_Hz[k] >= f_min && (best < 0 || s.amplitude[k] > s.amplitude[best])) best = k;
+  if (best < 0) return std::numeric_limits<double>::quiet_NaN();
+  // Parabolic interpolation on the log amplitude (Gaussian-like peak of the Hann window).
+  const double a = std::log(s.amplitude[best - 1] + 1e-300), b = std::log(s.amplitude[best] + 1e-300),
+               c = std::log(s.amplitude[best + 1] + 1e-300);
+  const double den = a - 2 * b + c;
+  const double p = den != 0 ? 0.5 * (a - c) / den : 0.0;
+  const double df = s.frequency_Hz[1] - s.frequency_Hz[0];
+  return s.frequency_Hz[best] + p * df;
+}
+
+double oscillation_amplitude(const Eigen::VectorXd& x, int i0) {
+  if (i0 >= x.size()) return 0.0;
+  const Eigen::VectorXd t = x.tail(x.size() - i0);
+  return 0.5 * (t.maxCoeff() - t.minCoeff());
+}
+
+double stick_fraction(const Eigen::VectorXd& omega, double thr, int i0) {
+  int c = 0, n = 0;
+  for (int i = i0; i < omega.size(); ++i, ++n)
+    if (std::abs(omega[i]) < thr) ++c;
+  return n > 0 ? static_cast<double>(c) / n : 0.0;
+}
+
+double envelope_growth_rate(const Eigen::VectorXd& t, const Eigen::VectorXd& x, double t0, double t1,
+                            double mean) {
+  std::vector<double> tp, lp;
+  for (int i = 1; i + 1 < x.size(); ++i) {
+    if (t[i] < t0 || t[i] > t1) continue;
+    const double a = std::abs(x[i - 1] - mean), b = std::abs(x[i] - mean), c = std::abs(x[i + 1] - mean);
+    if (b > a && b >= c && b > 0) {
+      // Refine the peak by a parabola through the three samples.
+      const double den = a - 2 * b + c;
+      const double p = den != 0 ? 0.5 * (a - c) / den : 0.0;
+      tp.push_back(t[i] + p * (t[i + 1] - t[i]));
+      lp.push_back(std::log(b - 0.25 * (a - c) * p));
+    }
+  }
+  const int n = static_cast<int>(tp.size());
+  if (n < 4) return std::numeric_limits<double>::quiet_NaN();
+  double st = 0, sl = 0, stt = 0, stl = 0;
+  for (int i = 0; i < n; ++i) { st += tp[i]; sl += lp[i]; stt += tp[i] * tp[i]; stl += tp[i] * lp[i]; }
+  return (n * stl - st * sl) / (n * stt - st * st);
+}
+
+}  // namespace drillsim::ds

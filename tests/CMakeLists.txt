@@ -1,0 +1,21 @@
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+
+add_library(drillsim_test_main STATIC main.cpp)
+target_link_libraries(drillsim_test_main PUBLIC Catch2::Catch2)
+
+# One test executable per module; every TEST_CASE becomes a CTest test.
+file(GLOB TEST_DRILLSTRING CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/drillstring/*.cpp)
+add_executable(test_drillstring ${TEST_DRILLSTRING})
+target_link_libraries(test_drillstring PRIVATE drillsim_test_main drillsim::drillstring drillsim::options)
+catch_discover_tests(test_drillstring TEST_PREFIX "drillstring/")
+
+file(GLOB TEST_APP CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
+if(TEST_APP)
+  add_executable(test_app ${TEST_APP})
+  target_link_libraries(test_app PRIVATE drillsim_test_main drillsim::app drillsim::options)
+  target_compile_definitions(test_app PRIVATE DRILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                             DRILLSIM_EXE="$<TARGET_FILE:drillsim>")
+  add_dependencies(test_app drillsim)
+  catch_discover_tests(test_app TEST_PREFIX "app/")
+endif()
