@@ -186,7 +186,12 @@ void DrillStringSystem::rhs(double /*t*/, const double* y, double* yd) const {
   // Torsion forces on free nodes.
   tridiag_mul(fe_.torsion.K, t0_, th, ft);
   ft = -ft;
-  ft.noalias() -= Ct_ * thd;
+  if (opt_.damping == DampingModel::Modal) {
+    ft.noalias() -= Ct_ * thd;
+  } else {  // Rayleigh with lumped or consistent mass: C is tridiagonal
+    tridiag_mul(Ct_, 0, thd, s_tmp);
+    ft -= s_tmp.head(nt);
+  }
   const double ct = p_.damping.torsional_viscous_N_m_s;
   if (ct != 0.0)
     for (int i = 0; i < nt; ++i) ft[i] -= ct * fe_.torsion.node_length_m[t0_ + i] * (thd[i] + omega_ref_);
@@ -210,7 +215,13 @@ void DrillStringSystem::rhs(double /*t*/, const double* y, double* yd) const {
     }
     tridiag_mul(fe_.axial.K, a0_, u, fa);
     fa = fe_.axial.weight_N.tail(na) - fa;
-    fa.noalias() -= Ca_ * ud;
+    if (opt_.damping == DampingModel::Modal) {
+      fa.noalias() -= Ca_ * ud;
+    } else {
+      s_tmp.resize(na);
+      tridiag_mul(Ca_, 0, ud, s_tmp);
+      fa -= s_tmp;
+    }
     const double ca = p_.damping.axial_viscous_N_s_m2;
     if (ca != 0.0)
       for (int i = 0; i < na; ++i) fa[i] -= ca * fe_.axial.node_length_m[a0_ + i] * (ud[i] + v_ref_);
@@ -318,15 +329,6 @@ void DrillStringSystem::jacobian_impl(const double* y, Eigen::MatrixXd& J, bool 
   for (int i = t0_; i < N; ++i) J(tidx_[i], tidx_[i] + 1) = 1.0;
   if (has_axial())
     for (int i = a0_; i < N; ++i) J(aidx_[i], aidx_[i] + 1) = 1.0;
-  // Force Jacobians on free torsional DOFs: dF/dθ, dF/dθ̇.
-  Eigen::MatrixXd Fth = -fe_.torsion.K.block(t0_, t0_, nt, nt);
-  Eigen::MatrixXd Fthd = -Ct_;
-  const double ct = p_.damping.torsional_viscous_N_m_s;
-  for (int i = 0; i < nt; ++i) Fthd(i, i) -= ct * fe_.torsion.node_length_m[t0_ + i];
-  if (p_.top.mode == TopMode::PI) {
-    Fth(0, 0) -= p_.top.ki_N_m;
-    Fthd(0, 0) -= p_.top.kp_N_m_s;
-  }
   const double w = node_omega(y, b);
   std::vector<std::pair<int, double>> dT, dW;
   if (with_bit)
@@ -334,20 +336,44 @@ void DrillStringSystem::jacobian_impl(const double* y, Eigen::MatrixXd& J, bool 
       dT.push_back({bs.column, bs.dT});
       if (has_axial()) dW.push_back({bs.column, bs.dW});
     }
-  // Acceleration rows = M⁻¹ × force Jacobian.
-  auto put_rows = [&](const std::vector<int>& idx, int first, int n, const Eigen::MatrixXd& Fq,
-                      const Eigen::MatrixXd& Fqd, const std::vector<std::pair<int, double>>& dB,
-                      const Eigen::VectorXd& minv, const Eigen::LDLT<Eigen::MatrixXd>& ldlt,
-                      bool freeze_last) {
-    // Columns: the bar's own q, q̇ and the extra bit columns, gathered into one block.
-    Eigen::MatrixXd F(n, 2 * n + static_cast<int>(dB.size()));
-    F.leftCols(n) = Fq;
-    F.middleCols(n, n) = Fqd;
-    F.rightCols(dB.size()).setZero();
+  // Acceleration rows = M⁻¹ × force Jacobian, with dF/dq = −K (− k_i at a PI top),
+  // dF/dq̇ = −C − c ℓ (− k_p at a PI top) and the bit columns −∂(TOB or WOB)/∂y on the last row.
+  const bool dense_c = opt_.damping == DampingModel::Modal;
+  auto put_rows = [&](const std::vector<int>& idx, int first, int n, const Eigen::MatrixXd& K,
+                      const Eigen::MatrixXd& C, const Eigen::VectorXd& visc, double kq0, double kqd0,
+                      const std::vector<std::pair<int, double>>& dB, const Eigen::VectorXd& minv,
+                      const Eigen::LDLT<Eigen::MatrixXd>& ldlt, bool freeze_last) {
+    auto Fq = [&](int i, int j) {
+      double v = std::abs(i - j) <= 1 ? -K(first + i, first + j) : 0.0;
+      if (i == 0 && j == 0) v -= kq0;
+      return v;
+    };
+    auto Fqd = [&](int i, int j) {
+      double v = -C(i, j);
+      if (i == j) v -= visc[first + i] + (i == 0 ? kqd0 : 0.0);
+      return v;
+    };
+    if (p_.mass == MassModel::Lumped) {
+      // Sparse fill: only the nonzeros of K (tridiagonal) and C (tridiagonal unless modal).
+      for (int i = 0; i < n; ++i) {
+        if (freeze_last && i == n - 1) continue;
+        const int r = idx[first + i] + 1;
+        const int jlo = dense_c ? 0 : std::max(0, i - 1), jhi = dense_c ? n - 1 : std::min(n - 1, i + 1);
+        for (int j = jlo; j <= jhi; ++j) {
+          J(r, idx[first + j]) += minv[i] * Fq(i, j);
+          J(r, idx[first + j] + 1) += minv[i] * Fqd(i, j);
+        }
+        if (i == n - 1)
+          for (const auto& c : dB) J(r, c.first) -= minv[i] * c.second;
+      }
+      return;
+    }
+    // Consistent mass: M⁻¹ couples every row (dense).
+    Eigen::MatrixXd F = Eigen::MatrixXd::Zero(n, 2 * n + static_cast<int>(dB.size()));
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) { F(i, j) = Fq(i, j); F(i, n + j) = Fqd(i, j); }
     for (std::size_t k = 0; k < dB.size(); ++k) F(n - 1, 2 * n + k) = -dB[k].second;
-    Eigen::MatrixXd A = p_.mass == MassModel::Lumped ? Eigen::MatrixXd(minv.asDiagonal() * F)
-                                                     : Eigen::MatrixXd(ldlt.solve(F));
-    if (freeze_last) A.row(n - 1).setZero();
+    const Eigen::MatrixXd A = ldlt.solve(F);
     for (int i = 0; i < n; ++i) {
       const int r = idx[first + i] + 1;
       for (int j = 0; j < n; ++j) {
@@ -357,15 +383,15 @@ void DrillStringSystem::jacobian_impl(const double* y, Eigen::MatrixXd& J, bool 
       for (std::size_t k = 0; k < dB.size(); ++k) J(r, dB[k].first) += A(i, 2 * n + k);
     }
   };
-  put_rows(tidx_, t0_, nt, Fth, Fthd, stuck_ ? std::vector<std::pair<int, double>>{} : dT,
+  const bool pi = p_.top.mode == TopMode::PI;
+  const Eigen::VectorXd visc_t = p_.damping.torsional_viscous_N_m_s * fe_.torsion.node_length_m;
+  put_rows(tidx_, t0_, nt, fe_.torsion.K, Ct_, visc_t, pi ? p_.top.ki_N_m : 0.0,
+           pi ? p_.top.kp_N_m_s : 0.0, stuck_ ? std::vector<std::pair<int, double>>{} : dT,
            Mt_diag_inv_, Mt_ldlt_, stuck_);
   if (has_axial()) {
     const int na = N - a0_;
-    Eigen::MatrixXd Fu = -fe_.axial.K.block(a0_, a0_, na, na);
-    Eigen::MatrixXd Fud = -Ca_;
-    const double ca = p_.damping.axial_viscous_N_s_m2;
-    for (int i = 0; i < na; ++i) Fud(i, i) -= ca * fe_.axial.node_length_m[a0_ + i];
-    put_rows(aidx_, a0_, na, Fu, Fud, dW, Ma_diag_inv_, Ma_ldlt_, false);
+    const Eigen::VectorXd visc_a = p_.damping.axial_viscous_N_s_m2 * fe_.axial.node_length_m;
+    put_rows(aidx_, a0_, na, fe_.axial.K, Ca_, visc_a, 0.0, 0.0, dW, Ma_diag_inv_, Ma_ldlt_, false);
   }
   if (delay_cells() > 0) {
     const int M = opt_.delay_cells;
