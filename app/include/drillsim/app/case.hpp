@@ -48,7 +48,6 @@ class CaseTable {
   std::vector<std::string> given_;
   std::vector<std::string> overridden_;  ///< the given_ names that came from --set
 
-
  private:
   std::string path_, file_;
 };

@@ -14,7 +14,8 @@ namespace drillsim::app {
 /// Appendable 2D table (rows × columns) in one chunked dataset plus per-column unit attributes.
 /// Rows are buffered (up to one chunk) and written by append() when the buffer is full, by
 /// flush() (which also calls H5Fflush so that the file on disk holds every row so far), by the
-/// destructor, and by Output::close(). Using a writer after its Output closed is a logic_error.
+/// destructor, and by Output::close(); a buffer write also flushes the file when the last flush
+/// is more than 10 s old. Using a writer after its Output closed is a logic_error.
 class SeriesWriter {
  public:
   SeriesWriter();

@@ -1,0 +1,12 @@
+#include "drillsim/app/run.hpp"
+#include "string_case.hpp"
+
+namespace drillsim::app {
+void register_all_scenes() {
+  static bool done = false;
+  if (done) return;
+  done = true;
+  register_string_tables(registry());
+  register_string_scenes();
+}
+}  // namespace drillsim::app

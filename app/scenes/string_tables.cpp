@@ -1,0 +1,213 @@
+// Case-file tables of the drill-string scenes and their conversion to drillstring/ structs.
+#include "string_case.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace drillsim::app {
+
+namespace {
+constexpr double inf = std::numeric_limits<double>::infinity();
+}
+
+void register_string_tables(SchemaRegistry& r) {
+  r.add_table({"string", "Drill-string discretisation.", false, 0, 1,
+               {choice("mass", "lumped", {"lumped", "consistent"},
+                       "element mass matrix: lumped (banded Jacobian) or consistent (dense)")}});
+  r.add_table({"string.section", "Sections from the top down ([[string.section]], one or more).", true, 1, 50,
+               {text("name", "section", "label, e.g. drill pipe, HWDP, collars"),
+                real("length_m", "m", 100.0, 0, 2e4, "section length", true),
+                real("od_m", "m", 0.127, 0, 1.0, "outer diameter", true),
+                real("id_m", "m", 0.1086, 0, 1.0, "inner diameter (must be < od_m)"),
+                real("youngs_modulus_Pa", "Pa", 210e9, 1e9, 1e12, "Young's modulus E"),
+                real("shear_modulus_Pa", "Pa", 80.8e9, 1e9, 1e12, "shear modulus G"),
+                real("density_kg_m3", "kg/m3", 7850.0, 0, 3e4, "material density", true),
+                real("max_element_m", "m", 10.0, 0, 1e3,
+                     "largest element length (HFTO: keep BHA elements <= 1 m)", true)}});
+  r.add_table({"top_drive", "Top drive: PI speed controller or prescribed speed.", false, 0, 1,
+               {choice("mode", "pi", {"pi", "prescribed"}, "speed control at the top"),
+                real("rpm", "rev/min", 120.0, 0, 1000.0, "reference (set-point) speed", true),
+                real("inertia_kg_m2", "kg m2", 500.0, 0, 1e5, "rotor inertia (pi mode)"),
+                real("kp_N_m_s", "N m s/rad", 1000.0, 0, 1e7, "proportional gain (pi mode)"),
+                real("ki_N_m", "N m/rad", 5000.0, 0, 1e8, "integral gain (pi mode)", true)}});
+  r.add_table({"axial", "Axial boundary condition.", false, 0, 1,
+               {choice("mode", "constant_wob", {"constant_wob", "hook_load", "top_velocity"},
+                       "constant_wob: no axial DOFs; hook_load: force at the top set for wob_N; "
+                       "top_velocity: prescribed block speed"),
+                real("wob_N", "N", 100e3, 0, 2e6, "weight on bit in steady drilling"),
+                real("top_velocity_m_s", "m/s", 0.003, 0, 1.0, "block speed (top_velocity mode)"),
+                real("top_mass_kg", "kg", 10e3, 0, 1e6, "travelling block + top drive (hook_load)"),
+                real("gravity_m_s2", "m/s2", 9.81, 0, 20.0, "gravity (vertical well)"),
+                real("mud_density_kg_m3", "kg/m3", 1200.0, 0, 3000.0, "mud density (buoyancy)")}});
+  r.add_table({"bit", "Bit geometry and inertia.", false, 0, 1,
+               {real("radius_m", "m", 0.108, 0, 1.0, "bit radius (8.5 in bit: 0.108 m)", true),
+                real("inertia_kg_m2", "kg m2", 2.0, 0, 1e4, "bit inertia added at the bit node"),
+                real("mass_kg", "kg", 100.0, 0, 1e5, "bit mass added at the bit node"),
+                integer("blades", 5, 1, 20, "number of blades (regenerative delay 2pi/N)")}});
+  r.add_table({"bit_rock", "Bit-rock law (Detournay & Defourny 1992 with optional rate dependence).", false, 0, 1,
+               {choice("law", "rate_dependent", {"detournay", "rate_dependent"},
+                       "detournay: rate-independent; rate_dependent: drilling strength rises with speed"),
+                real("specific_energy_Pa", "Pa", 100e6, 0, 1e10, "intrinsic specific energy epsilon", true),
+                real("ds_ratio", "-", 0.8, 0, 10.0, "zeta = drilling strength / specific energy at reference speed", true),
+                real("contact_strength_Pa", "Pa", 60e6, 0, 1e10, "wear-flat contact strength sigma"),
+                real("wear_flat_m", "m", 0.0, 0, 0.05, "wear-flat length l (0 = sharp)"),
+                real("friction", "-", 0.6, 0, 2.0, "wear-flat friction coefficient mu"),
+                real("gamma", "-", 1.0, 0, 5.0, "bit geometry factor gamma"),
+                real("rate_sensitivity", "-", 0.3, 0, 1.0,
+                     "beta in zeta(W) = zeta_ref [1 + beta (|W|/W_ref - 1)] (rate_dependent)", false, true),
+                real("reference_rpm", "rev/min", 60.0, 0, 1000.0, "reference speed W_ref", true),
+                real("regularisation_rad_s", "rad/s", 0.01, 0, 10.0, "torque sign ~ tanh(W/W_eps); 0 = exact"),
+                real("mobilisation_doc_m", "m", 1e-4, 0, 0.01, "depth per rev over which loads ramp in"),
+                choice("stick", "regularised", {"regularised", "event"},
+                       "stick at zero speed: regularised friction or event-driven (CVodeRootInit)")}});
+  r.add_table({"depth_of_cut", "Depth-of-cut model (axial modes).", false, 0, 1,
+               {choice("model", "quasi_static", {"quasi_static", "regenerative"},
+                       "quasi_static: d = 2 pi V / W; regenerative: Richard-Germay-Detournay delay"),
+                integer("cells", 100, 4, 5000, "regenerative: method-of-lines cells over 2 pi/N"),
+                real("smoothing_m", "m", 1e-6, 0, 1e-3, "smooth max() width in the surface update"),
+                real("omega_min_rad_s", "rad/s", 0.5, 0, 100.0, "quasi_static: floor of W in 2 pi V / W", true)}});
+  r.add_table({"damping", "Structural and mud damping.", false, 0, 1,
+               {choice("model", "modal", {"modal", "rayleigh"},
+                       "modal: exact ratios per mode (dense C); rayleigh: alpha M + beta K (banded)"),
+                real_list("torsional_ratios", "-", {0.01}, 0, 1, 1, 1000,
+                          "torsional modal damping ratios (last repeats); rayleigh uses the first"),
+                real_list("axial_ratios", "-", {0.02}, 0, 1, 1, 1000, "axial modal damping ratios"),
+                real("rayleigh_f1_Hz", "Hz", 1.0, 0, 1e4, "rayleigh: first matching frequency", true),
+                real("rayleigh_f2_Hz", "Hz", 200.0, 0, 1e5, "rayleigh: second matching frequency", true),
+                real("torsional_viscous_N_m_s", "N m s/m", 0.0, 0, 1e4, "distributed mud damping per metre"),
+                real("axial_viscous_N_s_m2", "N s/m2", 0.0, 0, 1e5, "distributed axial damping per metre")}});
+  r.add_table({"solver", "Time integration.", false, 0, 1,
+               {choice("method", "bdf", {"bdf", "adams", "dopri5"},
+                       "CVODE BDF (stiff), CVODE Adams, or Boost.odeint Dormand-Prince"),
+                choice("linear_solver", "auto", {"auto", "dense", "band"}, "BDF Newton linear solver"),
+                real("rtol", "-", 1e-6, 1e-14, 1e-1, "relative tolerance"),
+                real("atol_angle_rad", "rad", 1e-7, 0, 1.0, "absolute tolerance on twist angles", true),
+                real("atol_rate_rad_s", "rad/s", 1e-5, 0, 10.0, "absolute tolerance on angular rates", true),
+                real("atol_disp_m", "m", 1e-8, 0, 1.0, "absolute tolerance on displacements", true),
+                real("atol_vel_m_s", "m/s", 1e-6, 0, 10.0, "absolute tolerance on velocities", true),
+                integer("max_steps", 10000000, 10, 2000000000, "step limit per output interval"),
+                real("max_step_s", "s", 0.0, 0, 10.0, "largest step (0 = unlimited)")}});
+  r.add_table({"modes", "Modal analysis output.", false, 0, 1,
+               {integer("count", 20, 1, 10000, "number of modes written per bar")}});
+  r.add_table({"stability", "Linear stability about steady drilling.", false, 0, 1,
+               {choice("method", "modal", {"full", "modal"},
+                       "full state matrix, or Galerkin projection on the lowest `modes` modes"),
+                integer("modes", 60, 2, 10000, "modes per bar kept by the modal method"),
+                integer("report_modes", 20, 1, 1000, "torsional modes reported with the Hohl criterion"),
+                boolean("map", true, "compute a stability map over rpm x wob"),
+                real("rpm_min", "rev/min", 20.0, 0, 1000.0, "map: lowest speed", true),
+                real("rpm_max", "rev/min", 200.0, 0, 2000.0, "map: highest speed", true),
+                integer("rpm_count", 40, 1, 2000, "map: speeds"),
+                real("wob_min_N", "N", 20e3, 0, 2e6, "map: lowest WOB"),
+                real("wob_max_N", "N", 200e3, 0, 2e6, "map: highest WOB"),
+                integer("wob_count", 20, 1, 2000, "map: WOB values")}});
+  r.add_table({"time", "Time-domain run at top_drive.rpm and axial.wob_N.", false, 0, 1,
+               {real("duration_s", "s", 5.0, 0, 1e5, "simulated time", true),
+                real("sample_rate_Hz", "Hz", 4000.0, 0, 1e7, "output sampling rate", true),
+                real("perturbation_rad_s", "rad/s", 0.01, -100, 100, "initial bit speed kick on steady drilling"),
+                real("metrics_start_s", "s", -1.0, -1, 1e5,
+                     "start of the metrics window (-1: last half of the run)"),
+                real("growth_window_s", "s", -1.0, -1, 1e5,
+                     "window for the fitted growth rate from t = 0 (-1: until 10 % of the peak)")}});
+}
+
+ds::StringParams string_params(const Case& c) {
+  ds::StringParams p;
+  for (const CaseTable& t : c.array("string.section")) {
+    ds::Section s{t.str("name"), t.real("length_m"), t.real("od_m"), t.real("id_m"),
+                  t.real("youngs_modulus_Pa"), t.real("shear_modulus_Pa"), t.real("density_kg_m3"),
+                  t.real("max_element_m")};
+    if (!(s.id_m < s.od_m)) t.fail("id_m", "< od_m (" + std::to_string(s.od_m) + " m)", "ID >= OD leaves no wall");
+    p.sections.push_back(s);
+  }
+  p.mass = c.table("string").str("mass") == "consistent" ? ds::MassModel::Consistent : ds::MassModel::Lumped;
+  const CaseTable& td = c.table("top_drive");
+  p.top.mode = td.str("mode") == "pi" ? ds::TopMode::PI : ds::TopMode::Prescribed;
+  p.top.rpm = td.real("rpm");
+  p.top.inertia_kg_m2 = td.real("inertia_kg_m2");
+  p.top.kp_N_m_s = td.real("kp_N_m_s");
+  p.top.ki_N_m = td.real("ki_N_m");
+  const CaseTable& ax = c.table("axial");
+  const std::string am = ax.str("mode");
+  p.axial.mode = am == "constant_wob" ? ds::AxialMode::ConstantWob
+                 : am == "hook_load"  ? ds::AxialMode::HookLoad
+                                      : ds::AxialMode::TopVelocity;
+  p.axial.wob_N = ax.real("wob_N");
+  p.axial.top_velocity_m_s = ax.real("top_velocity_m_s");
+  p.axial.top_mass_kg = ax.real("top_mass_kg");
+  p.axial.gravity_m_s2 = ax.real("gravity_m_s2");
+  p.axial.mud_density_kg_m3 = ax.real("mud_density_kg_m3");
+  const CaseTable& b = c.table("bit");
+  p.bit.radius_m = b.real("radius_m");
+  p.bit.inertia_kg_m2 = b.real("inertia_kg_m2");
+  p.bit.mass_kg = b.real("mass_kg");
+  p.bit.blades = static_cast<int>(b.integer("blades"));
+  const CaseTable& d = c.table("damping");
+  p.damping.torsional_ratios = d.list("torsional_ratios");
+  p.damping.axial_ratios = d.list("axial_ratios");
+  p.damping.torsional_viscous_N_m_s = d.real("torsional_viscous_N_m_s");
+  p.damping.axial_viscous_N_s_m2 = d.real("axial_viscous_N_s_m2");
+  return p;
+}
+
+ds::ModelOptions model_options(const Case& c) {
+  ds::ModelOptions o;
+  const CaseTable& d = c.table("depth_of_cut");
+  o.doc = d.str("model") == "regenerative" ? ds::DocModel::Regenerative : ds::DocModel::QuasiStatic;
+  o.delay_cells = static_cast<int>(d.integer("cells"));
+  o.doc_smoothing_m = d.real("smoothing_m");
+  o.omega_min_rad_s = d.real("omega_min_rad_s");
+  const CaseTable& dm = c.table("damping");
+  o.damping = dm.str("model") == "rayleigh" ? ds::DampingModel::Rayleigh : ds::DampingModel::Modal;
+  o.rayleigh_f1_Hz = dm.real("rayleigh_f1_Hz");
+  o.rayleigh_f2_Hz = dm.real("rayleigh_f2_Hz");
+  if (!(o.rayleigh_f2_Hz > o.rayleigh_f1_Hz)) dm.fail("rayleigh_f2_Hz", "> rayleigh_f1_Hz");
+  o.event_stick = c.table("bit_rock").str("stick") == "event";
+  return o;
+}
+
+std::shared_ptr<ds::BitRockLaw> bit_law(const Case& c) {
+  const CaseTable& t = c.table("bit_rock");
+  ds::CuttingFrictionParams b;
+  b.radius_m = c.table("bit").real("radius_m");
+  b.specific_energy_Pa = t.real("specific_energy_Pa");
+  b.ds_ratio = t.real("ds_ratio");
+  b.contact_strength_Pa = t.real("contact_strength_Pa");
+  b.wear_flat_m = t.real("wear_flat_m");
+  b.friction = t.real("friction");
+  b.gamma = t.real("gamma");
+  const bool rate = t.str("law") == "rate_dependent";
+  b.rate_sensitivity = rate ? t.real("rate_sensitivity") : 0.0;
+  b.reference_rpm = t.real("reference_rpm");
+  b.regularisation_rad_s = t.str("stick") == "event" ? 0.0 : t.real("regularisation_rad_s");
+  b.mobilisation_doc_m = t.real("mobilisation_doc_m");
+  return std::make_shared<ds::CuttingFrictionLaw>(b, rate ? "rate_dependent" : "detournay");
+}
+
+ds::DrillStringSystem make_system(const Case& c) {
+  try {
+    return ds::DrillStringSystem(string_params(c), bit_law(c), model_options(c));
+  } catch (const std::invalid_argument& e) {
+    throw InputError(c.file() + ": " + e.what());
+  }
+}
+
+ds::IntegratorOptions integrator_options(const Case& c, const ds::DrillStringSystem& sys) {
+  const CaseTable& s = c.table("solver");
+  ds::IntegratorOptions o;
+  const std::string m = s.str("method");
+  o.method = m == "bdf" ? ds::Method::BDF : m == "adams" ? ds::Method::Adams : ds::Method::DoPri5;
+  const std::string l = s.str("linear_solver");
+  o.linear_solver = l == "dense" ? ds::LinearSolver::Dense : l == "band" ? ds::LinearSolver::Band : ds::LinearSolver::Auto;
+  if (o.linear_solver == ds::LinearSolver::Band && sys.bandwidth().first < 0)
+    s.fail("linear_solver", "auto or dense for this model",
+           "consistent mass and the regenerative delay give a dense Jacobian");
+  o.rtol = s.real("rtol");
+  o.atol = ds::state_tolerances(sys, s.real("atol_angle_rad"), s.real("atol_rate_rad_s"),
+                                s.real("atol_disp_m"), s.real("atol_vel_m_s"));
+  o.max_steps = s.integer("max_steps");
+  o.max_step = s.real("max_step_s");
+  return o;
+}
+
+}  // namespace drillsim::app

@@ -1,0 +1,306 @@
+// The drillsim command line. Flow of `run`: parse arguments → register the scenes → load and
+// validate the case (schema + each scene's validate) → only then open the output → write the
+// provenance → run the scenes → close as complete / interrupted / failed.
+#include "drillsim/app/cli.hpp"
+
+#include "drillsim/app/case.hpp"
+#include "drillsim/app/output.hpp"
+#include "drillsim/app/run.hpp"
+#include "drillsim/app/schema.hpp"
+#include "drillsim/drillstring/ode.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <optional>
+#include <sstream>
+
+namespace drillsim::app {
+
+namespace {
+
+struct Options {
+  std::string command;
+  std::string case_path;
+  std::string out_dir;
+  std::vector<std::string> sets;
+  bool quiet = false;
+  std::string command_line;  ///< for provenance
+};
+
+/// A bad command line: message for stderr, exit code 2.
+struct UsageError {
+  std::string msg;
+};
+
+std::string join(const std::vector<std::string>& items, const std::string& sep) {
+  std::string out;
+  for (std::size_t i = 0; i < items.size(); ++i) out += (i ? sep : "") + items[i];
+  return out;
+}
+
+void ensure_registered() {
+  static std::once_flag once;
+  std::call_once(once, [] { register_all_scenes(); });
+}
+
+std::string shell_quote(const std::string& s) {
+  if (!s.empty() && s.find_first_of(" \t\n'\"\\$`*?[]{}();&|<>!#~") == std::string::npos)
+    return s;
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+/// Parse the arguments after the program name. Returns nullopt when --help/--version was
+/// handled (printing to out).
+std::optional<Options> parse(const std::vector<std::string>& args, std::ostream& out) {
+  if (args.empty()) throw UsageError{"no command given\n\n" + usage_text()};
+  Options o;
+  o.command_line = "drillsim";
+  for (const std::string& a : args) {
+    o.command_line += ' ';
+    o.command_line += shell_quote(a);
+  }
+  const std::string& cmd = args.front();
+  if (cmd == "--help" || cmd == "-h" || cmd == "help") {
+    out << usage_text();
+    return std::nullopt;
+  }
+  if (cmd == "--version") {
+    out << "drillsim " << version_string() << "\n";
+    return std::nullopt;
+  }
+  if (cmd != "run" && cmd != "check" && cmd != "schema") {
+    std::string hint;
+    if (cmd.size() > 5 && cmd.compare(cmd.size() - 5, 5, ".toml") == 0)
+      hint = " (did you mean 'drillsim run " + cmd + "'?)";
+    else if (!cmd.empty() && cmd[0] == '-')
+      throw UsageError{"unknown option '" + cmd + "' (see 'drillsim --help')"};
+    throw UsageError{"unknown command '" + cmd + "'" + hint +
+                     "; commands: run, check, schema (see 'drillsim --help')"};
+  }
+  o.command = cmd;
+  for (std::size_t i = 1; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&](const std::string& opt) -> std::string {
+      if (a.size() > opt.size() && a.compare(0, opt.size() + 1, opt + "=") == 0)
+        return a.substr(opt.size() + 1);
+      if (i + 1 >= args.size()) throw UsageError{opt + " needs a value"};
+      return args[++i];
+    };
+    auto is = [&](const std::string& opt) {
+      return a == opt || a.compare(0, opt.size() + 1, opt + "=") == 0;
+    };
+    if (a == "--help" || a == "-h") {
+      out << usage_text();
+      return std::nullopt;
+    }
+    if (cmd == "schema") throw UsageError{"'schema' takes no arguments, got '" + a + "'"};
+    if (is("--set")) {
+      o.sets.push_back(value("--set"));
+    } else if (is("--out")) {
+      if (cmd != "run") throw UsageError{"--out is only used by 'run'"};
+      o.out_dir = value("--out");
+      if (o.out_dir.empty()) throw UsageError{"--out needs a directory"};
+    } else if (a == "--quiet" || a == "-q") {
+      o.quiet = true;
+    } else if (a.size() > 1 && a[0] == '-') {
+      throw UsageError{"unknown option '" + a + "' for '" + cmd + "' (see 'drillsim --help')"};
+    } else if (o.case_path.empty()) {
+      o.case_path = a;
+    } else {
+      throw UsageError{"unexpected argument '" + a + "': '" + cmd + "' takes one case file"};
+    }
+  }
+  if (cmd != "schema" && o.case_path.empty())
+    throw UsageError{"'" + cmd + "' needs a case file: drillsim " + cmd + " CASE.toml"};
+  return o;
+}
+
+/// Close a run that failed, keeping what it wrote; never throws.
+void close_failed(Output& o, const std::string& msg, double wall_s, std::ostream& err) {
+  if (o.is_closed()) return;
+  try {
+    o.summary("error", msg);
+  } catch (const std::exception&) {
+    // "error" already used as a group by a scene: the status still says "failed".
+  }
+  try {
+    o.close("failed", wall_s);
+  } catch (const std::exception& e) {
+    err << "drillsim: warning: closing " << o.h5_path() << ": " << e.what() << "\n";
+  }
+}
+
+int run_or_check(const Options& opt, std::ostream& out, std::ostream& err) {
+  if (opt.command == "run") {
+    clear_interrupt();
+    install_interrupt_handler();
+  }
+  RunContext ctx(opt.quiet);
+
+  // 1. Everything that can be wrong with the input is found here, before any output exists.
+  Case c;
+  std::vector<const Scene*> scenes;
+  try {
+    ensure_registered();
+    c = load_case(opt.case_path, opt.sets);
+    for (const std::string& name : c.scenes()) {
+      const Scene* s = find_scene(name);
+      if (!s) {
+        const auto names = scene_names();
+        throw InputError(c.file() + ": scene '" + name +
+                         "' has a schema but no implementation in this build (available: " +
+                         (names.empty() ? std::string("none") : join(names, ", ")) + ")");
+      }
+      if (s->validate) s->validate(c);
+      scenes.push_back(s);
+    }
+  } catch (const InputError& e) {
+    err << "drillsim: error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  if (opt.command == "check") {
+    out << opt.case_path << ": ok (scenes: " << join(c.scenes(), ", ") << ")\n";
+    return kExitOk;
+  }
+
+  // 2. Output and provenance.
+  std::string stem = std::filesystem::path(opt.case_path).stem().string();
+  if (stem.empty()) stem = "drillsim";
+  const std::string dir =
+      opt.out_dir.empty() ? (std::filesystem::path("out") / stem).string() : opt.out_dir;
+  std::optional<Output> o;
+  try {
+    o.emplace(dir, stem);
+    o->attr("/", "case_file", c.file());
+    o->attr("/", "title", c.title());
+    o->attr("/", "scenes", join(c.scenes(), ", "));
+    o->attr("/", "command_line", opt.command_line);
+    o->attr_int("/", "threads", ctx.threads());
+    o->write_string("/case/text", c.text(), "case file text as read");
+    o->write_string("/case/overrides", c.overrides_text(),
+                    "--set overrides applied after the case file, one key=value per line");
+    o->summary("case", c.file());
+    if (!c.title().empty()) o->summary("title", c.title());
+    for (const std::string& name : c.scenes()) {
+      const SceneSchema* sc = registry().scene(name);
+      o->attr("/" + name, "doc", sc ? sc->doc : std::string());
+    }
+  } catch (const std::exception& e) {
+    if (o) close_failed(*o, e.what(), ctx.elapsed_s(), err);
+    err << "drillsim: run failed: cannot write the output in " << dir << ": " << e.what()
+        << "\n";
+    return kExitRunFailed;
+  }
+
+  // 3. Run.
+  try {
+    for (const Scene* s : scenes) {
+      if (interrupt_requested()) break;
+      if (s->run) s->run(c, *o, ctx);
+      ctx.end();
+      o->flush();
+    }
+    o->close(interrupt_requested() ? "interrupted" : "complete", ctx.elapsed_s());
+  } catch (const InputError& e) {
+    ctx.end();
+    close_failed(*o, e.what(), ctx.elapsed_s(), err);
+    err << "drillsim: error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const ds::IntegrationError& e) {
+    ctx.end();
+    const std::string msg = std::string(e.what()) + " (integrator gave up at t = " +
+                            format_number(e.time()) + " s)";
+    close_failed(*o, msg, ctx.elapsed_s(), err);
+    err << "drillsim: run failed: " << msg << "\n";
+    return kExitRunFailed;
+  } catch (const std::exception& e) {
+    ctx.end();
+    close_failed(*o, e.what(), ctx.elapsed_s(), err);
+    err << "drillsim: run failed: " << e.what() << "\n";
+    return kExitRunFailed;
+  } catch (...) {
+    ctx.end();
+    close_failed(*o, "unknown exception", ctx.elapsed_s(), err);
+    err << "drillsim: run failed: unknown exception\n";
+    return kExitRunFailed;
+  }
+
+  char wall[32];
+  std::snprintf(wall, sizeof wall, "%.3g", ctx.elapsed_s());
+  if (interrupt_requested()) {
+    err << "drillsim: interrupted: kept the partial results (status \"interrupted\") in "
+        << o->h5_path() << "\n";
+    return kExitInterrupted;
+  }
+  if (!opt.quiet)
+    out << "drillsim: wrote " << o->h5_path() << " and " << o->summary_path() << " (" << wall
+        << " s)\n";
+  return kExitOk;
+}
+
+}  // namespace
+
+std::string usage_text() {
+  return "drillsim " + version_string() +
+         " — drilling-dynamics simulator\n"
+         "\n"
+         "usage:\n"
+         "  drillsim run CASE.toml [--out DIR] [--set key=value ...] [--quiet]\n"
+         "  drillsim check CASE.toml [--set key=value ...]\n"
+         "  drillsim schema\n"
+         "  drillsim --help | --version\n"
+         "\n"
+         "commands:\n"
+         "  run     validate the case, run its scene(s), write DIR/<case>.h5 and\n"
+         "          DIR/summary.json (default DIR: out/<case file name without .toml>)\n"
+         "  check   validate the case (and the --set overrides) without running it\n"
+         "  schema  print the case-file reference (docs/CASES.md) as markdown\n"
+         "\n"
+         "options:\n"
+         "  --out DIR        output directory (run)\n"
+         "  --set key=value  override a case field, repeatable; the value is TOML, a bare\n"
+         "                   word is a string: --set bit.radius_m=0.1,\n"
+         "                   --set solver.method=adams, --set string.section.0.length_m=300\n"
+         "                   (items of an array of tables by 0-based index)\n"
+         "  --quiet, -q      no progress or summary lines (progress is only shown on a\n"
+         "                   terminal, for runs longer than a few seconds)\n"
+         "  --help, -h       this help\n"
+         "  --version        print the version\n"
+         "\n"
+         "exit codes: 0 success, 1 run failed, 2 bad input, 130 interrupted (Ctrl-C; the\n"
+         "partial results are kept, marked \"interrupted\"). The reason is printed on stderr.\n";
+}
+
+int cli_main(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  try {
+    const std::optional<Options> opt = parse(args, out);
+    if (!opt) return kExitOk;
+    if (opt->command == "schema") {
+      ensure_registered();
+      out << registry().markdown();
+      return kExitOk;
+    }
+    return run_or_check(*opt, out, err);
+  } catch (const UsageError& e) {
+    err << "drillsim: error: " << e.msg << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    // Programming errors (a broken schema, ...), not the user's fault.
+    err << "drillsim: internal error: " << e.what() << "\n";
+    return kExitRunFailed;
+  }
+}
+
+int cli_main(int argc, char** argv) {
+  std::vector<std::string> args;
+  for (int i = 1; i < argc; ++i) args.emplace_back(argv[i]);
+  const int code = cli_main(args, std::cout, std::cerr);
+  std::cout.flush();
+  return code;
+}
+
+}  // namespace drillsim::app

@@ -1,0 +1,638 @@
+// Run outputs with the HDF5 C API (every hid_t owned by an H5Handle) and nlohmann_json.
+// The file is written as NAME.h5.tmp and renamed to NAME.h5 by close(); summary.json likewise
+// goes through summary.json.tmp. The default (earliest) file-format bounds are kept so that a
+// file flushed with H5Fflush can be read after a crash without h5clear.
+#include "drillsim/app/output.hpp"
+
+#include "drillsim/app/run.hpp"
+
+#include <hdf5.h>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <stdexcept>
+
+namespace drillsim::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+/// Owns one HDF5 identifier and closes it with the matching H5?close.
+class H5Handle {
+ public:
+  using Closer = herr_t (*)(hid_t);
+  H5Handle() = default;
+  H5Handle(hid_t id, Closer closer) : id_(id), closer_(closer) {}
+  ~H5Handle() { reset(); }
+  H5Handle(const H5Handle&) = delete;
+  H5Handle& operator=(const H5Handle&) = delete;
+  H5Handle(H5Handle&& o) noexcept : id_(o.id_), closer_(o.closer_) { o.id_ = -1; }
+  H5Handle& operator=(H5Handle&& o) noexcept {
+    if (this != &o) {
+      reset();
+      id_ = o.id_;
+      closer_ = o.closer_;
+      o.id_ = -1;
+    }
+    return *this;
+  }
+  hid_t get() const { return id_; }
+  explicit operator bool() const { return id_ >= 0; }
+  /// Close now; returns the closer's status (negative on failure).
+  herr_t reset() {
+    herr_t r = 0;
+    if (id_ >= 0 && closer_) r = closer_(id_);
+    id_ = -1;
+    return r;
+  }
+
+ private:
+  hid_t id_ = -1;
+  Closer closer_ = nullptr;
+};
+
+herr_t collect_error(unsigned /*n*/, const H5E_error2_t* err, void* data) {
+  auto* out = static_cast<std::string*>(data);
+  if (err && err->desc && *err->desc) *out = err->desc;  // keep the innermost description
+  return 0;
+}
+
+/// Text of the innermost entry of the HDF5 error stack (then cleared).
+std::string h5_error_detail() {
+  std::string detail;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, collect_error, &detail);
+  H5Eclear2(H5E_DEFAULT);
+  return detail.empty() ? std::string() : " (" + detail + ")";
+}
+
+template <class T>
+T check(T r, const std::string& what) {
+  if (r < 0) throw std::runtime_error("HDF5: " + what + h5_error_detail());
+  return r;
+}
+
+H5Handle make(hid_t id, H5Handle::Closer closer, const std::string& what) {
+  return H5Handle(check(id, what), closer);
+}
+
+void h5_init() {
+  static const bool done = [] {
+    // We report HDF5 errors ourselves (h5_error_detail) instead of the default stack dump.
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    return true;
+  }();
+  (void)done;
+}
+
+H5Handle string_type() {
+  H5Handle t = make(H5Tcopy(H5T_C_S1), H5Tclose, "copy string type");
+  check(H5Tset_size(t.get(), H5T_VARIABLE), "set string size");
+  check(H5Tset_cset(t.get(), H5T_CSET_UTF8), "set string charset");
+  return t;
+}
+
+H5Handle simple_space(const std::vector<hsize_t>& dims,
+                      const std::vector<hsize_t>& maxdims = {}) {
+  if (dims.empty()) return make(H5Screate(H5S_SCALAR), H5Sclose, "create scalar dataspace");
+  return make(H5Screate_simple(static_cast<int>(dims.size()), dims.data(),
+                               maxdims.empty() ? nullptr : maxdims.data()),
+              H5Sclose, "create dataspace");
+}
+
+std::string iso8601_utc_now() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+/// "/a/b/c" from "a/b/c" or "/a/b/c/"; rejects empty components.
+std::string normalize(const std::string& path) {
+  std::string p = path;
+  if (p.empty() || p[0] != '/') p = "/" + p;
+  while (p.size() > 1 && p.back() == '/') p.pop_back();
+  if (p.find("//") != std::string::npos)
+    throw std::invalid_argument("output: malformed HDF5 path '" + path + "'");
+  return p;
+}
+
+void write_string_attr(hid_t obj, const std::string& name, const std::string& value) {
+  if (check(H5Aexists(obj, name.c_str()), "check attribute " + name) > 0)
+    check(H5Adelete(obj, name.c_str()), "delete attribute " + name);
+  H5Handle type = string_type();
+  H5Handle space = simple_space({});
+  H5Handle a = make(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
+                               H5P_DEFAULT),
+                    H5Aclose, "create attribute " + name);
+  const char* p = value.c_str();
+  check(H5Awrite(a.get(), type.get(), &p), "write attribute " + name);
+}
+
+void write_strings_attr(hid_t obj, const std::string& name, const std::vector<std::string>& v) {
+  if (check(H5Aexists(obj, name.c_str()), "check attribute " + name) > 0)
+    check(H5Adelete(obj, name.c_str()), "delete attribute " + name);
+  H5Handle type = string_type();
+  H5Handle space = simple_space({static_cast<hsize_t>(v.size())});
+  H5Handle a = make(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
+                               H5P_DEFAULT),
+                    H5Aclose, "create attribute " + name);
+  std::vector<const char*> ptrs;
+  for (const std::string& s : v) ptrs.push_back(s.c_str());
+  if (!ptrs.empty()) check(H5Awrite(a.get(), type.get(), ptrs.data()), "write attribute " + name);
+}
+
+template <class T>
+void write_numeric_attr(hid_t obj, const std::string& name, hid_t file_type, hid_t mem_type,
+                        T value) {
+  if (check(H5Aexists(obj, name.c_str()), "check attribute " + name) > 0)
+    check(H5Adelete(obj, name.c_str()), "delete attribute " + name);
+  H5Handle space = simple_space({});
+  H5Handle a = make(H5Acreate2(obj, name.c_str(), file_type, space.get(), H5P_DEFAULT,
+                               H5P_DEFAULT),
+                    H5Aclose, "create attribute " + name);
+  check(H5Awrite(a.get(), mem_type, &value), "write attribute " + name);
+}
+
+const std::vector<std::string>& reserved_summary_keys() {
+  static const std::vector<std::string> keys{"status", "wall_time_s", "drillsim_version",
+                                             "h5_file"};
+  return keys;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// SeriesWriter
+
+namespace {
+using Clock = std::chrono::steady_clock;
+/// Series buffers that fill up also flush the file when the last flush is older than this, so
+/// a long run keeps its data on disk even if the scene never calls flush().
+constexpr double kAutoFlush_s = 10.0;
+
+/// The open file as seen by its series writers.
+struct FileState {
+  hid_t file = -1;  ///< not owned (Output::Impl owns it)
+  Clock::time_point last_flush = Clock::now();
+  void flush() {
+    check(H5Fflush(file, H5F_SCOPE_LOCAL), "flush");
+    last_flush = Clock::now();
+  }
+};
+
+/// Shared between the SeriesWriter and the Output that created it (so close() can finish it).
+struct SeriesState {
+  H5Handle dset;
+  std::shared_ptr<FileState> file;
+  std::string path;
+  std::size_t ncols = 0;
+  std::size_t chunk_rows = 1;
+  hsize_t rows_written = 0;
+  std::vector<double> buffer;  ///< row-major, whole rows
+  bool open = true;
+
+  std::size_t buffered_rows() const { return buffer.size() / ncols; }
+
+  void write_buffer() {
+    const std::size_t n = buffered_rows();
+    if (n == 0) return;
+    const hsize_t new_rows = rows_written + n;
+    const hsize_t extent[2] = {new_rows, static_cast<hsize_t>(ncols)};
+    check(H5Dset_extent(dset.get(), extent), "extend " + path);
+    H5Handle fspace = make(H5Dget_space(dset.get()), H5Sclose, "get dataspace of " + path);
+    const hsize_t start[2] = {rows_written, 0};
+    const hsize_t count[2] = {static_cast<hsize_t>(n), static_cast<hsize_t>(ncols)};
+    check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, count, nullptr),
+          "select rows of " + path);
+    H5Handle mspace = simple_space({count[0], count[1]});
+    check(H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT,
+                   buffer.data()),
+          "write rows of " + path);
+    rows_written = new_rows;
+    buffer.clear();
+  }
+
+  /// Write what is buffered and release the dataset (idempotent).
+  void finish() {
+    if (!open) return;
+    open = false;
+    write_buffer();
+    dset.reset();
+  }
+};
+}  // namespace
+
+struct SeriesWriter::Impl {
+  std::shared_ptr<SeriesState> state;
+};
+
+SeriesWriter::SeriesWriter() = default;
+SeriesWriter::SeriesWriter(SeriesWriter&&) noexcept = default;
+
+SeriesWriter& SeriesWriter::operator=(SeriesWriter&& o) noexcept {
+  if (this != &o) {
+    if (impl_ && impl_->state) {
+      try {
+        impl_->state->finish();
+      } catch (const std::exception& e) {
+        std::cerr << "drillsim: warning: " << e.what() << "\n";
+      }
+    }
+    impl_ = std::move(o.impl_);
+  }
+  return *this;
+}
+
+SeriesWriter::~SeriesWriter() {
+  if (impl_ && impl_->state) {
+    try {
+      impl_->state->finish();
+    } catch (const std::exception& e) {
+      std::cerr << "drillsim: warning: " << e.what() << "\n";
+    }
+  }
+}
+
+namespace {
+SeriesState& live_state(const std::unique_ptr<SeriesWriter::Impl>& impl) {
+  if (!impl || !impl->state) throw std::logic_error("SeriesWriter: not attached to an Output");
+  if (!impl->state->open)
+    throw std::logic_error("SeriesWriter '" + impl->state->path + "' used after it was closed");
+  return *impl->state;
+}
+}  // namespace
+
+void SeriesWriter::append(const std::vector<double>& row) {
+  SeriesState& s = live_state(impl_);
+  if (row.size() != s.ncols)
+    throw std::invalid_argument("SeriesWriter '" + s.path + "': row has " +
+                                std::to_string(row.size()) + " values, expected " +
+                                std::to_string(s.ncols));
+  s.buffer.insert(s.buffer.end(), row.begin(), row.end());
+  if (s.buffered_rows() >= s.chunk_rows) {
+    s.write_buffer();
+    if (std::chrono::duration<double>(Clock::now() - s.file->last_flush).count() > kAutoFlush_s)
+      s.file->flush();
+  }
+}
+
+void SeriesWriter::flush() {
+  SeriesState& s = live_state(impl_);
+  s.write_buffer();
+  s.file->flush();
+}
+
+std::size_t SeriesWriter::rows() const {
+  if (!impl_ || !impl_->state) return 0;
+  return static_cast<std::size_t>(impl_->state->rows_written) + impl_->state->buffered_rows();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Output
+
+struct Output::Impl {
+  std::string dir, name;
+  H5Handle file;
+  std::vector<std::shared_ptr<SeriesState>> series;
+  nlohmann::ordered_json summary = nlohmann::ordered_json::object();
+  std::shared_ptr<FileState> file_state = std::make_shared<FileState>();
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+  bool closed = false;
+
+  hid_t fid() const {
+    if (closed) throw std::logic_error("output " + name + ".h5: used after close()");
+    return file.get();
+  }
+
+  std::string final_path() const { return (fs::path(dir) / (name + ".h5")).string(); }
+  std::string tmp_path() const { return (fs::path(dir) / (name + ".h5.tmp")).string(); }
+
+  /// 1 dataset, 2 group, 0 absent; walks the components so missing parents are not errors.
+  int kind(const std::string& path) const {
+    if (path == "/") return 2;
+    std::size_t pos = 0;
+    while (true) {
+      pos = path.find('/', pos + 1);
+      const std::string prefix = path.substr(0, pos);
+      if (check(H5Lexists(fid(), prefix.c_str(), H5P_DEFAULT), "look up " + prefix) <= 0)
+        return 0;
+      if (pos == std::string::npos) break;
+    }
+    H5Handle obj = make(H5Oopen(fid(), path.c_str(), H5P_DEFAULT), H5Oclose, "open " + path);
+    const H5I_type_t t = H5Iget_type(obj.get());
+    return t == H5I_DATASET ? 1 : t == H5I_GROUP ? 2 : 3;
+  }
+
+  H5Handle lcpl() const {
+    H5Handle p = make(H5Pcreate(H5P_LINK_CREATE), H5Pclose, "create link property list");
+    check(H5Pset_create_intermediate_group(p.get(), 1), "set intermediate groups");
+    return p;
+  }
+
+  /// Prepare path for a new dataset: remove an existing dataset there (never a group).
+  void make_room(const std::string& path) {
+    const int k = kind(path);
+    if (k == 0) return;
+    if (k != 1)
+      throw std::logic_error("output: '" + path + "' is a group, cannot write a dataset there");
+    check(H5Ldelete(fid(), path.c_str(), H5P_DEFAULT), "replace " + path);
+  }
+
+  H5Handle open_object(const std::string& path, bool create_group) {
+    const int k = kind(path);
+    if (k == 0) {
+      if (!create_group) throw std::logic_error("output: '" + path + "' does not exist");
+      H5Handle l = lcpl();
+      H5Handle g = make(H5Gcreate2(fid(), path.c_str(), l.get(), H5P_DEFAULT, H5P_DEFAULT),
+                        H5Gclose, "create group " + path);
+    }
+    return make(H5Oopen(fid(), path.c_str(), H5P_DEFAULT), H5Oclose, "open " + path);
+  }
+
+  void set_unit_doc(hid_t obj, const std::string& unit, const std::string& doc) {
+    write_string_attr(obj, "unit", unit);
+    write_string_attr(obj, "doc", doc);
+  }
+
+  H5Handle create_dataset(const std::string& path0, hid_t file_type,
+                          const std::vector<hsize_t>& dims, const std::vector<hsize_t>& maxdims = {},
+                          hid_t dcpl = H5P_DEFAULT) {
+    const std::string path = normalize(path0);
+    make_room(path);
+    H5Handle space = simple_space(dims, maxdims);
+    H5Handle l = lcpl();
+    return make(H5Dcreate2(fid(), path.c_str(), file_type, space.get(), l.get(), dcpl,
+                           H5P_DEFAULT),
+                H5Dclose, "create dataset " + path);
+  }
+
+  void write_doubles(const std::string& path, const double* data, const std::vector<hsize_t>& dims,
+                     const std::string& unit, const std::string& doc) {
+    H5Handle d = create_dataset(path, H5T_IEEE_F64LE, dims);
+    hsize_t n = 1;
+    for (hsize_t x : dims) n *= x;
+    if (n > 0)
+      check(H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
+            "write " + path);
+    set_unit_doc(d.get(), unit, doc);
+  }
+
+  void finish_series() {
+    for (auto& s : series) s->finish();
+    series.clear();
+  }
+};
+
+Output::Output(const std::string& dir, const std::string& name) : impl_(std::make_unique<Impl>()) {
+  h5_init();
+  if (name.empty() || name.find('/') != std::string::npos)
+    throw std::invalid_argument("output: invalid file name '" + name + "'");
+  impl_->dir = dir.empty() ? "." : dir;
+  impl_->name = name;
+  std::error_code ec;
+  fs::create_directories(impl_->dir, ec);
+  if (ec)
+    throw std::runtime_error("cannot create output directory '" + impl_->dir +
+                             "': " + ec.message());
+  H5Handle fapl = make(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "create file access list");
+  // Closing the file closes every object still open in it (a forgotten id cannot keep the
+  // file open past the rename).
+  check(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG), "set close degree");
+  const std::string tmp = impl_->tmp_path();
+  impl_->file = make(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose,
+                     "create " + tmp);
+  impl_->file_state->file = impl_->file.get();
+  attr("/", "drillsim_version", version_string());
+  attr("/", "created", iso8601_utc_now());
+  attr("/", "status", "running");
+}
+
+Output::~Output() {
+  if (!impl_ || impl_->closed) return;
+  try {
+    close("failed", std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                                  impl_->start).count());
+  } catch (const std::exception& e) {
+    std::cerr << "drillsim: warning: closing " << impl_->final_path() << ": " << e.what()
+              << "\n";
+  }
+}
+
+const std::string& Output::dir() const { return impl_->dir; }
+std::string Output::h5_path() const { return impl_->final_path(); }
+std::string Output::tmp_path() const { return impl_->tmp_path(); }
+std::string Output::summary_path() const {
+  return (fs::path(impl_->dir) / "summary.json").string();
+}
+bool Output::is_closed() const { return impl_->closed; }
+
+void Output::write(const std::string& path, const Eigen::VectorXd& v, const std::string& unit,
+                   const std::string& doc) {
+  impl_->write_doubles(path, v.data(), {static_cast<hsize_t>(v.size())}, unit, doc);
+}
+
+void Output::write(const std::string& path, const Eigen::MatrixXd& m, const std::string& unit,
+                   const std::string& doc) {
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rm = m;
+  impl_->write_doubles(path, rm.data(),
+                       {static_cast<hsize_t>(m.rows()), static_cast<hsize_t>(m.cols())}, unit,
+                       doc);
+}
+
+void Output::write(const std::string& path, const std::vector<double>& v, const std::string& unit,
+                   const std::string& doc) {
+  impl_->write_doubles(path, v.data(), {static_cast<hsize_t>(v.size())}, unit, doc);
+}
+
+void Output::write(const std::string& path, const Eigen::VectorXcd& v, const std::string& unit,
+                   const std::string& doc) {
+  std::vector<double> data(static_cast<std::size_t>(v.size()) * 2);
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    data[2 * static_cast<std::size_t>(i)] = v[i].real();
+    data[2 * static_cast<std::size_t>(i) + 1] = v[i].imag();
+  }
+  impl_->write_doubles(path, data.data(), {static_cast<hsize_t>(v.size()), 2}, unit, doc);
+  H5Handle d = make(H5Dopen2(impl_->fid(), normalize(path).c_str(), H5P_DEFAULT), H5Dclose,
+                    "open " + path);
+  write_string_attr(d.get(), "layout", "complex as (n, 2): [re, im]");
+}
+
+void Output::write_scalar(const std::string& path, double v, const std::string& unit,
+                          const std::string& doc) {
+  impl_->write_doubles(path, &v, {}, unit, doc);
+}
+
+void Output::write_int(const std::string& path, long v, const std::string& doc,
+                       const std::string& unit) {
+  H5Handle d = impl_->create_dataset(path, H5T_STD_I64LE, {});
+  check(H5Dwrite(d.get(), H5T_NATIVE_LONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, &v), "write " + path);
+  impl_->set_unit_doc(d.get(), unit, doc);
+}
+
+void Output::write_string(const std::string& path, const std::string& s, const std::string& doc) {
+  H5Handle type = string_type();
+  H5Handle d = impl_->create_dataset(path, type.get(), {});
+  const char* p = s.c_str();
+  check(H5Dwrite(d.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &p), "write " + path);
+  impl_->set_unit_doc(d.get(), "", doc);
+}
+
+void Output::write_strings(const std::string& path, const std::vector<std::string>& s,
+                           const std::string& doc) {
+  H5Handle type = string_type();
+  H5Handle d = impl_->create_dataset(path, type.get(), {static_cast<hsize_t>(s.size())});
+  std::vector<const char*> ptrs;
+  for (const std::string& x : s) ptrs.push_back(x.c_str());
+  if (!ptrs.empty())
+    check(H5Dwrite(d.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()),
+          "write " + path);
+  impl_->set_unit_doc(d.get(), "", doc);
+}
+
+void Output::attr(const std::string& path, const std::string& name, const std::string& value) {
+  H5Handle obj = impl_->open_object(normalize(path), true);
+  write_string_attr(obj.get(), name, value);
+}
+
+void Output::attr(const std::string& path, const std::string& name, double value) {
+  H5Handle obj = impl_->open_object(normalize(path), true);
+  write_numeric_attr(obj.get(), name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, value);
+}
+
+void Output::attr_int(const std::string& path, const std::string& name, long value) {
+  H5Handle obj = impl_->open_object(normalize(path), true);
+  write_numeric_attr(obj.get(), name, H5T_STD_I64LE, H5T_NATIVE_LONG, value);
+}
+
+SeriesWriter Output::series(const std::string& path0, const std::vector<std::string>& columns,
+                            const std::vector<std::string>& units, const std::string& doc) {
+  const std::string path = normalize(path0);
+  if (columns.empty()) throw std::invalid_argument("output: series '" + path + "' has no columns");
+  if (units.size() != columns.size())
+    throw std::invalid_argument("output: series '" + path + "' has " +
+                                std::to_string(columns.size()) + " columns but " +
+                                std::to_string(units.size()) + " units");
+  auto state = std::make_shared<SeriesState>();
+  impl_->fid();  // throws when closed
+  state->file = impl_->file_state;
+  state->path = path;
+  state->ncols = columns.size();
+  state->chunk_rows = std::max<std::size_t>(1, 8192 / columns.size());  // ~64 KiB chunks
+  H5Handle dcpl = make(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, "create dataset property list");
+  const hsize_t chunk[2] = {static_cast<hsize_t>(state->chunk_rows),
+                            static_cast<hsize_t>(columns.size())};
+  check(H5Pset_chunk(dcpl.get(), 2, chunk), "set chunk of " + path);
+  state->dset = impl_->create_dataset(path, H5T_IEEE_F64LE, {0, chunk[1]},
+                                      {H5S_UNLIMITED, chunk[1]}, dcpl.get());
+  bool same = true;
+  for (const std::string& u : units) same = same && u == units.front();
+  impl_->set_unit_doc(state->dset.get(), same ? units.front() : "per column: see 'units'", doc);
+  write_strings_attr(state->dset.get(), "columns", columns);
+  write_strings_attr(state->dset.get(), "units", units);
+  impl_->series.push_back(state);
+  SeriesWriter w;
+  w.impl_ = std::make_unique<SeriesWriter::Impl>();
+  w.impl_->state = std::move(state);
+  return w;
+}
+
+void Output::flush() {
+  impl_->fid();  // throws when closed
+  for (auto& s : impl_->series)
+    if (s->open) s->write_buffer();
+  impl_->file_state->flush();
+}
+
+namespace {
+/// The summary.json slot for a dotted key (created, nested by the dots), after checks.
+nlohmann::ordered_json& summary_slot(nlohmann::ordered_json& root, const std::string& key) {
+  std::vector<std::string> parts;
+  for (std::size_t start = 0;;) {
+    const auto dot = key.find('.', start);
+    parts.push_back(key.substr(start, dot == std::string::npos ? dot : dot - start));
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  for (const std::string& p : parts)
+    if (p.empty()) throw std::logic_error("output: malformed summary key '" + key + "'");
+  for (const std::string& r : reserved_summary_keys())
+    if (parts.front() == r)
+      throw std::logic_error("output: summary key '" + key + "' is reserved (written by close)");
+  nlohmann::ordered_json* node = &root;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    const bool leaf = i + 1 == parts.size();
+    auto it = node->find(parts[i]);
+    if (it != node->end()) {
+      if (leaf && it->is_object())
+        throw std::logic_error("output: summary key '" + key + "' already holds entries");
+      if (!leaf && !it->is_object())
+        throw std::logic_error("output: summary key '" + key + "' conflicts with the value at '" +
+                               parts[i] + "'");
+    }
+    node = &(*node)[parts[i]];
+    if (!leaf && node->is_null()) *node = nlohmann::ordered_json::object();
+  }
+  return *node;
+}
+}  // namespace
+
+void Output::summary(const std::string& key, double value) {
+  if (impl_->closed) throw std::logic_error("output: summary() after close()");
+  summary_slot(impl_->summary, key) = value;
+}
+
+void Output::summary(const std::string& key, const std::string& value) {
+  if (impl_->closed) throw std::logic_error("output: summary() after close()");
+  summary_slot(impl_->summary, key) = value;
+}
+
+void Output::close(const std::string& status, double wall_time_s) {
+  if (impl_->closed) throw std::logic_error("output " + impl_->name + ".h5: closed twice");
+  if (status != "complete" && status != "interrupted" && status != "failed")
+    throw std::invalid_argument("output: status must be complete, interrupted or failed, not '" +
+                                status + "'");
+  std::string error;
+  try {
+    impl_->finish_series();
+    attr("/", "status", status);
+    attr("/", "wall_time_s", wall_time_s);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  impl_->closed = true;
+  impl_->file_state->file = -1;
+  if (impl_->file.reset() < 0 && error.empty()) error = "HDF5: close failed" + h5_error_detail();
+  std::error_code ec;
+  fs::rename(impl_->tmp_path(), impl_->final_path(), ec);
+  if (ec && error.empty())
+    error = "cannot rename " + impl_->tmp_path() + " to " + impl_->final_path() + ": " +
+            ec.message();
+
+  nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  j["status"] = status;
+  j["wall_time_s"] = wall_time_s;
+  j["drillsim_version"] = version_string();
+  j["h5_file"] = impl_->name + ".h5";
+  for (auto it = impl_->summary.begin(); it != impl_->summary.end(); ++it) j[it.key()] = it.value();
+  const fs::path sum = fs::path(impl_->dir) / "summary.json";
+  const fs::path sum_tmp = fs::path(impl_->dir) / "summary.json.tmp";
+  {
+    std::ofstream out(sum_tmp, std::ios::binary | std::ios::trunc);
+    out << j.dump(2) << "\n";
+    out.close();
+    if (!out && error.empty()) error = "cannot write " + sum_tmp.string();
+  }
+  fs::rename(sum_tmp, sum, ec);
+  if (ec && error.empty())
+    error = "cannot rename " + sum_tmp.string() + " to " + sum.string() + ": " + ec.message();
+  if (!error.empty()) throw std::runtime_error(error);
+}
+
+}  // namespace drillsim::app

@@ -1,0 +1,176 @@
+// Run-time services for scenes: progress on stderr, the Ctrl-C flag, and the scene registry.
+#include "drillsim/app/run.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <deque>
+
+namespace drillsim::app {
+
+// ---------------------------------------------------------------------------------------------
+// Interrupt flag
+
+namespace {
+
+std::atomic<bool> g_interrupt{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
+
+extern "C" void on_signal(int sig) {
+  if (sig == SIGINT && g_interrupt.load()) {
+    // Second Ctrl-C: give up at once with the default action.
+    std::signal(SIGINT, SIG_DFL);
+    std::raise(SIGINT);
+    return;
+  }
+  g_interrupt.store(true);
+  static const char msg[] =
+      "\ndrillsim: interrupt requested: stopping and saving what was computed "
+      "(Ctrl-C again to abort)\n";
+  const ssize_t ignored = ::write(2, msg, sizeof msg - 1);  // async-signal-safe
+  (void)ignored;
+}
+
+}  // namespace
+
+void install_interrupt_handler() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool interrupt_requested() { return g_interrupt.load(); }
+void request_interrupt() { g_interrupt.store(true); }
+void clear_interrupt() { g_interrupt.store(false); }
+
+// ---------------------------------------------------------------------------------------------
+// RunContext
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+std::string duration_text(double s) {
+  char buf[64];
+  if (!std::isfinite(s) || s < 0) return "?";
+  if (s < 60) {
+    std::snprintf(buf, sizeof buf, "%.0f s", s);
+  } else if (s < 3600) {
+    std::snprintf(buf, sizeof buf, "%d min %02d s", static_cast<int>(s / 60),
+                  static_cast<int>(std::fmod(s, 60.0)));
+  } else {
+    std::snprintf(buf, sizeof buf, "%d h %02d min", static_cast<int>(s / 3600),
+                  static_cast<int>(std::fmod(s, 3600.0) / 60));
+  }
+  return buf;
+}
+
+constexpr double kQuietStart_s = 2.0;     // no progress line for tasks shorter than this
+constexpr double kPrintInterval_s = 0.5;  // at most this often
+
+}  // namespace
+
+RunContext::RunContext(bool quiet)
+    : show_(!quiet && ::isatty(2) == 1),
+      start_(Clock::now()),
+      task_start_(start_),
+      last_print_(start_) {
+  // One thread for now. When scenes parallelise, this becomes the worker count the run was
+  // configured with (not std::thread::hardware_concurrency(), which says nothing about what
+  // the run actually used); it is stored in the output for provenance.
+  threads_ = 1;
+}
+
+void RunContext::begin(const std::string& task, double total, const std::string& unit) {
+  if (printed_) end();
+  task_ = task;
+  total_ = total;
+  unit_ = unit;
+  task_start_ = Clock::now();
+  last_print_ = task_start_;
+  printed_ = false;
+}
+
+bool RunContext::update(double done) {
+  if (show_) {
+    const auto now = Clock::now();
+    const double run_s = seconds(now - task_start_);
+    if (run_s > kQuietStart_s && seconds(now - last_print_) >= kPrintInterval_s) {
+      last_print_ = now;
+      printed_ = true;
+      const double rate = run_s > 0 ? done / run_s : 0.0;
+      char line[256];
+      if (total_ > 0) {
+        const double pct = std::clamp(100.0 * done / total_, 0.0, 100.0);
+        const double eta = rate > 0 ? (total_ - done) / rate : NAN;
+        std::snprintf(line, sizeof line, "\r[%s] %.1f %% | %.3g %s/s | ETA %s\033[K",
+                      task_.c_str(), pct, rate, unit_.c_str(), duration_text(eta).c_str());
+      } else {
+        std::snprintf(line, sizeof line, "\r[%s] %.3g %s | %.3g %s/s\033[K", task_.c_str(),
+                      done, unit_.c_str(), rate, unit_.c_str());
+      }
+      std::fputs(line, stderr);
+      std::fflush(stderr);
+    }
+  }
+  return !interrupt_requested();
+}
+
+void RunContext::end() {
+  if (show_ && printed_) {
+    char line[256];
+    std::snprintf(line, sizeof line, "\r[%s] %s after %s\033[K\n", task_.c_str(),
+                  interrupt_requested() ? "interrupted" : "done",
+                  duration_text(seconds(Clock::now() - task_start_)).c_str());
+    std::fputs(line, stderr);
+    std::fflush(stderr);
+  }
+  printed_ = false;
+}
+
+bool RunContext::interrupted() const { return interrupt_requested(); }
+
+double RunContext::elapsed_s() const { return seconds(Clock::now() - start_); }
+
+// ---------------------------------------------------------------------------------------------
+// Scene registry
+
+namespace {
+std::deque<Scene>& scenes() {  // deque: find_scene pointers stay valid as scenes are added
+  static std::deque<Scene> s;
+  return s;
+}
+}  // namespace
+
+void add_scene(Scene s) {
+  for (Scene& old : scenes()) {
+    if (old.name == s.name) {
+      old = std::move(s);
+      return;
+    }
+  }
+  scenes().push_back(std::move(s));
+}
+
+const Scene* find_scene(const std::string& name) {
+  for (const Scene& s : scenes())
+    if (s.name == name) return &s;
+  return nullptr;
+}
+
+std::vector<std::string> scene_names() {
+  std::vector<std::string> out;
+  for (const Scene& s : scenes()) out.push_back(s.name);
+  return out;
+}
+
+}  // namespace drillsim::app

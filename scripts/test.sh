@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# Install, build and run the whole test suite through CTest (plus the analysis self-test).
+set -euo pipefail
+here="$(cd "$(dirname "$0")/.." && pwd)"
+"$here/scripts/setup.sh" "$here/build" Release
+ctest --test-dir "$here/build" --output-on-failure -j"$(nproc)"
+/usr/bin/python3 "$here/analysis/test_plot_run.py"

@@ -1,0 +1,390 @@
+// The drillsim command line: the executable (DRILLSIM_EXE) on tests/app/data/*.toml, and the
+// run flow in-process (cli_main) with scenes registered by this test.
+#include "drillsim/app/cli.hpp"
+#include "drillsim/app/run.hpp"
+#include "drillsim/app/schema.hpp"
+#include "drillsim/drillstring/ode.hpp"
+
+#include <catch2/catch.hpp>
+#include <hdf5.h>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+using namespace drillsim::app;
+using Catch::Matchers::Contains;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kData = fs::path(DRILLSIM_SOURCE_DIR) / "tests" / "app" / "data";
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    static int n = 0;
+    path = fs::temp_directory_path() /
+           ("drillsim_test_cli_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string quoted(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+/// Run the drillsim executable with args (each shell-quoted); capture stdout and stderr.
+Result exe(const std::vector<std::string>& args) {
+  TempDir tmp;
+  std::string cmd = quoted(DRILLSIM_EXE);
+  for (const std::string& a : args) {
+    cmd += ' ';
+    cmd += quoted(a);
+  }
+  cmd += " >" + quoted((tmp.path / "out").string()) + " 2>" + quoted((tmp.path / "err").string());
+  const int status = std::system(cmd.c_str());
+  Result r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(tmp.path / "out");
+  r.err = slurp(tmp.path / "err");
+  return r;
+}
+
+std::string data(const std::string& name) { return (kData / name).string(); }
+
+/// In-process run through cli_main.
+Result cli(const std::vector<std::string>& args) {
+  std::ostringstream out, err;
+  Result r;
+  r.code = cli_main(args, out, err);
+  r.out = out.str();
+  r.err = err.str();
+  return r;
+}
+
+std::string root_status(const fs::path& h5) {
+  hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  hid_t a = H5Aopen_by_name(f, "/", "status", H5P_DEFAULT, H5P_DEFAULT);
+  REQUIRE(a >= 0);
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, H5T_VARIABLE);
+  H5Tset_cset(t, H5T_CSET_UTF8);
+  char* s = nullptr;
+  REQUIRE(H5Aread(a, t, &s) >= 0);
+  std::string out = s;
+  H5free_memory(s);
+  H5Tclose(t);
+  H5Aclose(a);
+  H5Fclose(f);
+  return out;
+}
+
+/// Scenes for the in-process tests: "cli_test" does what its [cli_test] table says.
+void register_test_scenes() {
+  static bool done = false;
+  if (done) return;
+  done = true;
+  registry().add_table({"cli_test", "what the test scene does", false, 0, 0,
+                        {integer("rows", 10, 0, 1000000, "rows of the series"),
+                         choice("outcome", "ok",
+                                {"ok", "run_error", "integration_error", "input_error",
+                                 "interrupt"},
+                                "how the run ends"),
+                         real("limit", "-", 1.0, 0.0, 10.0, "checked by validate()")}});
+  registry().add_scene({"cli_test", "in-process CLI test scene", {"cli_test"}});
+  registry().add_scene({"cli_test_no_impl", "a schema without an implementation", {}});
+  Scene s;
+  s.name = "cli_test";
+  s.validate = [](const Case& c) {
+    const CaseTable& t = c.table("cli_test");
+    if (t.real("limit") > 5.0) t.fail("limit", "<= 5 for this scene");
+  };
+  s.run = [](const Case& c, Output& out, RunContext& ctx) {
+    const CaseTable& t = c.table("cli_test");
+    SeriesWriter w = out.series("/cli_test/series", {"i"}, {"-"}, "row index");
+    const long rows = t.integer("rows");
+    ctx.begin("cli_test", static_cast<double>(rows), "rows");
+    for (long i = 0; i < rows; ++i) {
+      w.append({static_cast<double>(i)});
+      if (!ctx.update(static_cast<double>(i))) break;
+    }
+    ctx.end();
+    out.summary("cli_test.rows", static_cast<double>(w.rows()));
+    const std::string& outcome = t.str("outcome");
+    if (outcome == "run_error") throw RunError("the test scene gave up");
+    if (outcome == "integration_error")
+      throw drillsim::ds::IntegrationError("too much work", 0.5);
+    if (outcome == "input_error") t.fail("outcome", "anything but input_error");
+    if (outcome == "interrupt") request_interrupt();
+  };
+  add_scene(s);
+}
+
+std::string write_case(const fs::path& dir, const std::string& name, const std::string& body) {
+  const fs::path p = dir / name;
+  std::ofstream(p) << body;
+  return p.string();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// The executable
+
+TEST_CASE("drillsim --version and --help", "[app]") {
+  const Result v = exe({"--version"});
+  CHECK(v.code == 0);
+  CHECK(v.out == "drillsim " + version_string() + "\n");
+  const Result h = exe({"--help"});
+  CHECK(h.code == 0);
+  CHECK_THAT(h.out, Contains("usage:"));
+  CHECK_THAT(h.out, Contains("drillsim run CASE.toml [--out DIR] [--set key=value ...] [--quiet]"));
+  CHECK(exe({"run", "--help"}).code == 0);
+}
+
+TEST_CASE("drillsim bad command lines exit 2", "[app]") {
+  const Result none = exe({});
+  CHECK(none.code == 2);
+  CHECK_THAT(none.err, Contains("drillsim: error: no command given"));
+  const Result unknown = exe({"frobnicate"});
+  CHECK(unknown.code == 2);
+  CHECK_THAT(unknown.err, Contains("unknown command 'frobnicate'"));
+  const Result opt = exe({"run", data("unknown_scene.toml"), "--bogus"});
+  CHECK(opt.code == 2);
+  CHECK_THAT(opt.err, Contains("unknown option '--bogus'"));
+  const Result nocase = exe({"run"});
+  CHECK(nocase.code == 2);
+  CHECK_THAT(nocase.err, Contains("needs a case file"));
+  const Result toml = exe({"case.toml"});
+  CHECK(toml.code == 2);
+  CHECK_THAT(toml.err, Contains("did you mean 'drillsim run case.toml'?"));
+}
+
+TEST_CASE("drillsim run on a missing case file exits 2", "[app]") {
+  TempDir tmp;
+  const Result r = exe({"run", "/nonexistent/case.toml", "--out", (tmp.path / "o").string()});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("drillsim: error: /nonexistent/case.toml: cannot read case file"));
+  CHECK_FALSE(fs::exists(tmp.path / "o"));
+}
+
+TEST_CASE("drillsim reports TOML syntax errors with the line", "[app]") {
+  TempDir tmp;
+  const std::string file = data("syntax_error.toml");
+  const Result r = exe({"run", file, "--out", (tmp.path / "o").string()});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains(file + ":3:"));
+  CHECK_THAT(r.err, Contains("TOML syntax error"));
+  CHECK_FALSE(fs::exists(tmp.path / "o"));  // nothing written for bad input
+  CHECK(exe({"check", file}).code == 2);
+}
+
+TEST_CASE("drillsim reports an unknown scene", "[app]") {
+  TempDir tmp;
+  const Result r = exe({"run", data("unknown_scene.toml"), "--out", (tmp.path / "o").string()});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("unknown_scene.toml: unknown scene 'no_such_scene'"));
+  CHECK_THAT(r.err, Contains("available:"));
+  CHECK_FALSE(fs::exists(tmp.path / "o"));
+}
+
+TEST_CASE("docs/CASES.md is the output of drillsim schema", "[app]") {
+  const Result r = exe({"schema"});
+  REQUIRE(r.code == 0);
+  const fs::path doc = fs::path(DRILLSIM_SOURCE_DIR) / "docs" / "CASES.md";
+  INFO("regenerate with: build/bin/drillsim schema > docs/CASES.md");
+  REQUIRE(fs::exists(doc));
+  if (slurp(doc) != r.out)
+    FAIL("docs/CASES.md is stale; regenerate with: build/bin/drillsim schema > docs/CASES.md");
+}
+
+// These need the lead's scene tables (string_modes; [bit] radius_m in (0, 1] m;
+// [[string.section]] length_m, od_m, id_m).
+TEST_CASE("drillsim check accepts a valid string_modes case", "[app][needs-scenes]") {
+  const Result r = exe({"check", data("string_modes_ok.toml")});
+  CHECK(r.code == 0);
+  CHECK(r.out == data("string_modes_ok.toml") + ": ok (scenes: string_modes)\n");
+  CHECK(r.err.empty());
+}
+
+TEST_CASE("drillsim rejects an unknown key naming the closest one", "[app][needs-scenes]") {
+  const std::string file = data("unknown_key.toml");
+  const Result r = exe({"check", file});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("drillsim: error: " + file +
+                             ": unknown key 'bit.raduis_m' (line 6): did you mean 'bit.radius_m'?"));
+}
+
+TEST_CASE("drillsim rejects out-of-range values", "[app][needs-scenes]") {
+  TempDir tmp;
+  const std::string file = data("out_of_range.toml");
+  const Result r = exe({"run", file, "--out", (tmp.path / "o").string()});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains(file + ": field 'bit.radius_m' = -0.1 is out of range: allowed (0, 1] [m]"));
+  CHECK_FALSE(fs::exists(tmp.path / "o"));
+
+  const Result s = exe({"check", data("string_modes_ok.toml"), "--set", "bit.radius_m=2"});
+  CHECK(s.code == 2);
+  CHECK_THAT(s.err, Contains("--set: field 'bit.radius_m' = 2 is out of range: allowed (0, 1] [m]"));
+
+  const Result idx = exe({"check", data("string_modes_ok.toml"), "--set",
+                          "string.section.5.length_m=300"});
+  CHECK(idx.code == 2);
+  CHECK_THAT(idx.err, Contains("item 5 of 'string.section' does not exist"));
+}
+
+TEST_CASE("drillsim rejects values of the wrong type", "[app][needs-scenes]") {
+  const std::string file = data("wrong_type.toml");
+  const Result r = exe({"check", file});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains(file + ": field 'bit.radius_m' (line 5): expected a real number [m], "
+                                    "got string \"abc\""));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The run flow, in-process with the test scene
+
+TEST_CASE("cli run writes the HDF5 file and summary.json", "[app]") {
+  register_test_scenes();
+  TempDir tmp;
+  const std::string file = write_case(tmp.path, "ok.toml",
+                                      "scene = \"cli_test\"\ntitle = \"t\"\n[cli_test]\nrows = 7\n");
+  const fs::path out_dir = tmp.path / "o";
+  const Result r = cli({"run", file, "--out", out_dir.string(), "--set", "cli_test.rows=5"});
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK(r.err.empty());
+  CHECK_THAT(r.out, Contains("drillsim: wrote " + (out_dir / "ok.h5").string()));
+  CHECK(fs::exists(out_dir / "ok.h5"));
+  CHECK_FALSE(fs::exists(out_dir / "ok.h5.tmp"));
+  CHECK(root_status(out_dir / "ok.h5") == "complete");
+  const nlohmann::json j = nlohmann::json::parse(slurp(out_dir / "summary.json"));
+  CHECK(j["status"] == "complete");
+  CHECK(j["case"] == file);
+  CHECK(j["title"] == "t");
+  CHECK(j["cli_test"]["rows"] == 5.0);
+  CHECK(j["drillsim_version"] == version_string());
+  CHECK(j["wall_time_s"].get<double>() >= 0.0);
+
+  // Provenance: case text and overrides.
+  hid_t f = H5Fopen((out_dir / "ok.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  CHECK(H5Lexists(f, "/case", H5P_DEFAULT) > 0);
+  CHECK(H5Lexists(f, "/case/text", H5P_DEFAULT) > 0);
+  CHECK(H5Lexists(f, "/case/overrides", H5P_DEFAULT) > 0);
+  CHECK(H5Lexists(f, "/cli_test/series", H5P_DEFAULT) > 0);
+  for (const char* a : {"drillsim_version", "created", "status", "wall_time_s", "threads",
+                        "case_file"})
+    CHECK(H5Aexists_by_name(f, "/", a, H5P_DEFAULT) > 0);
+  H5Fclose(f);
+
+  // Quiet: nothing on stdout.
+  const Result q = cli({"run", file, "--out", out_dir.string(), "--quiet"});
+  CHECK(q.code == 0);
+  CHECK(q.out.empty());
+}
+
+TEST_CASE("cli run uses out/<case stem> by default", "[app]") {
+  register_test_scenes();
+  TempDir tmp;
+  const std::string file = write_case(tmp.path, "stem_case.toml", "scene = \"cli_test\"\n");
+  const fs::path cwd = fs::current_path();
+  fs::current_path(tmp.path);
+  const Result r = cli({"run", file, "--quiet"});
+  fs::current_path(cwd);
+  CHECK(r.code == 0);
+  CHECK(fs::exists(tmp.path / "out" / "stem_case" / "stem_case.h5"));
+  CHECK(fs::exists(tmp.path / "out" / "stem_case" / "summary.json"));
+}
+
+TEST_CASE("cli check validates with the scene's own checks", "[app]") {
+  register_test_scenes();
+  TempDir tmp;
+  const std::string file = write_case(tmp.path, "c.toml", "scene = \"cli_test\"\n");
+  const Result ok = cli({"check", file});
+  CHECK(ok.code == 0);
+  CHECK(ok.out == file + ": ok (scenes: cli_test)\n");
+  const Result bad = cli({"check", file, "--set", "cli_test.limit=7"});
+  CHECK(bad.code == 2);
+  CHECK(bad.err ==
+        "drillsim: error: --set: field 'cli_test.limit' = 7 is out of range: allowed <= 5 for "
+        "this scene\n");
+  const Result noimpl = cli({"check", write_case(tmp.path, "n.toml", "scene = \"cli_test_no_impl\"\n")});
+  CHECK(noimpl.code == 2);
+  CHECK_THAT(noimpl.err, Contains("scene 'cli_test_no_impl' has a schema but no implementation"));
+  CHECK(cli({"check", file, "--out", "x"}).code == 2);
+}
+
+TEST_CASE("cli run: bad input found by validate() leaves no output", "[app]") {
+  register_test_scenes();
+  TempDir tmp;
+  const std::string file = write_case(tmp.path, "v.toml", "scene = \"cli_test\"\n[cli_test]\nlimit = 6\n");
+  const Result r = cli({"run", file, "--out", (tmp.path / "o").string()});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("field 'cli_test.limit' = 6"));
+  CHECK_FALSE(fs::exists(tmp.path / "o"));
+}
+
+TEST_CASE("cli run: failures exit 1 and keep the file marked failed", "[app]") {
+  register_test_scenes();
+  TempDir tmp;
+  const std::string file = write_case(tmp.path, "f.toml", "scene = \"cli_test\"\n");
+  const fs::path o = tmp.path / "o";
+
+  const Result run_error = cli({"run", file, "--out", o.string(), "--set", "cli_test.outcome=run_error"});
+  CHECK(run_error.code == 1);
+  CHECK(run_error.err == "drillsim: run failed: the test scene gave up\n");
+  CHECK(root_status(o / "f.h5") == "failed");
+  const nlohmann::json j = nlohmann::json::parse(slurp(o / "summary.json"));
+  CHECK(j["status"] == "failed");
+  CHECK(j["error"] == "the test scene gave up");
+  CHECK(j["cli_test"]["rows"] == 10.0);  // what it had
+
+  const Result ie = cli({"run", file, "--out", o.string(), "--set", "cli_test.outcome=integration_error"});
+  CHECK(ie.code == 1);
+  CHECK_THAT(ie.err, Contains("drillsim: run failed: too much work (integrator gave up at t = 0.5 s)"));
+  CHECK(root_status(o / "f.h5") == "failed");
+
+  const Result in = cli({"run", file, "--out", o.string(), "--set", "cli_test.outcome=input_error"});
+  CHECK(in.code == 2);
+  CHECK_THAT(in.err, Contains("drillsim: error: --set: field 'cli_test.outcome'"));
+}
+
+TEST_CASE("cli run: an interrupt keeps the results marked interrupted", "[app]") {
+  register_test_scenes();
+  TempDir tmp;
+  const std::string file = write_case(tmp.path, "i.toml", "scene = \"cli_test\"\n");
+  const fs::path o = tmp.path / "o";
+  const Result r = cli({"run", file, "--out", o.string(), "--set", "cli_test.outcome=interrupt"});
+  clear_interrupt();
+  CHECK(r.code == 130);
+  CHECK_THAT(r.err, Contains("drillsim: interrupted"));
+  CHECK(root_status(o / "i.h5") == "interrupted");
+  CHECK(nlohmann::json::parse(slurp(o / "summary.json"))["status"] == "interrupted");
+}
