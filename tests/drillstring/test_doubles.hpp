@@ -90,3 +90,19 @@ inline ds::CuttingFrictionParams rate_law(double beta) {
   return b;
 }
 }  // namespace drillsim::test
+
+namespace drillsim::test {
+/// One element of negligible mass, fixed top, bit inertia J: J θ̈ + c θ̇ + k θ = −s θ̇.
+inline ds::StringParams one_dof(double zeta, double wob_N) {
+  ds::StringParams p;
+  ds::Section s{"spring", 100.0, 0.127, 0.1086, 210e9, 80.8e9, 1e-3, 200.0};
+  p.sections = {s};
+  p.top.mode = ds::TopMode::Prescribed;
+  p.top.rpm = 60.0;
+  p.axial.mode = ds::AxialMode::ConstantWob;
+  p.axial.wob_N = wob_N;
+  p.bit.inertia_kg_m2 = 20.0;
+  p.damping.torsional_ratios = {zeta};
+  return p;
+}
+}  // namespace drillsim::test

@@ -13,24 +13,9 @@
 
 using namespace drillsim;
 
-namespace {
-// One element of negligible mass, fixed top, bit inertia J: J θ̈ + c θ̇ + k θ = −s θ̇.
-ds::StringParams one_dof(double zeta) {
-  ds::StringParams p;
-  ds::Section s{"spring", 100.0, 0.127, 0.1086, 210e9, 80.8e9, 1e-3, 200.0};
-  p.sections = {s};
-  p.top.mode = ds::TopMode::Prescribed;
-  p.top.rpm = 60.0;
-  p.axial.mode = ds::AxialMode::ConstantWob;
-  p.axial.wob_N = 50e3;
-  p.bit.inertia_kg_m2 = 20.0;
-  p.damping.torsional_ratios = {zeta};
-  return p;
-}
-}  // namespace
 
 TEST_CASE("one-DOF torsional oscillator loses stability exactly at s = -c", "[stability]") {
-  const ds::StringParams p = one_dof(0.05);
+  const ds::StringParams p = test::one_dof(0.05, 50e3);
   const ds::StringFE fe = ds::discretise(p);
   const double J = fe.torsion.M(1, 1), k = fe.torsion.K(1, 1);
   const double c = 2 * 0.05 * std::sqrt(k * J);

@@ -13,24 +13,10 @@
 
 using namespace drillsim;
 
-namespace {
-ds::StringParams one_dof(double zeta) {
-  ds::StringParams p;
-  ds::Section s{"spring", 100.0, 0.127, 0.1086, 210e9, 80.8e9, 1e-3, 200.0};
-  p.sections = {s};
-  p.top.mode = ds::TopMode::Prescribed;
-  p.top.rpm = 60.0;
-  p.axial.mode = ds::AxialMode::ConstantWob;
-  p.axial.wob_N = 0.0;
-  p.bit.inertia_kg_m2 = 20.0;
-  p.damping.torsional_ratios = {zeta};
-  return p;
-}
-}  // namespace
 
 TEST_CASE("damped one-DOF string matches the exact free vibration", "[time]") {
   const double zeta = 0.05;
-  const ds::StringParams p = one_dof(zeta);
+  const ds::StringParams p = test::one_dof(zeta, 0.0);  // unforced: free vibration
   ds::DrillStringSystem sys(p, std::make_shared<test::ZeroLaw>(), {});
   const double J = sys.fe().torsion.M(1, 1), k = sys.fe().torsion.K(1, 1);
   const double wn = std::sqrt(k / J), wd = wn * std::sqrt(1 - zeta * zeta);
