@@ -167,7 +167,7 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
     r = ds::run_time(sys, y0, o, [&](double t, const Eigen::VectorXd& y) {
       const ds::BitLoad L = sys.bit_load(y.data());
       const double wbit = sys.node_omega(y.data(), b);
-      std::vector<double> row{t, sys.node_omega(y.data(), 0), wbit, L.tob_N_m, L.wob_N,
+      std::vector<double> row{t, sys.node_omega(y.data(), 0), wbit, sys.rock_torque(y.data()), L.wob_N,
                               sys.has_axial() ? sys.doc(y.data()) : sys.law().doc_for_wob(wbit, sys.params().axial.wob_N),
                               sys.top_torque(y.data())};
       if (sys.has_axial()) row.push_back(sys.node_axial_velocity(y.data(), b));
@@ -194,14 +194,16 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
   const double f_dom = ds::dominant_frequency(sp, 0.0);
   const double amp = ds::oscillation_amplitude(W, i0);
   const double stick = ds::stick_fraction(W, 0.01 * std::max(1e-9, rpm0 * kRpmToRad), i0);
-  // Growth: from the start until the oscillation reaches 10 % of its final amplitude (linear regime).
+  // Growth: from the start until the oscillation reaches 30 % of its final amplitude (still
+  // linear), from the half peak-to-peak in windows of three periods of the predicted mode.
   double t_g = tt.real("growth_window_s");
   if (t_g < 0) {
     t_g = t_end;
     for (int i = 0; i < W.size(); ++i)
-      if (std::abs(W[i] - rpm0 * kRpmToRad) > 0.1 * std::max(amp, 1e-12)) { t_g = T[i]; break; }
+      if (std::abs(W[i] - rpm0 * kRpmToRad) > 0.3 * std::max(amp, 1e-12)) { t_g = T[i]; break; }
   }
-  const double sigma = ds::envelope_growth_rate(T, W, 0.0, t_g, rpm0 * kRpmToRad);
+  const double f_pred = P.max_growth_frequency_Hz > 0 ? P.max_growth_frequency_Hz : f_dom;
+  const double sigma = ds::envelope_growth_rate(T, W, 0.0, t_g, rpm0 * kRpmToRad, f_pred > 0 ? 3.0 / f_pred : 0.0);
   out.write("/string_time/spectrum/frequency_Hz", sp.frequency_Hz, "Hz", "spectrum frequencies");
   out.write("/string_time/spectrum/amplitude_rad_s", sp.amplitude, "rad/s", "bit speed amplitude spectrum (metrics window)");
   out.write_scalar("/string_time/metrics/dominant_frequency_Hz", f_dom, "Hz", "largest spectral peak of the bit speed");

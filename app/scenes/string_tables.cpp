@@ -108,7 +108,7 @@ void register_string_tables(SchemaRegistry& r) {
                 real("metrics_start_s", "s", -1.0, -1, 1e5,
                      "start of the metrics window (-1: last half of the run)"),
                 real("growth_window_s", "s", -1.0, -1, 1e5,
-                     "window for the fitted growth rate from t = 0 (-1: until 10 % of the peak)")}});
+                     "window for the fitted growth rate from t = 0 (-1: until 30 % of the peak)")}});
 }
 
 ds::StringParams string_params(const Case& c) {

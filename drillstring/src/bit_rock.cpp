@@ -1,5 +1,6 @@
 #include "drillsim/drillstring/bit_rock.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -105,6 +106,33 @@ BitRockLaw::AtWob BitRockLaw::at_wob(double omega, double wob) const {
   // Implicit function: dd/dΩ = −(∂W/∂Ω)/(∂W/∂d) at constant W.
   const double dd = L.dW_ddoc > 0 ? -L.dW_domega / L.dW_ddoc : 0.0;
   return {d, L.tob_N_m, L.dT_domega + L.dT_ddoc * dd};
+}
+
+namespace {
+// Reflect Ω onto the sliding side; at Ω = 0 exactly a tiny speed keeps the exact sign function on
+// the sliding side. ds = dΩ'/dΩ.
+double reflect(double omega, int direction, double* ds) {
+  const double a = std::max(std::abs(omega), 1e-300);
+  *ds = (omega * direction >= 0) ? 1.0 : -1.0;
+  return direction > 0 ? a : -a;
+}
+}  // namespace
+
+BitLoad BitRockLaw::evaluate_sliding(double omega, double doc, int direction) const {
+  if (direction == 0) return evaluate(omega, doc);
+  double ds = 1.0;
+  BitLoad L = evaluate(reflect(omega, direction, &ds), doc);
+  L.dT_domega *= ds;
+  L.dW_domega *= ds;
+  return L;
+}
+
+BitRockLaw::AtWob BitRockLaw::at_wob_sliding(double omega, double wob, int direction) const {
+  if (direction == 0) return at_wob(omega, wob);
+  double ds = 1.0;
+  AtWob a = at_wob(reflect(omega, direction, &ds), wob);
+  a.dT_domega *= ds;
+  return a;
 }
 
 }  // namespace drillsim::ds

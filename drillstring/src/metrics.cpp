@@ -2,6 +2,7 @@
 
 #include <unsupported/Eigen/FFT>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <limits>
@@ -61,9 +62,28 @@ double stick_fraction(const Eigen::VectorXd& omega, double thr, int i0) {
 }
 
 double envelope_growth_rate(const Eigen::VectorXd& t, const Eigen::VectorXd& x, double t0, double t1,
-                            double mean) {
+                            double mean, double window_s) {
   std::vector<double> tp, lp;
-  for (int i = 1; i + 1 < x.size(); ++i) {
+  if (window_s > 0) {
+    double lo = 0, hi = 0, tw = t0, ts = 0;
+    long n = 0;
+    for (int i = 0; i < x.size(); ++i) {
+      if (t[i] < t0) continue;
+      if (t[i] > t1) break;
+      if (t[i] >= tw + window_s) {
+        if (n > 2 && hi > lo) { tp.push_back(ts / static_cast<double>(n)); lp.push_back(std::log(0.5 * (hi - lo))); }
+        tw += window_s * std::floor((t[i] - tw) / window_s);
+        n = 0;
+      }
+      if (n == 0) { lo = hi = x[i]; ts = 0; }
+      lo = std::min(lo, x[i]);
+      hi = std::max(hi, x[i]);
+      ts += t[i];
+      ++n;
+    }
+    if (n > 2 && hi > lo && t1 - tw >= 0.999 * window_s) { tp.push_back(ts / static_cast<double>(n)); lp.push_back(std::log(0.5 * (hi - lo))); }
+  }
+  for (int i = 1; window_s <= 0 && i + 1 < x.size(); ++i) {
     if (t[i] < t0 || t[i] > t1) continue;
     const double a = std::abs(x[i - 1] - mean), b = std::abs(x[i] - mean), c = std::abs(x[i + 1] - mean);
     if (b > a && b >= c && b > 0) {

@@ -147,14 +147,14 @@ BitLoad DrillStringSystem::bit_load(const double* y) const {
   const int b = nodes() - 1;
   const double w = node_omega(y, b);
   if (!has_axial()) {
-    const auto a = law_->at_wob(w, p_.axial.wob_N);
+    const auto a = law_->at_wob_sliding(w, p_.axial.wob_N, law_direction());
     BitLoad L;
     L.tob_N_m = a.tob_N_m;
     L.wob_N = std::max(0.0, p_.axial.wob_N);
     L.dT_domega = a.dT_domega;
     return L;
   }
-  return law_->evaluate(w, doc(y));
+  return law_->evaluate_sliding(w, doc(y), law_direction());
 }
 
 double DrillStringSystem::string_torque_on_bit(const double* y) const {
@@ -265,8 +265,9 @@ void DrillStringSystem::jacobian_without_bit(const double* y, Eigen::MatrixXd& J
 std::vector<DrillStringSystem::BitSensitivity> DrillStringSystem::bit_sensitivity(const double* y) const {
   const int b = nodes() - 1;
   const double w = node_omega(y, b);
-  if (!has_axial()) return {{tidx_[b] + 1, law_->at_wob(w, p_.axial.wob_N).dT_domega, 0.0}};
-  const BitLoad L = law_->evaluate(w, doc(y));
+  if (!has_axial())
+    return {{tidx_[b] + 1, law_->at_wob_sliding(w, p_.axial.wob_N, law_direction()).dT_domega, 0.0}};
+  const BitLoad L = law_->evaluate_sliding(w, doc(y), law_direction());
   if (opt_.doc == DocModel::QuasiStatic) {
     double dws = 0;
     const double ws = qs_omega(w, opt_.omega_min_rad_s, &dws);

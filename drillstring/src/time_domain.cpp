@@ -19,6 +19,7 @@ TimeRunResult run_time(const DrillStringSystem& sys, Eigen::VectorXd y, const Ti
   TimeRunResult res;
   const int b = sys.nodes() - 1;
   const int ib = sys.theta_index(b);
+  if (ib >= 0) sys.set_sliding_direction(y[ib + 1] + sys.params().top.omega_rad_s() >= 0 ? 1 : -1);
   auto integ = make_integrator(sys, opt.integrator, 0.0, y);
   const long n_samples = static_cast<long>(std::floor(opt.duration_s * opt.sample_rate_Hz + 1e-9));
   if (!sample(0.0, y)) { res.stopped = true; res.stats = integ->stats(); return res; }
@@ -29,21 +30,25 @@ TimeRunResult run_time(const DrillStringSystem& sys, Eigen::VectorXd y, const Ti
       const AdvanceResult r = integ->advance(t_out, y);
       t = r.t;
       if (!r.root) break;
-      // Event-driven stick: ω_bit reached 0 (slip) or the string torque reached the static
-      // limit (stick). The mode changes and the integrator restarts (CVodeReInit).
+      // Event-driven stick: ω_bit reached 0 (stick, or a reversal when the string torque
+      // exceeds the static limit) or, while stuck, the string torque reached the static limit
+      // (slip in its direction). The mode changes and the integrator restarts (CVodeReInit).
+      const double Ts = sys.law().static_torque_N_m(sys.law().doc_for_wob(0.0, sys.params().axial.wob_N));
+      const double Tstr = sys.string_torque_on_bit(y.data());
       if (!sys.stuck()) {
-        const double Ts = sys.law().static_torque_N_m(sys.law().doc_for_wob(0.0, sys.params().axial.wob_N));
-        if (std::abs(sys.string_torque_on_bit(y.data())) <= Ts) {
+        if (std::abs(Tstr) <= Ts) {
           sys.set_stuck(true);
           y[ib + 1] = -sys.params().top.omega_rad_s();  // φ̇_bit = 0 exactly
           ++res.stick_events;
-          integ->reset(t, y);
+        } else {
+          sys.set_sliding_direction(Tstr > 0 ? 1 : -1);  // passes through zero speed
         }
       } else {
         sys.set_stuck(false);
+        sys.set_sliding_direction(Tstr > 0 ? 1 : -1);
         ++res.slip_events;
-        integ->reset(t, y);
       }
+      integ->reset(t, y);
     }
     if (!sample(t_out, y)) { res.stopped = true; t = t_out; break; }
   }

@@ -108,6 +108,80 @@ TEST_CASE("extremes: RPM -> 0 sticks the bit with the event-driven stick", "[tim
   CHECK(sys.law().static_torque_N_m(sys.law().doc_for_wob(0.0, p.axial.wob_N)) > sys.operating_point().tob_N_m);
 }
 
+namespace {
+// 2000 m string at 40 rpm on a velocity-weakening bit (β = 0.5): a full stick-slip limit cycle
+// (long sticks while the pipe winds up at ~480 N·m/rad). Coarse mesh: stick-slip lives in the
+// first torsional mode.
+struct StickSlipRun {
+  double stick_fraction = 0, max_rpm = 0, max_abs_top_torque = 0;
+  ds::TimeRunResult r;
+  bool rest_exact = true;
+};
+StickSlipRun stick_slip(bool event, double eps_rad_s) {
+  ds::StringParams p;
+  p.sections = {{"drill pipe", 1800.0, 0.127, 0.1086, 210e9, 80.8e9, 7850.0, 50.0},
+                {"collars", 200.0, 0.1715, 0.0714, 210e9, 80.8e9, 7850.0, 20.0}};
+  p.top.mode = ds::TopMode::PI;
+  p.top.rpm = 40.0;
+  p.top.inertia_kg_m2 = 500.0;
+  p.top.kp_N_m_s = 1000.0;
+  p.top.ki_N_m = 5000.0;
+  p.axial.mode = ds::AxialMode::ConstantWob;
+  p.axial.wob_N = 100e3;
+  p.bit.inertia_kg_m2 = 2.0;
+  p.damping.torsional_ratios = {0.01};
+  ds::CuttingFrictionParams b = test::rate_law(0.5);
+  b.regularisation_rad_s = event ? 0.0 : eps_rad_s;
+  ds::ModelOptions o;
+  o.event_stick = event;
+  ds::DrillStringSystem sys(p, std::make_shared<ds::CuttingFrictionLaw>(b), o);
+  Eigen::VectorXd y0 = sys.steady_state();
+  const int b_node = sys.nodes() - 1;
+  y0[sys.theta_index(b_node) + 1] += 0.5;
+  ds::TimeRunOptions t;
+  t.duration_s = 20.0;
+  t.sample_rate_Hz = 200.0;
+  StickSlipRun s;
+  long n = 0, stuck = 0;
+  const double w_stick = 0.01 * p.top.omega_rad_s();
+  s.r = ds::run_time(sys, y0, t, [&](double, const Eigen::VectorXd& y) {
+    const double w = sys.node_omega(y.data(), b_node);
+    ++n;
+    if (std::abs(w) < w_stick) ++stuck;
+    if (sys.stuck()) s.rest_exact = s.rest_exact && w == 0.0;
+    s.max_rpm = std::max(s.max_rpm, w * 60 / (2 * M_PI));
+    s.max_abs_top_torque = std::max(s.max_abs_top_torque, std::abs(sys.top_torque(y.data())));
+    return true;
+  });
+  s.stick_fraction = static_cast<double>(stuck) / static_cast<double>(n);
+  return s;
+}
+}  // namespace
+
+TEST_CASE("stick-slip limit cycle: event-driven stick agrees with regularised friction", "[time][stick]") {
+  const StickSlipRun ev = stick_slip(true, 0.0);
+  const StickSlipRun rg = stick_slip(false, 0.01);
+  INFO("event: stick fraction " << ev.stick_fraction << ", max " << ev.max_rpm << " rpm, "
+       << ev.r.stick_events << " sticks / " << ev.r.slip_events << " slips, " << ev.r.stats.steps << " steps");
+  INFO("regularised: stick fraction " << rg.stick_fraction << ", max " << rg.max_rpm << " rpm, "
+       << rg.r.stats.steps << " steps");
+  // A developed cycle: sticks and slips alternate (here also a ~22 Hz stick-slip rattle of the
+  // collar mode during the first seconds, which the regularised run shows too).
+  CHECK(ev.r.stick_events >= 2);
+  CHECK(std::abs(ev.r.stick_events - ev.r.slip_events) <= 1);
+  CHECK(ev.rest_exact);
+  // No chattering at ω = 0: the sliding direction is held between roots, so the event run
+  // costs about as many steps as the smooth one (measured 24.7k vs 34.2k; before the fix,
+  // Newton failures at the sign jump took ~2M steps).
+  CHECK(ev.r.stats.steps < 2 * rg.r.stats.steps);
+  CHECK(ev.max_rpm > 2.0 * 40.0);  // slip phases overshoot the set speed (classic stick-slip)
+  // Regularised friction with Ω_ε = 0.01 rad/s approximates the set-valued law: the cycle
+  // agrees to a few per cent (measured: stick fraction 0.738 vs 0.737, peak 372.6 rpm both).
+  CHECK(rg.stick_fraction == Approx(ev.stick_fraction).margin(0.03));
+  CHECK(rg.max_rpm == Approx(ev.max_rpm).epsilon(0.03));
+  CHECK(rg.max_abs_top_torque == Approx(ev.max_abs_top_torque).epsilon(0.03));
+}
+
 TEST_CASE("extremes: very high RPM, WOB -> 0 and off-bottom depth of cut", "[time][extremes]") {
   auto law = std::make_shared<ds::CuttingFrictionLaw>(test::rate_law(0.3));
   SECTION("1000 rpm runs and the rate law stays positive") {

@@ -35,6 +35,13 @@ class BitRockLaw {
     double doc_m, tob_N_m, dT_domega;
   };
   AtWob at_wob(double omega_rad_s, double wob_N) const;
+
+  /// The law while the bit slides in a fixed direction (±1), for event-driven stick: the torque
+  /// keeps the sign of the sliding direction and Ω enters through |Ω| reflected onto that side,
+  /// so the right-hand side stays continuous when Newton iterates try Ω slightly past zero
+  /// (the direction changes only at a root of Ω, in the event handler).
+  BitLoad evaluate_sliding(double omega_rad_s, double doc_m, int direction) const;
+  AtWob at_wob_sliding(double omega_rad_s, double wob_N, int direction) const;
 };
 
 /// Detournay & Defourny (1992) / Detournay, Richard & Shepherd (2008) bit law:

@@ -25,10 +25,12 @@ double oscillation_amplitude(const Eigen::VectorXd& x, int i0 = 0);
 /// Fraction of samples with |ω| below the threshold.
 double stick_fraction(const Eigen::VectorXd& omega, double threshold_rad_s, int i0 = 0);
 
-/// Growth rate σ of an oscillation x(t) ≈ A e^{σt} cos(ωt + ϕ): least-squares slope of the
-/// log of the local peak magnitudes (|x − mean| at local extrema) over [t0, t1].
-/// Returns NaN when fewer than 4 peaks lie in the window.
+/// Growth rate σ of an oscillation x(t) ≈ A e^{σt} cos(ωt + ϕ) over [t0, t1]: least-squares slope
+/// of log amplitude. window_s = 0: amplitudes are the local peaks of |x − mean|. window_s > 0:
+/// amplitudes are half the peak-to-peak range in consecutive windows of that length (a few
+/// periods), which ignores a slowly drifting mean and the beating of close modes.
+/// Returns NaN when fewer than 4 amplitudes lie in the window.
 double envelope_growth_rate(const Eigen::VectorXd& t, const Eigen::VectorXd& x, double t0,
-                            double t1, double mean = 0.0);
+                            double t1, double mean = 0.0, double window_s = 0.0);
 
 }  // namespace drillsim::ds

@@ -101,7 +101,14 @@ class DrillStringSystem : public OdeSystem {
 
   // Event-driven stick
   bool stuck() const { return stuck_; }
+  /// Torque the rock exerts on the bit [N·m]: the law while sliding, the holding reaction
+  /// (= string torque on the bit) while stuck.
+  double rock_torque(const double* y) const { return stuck_ ? string_torque_on_bit(y) : bit_load(y).tob_N_m; }
   void set_stuck(bool s) const { stuck_ = s; }
+  /// Sliding direction (±1) between stick events; the bit law keeps this torque sign until the
+  /// next root of Ω_bit (see BitRockLaw::evaluate_sliding). Unused with regularised friction.
+  int sliding_direction() const { return slide_dir_; }
+  void set_sliding_direction(int d) const { slide_dir_ = d >= 0 ? 1 : -1; }
 
   const StringFE& fe() const { return fe_; }
   const StringParams& params() const { return p_; }
@@ -131,6 +138,8 @@ class DrillStringSystem : public OdeSystem {
   Eigen::LDLT<Eigen::MatrixXd> Mt_ldlt_, Ma_ldlt_;  ///< consistent
   double omega_ref_ = 0, v_ref_ = 0;
   mutable bool stuck_ = false;
+  mutable int slide_dir_ = 1;
+  int law_direction() const { return opt_.event_stick ? slide_dir_ : 0; }
 };
 
 }  // namespace drillsim::ds
