@@ -233,6 +233,19 @@ TEST_CASE("drillsim check accepts a valid string_modes case", "[app][needs-scene
   CHECK(r.err.empty());
 }
 
+TEST_CASE("every shipped case file passes drillsim check", "[app][cases]") {
+  // The README points users at cases/: each must stay valid as the schema evolves.
+  int n = 0;
+  for (const auto& e : fs::recursive_directory_iterator(fs::path(DRILLSIM_SOURCE_DIR) / "cases")) {
+    if (e.path().extension() != ".toml") continue;
+    ++n;
+    const Result r = exe({"check", e.path().string()});
+    INFO(e.path().string() << ": " << r.err);
+    CHECK(r.code == 0);
+  }
+  CHECK(n >= 3);
+}
+
 TEST_CASE("drillsim rejects an unknown key naming the closest one", "[app][needs-scenes]") {
   const std::string file = data("unknown_key.toml");
   const Result r = exe({"check", file});
