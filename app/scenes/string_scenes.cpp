@@ -27,7 +27,7 @@ Eigen::VectorXd linspace(double a, double b, long n) {
 ds::StabilityOptions stability_options(const Case& c) {
   const CaseTable& s = c.table("stability");
   return {s.str("method") == "full" ? ds::StabilityMethod::Full : ds::StabilityMethod::Modal,
-          static_cast<int>(s.integer("modes"))};
+          static_cast<int>(s.integer("modes")), s.boolean("low_rank_update")};
 }
 
 void write_point(Output& out, const std::string& g, const ds::StabilityPoint& P) {
@@ -71,7 +71,7 @@ void run_modes(const Case& c, Output& out, RunContext&) {
   const int a0 = sys.params().axial.mode == ds::AxialMode::TopVelocity ? 1 : 0;
   const ds::Modes ma = bar("/string_modes/axial", fe.axial.K, fe.axial.M, a0);
   out.summary("string_modes.torsion_first_Hz", mt.frequency_Hz()[0]);
-  out.summary("string_modes.axial_first_Hz", ma.frequency_Hz()[std::min<int>(1 - a0, ma.omega_rad_s.size() - 1)]);
+  out.summary("string_modes.axial_first_Hz", ma.frequency_Hz()[std::min<Eigen::Index>(1 - a0, ma.omega_rad_s.size() - 1)]);
   out.summary("string_modes.nodes", fe.nodes());
   out.summary("string_modes.length_m", fe.total_length_m());
 }
@@ -135,8 +135,9 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   out.write("/string_stability/map/frequency_Hz", F, "Hz", "frequency of the most unstable eigenvalue");
   out.write("/string_stability/map/hohl_max_growth_1_s", H, "1/s", "max first-order Hohl growth over reported modes");
   out.summary("string_stability.map.points", static_cast<double>(done));
-  out.summary("string_stability.map.unstable_fraction", done ? static_cast<double>(unstable) / done : 0.0);
-  out.summary("string_stability.map.seconds_per_point", done ? ctx.elapsed_s() / done : 0.0);
+  out.summary("string_stability.map.unstable_fraction", done ? static_cast<double>(unstable) / static_cast<double>(done) : 0.0);
+  out.summary("string_stability.map.seconds_per_point", done ? ctx.elapsed_s() / static_cast<double>(done) : 0.0);
+  out.summary("string_stability.map.dense_fallbacks", static_cast<double>(an.dense_fallbacks()));
 }
 
 void run_time(const Case& c, Output& out, RunContext& ctx) {

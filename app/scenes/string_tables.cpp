@@ -93,6 +93,8 @@ void register_string_tables(SchemaRegistry& r) {
                {choice("method", "modal", {"full", "modal"},
                        "full state matrix, or Galerkin projection on the lowest `modes` modes"),
                 integer("modes", 60, 2, 10000, "modes per bar kept by the modal method"),
+                boolean("low_rank_update", true,
+                        "solve each point as a rank-1/2 update of the bit-free string (checked; dense if the check fails)"),
                 integer("report_modes", 20, 1, 1000, "torsional modes reported with the Hohl criterion"),
                 boolean("map", true, "compute a stability map over rpm x wob"),
                 real("rpm_min", "rev/min", 20.0, 0, 1000.0, "map: lowest speed", true),

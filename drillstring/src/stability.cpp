@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
+#include <limits>
 
 namespace drillsim::ds {
 
@@ -78,8 +80,164 @@ StabilityAnalyzer::StabilityAnalyzer(const DrillStringSystem& sys, const Stabili
       const Eigen::VectorXd y = sys_.linearisation_state();
       sys_.jacobian_without_bit(y.data(), J);
       Alin_r_ = L_ * J * R_;
+      if (opt_.low_rank_update && !sys_.has_axial()) setup_low_rank(Alin_r_, uT_r_, R_);
     }
+  } else if (opt_.low_rank_update && !sys_.has_axial()) {
+    const int n = sys_.size();
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n, n);
+    const Eigen::VectorXd y = sys_.linearisation_state();
+    sys_.jacobian_without_bit(y.data(), J);
+    setup_low_rank(J, sys_.unit_bit_torque_response(), Eigen::MatrixXd::Identity(n, n));
   }
+}
+
+void StabilityAnalyzer::setup_low_rank(const Eigen::MatrixXd& Alin, const Eigen::VectorXd& u,
+                                       const Eigen::MatrixXd& R) {
+  Eigen::EigenSolver<Eigen::MatrixXd> es(Alin, true);
+  if (es.info() != Eigen::Success) return;
+  const Eigen::MatrixXcd V = es.eigenvectors();
+  Eigen::PartialPivLU<Eigen::MatrixXcd> lu(V);
+  const Eigen::MatrixXcd Vinv = lu.inverse();
+  // An ill-conditioned eigenbasis (near-defective A_lin) would make the update inaccurate:
+  // keep the dense solve then.
+  const double cond = V.cwiseAbs().colwise().sum().maxCoeff() * Vinv.cwiseAbs().colwise().sum().maxCoeff();
+  if (!(cond < 1e9)) return;
+  lr_lambda_ = es.eigenvalues();
+  lr_V_ = R * V;
+  lr_Wu_ = Vinv * u;
+  lr_Ru_ = R * u;
+  lr_trace_lin_ = Alin.trace();
+  lr_scale_ = std::max(1.0, lr_lambda_.cwiseAbs().maxCoeff());
+  lr_ = true;
+}
+
+bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev) const {
+  using cd = std::complex<double>;
+  const Eigen::VectorXd y = sys_.linearisation_state();
+  const int n = static_cast<int>(lr_lambda_.size());
+  // A = A_lin + u sᵀ with s the bit-torque sensitivity row. In the eigenbasis of A_lin the
+  // eigenvalues solve the secular equation F(λ) = 1 − Σ_k ρ_k/(λ − λ_k) = 0, with residues
+  // ρ_k = (sᵀV)_k (V⁻¹u)_k; tr A = tr A_lin + sᵀu for the check.
+  Eigen::RowVectorXcd q = Eigen::RowVectorXcd::Zero(n);
+  double tr_su = 0;
+  for (const auto& s : sys_.bit_sensitivity(y.data())) {
+    q += s.dT * lr_V_.row(s.column);
+    tr_su += s.dT * lr_Ru_[s.column];
+  }
+  Eigen::VectorXcd rho(n);
+  for (int k = 0; k < n; ++k) rho[k] = q[k] * lr_Wu_[k];
+  const double rmax = rho.cwiseAbs().maxCoeff();
+  // Uncoupled poles (ρ_k = 0: no bit motion in that mode) are eigenvalues of A as they are.
+  std::vector<int> coupled;
+  ev = lr_lambda_;
+  for (int k = 0; k < n; ++k)
+    if (std::abs(rho[k]) > 1e-14 * std::max(rmax, 1e-300)) coupled.push_back(k);
+  // Strongly coupled first: their roots travel far; the weakly coupled ones (roots next to
+  // their poles) converge in a few steps whatever has been deflated.
+  std::stable_sort(coupled.begin(), coupled.end(),
+                   [&](int a, int b) { return std::abs(rho[a]) > std::abs(rho[b]); });
+  const int m = static_cast<int>(coupled.size());
+  // Starting values: first order λ_k + ρ_k (the Hohl-type estimate) for the weakly coupled;
+  // for the most strongly coupled, whose roots can pass neighbouring poles, the eigenvalues of
+  // the update restricted to them (a small dense problem: a modal truncation of this one).
+  std::vector<cd> start(m);
+  for (int a = 0; a < m; ++a) start[a] = lr_lambda_[coupled[a]] + rho[coupled[a]];
+  const int nt = std::min(m, 24);
+  if (nt > 1) {
+    Eigen::MatrixXcd D(nt, nt);
+    for (int a = 0; a < nt; ++a)
+      for (int b = 0; b < nt; ++b)
+        D(a, b) = (a == b ? lr_lambda_[coupled[a]] : cd(0)) + lr_Wu_[coupled[a]] * q[coupled[b]];
+    Eigen::ComplexEigenSolver<Eigen::MatrixXcd> ces(D, false);
+    if (ces.info() == Eigen::Success)
+      for (int a = 0; a < nt; ++a) start[a] = ces.eigenvalues()[a];
+  }
+  // Newton on the deflated characteristic polynomial P(λ) = F(λ) Π_k(λ − λ_k) / Π_j(λ − z_j)
+  // over the roots z_j found so far (Maehly), so no run converges onto a root already taken
+  // (e.g. both poles of a conjugate pair onto one of the two real roots a strongly excited mode
+  // splits into); P grows at infinity, so backtracking on |P| keeps runs bounded.
+  //   step = 1 / (F'/F + Σ_k 1/(λ − λ_k) − Σ_j 1/(λ − z_j))
+  std::vector<cd> found;
+  found.reserve(m);
+  auto log_p = [&](cd l, cd& step) {
+    cd g = 0, dg = 0, dlog = 0;
+    double lp = 0;
+    for (int k : coupled) {
+      const cd inv = 1.0 / (l - lr_lambda_[k]);
+      g += rho[k] * inv;
+      dg -= rho[k] * inv * inv;
+      dlog += inv;
+      lp -= std::log(std::abs(inv));
+    }
+    const cd f = 1.0 - g;
+    dlog += -dg / f;
+    lp += std::log(std::abs(f));
+    for (const cd& z : found) {
+      dlog -= 1.0 / (l - z);
+      lp -= std::log(std::abs(l - z));
+    }
+    step = 1.0 / dlog;
+    return lp;
+  };
+  for (int a = 0; a < m; ++a) {
+    const int k = coupled[a];
+    cd lam = start[a];
+    if (lam == lr_lambda_[k]) lam += 1e-12 * lr_scale_;
+    bool ok = false;
+    cd step;
+    double m0 = log_p(lam, step);
+    for (int it = 0; it < 100 && std::isfinite(m0) && std::isfinite(std::abs(step)); ++it) {
+      const double tol = std::max(1.0, std::abs(lam));
+      if (std::abs(step) <= 1e-13 * tol) { lam -= step; ok = true; break; }
+      if (std::abs(step) <= 1e-6 * tol) {
+        // Close in: plain Newton (quadratic); the merit's rounding noise would stall backtracking.
+        lam -= step;
+        m0 = log_p(lam, step);
+        continue;
+      }
+      bool decreased = false;
+      double t = 1.0;
+      for (int h = 0; h < 40 && !decreased; ++h, t *= 0.5) {
+        cd step1;
+        const cd l1 = lam - t * step;
+        const double m1 = log_p(l1, step1);
+        if (m1 < m0) { lam = l1; step = step1; m0 = m1; decreased = true; }
+      }
+      if (!decreased) break;
+    }
+    if (!ok || !std::isfinite(lam.real()) || !std::isfinite(lam.imag())) return false;
+    {  // Backward check on F itself: |F| small against the size of its terms and the rounding
+       // of λ − λ_q (a root within ~ε|λ| of a weakly coupled pole cannot do better).
+      cd g = 0;
+      double S = 1.0, E = 0.0;
+      for (int q2 : coupled) {
+        const double d = std::abs(lam - lr_lambda_[q2]);
+        g += rho[q2] / (lam - lr_lambda_[q2]);
+        S += std::abs(rho[q2]) / d;
+        E += std::abs(rho[q2]) / d * (1e-15 * std::abs(lam) / d);
+      }
+      if (!(std::abs(1.0 - g) <= 1e-8 * S + 10 * E)) return false;
+    }
+    // A real root reached from a complex pole keeps a rounding-level imaginary part.
+    if (std::abs(lam.imag()) <= 1e-10 * std::max(1.0, std::abs(lam))) lam.imag(0.0);
+    ev[k] = lam;
+    found.push_back(lam);
+  }
+  // Check: the roots are distinct (no two runs met the same root) and Σλ = tr A. m distinct
+  // roots of the degree-m polynomial are all of them.
+  std::vector<cd> c(ev.data(), ev.data() + n);
+  std::sort(c.begin(), c.end(), [](cd x, cd z) { return x.real() < z.real() || (x.real() == z.real() && x.imag() < z.imag()); });
+  double sum_abs = 0;
+  cd sum = 0;
+  for (int i = 0; i < n; ++i) { sum += c[i]; sum_abs += std::abs(c[i]); }
+  for (int i = 0; i < n; ++i) {
+    const double tol = 1e-9 * std::max(1.0, std::abs(c[i]));
+    for (int j = i + 1; j < n && c[j].real() - c[i].real() <= tol; ++j)
+      if (std::abs(c[j] - c[i]) <= tol) return false;
+  }
+  const double tr = lr_trace_lin_ + tr_su;
+  const double tol = 1e-9 * std::max(sum_abs, 1.0);
+  return std::abs(sum.real() - tr) <= tol && std::abs(sum.imag()) <= tol;
 }
 
 Eigen::MatrixXd StabilityAnalyzer::state_matrix() const {
@@ -122,9 +280,17 @@ StabilityPoint StabilityAnalyzer::at(double rpm, double wob_N) {
   P.doc_m = op.doc_m;
   P.torque_slope = op.dT_domega_at_wob;
 
-  const Eigen::MatrixXd A = opt_.method == StabilityMethod::Full ? state_matrix() : reduced_state_matrix();
-  Eigen::EigenSolver<Eigen::MatrixXd> es(A, /*computeEigenvectors=*/false);
-  const Eigen::VectorXcd ev = es.eigenvalues();
+  Eigen::VectorXcd ev;
+  bool done = false;
+  if (lr_) {
+    done = low_rank_eigenvalues(ev);
+    (done ? lr_points_ : lr_fallbacks_)++;
+  }
+  if (!done) {
+    const Eigen::MatrixXd A = opt_.method == StabilityMethod::Full ? state_matrix() : reduced_state_matrix();
+    Eigen::EigenSolver<Eigen::MatrixXd> es(A, /*computeEigenvectors=*/false);
+    ev = es.eigenvalues();
+  }
   const double scale = std::max(1.0, ev.cwiseAbs().maxCoeff());
   std::vector<std::complex<double>> up;
   for (int i = 0; i < ev.size(); ++i)

@@ -161,3 +161,43 @@ TEST_CASE("modal projection converges to the full eigenvalues", "[stability]") {
     CHECK(prev <= 1e-3 * std::abs(ref));
   }
 }
+
+TEST_CASE("low-rank update reproduces the dense eigenvalues", "[stability]") {
+  // Torsion at constant WOB (rank-one bit coupling), on the full state matrix and on the modal
+  // projection, over speeds and WOBs from near-stick to fast drilling: every eigenvalue agrees
+  // with the dense solve to 1e-8 relative. With axial DOFs the analyzer solves densely.
+  auto law = std::make_shared<ds::CuttingFrictionLaw>(test::rate_law(0.6));
+  for (bool axial : {false, true}) {
+    ds::StringParams p = test::short_string();
+    if (axial) p.axial.mode = ds::AxialMode::HookLoad;
+    ds::DrillStringSystem sys(p, law, {});
+    for (auto method : {ds::StabilityMethod::Full, ds::StabilityMethod::Modal}) {
+      ds::StabilityAnalyzer fast(sys, {method, 40, true}, 5), dense(sys, {method, 40, false}, 5);
+      int points = 0;
+      for (double rpm : {20.0, 60.0, 120.0, 300.0})
+        for (double wob : {20e3, 80e3, 150e3}) {
+          const ds::StabilityPoint A = fast.at(rpm, wob), B = dense.at(rpm, wob);
+          ++points;
+          INFO((axial ? "axial" : "torsion") << (method == ds::StabilityMethod::Full ? " full " : " modal ")
+               << rpm << " rpm " << wob << " N");
+          REQUIRE(A.eigenvalues.size() == B.eigenvalues.size());
+          double worst = 0;
+          for (Eigen::Index i = 0; i < B.eigenvalues.size(); ++i) {
+            double d = std::numeric_limits<double>::infinity();
+            for (Eigen::Index j = 0; j < A.eigenvalues.size(); ++j)
+              d = std::min(d, std::abs(A.eigenvalues[j] - B.eigenvalues[i]));
+            worst = std::max(worst, d / std::max(1.0, std::abs(B.eigenvalues[i])));
+          }
+          CHECK(worst < 1e-8);
+          CHECK(A.max_growth_rate == Approx(B.max_growth_rate).epsilon(1e-8).margin(1e-9));
+        }
+      INFO("dense fallbacks " << fast.dense_fallbacks() << " of " << points);
+      if (axial) {
+        CHECK(fast.low_rank_points() + fast.dense_fallbacks() == 0);
+      } else {
+        CHECK(fast.low_rank_points() + fast.dense_fallbacks() == points);
+        CHECK(fast.dense_fallbacks() <= points / 4);  // the fast path carries the map
+      }
+    }
+  }
+}

@@ -21,6 +21,14 @@ struct StabilityOptions {
   /// exact in the limit of all modes; its error is measured against Full in the tests/docs.
   StabilityMethod method = StabilityMethod::Full;
   int modes = 40;
+  /// Rank-one update (torsional model at constant WOB): A = A_lin + u sᵀ(op) with A_lin (the
+  /// string without the bit) fixed, u the response to a unit bit torque and s the bit-torque
+  /// sensitivity. A_lin = VΛV⁻¹ is decomposed once; per operating point the eigenvalues are the
+  /// roots of the secular equation 1 = Σ_k ρ_k/(λ − λ_k), found by deflated Newton from each
+  /// pole (O(n²) instead of O(n³)). Every point is checked (roots distinct, backward error,
+  /// Σλ = tr A); a point that fails is solved densely. Models with axial DOFs (rank-two
+  /// coupling through the depth of cut) always use the dense solve.
+  bool low_rank_update = true;
 };
 
 struct ModeStability {
@@ -55,9 +63,14 @@ class StabilityAnalyzer {
   /// Full state matrix at the current operating point.
   Eigen::MatrixXd state_matrix() const;
   const DrillStringSystem& system() const { return sys_; }
+  /// Points solved by the low-rank update / by the dense fallback (after the check failed).
+  long low_rank_points() const { return lr_points_; }
+  long dense_fallbacks() const { return lr_fallbacks_; }
 
  private:
   Eigen::MatrixXd reduced_state_matrix() const;
+  void setup_low_rank(const Eigen::MatrixXd& Alin, const Eigen::VectorXd& u, const Eigen::MatrixXd& R);
+  bool low_rank_eigenvalues(Eigen::VectorXcd& ev) const;
   DrillStringSystem sys_;
   StabilityOptions opt_;
   int report_modes_;
@@ -68,6 +81,15 @@ class StabilityAnalyzer {
   // Modal projection (method Modal): y ≈ R z, z = L y, A_r = L A R.
   Eigen::MatrixXd R_, L_, Alin_r_;
   Eigen::VectorXd uT_r_, uW_r_;
+  // Rank-one update data: poles Λ of A_lin, R·V (full-state rows of its eigenvectors), V⁻¹u, R·u.
+  bool lr_ = false;
+  Eigen::VectorXcd lr_lambda_;
+  Eigen::MatrixXcd lr_V_;
+  Eigen::VectorXcd lr_Wu_;
+  Eigen::VectorXd lr_Ru_;
+  double lr_trace_lin_ = 0;
+  double lr_scale_ = 1;       ///< max |λ_k|
+  long lr_points_ = 0, lr_fallbacks_ = 0;
 };
 
 }  // namespace drillsim::ds
