@@ -19,6 +19,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 
+add_subdirectory(dem)
 add_subdirectory(drillstring)
 add_subdirectory(app)
 

@@ -10,6 +10,11 @@ add_executable(test_drillstring ${TEST_DRILLSTRING})
 target_link_libraries(test_drillstring PRIVATE drillsim_test_main drillsim::drillstring drillsim::options)
 catch_discover_tests(test_drillstring TEST_PREFIX "drillstring/")
 
+file(GLOB TEST_DEM CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dem/*.cpp)
+add_executable(test_dem ${TEST_DEM})
+target_link_libraries(test_dem PRIVATE drillsim_test_main drillsim::dem drillsim::options)
+catch_discover_tests(test_dem TEST_PREFIX "dem/")
+
 file(GLOB TEST_APP CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
 if(TEST_APP)
   add_executable(test_app ${TEST_APP})

@@ -1,0 +1,14 @@
+# dem: 2D bonded-particle DEM physics (no file parsing, no HDF5, never includes drillstring).
+file(GLOB DEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(drillsim_dem ${DEM_SOURCES})
+add_library(drillsim::dem ALIAS drillsim_dem)
+target_include_directories(drillsim_dem PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+find_package(Threads REQUIRED)
+# OpenMP parallelises the per-contact and per-particle loops; the reduction order is fixed, so
+# results do not depend on the thread count. Without OpenMP the library runs serially.
+find_package(OpenMP COMPONENTS CXX)
+target_link_libraries(drillsim_dem PUBLIC Eigen3::Eigen Threads::Threads PRIVATE drillsim::options)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(drillsim_dem PRIVATE OpenMP::OpenMP_CXX)
+  target_compile_definitions(drillsim_dem PRIVATE DRILLSIM_DEM_OPENMP=1)
+endif()

@@ -1,0 +1,198 @@
+#pragma once
+// The DEM engine: 2D disks, persistent contact list with history, cell-list neighbour search
+// with a Verlet skin, velocity-Verlet integration of the seed's Eq. (1), walls, parallel bonds,
+// the pressure boundary, energy bookkeeping and outputs.
+//
+// Determinism: forces are computed per contact (in parallel) into per-contact arrays and then
+// summed per particle in a fixed order (CSR of each particle's contacts by contact index), the
+// neighbour list is sorted, and every random draw depends only on (seed, indices). Results are
+// bitwise identical for any thread count.
+#include "drillsim/dem/laws.hpp"
+#include "drillsim/dem/particles.hpp"
+#include "drillsim/dem/pressure.hpp"
+#include "drillsim/dem/specimen.hpp"
+#include "drillsim/dem/stress.hpp"
+#include "drillsim/dem/walls.hpp"
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace drillsim::dem {
+
+struct SimulationParams {
+  ContactModel contact;
+  double gravity_x_m_s2 = 0.0, gravity_y_m_s2 = 0.0;
+  /// Δt [s]; 0 = time_step_factor × critical_time_step(). A value above the critical step is
+  /// refused (ParameterError).
+  double time_step_s = 0.0;
+  double time_step_factor = 0.2;  ///< f in (0, 1]
+  double skin_ratio = 0.25;       ///< Verlet skin / max radius; > 0
+  int threads = 1;                ///< ≥ 1
+  std::uint64_t seed = 1;         ///< bond strengths and per-contact α_f
+  bool track_energy = true;       ///< dissipation/work bookkeeping (costs a little per contact)
+  void validate() const;
+};
+
+/// Energy account [J]. balance() = kinetic + elastic + potential + dissipated − work_in stays
+/// constant (at its initial value) up to the integration error.
+struct Energy {
+  double kinetic_translation = 0.0, kinetic_rotation = 0.0;
+  double contact_elastic = 0.0;  ///< particle contacts: normal, tangential, rolling springs
+  double bond_elastic = 0.0;     ///< intact parallel bonds
+  double wall_elastic = 0.0;     ///< wall contacts
+  double gravity_potential = 0.0;  ///< −Σ m g·x
+  double work_walls = 0.0, work_pressure = 0.0, work_external = 0.0;  ///< done on the particles
+  double dissipated_friction = 0.0;  ///< Coulomb slip (particles and walls)
+  double dissipated_viscous = 0.0;   ///< dashpots
+  double dissipated_local = 0.0;     ///< local non-viscous damping
+  double dissipated_plastic = 0.0;   ///< elastoplastic normal and rolling plasticity
+  double dissipated_bonds = 0.0;     ///< elastic energy released by bond breaks
+  double kinetic() const { return kinetic_translation + kinetic_rotation; }
+  double elastic() const { return contact_elastic + bond_elastic + wall_elastic; }
+  double dissipated() const {
+    return dissipated_friction + dissipated_viscous + dissipated_local + dissipated_plastic + dissipated_bonds;
+  }
+  double work_in() const { return work_walls + work_pressure + work_external; }
+  double balance() const { return kinetic() + elastic() + gravity_potential + dissipated() - work_in(); }
+};
+
+/// Cost counters for reports and benchmarks.
+struct Counters {
+  std::uint64_t steps = 0;
+  std::uint64_t particle_steps = 0;   ///< Σ particles per step
+  std::uint64_t contact_updates = 0;  ///< Σ particle pairs + wall pairs + bonds evaluated
+  std::uint64_t rebuilds = 0;         ///< neighbour-list rebuilds
+  std::uint64_t chain_detections = 0;
+};
+
+/// One particle pair in the neighbour list, with the last evaluated force.
+struct ContactRecord {
+  std::uint32_t i, j;
+  bool touching;            ///< overlap > 0
+  double overlap_m;
+  double fn_N, fs_N;        ///< normal (compression positive, incl. dashpot), tangential
+  double fx_N, fy_N;        ///< total contact force on j (−force on i); excludes bonds
+  double cx_m, cy_m;        ///< contact point
+  double branch_x_m, branch_y_m;  ///< x_j − x_i
+  double rolling_moment_N_m;
+};
+
+struct BondRecord {
+  std::uint32_t i, j;
+  bool intact;
+  BondState state;
+  double sigma_Pa, tau_Pa;        ///< last peak stresses (σ tension positive)
+  double sigma_c_Pa, tau_c_Pa;    ///< strengths (σ_c before the rate scale)
+  double stress_ratio;            ///< max(σ̄/σ_c,eff, τ̄/τ_c) ∈ [0, 1) while intact
+};
+
+/// A recorded bond failure (the only path that breaks a bond).
+struct BondBreak {
+  double time_s;
+  double x_m, y_m;       ///< bond centre (contact point)
+  BreakMode mode;
+  std::size_t bond;      ///< index in bonds()
+  double sigma_Pa, tau_Pa;
+  double energy_J;       ///< elastic energy the bond held
+};
+
+class Simulation {
+ public:
+  explicit Simulation(const SimulationParams& params);
+  ~Simulation();
+  Simulation(Simulation&&) noexcept;
+  Simulation& operator=(Simulation&&) noexcept;
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  const SimulationParams& params() const;
+
+  // ── particles ──
+  /// Add a disk at rest; returns its index. Throws ParameterError for radius ≤ 0, density ≤ 0.
+  std::size_t add_particle(double x_m, double y_m, double radius_m, double density_kg_m3,
+                           std::uint8_t flags = 0, int group = 0);
+  /// Append a stored specimen (particles, bonds, contact history); returns the first index.
+  std::size_t add_specimen(const Specimen& s);
+  /// The whole current state as a Specimen (for storage and reuse).
+  Specimen specimen() const;
+  const Particles& particles() const;
+  std::size_t size() const;
+  void set_position(std::size_t i, double x_m, double y_m);
+  void set_velocity(std::size_t i, double vx_m_s, double vy_m_s, double omega_rad_s);
+  void set_radius(std::size_t i, double radius_m);  ///< mass and inertia follow
+  void set_flags(std::size_t i, std::uint8_t flags);
+  void set_group(std::size_t i, int group);
+  void set_external_load(std::size_t i, double fx_N, double fy_N, double torque_N_m);
+
+  // ── walls ──
+  std::size_t add_wall(const LineWall& w);  ///< returns the wall id
+  std::size_t add_wall(const MeshWall& w);
+  std::size_t wall_count() const;
+  /// Prescribed motion (ω ignored for line walls).
+  void set_wall_motion(std::size_t id, double vx_m_s, double vy_m_s, double omega_rad_s = 0.0);
+  void set_wall_enabled(std::size_t id, bool enabled);
+  /// Current geometry: line → {px, py, nx, ny}; mesh → x0, y0, x1, y1, ... (world).
+  std::vector<double> wall_geometry(std::size_t id) const;
+  WallLoad wall_load(std::size_t id) const;
+
+  // ── bonds ──
+  /// Install parallel bonds between every not yet bonded pair whose gap is below
+  /// bond.install_gap_ratio·min(R_A,R_B) (touching pairs included); strengths drawn in pair
+  /// order from the seed. Returns the number installed. Requires contact.bond.enabled.
+  std::size_t install_bonds();
+  /// One bond with given strengths (σ_c, τ_c > 0), reference state = current geometry.
+  std::size_t add_bond(std::size_t i, std::size_t j, double sigma_c_Pa, double tau_c_Pa);
+  std::size_t bond_count() const;
+  std::size_t intact_bond_count() const;
+  std::vector<BondRecord> bonds() const;
+  const std::vector<BondBreak>& breaks() const;
+
+  // ── pressure boundary ──
+  void set_pressure_boundary(const PressureBoundaryParams& p);
+  void clear_pressure_boundary();
+  void set_pressure(double pressure_Pa);
+  /// Chains of the last detection (detected at the next step if none yet).
+  const std::vector<SurfaceChain>& surface_chains() const;
+  /// Pressure force on each particle from the last force evaluation [N].
+  const std::vector<double>& pressure_fx() const;
+  const std::vector<double>& pressure_fy() const;
+
+  // ── rate dependency (set per step by the scene) ──
+  void set_bond_tensile_scale(double scale);        ///< σ_c,eff = scale × σ_c; > 0
+  void set_yield_overlap(double delta_p_m);         ///< δ_p for particle contacts; > 0
+  void apply_rate(const RateFactors& f);
+
+  // ── time ──
+  /// min over particles of √(m/k) and √(Θ/k_θ) with the stiffest contact a particle can have
+  /// (kₙ ≤ E_c t, bond k̄ₙĀ ≤ Ē λ t, walls, rolling and bending stiffness): Δt must not exceed it.
+  double critical_time_step() const;
+  /// Throws ParameterError naming the value and the critical limit when dt > critical.
+  void set_time_step(double dt_s);
+  double time_step() const;
+  double time() const;
+  /// Advance n steps (velocity Verlet).
+  void step(std::size_t n = 1);
+  void set_threads(int threads);
+  int threads() const;
+
+  // ── outputs ──
+  std::vector<ContactRecord> contacts() const;  ///< neighbour pairs (touching or not)
+  std::size_t touching_contacts() const;
+  double coordination_number() const;   ///< 2·(touching pairs + intact bonds, unique)/N
+  Energy energy() const;
+  Counters counters() const;
+  /// Love–Weber stress per particle with V = πR²t/(1 − porosity).
+  std::vector<Stress2> particle_stress(double porosity = 0.0) const;
+  /// Σ over particles with centre in the box of Σ f⊗l, divided by the box volume (area × t).
+  Stress2 region_stress(const Box& box) const;
+  /// Max particle speed [m/s] (for relaxation criteria).
+  double max_speed() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace drillsim::dem

@@ -1,0 +1,40 @@
+#include "drillsim/dem/error.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace drillsim::dem {
+
+std::string parameter_message(const std::string& field, double value, const std::string& allowed,
+                              const std::string& detail) {
+  std::ostringstream os;
+  os.precision(6);
+  os << "dem: field '" << field << "' = " << value << " is out of range: allowed " << allowed;
+  if (!detail.empty()) os << " (" << detail << ")";
+  return os.str();
+}
+
+ParameterError::ParameterError(std::string field, double value, const std::string& allowed,
+                               const std::string& detail)
+    : std::invalid_argument(parameter_message(field, value, allowed, detail)),
+      field_(std::move(field)),
+      value_(value) {}
+
+void require_finite(const std::string& field, double value) {
+  if (!std::isfinite(value)) throw ParameterError(field, value, "a finite number");
+}
+void require_positive(const std::string& field, double value) {
+  if (!(std::isfinite(value) && value > 0.0)) throw ParameterError(field, value, "> 0");
+}
+void require_non_negative(const std::string& field, double value) {
+  if (!(std::isfinite(value) && value >= 0.0)) throw ParameterError(field, value, ">= 0");
+}
+void require_range(const std::string& field, double value, double lo, double hi) {
+  if (!(std::isfinite(value) && value >= lo && value <= hi)) {
+    std::ostringstream os;
+    os << "[" << lo << ", " << hi << "]";
+    throw ParameterError(field, value, os.str());
+  }
+}
+
+}  // namespace drillsim::dem

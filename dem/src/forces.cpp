@@ -1,0 +1,537 @@
+// Force evaluation: per-contact kernels (parallel, results into per-contact arrays), one explicit
+// bond-break path, walls, pressure boundary, and the fixed-order per-particle reduction.
+#include "impl.hpp"
+#include "parallel.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <utility>
+
+namespace drillsim::dem {
+
+using detail::parallel_chunks;
+
+namespace {
+// Feature mask of the particle-contact kernel, fixed once per step.
+enum : unsigned {
+  kFeatElastoplastic = 1,
+  kFeatRollTergeist = 2,
+  kFeatRollLinear = 4,
+  kFeatViscous = 8,
+  kFeatEnergy = 16,
+  kFeatNoTension = 32,
+  kFeatCount = 64,
+};
+
+inline double eff_mass(double invm_a, double invm_b, double ma, double mb) {
+  const double s = invm_a + invm_b;
+  return s > 0.0 ? 1.0 / s : std::min(ma, mb);
+}
+}  // namespace
+
+// Particle–particle contact: linear or elastoplastic normal, tangential spring with Coulomb
+// limit, optional rolling resistance and dashpots. Conventions in laws.hpp.
+template <unsigned F>
+void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
+  const ContactModel& cm = prm.contact;
+  const double E = cm.linear.modulus_Pa, kappa = cm.linear.stiffness_ratio, mu = cm.linear.friction;
+  const double hr = cm.elastoplastic.hardening_ratio, dp = yield_overlap;
+  const double zn = cm.damping.normal_ratio, zs = cm.damping.shear_ratio;
+  const double mlim = cm.rolling.plastic_moment_N_m, mur = cm.rolling.rolling_friction;
+  const double h = hinc;
+  const double* X = p.x.data();
+  const double* Y = p.y.data();
+  const double* R = p.radius.data();
+  for (std::size_t k = c0; k < c1; ++k) {
+    const std::uint32_t i = c.i[k], j = c.j[k];
+    const double dx = X[j] - X[i], dy = Y[j] - Y[i];
+    const double rs = R[i] + R[j];
+    const double d2 = dx * dx + dy * dy;
+    if (d2 >= rs * rs) {
+      if constexpr ((F & kFeatEnergy) != 0) {
+        // Springs still loaded when the pair separates release their energy (counted as lost).
+        double lost = 0.0;
+        if (c.fs[k] != 0.0) lost += 0.5 * c.fs[k] * c.fs[k] * kappa / contact_normal_stiffness(E, R[i], R[j]);
+        double lostr = 0.0;
+        if constexpr ((F & kFeatRollTergeist) != 0)
+          if (c.mr[k] != 0.0) lostr = 0.5 * c.mr[k] * c.mr[k] / c.kr[k];
+        if constexpr ((F & kFeatRollLinear) != 0)
+          if (c.mr[k] != 0.0) {
+            const double rr = R[i] * R[j] / rs;
+            lostr = 0.5 * c.mr[k] * c.mr[k] * kappa / (contact_normal_stiffness(E, R[i], R[j]) * rr * rr);
+          }
+        c.e_fric[k] = lost;
+        c.e_visc[k] = 0.0;
+        c.e_plast[k] = lostr;
+      }
+      c.fs[k] = c.dmax[k] = c.mr[k] = c.fnp[k] = c.delta[k] = 0.0;
+      c.fx[k] = c.fy[k] = c.ti[k] = c.tj[k] = c.fn[k] = c.ft[k] = 0.0;
+      continue;
+    }
+    const double d = std::sqrt(d2);
+    const double nx = dx / d, ny = dy / d, tx = -ny, ty = nx;
+    const double delta = rs - d;
+    const double aA = R[i] - 0.5 * delta, aB = R[j] - 0.5 * delta;  // lever arms to the contact point
+    const double dvx = p.vx[j] - p.vx[i], dvy = p.vy[j] - p.vy[i];
+    const double vn = dvx * nx + dvy * ny;  // > 0 separating
+    const double vt = dvx * tx + dvy * ty - (p.omega[j] * aB + p.omega[i] * aA);
+    const double kn = contact_normal_stiffness(E, R[i], R[j]);
+    const double ks = kn / kappa;
+    double fnp;
+    if constexpr ((F & kFeatElastoplastic) != 0) {
+      const NormalResult r = elastoplastic_normal(kn, hr * kn, dp, delta, c.dmax[k]);
+      fnp = r.force;
+      c.dmax[k] = r.delta_max;
+    } else {
+      fnp = kn * delta;
+    }
+    double fnd = 0.0, cs = 0.0;
+    if constexpr ((F & kFeatViscous) != 0) {
+      const double me = eff_mass(invm[i], invm[j], p.mass[i], p.mass[j]);
+      fnd = -dashpot_coefficient(zn, me, kn) * vn;
+      cs = dashpot_coefficient(zs, me, ks);
+    }
+    double fn = fnp + fnd;
+    if constexpr ((F & kFeatNoTension) != 0) fn = std::max(fn, 0.0);
+    const TangentialResult tr = coulomb_tangential(ks, mu, fnp, c.fs[k], vt * h, cs, vt);
+    c.fs[k] = tr.spring;
+    const double ft = tr.spring + tr.damping;
+    double mom = 0.0;
+    RollingResult rr{0.0, 0.0, false};
+    if constexpr ((F & (kFeatRollTergeist | kFeatRollLinear)) != 0) {
+      const double dth = (p.omega[j] - p.omega[i]) * h;
+      if constexpr ((F & kFeatRollTergeist) != 0) {
+        rr = elastoplastic_rolling(c.kr[k], mlim, c.mr[k], dth);
+      } else {
+        const double rr_rad = R[i] * R[j] / rs;  // PFC rolling radius
+        rr = elastoplastic_rolling(ks * rr_rad * rr_rad, mur * fnp * rr_rad, c.mr[k], dth);
+      }
+      c.mr[k] = mom = rr.moment;
+    }
+    if constexpr ((F & kFeatEnergy) != 0) {
+      c.e_fric[k] = tr.slip_work;
+      c.e_visc[k] = (fnd * -vn + tr.damping * -vt) * h;
+      double plast = rr.plastic_work;
+      if constexpr ((F & kFeatElastoplastic) != 0) {
+        // Work of the normal spring minus the change of its recoverable energy F²/(2k_e).
+        const double w = 0.5 * (fnp + c.fnp[k]) * (delta - c.delta[k]);
+        plast += w - (fnp * fnp - c.fnp[k] * c.fnp[k]) / (2.0 * kn);
+      }
+      c.e_plast[k] = plast;
+    }
+    c.fnp[k] = fnp;
+    c.delta[k] = delta;
+    c.fn[k] = fn;
+    c.ft[k] = ft;
+    c.fx[k] = fn * nx + ft * tx;
+    c.fy[k] = fn * ny + ft * ty;
+    c.ti[k] = -aA * ft - mom;
+    c.tj[k] = -aB * ft + mom;
+  }
+}
+
+namespace {
+using Kernel = void (Simulation::Impl::*)(std::size_t, std::size_t);
+template <std::size_t... I>
+constexpr std::array<Kernel, sizeof...(I)> make_table(std::index_sequence<I...>) {
+  return {&Simulation::Impl::contact_kernel<static_cast<unsigned>(I)>...};
+}
+}  // namespace
+
+void Simulation::Impl::contacts_forces() {
+  static constexpr auto table = make_table(std::make_index_sequence<kFeatCount>{});
+  const ContactModel& cm = prm.contact;
+  unsigned f = 0;
+  if (cm.elastoplastic.enabled) f |= kFeatElastoplastic;
+  if (cm.rolling.model == RollingParams::Model::Tergeist) f |= kFeatRollTergeist;
+  if (cm.rolling.model == RollingParams::Model::Linear) f |= kFeatRollLinear;
+  if (cm.damping.normal_ratio > 0.0 || cm.damping.shear_ratio > 0.0) f |= kFeatViscous;
+  if (prm.track_energy) f |= kFeatEnergy;
+  if (cm.damping.no_tension) f |= kFeatNoTension;
+  const Kernel kern = table[f];
+  parallel_chunks(threads, c.size(), [&](std::size_t a, std::size_t e) { (this->*kern)(a, e); });
+}
+
+void Simulation::Impl::bonds_forces() {
+  if (b.i.empty()) return;
+  const ContactModel& cm = prm.contact;
+  const double zn = cm.damping.normal_ratio, zs = cm.damping.shear_ratio;
+  const bool visc = zn > 0.0 || zs > 0.0;
+  const double h = hinc;
+  const double scale = tensile_scale;
+  parallel_chunks(threads, b.size(), [&](std::size_t b0, std::size_t b1) {
+    for (std::size_t k = b0; k < b1; ++k) {
+      b.broke[k] = 0;
+      b.fx[k] = b.fy[k] = b.ti[k] = b.tj[k] = b.e_visc[k] = 0.0;
+      if (!b.intact[k]) continue;
+      const std::uint32_t i = b.i[k], j = b.j[k];
+      const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
+      const double d = std::sqrt(dx * dx + dy * dy);
+      const double nx = dx / d, ny = dy / d, tx = -ny, ty = nx;
+      const double delta = p.radius[i] + p.radius[j] - d;
+      const double aA = p.radius[i] - 0.5 * delta, aB = p.radius[j] - 0.5 * delta;
+      const double dvx = p.vx[j] - p.vx[i], dvy = p.vy[j] - p.vy[i];
+      const double vn = dvx * nx + dvy * ny;
+      const double vt = dvx * tx + dvy * ty - (p.omega[j] * aB + p.omega[i] * aA);
+      const BondGeometry& g = b.geo[k];
+      b.st[k] = bond_update(g, b.st[k], -vn * h, vt * h, (p.omega[j] - p.omega[i]) * h);
+      const BondStress st = bond_stress(g, b.st[k]);
+      b.sigma[k] = st.sigma_Pa;
+      b.tau[k] = st.tau_Pa;
+      if (auto mode = bond_failure(st, scale * b.sigma_c[k], b.tau_c[k])) {
+        b.broke[k] = *mode == BreakMode::Tension ? 1 : 2;  // recorded by the serial break path
+        continue;
+      }
+      double fnd = 0.0, fsd = 0.0;
+      if (visc) {
+        const double me = eff_mass(invm[i], invm[j], p.mass[i], p.mass[j]);
+        fnd = -dashpot_coefficient(zn, me, g.kn_area_N_m) * vn;
+        fsd = -dashpot_coefficient(zs, me, g.ks_area_N_m) * vt;
+        b.e_visc[k] = (fnd * -vn + fsd * -vt) * h;
+      }
+      const double fn = b.st[k].fn_N + fnd, fs = b.st[k].fs_N + fsd;
+      b.fx[k] = fn * nx + fs * tx;
+      b.fy[k] = fn * ny + fs * ty;
+      b.ti[k] = -aA * fs - b.st[k].m_Nm;
+      b.tj[k] = -aB * fs + b.st[k].m_Nm;
+    }
+  });
+  // The one break path: in bond order, so the record does not depend on the thread count.
+  for (std::size_t k = 0; k < b.size(); ++k) {
+    if (!b.broke[k]) continue;
+    const std::uint32_t i = b.i[k], j = b.j[k];
+    const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
+    const double d = std::sqrt(dx * dx + dy * dy);
+    const double delta = p.radius[i] + p.radius[j] - d;
+    const double aA = p.radius[i] - 0.5 * delta;
+    BondBreak e{};
+    e.time_s = time;
+    e.x_m = p.x[i] + aA * dx / d;
+    e.y_m = p.y[i] + aA * dy / d;
+    e.mode = b.broke[k] == 1 ? BreakMode::Tension : BreakMode::Shear;
+    e.bond = k;
+    e.sigma_Pa = b.sigma[k];
+    e.tau_Pa = b.tau[k];
+    e.energy_J = bond_energy(b.geo[k], b.st[k]);
+    acc.dissipated_bonds += e.energy_J;
+    breaks.push_back(e);
+    b.intact[k] = 0;
+    b.st[k] = BondState{};
+  }
+}
+
+bool Simulation::Impl::wall_geometry(std::size_t k, double& nx, double& ny, double& delta, double& qx, double& qy,
+                                     double& vwx, double& vwy) const {
+  const WallData& W = walls[wc.w[k]];
+  if (!W.enabled) return false;
+  const std::size_t pi = wc.p[k];
+  const double x = p.x[pi], y = p.y[pi], r = p.radius[pi];
+  if (W.line) {
+    const double dist = (x - W.px) * W.nx + (y - W.py) * W.ny;
+    delta = r - dist;
+    if (delta <= 0.0) return false;
+    nx = W.nx;
+    ny = W.ny;
+    qx = x - dist * nx;
+    qy = y - dist * ny;
+    vwx = W.vx;
+    vwy = W.vy;
+    return true;
+  }
+  const std::size_t f = wc.f[k], v = f / 2, nv = W.vertices();
+  if (f % 2 == 1) {  // segment v → v+1: interior only (ends belong to the vertices)
+    const std::size_t u = (v + 1) % nv;
+    const double ex = W.wx[u] - W.wx[v], ey = W.wy[u] - W.wy[v];
+    const double s = ((x - W.wx[v]) * ex + (y - W.wy[v]) * ey) / (ex * ex + ey * ey);
+    if (s <= 0.0 || s >= 1.0) return false;
+    qx = W.wx[v] + s * ex;
+    qy = W.wy[v] + s * ey;
+  } else {  // vertex: only in its own region (beyond both adjacent segments' ends)
+    const double dx = x - W.wx[v], dy = y - W.wy[v];
+    const bool has_next = v < W.segments();
+    const bool has_prev = W.closed || v > 0;
+    if (has_next) {
+      const std::size_t u = (v + 1) % nv;
+      if (dx * (W.wx[u] - W.wx[v]) + dy * (W.wy[u] - W.wy[v]) > 0.0) return false;
+    }
+    if (has_prev) {
+      const std::size_t u = (v + nv - 1) % nv;
+      if (dx * (W.wx[v] - W.wx[u]) + dy * (W.wy[v] - W.wy[u]) < 0.0) return false;
+    }
+    qx = W.wx[v];
+    qy = W.wy[v];
+  }
+  const double dx = x - qx, dy = y - qy;
+  const double dist = std::sqrt(dx * dx + dy * dy);
+  delta = r - dist;
+  if (delta <= 0.0 || dist <= 0.0) return false;
+  nx = dx / dist;
+  ny = dy / dist;
+  vwx = W.vx - W.omega * (qy - W.pivot_y);
+  vwy = W.vy + W.omega * (qx - W.pivot_x);
+  return true;
+}
+
+void Simulation::Impl::walls_forces() {
+  if (wc.p.empty()) {
+    for (auto& w : walls) w.load = WallLoad{0.0, 0.0, 0.0, w.load.work_J, 0};
+    return;
+  }
+  const double h = hinc;
+  const bool energy = prm.track_energy;
+  const bool no_tension = prm.contact.damping.no_tension;
+  parallel_chunks(threads, wc.size(), [&](std::size_t k0, std::size_t k1) {
+    for (std::size_t k = k0; k < k1; ++k) {
+      double nx, ny, delta, qx, qy, vwx, vwy;
+      const std::size_t pi = wc.p[k];
+      if (!wall_geometry(k, nx, ny, delta, qx, qy, vwx, vwy)) {
+        const WallData& W = walls[wc.w[k]];
+        wc.e_fric[k] = (energy && wc.fs[k] != 0.0) ? 0.5 * wc.fs[k] * wc.fs[k] / W.ks : 0.0;
+        wc.e_visc[k] = wc.e_plast[k] = 0.0;
+        wc.fs[k] = wc.dmax[k] = wc.fnp[k] = wc.delta[k] = 0.0;
+        wc.fx[k] = wc.fy[k] = wc.tq[k] = wc.power[k] = 0.0;
+        wc.active[k] = 0;
+        continue;
+      }
+      const WallData& W = walls[wc.w[k]];
+      const WallLaw& L = W.law;
+      const double tx = -ny, ty = nx;
+      const double a = p.radius[pi] - 0.5 * delta;
+      const double rvx = p.vx[pi] - vwx, rvy = p.vy[pi] - vwy;
+      const double vn = rvx * nx + rvy * ny;
+      const double vt = rvx * tx + rvy * ty - a * p.omega[pi];
+      double fnp;
+      if (L.elastoplastic) {
+        const NormalResult r = elastoplastic_normal(W.kn, L.hardening_ratio * W.kn, L.yield_overlap_m, delta, wc.dmax[k]);
+        fnp = r.force;
+        wc.dmax[k] = r.delta_max;
+      } else {
+        fnp = W.kn * delta;
+      }
+      const double me = invm[pi] > 0.0 ? p.mass[pi] : p.mass[pi];
+      const double fnd = -dashpot_coefficient(L.damping_normal_ratio, me, W.kn) * vn;
+      const double cs = dashpot_coefficient(L.damping_shear_ratio, me, W.ks);
+      double fn = fnp + fnd;
+      if (no_tension) fn = std::max(fn, 0.0);
+      const TangentialResult tr = coulomb_tangential(W.ks, L.friction, fnp, wc.fs[k], vt * h, cs, vt);
+      wc.fs[k] = tr.spring;
+      const double ft = tr.spring + tr.damping;
+      if (energy) {
+        wc.e_fric[k] = tr.slip_work;
+        wc.e_visc[k] = (fnd * -vn + tr.damping * -vt) * h;
+        double plast = 0.0;
+        if (L.elastoplastic)
+          plast = 0.5 * (fnp + wc.fnp[k]) * (delta - wc.delta[k]) - (fnp * fnp - wc.fnp[k] * wc.fnp[k]) / (2.0 * W.kn);
+        wc.e_plast[k] = plast;
+      }
+      wc.fnp[k] = fnp;
+      wc.delta[k] = delta;
+      wc.fx[k] = fn * nx + ft * tx;
+      wc.fy[k] = fn * ny + ft * ty;
+      wc.tq[k] = -a * ft;
+      wc.cx[k] = p.x[pi] - a * nx;
+      wc.cy[k] = p.y[pi] - a * ny;
+      wc.power[k] = wc.fx[k] * vwx + wc.fy[k] * vwy;
+      wc.active[k] = 1;
+    }
+  });
+  // Wall loads in contact order (deterministic).
+  for (auto& w : walls) w.load = WallLoad{0.0, 0.0, 0.0, w.load.work_J, 0};
+  for (std::size_t k = 0; k < wc.size(); ++k) {
+    if (!wc.active[k]) continue;
+    WallData& W = walls[wc.w[k]];
+    const double rx = W.line ? W.px : W.pivot_x, ry = W.line ? W.py : W.pivot_y;
+    W.load.fx_N -= wc.fx[k];
+    W.load.fy_N -= wc.fy[k];
+    W.load.moment_N_m -= (wc.cx[k] - rx) * wc.fy[k] - (wc.cy[k] - ry) * wc.fx[k];
+    W.load.work_J += wc.power[k] * h;
+    ++W.load.contacts;
+  }
+}
+
+// Pressure on the exposed surface of the chain: the closed curve made of the outer tangent
+// segments between consecutive chain disks and the arcs of each disk between them. Every piece
+// of that curve carries p·t per unit length along its inward normal; tangent-segment forces act
+// half at each tangency point and arc forces pass through the disk centre, so all forces are
+// radial (no torque) and a closed chain has zero net force and moment. On a straight side of
+// n disks this loads the full side length (centre span + 2R), so σ = −p inside.
+void Simulation::Impl::pressure_forces() {
+  const std::size_t n = p.size();
+  pfx.assign(n, 0.0);
+  pfy.assign(n, 0.0);
+  if (!pressure_on) return;
+  for (auto* v : {&psxx, &psxy, &psyx, &psyy}) v->assign(n, 0.0);
+  if (!chains_valid || steps_since_detect >= pb.redetect_every) detect_chains();
+  ++steps_since_detect;
+  // Dry contact: particles touching one of the listed walls carry no pressure.
+  dry.assign(n, 0);
+  for (std::size_t k = 0; k < wc.size(); ++k)
+    if (wc.active[k] && wall_dry[wc.w[k]]) dry[wc.p[k]] = 1;
+  const double pr = pb.pressure_Pa * kDepth_m;
+  auto add = [&](std::uint32_t i, double fx, double fy, double lx, double ly) {
+    pfx[i] += fx;
+    pfy[i] += fy;
+    psxx[i] += fx * lx;
+    psxy[i] += fx * ly;
+    psyx[i] += fy * lx;
+    psyy[i] += fy * ly;
+  };
+  // Half arc of disk i from outward normal angle a1 to a2 (signed): force p t R rot90(n2 − n1),
+  // and its Love–Weber moment −p t R² ∫ n⊗n dθ.
+  auto arc = [&](std::uint32_t i, double a1, double a2) {
+    const double R = p.radius[i];
+    const double fx = -pr * R * (std::sin(a2) - std::sin(a1)), fy = pr * R * (std::cos(a2) - std::cos(a1));
+    pfx[i] += fx;
+    pfy[i] += fy;
+    const double da = a2 - a1, s2 = std::sin(2 * a2) - std::sin(2 * a1), c2 = std::cos(2 * a2) - std::cos(2 * a1);
+    const double k = -pr * R * R;
+    psxx[i] += k * (0.5 * da + 0.25 * s2);
+    psyy[i] += k * (0.5 * da - 0.25 * s2);
+    psxy[i] += k * (-0.25 * c2);
+    psyx[i] += k * (-0.25 * c2);
+  };
+  std::vector<double> snx, sny;
+  std::vector<std::uint8_t> on;
+  for (const SurfaceChain& ch : chains) {
+    const std::size_t m = ch.particles.size();
+    if (m < 2) continue;
+    snx.assign(m, 0.0);
+    sny.assign(m, 0.0);
+    on.assign(m, 0);
+    // Segment k: P[k] → P[k+1], outer tangent with outward normal n (n·d = R_a − R_b).
+    for (std::size_t k = 0; k < m; ++k) {
+      const std::uint32_t a = ch.particles[k], bb = ch.particles[(k + 1) % m];
+      const double dx = p.x[bb] - p.x[a], dy = p.y[bb] - p.y[a];
+      const double l = std::hypot(dx, dy);
+      if (!(l > 0.0)) continue;
+      const double sphi = std::clamp((p.radius[a] - p.radius[bb]) / l, -1.0, 1.0), cphi = std::sqrt(1 - sphi * sphi);
+      const double rx = dy / l, ry = -dx / l;  // right (outward) normal of the centre segment
+      const double nx = cphi * rx + sphi * dx / l, ny = cphi * ry + sphi * dy / l;
+      snx[k] = nx;
+      sny[k] = ny;
+      unsigned side;
+      if (std::abs(nx) >= std::abs(ny)) side = nx < 0.0 ? kSideLeft : kSideRight;
+      else side = ny < 0.0 ? kSideBottom : kSideTop;
+      if (dry[a] || dry[bb] || !(pb.sides & side)) continue;
+      const double tax = p.x[a] + p.radius[a] * nx, tay = p.y[a] + p.radius[a] * ny;
+      const double tbx = p.x[bb] + p.radius[bb] * nx, tby = p.y[bb] + p.radius[bb] * ny;
+      bool excluded = false;
+      for (const Box& bx : pb.excluded_regions) excluded = excluded || bx.contains(0.5 * (tax + tbx), 0.5 * (tay + tby));
+      if (excluded) continue;
+      on[k] = 1;
+      const double L = l * cphi;  // tangent length
+      const double fx = -0.5 * pr * L * nx, fy = -0.5 * pr * L * ny;
+      add(a, fx, fy, p.radius[a] * nx, p.radius[a] * ny);
+      add(bb, fx, fy, p.radius[bb] * nx, p.radius[bb] * ny);
+    }
+    // Arcs at each chain disk between its incoming and outgoing tangent normals, split at the
+    // bisector: each half belongs to (and is masked with) its segment.
+    for (std::size_t k = 0; k < m; ++k) {
+      const std::size_t kin = (k + m - 1) % m;
+      if (!on[kin] && !on[k]) continue;
+      const double a1 = std::atan2(sny[kin], snx[kin]);
+      double turn = std::atan2(snx[kin] * sny[k] - sny[kin] * snx[k], snx[kin] * snx[k] + sny[kin] * sny[k]);
+      if (turn <= -std::numbers::pi + 1e-12) turn = std::numbers::pi;  // reversal at a neck tip
+      const std::uint32_t i = ch.particles[k];
+      if (on[kin]) arc(i, a1, a1 + 0.5 * turn);
+      if (on[k]) arc(i, a1 + 0.5 * turn, a1 + turn);
+    }
+  }
+}
+
+void Simulation::Impl::reduce_forces() {
+  const std::size_t n = p.size();
+  const double gx = prm.gravity_x_m_s2, gy = prm.gravity_y_m_s2;
+  const double alpha = prm.contact.damping.local_alpha;
+  const bool press = pressure_on;
+  const bool energy = prm.track_energy;
+  std::vector<double> e_local(energy && alpha > 0.0 ? n : 0, 0.0);
+  const double h = hinc;
+  parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
+    for (std::size_t i = i0; i < i1; ++i) {
+      double fx = p.ext_fx[i] + p.mass[i] * gx, fy = p.ext_fy[i] + p.mass[i] * gy, tq = p.ext_torque[i];
+      if (press) {
+        fx += pfx[i];
+        fy += pfy[i];
+      }
+      for (std::uint32_t e = c_off[i]; e < c_off[i + 1]; ++e) {
+        const std::uint32_t k = c_ent[e] >> 1;
+        if (c_ent[e] & 1u) {
+          fx += c.fx[k];
+          fy += c.fy[k];
+          tq += c.tj[k];
+        } else {
+          fx -= c.fx[k];
+          fy -= c.fy[k];
+          tq += c.ti[k];
+        }
+      }
+      for (std::uint32_t e = b_off[i]; e < b_off[i + 1]; ++e) {
+        const std::uint32_t k = b_ent[e] >> 1;
+        if (b_ent[e] & 1u) {
+          fx += b.fx[k];
+          fy += b.fy[k];
+          tq += b.tj[k];
+        } else {
+          fx -= b.fx[k];
+          fy -= b.fy[k];
+          tq += b.ti[k];
+        }
+      }
+      for (std::uint32_t k = w_off[i]; k < w_off[i + 1]; ++k) {
+        fx += wc.fx[k];
+        fy += wc.fy[k];
+        tq += wc.tq[k];
+      }
+      if (alpha > 0.0) {
+        // Local non-viscous damping per component: F_d = −α|F| sign(v).
+        const double dfx = local_damping_force(alpha, fx, p.vx[i]);
+        const double dfy = local_damping_force(alpha, fy, p.vy[i]);
+        const double dtq = local_damping_force(alpha, tq, p.omega[i]);
+        if (!e_local.empty())
+          e_local[i] = -((invm[i] > 0.0 ? dfx * p.vx[i] + dfy * p.vy[i] : 0.0) + (invI[i] > 0.0 ? dtq * p.omega[i] : 0.0)) * h;
+        fx += dfx;
+        fy += dfy;
+        tq += dtq;
+      }
+      p.fx[i] = fx;
+      p.fy[i] = fy;
+      p.torque[i] = tq;
+    }
+  });
+  if (energy) {
+    std::vector<double> wrk(n, 0.0);
+    // Work of external loads and pressure over this step (velocities at mid-step).
+    parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
+      for (std::size_t i = i0; i < i1; ++i) {
+        if (invm[i] == 0.0) continue;
+        wrk[i] = (p.ext_fx[i] * p.vx[i] + p.ext_fy[i] * p.vy[i]) * h;
+      }
+    });
+    acc.work_external += detail::ordered_sum(wrk, threads);
+    if (press) {
+      parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
+        for (std::size_t i = i0; i < i1; ++i) wrk[i] = invm[i] == 0.0 ? 0.0 : (pfx[i] * p.vx[i] + pfy[i] * p.vy[i]) * h;
+      });
+      acc.work_pressure += detail::ordered_sum(wrk, threads);
+    }
+    if (!e_local.empty()) acc.dissipated_local += detail::ordered_sum(e_local, threads);
+    acc.dissipated_friction += detail::ordered_sum(c.e_fric, threads) + detail::ordered_sum(wc.e_fric, threads);
+    acc.dissipated_viscous += detail::ordered_sum(c.e_visc, threads) + detail::ordered_sum(wc.e_visc, threads) +
+                              detail::ordered_sum(b.e_visc, threads);
+    acc.dissipated_plastic += detail::ordered_sum(c.e_plast, threads) + detail::ordered_sum(wc.e_plast, threads);
+    acc.work_walls += detail::ordered_sum(wc.power, threads) * h;
+  }
+}
+
+void Simulation::Impl::compute_forces() {
+  contacts_forces();
+  bonds_forces();
+  walls_forces();
+  pressure_forces();
+  reduce_forces();
+}
+
+}  // namespace drillsim::dem

@@ -1,0 +1,125 @@
+#pragma once
+// Internal state of Simulation (not installed API). Struct-of-arrays for particles, contacts,
+// bonds and wall contacts; see simulation.hpp for the conventions.
+#include "drillsim/dem/simulation.hpp"
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace drillsim::dem {
+
+struct WallData {
+  bool line = true;
+  bool enabled = true;
+  // line
+  double px = 0, py = 0, nx = 0, ny = 1;
+  // mesh: vertices relative to the pivot at angle 0, and their current world positions
+  std::vector<double> lx, ly, wx, wy;
+  bool closed = false;
+  double pivot_x = 0, pivot_y = 0, angle = 0;
+  double extent = 0;  ///< max distance of a vertex from the pivot
+  double vx = 0, vy = 0, omega = 0;
+  WallLaw law;
+  double kn = 0, ks = 0;
+  double moved = 0;  ///< bound on the displacement of any wall point since the last rebuild
+  WallLoad load;
+  std::size_t vertices() const { return lx.size(); }
+  std::size_t segments() const { return closed ? lx.size() : lx.size() - 1; }
+  std::size_t features() const { return line ? 1 : 2 * lx.size(); }  ///< 2k vertex, 2k+1 segment
+};
+
+/// Particle–particle neighbour pairs (i < j), sorted by (i, j); history survives rebuilds.
+struct ContactArrays {
+  std::vector<std::uint32_t> i, j;
+  // history
+  std::vector<double> fs, dmax, mr, fnp, delta;
+  std::vector<double> kr;  ///< Tergeist rolling stiffness M̃/α_f per pair
+  // last evaluation: force on j (fx, fy), torques on i and j, normal/tangential totals
+  std::vector<double> fx, fy, ti, tj, fn, ft;
+  std::vector<double> e_fric, e_visc, e_plast;  ///< energy increments of the last step
+  std::size_t size() const { return i.size(); }
+};
+
+struct BondArrays {
+  std::vector<std::uint32_t> i, j;
+  std::vector<BondGeometry> geo;
+  std::vector<BondState> st;
+  std::vector<double> sigma_c, tau_c, sigma, tau;
+  std::vector<std::uint8_t> intact, broke;  ///< broke: 0, 1 tension, 2 shear (this step)
+  std::vector<double> fx, fy, ti, tj, e_visc;
+  std::size_t size() const { return i.size(); }
+};
+
+struct WallContactArrays {
+  std::vector<std::uint32_t> p, w, f;
+  std::vector<double> fs, dmax, fnp, delta;
+  std::vector<double> fx, fy, tq, cx, cy;  ///< force and torque on the particle, contact point
+  std::vector<double> power;               ///< F · v_wall (work rate of the wall)
+  std::vector<double> e_fric, e_visc, e_plast;
+  std::vector<std::uint8_t> active;
+  std::size_t size() const { return p.size(); }
+};
+
+struct Simulation::Impl {
+  SimulationParams prm;
+  Particles p;
+  std::vector<double> invm, invI;  ///< 0 for kinematic particles / held rotation
+  std::vector<double> xref, yref, rref;  ///< at the last rebuild
+  ContactArrays c;
+  BondArrays b;
+  WallContactArrays wc;
+  std::vector<WallData> walls;
+  // CSR of each particle's contacts and bonds: entry = index << 1 | (particle is j)
+  std::vector<std::uint32_t> c_off, c_ent, b_off, b_ent, w_off;
+  bool bonds_csr_dirty = true;
+  bool need_rebuild = true;
+  bool forces_valid = false;
+  bool crit_dirty = true;
+  double crit = 0.0;
+  double dt = 0.0;
+  double hinc = 0.0;  ///< increment interval of this force evaluation: dt in a step, 0 at set-up
+  double time = 0.0;
+  double skin = 0.0;
+  double tensile_scale = 1.0;
+  double yield_overlap = 0.0;
+  int threads = 1;
+  Counters counters;
+  std::vector<BondBreak> breaks;
+  Energy acc;  ///< cumulative work and dissipation terms
+  // pressure boundary
+  bool pressure_on = false;
+  PressureBoundaryParams pb;
+  std::vector<SurfaceChain> chains;
+  std::size_t steps_since_detect = 0;
+  bool chains_valid = false;
+  std::vector<double> pfx, pfy;
+  std::vector<double> psxx, psxy, psyx, psyy;  ///< Σ f⊗l of the pressure forces per particle
+  std::vector<std::uint8_t> dry;  ///< particle touches a dry wall
+  std::vector<std::uint8_t> wall_dry;  ///< per wall
+
+  explicit Impl(const SimulationParams& s);
+  void update_mass(std::size_t i);
+  void ensure_ready();
+  void recompute_critical();
+  void rebuild();
+  void build_wall_candidates();
+  void build_csr();
+  void build_bond_csr();
+  void compute_forces();
+  void contacts_forces();
+  void bonds_forces();
+  void walls_forces();
+  void pressure_forces();
+  void reduce_forces();
+  void move_walls(double h);
+  void detect_chains();
+  double max_radius() const;
+  /// Geometry of wall contact k: returns false when the feature is not in contact.
+  bool wall_geometry(std::size_t k, double& nx, double& ny, double& delta, double& qx, double& qy,
+                     double& vwx, double& vwy) const;
+  template <unsigned F>
+  void contact_kernel(std::size_t c0, std::size_t c1);
+};
+
+}  // namespace drillsim::dem
