@@ -4,6 +4,18 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus 3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(GSL 2.5 REQUIRED)
+
+# Lab-test evaluation (single-cutter tests: filtering, noise statistics, area of cut, regression);
+# no dependency on the case/output layer so that other tools can use it.
+file(GLOB LABTEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/labtest/src/*.cpp)
+add_library(drillsim_labtest ${LABTEST_SOURCES})
+add_library(drillsim::labtest ALIAS drillsim_labtest)
+target_include_directories(drillsim_labtest PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/labtest/include
+                           PRIVATE ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(drillsim_labtest PRIVATE ${HDF5_DEFINITIONS})
+target_link_libraries(drillsim_labtest PUBLIC Eigen3::Eigen
+                      PRIVATE GSL::gsl ${HDF5_C_LIBRARIES} drillsim::options)
 
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
 
@@ -18,7 +30,7 @@ target_include_directories(drillsim_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
                            ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(drillsim_app PUBLIC ${HDF5_DEFINITIONS})
 target_link_libraries(drillsim_app
-  PUBLIC drillsim::drillstring Eigen3::Eigen ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json
+  PUBLIC drillsim::drillstring drillsim::labtest Eigen3::Eigen ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json
   PRIVATE drillsim::options tomlplusplus::tomlplusplus Threads::Threads)
 
 add_executable(drillsim src/main.cpp)

@@ -2,11 +2,14 @@
 #include "string_case.hpp"
 
 namespace drillsim::app {
+void register_cutter_test();  // app/scenes/cutter_test.cpp
+
 void register_all_scenes() {
   static bool done = false;
   if (done) return;
   done = true;
   register_string_tables(registry());
   register_string_scenes();
+  register_cutter_test();
 }
 }  // namespace drillsim::app
