@@ -2,9 +2,10 @@
 //  1. a 100 × 100 stability map (RPM × WOB) on a ~200-DOF torsional string, per method
 //     (full or modal projection, dense eigen-solve or rank-one update), with its error
 //     against the full dense map;
-//  2. a 10 s HFTO time run per integrator at matched accuracy: each integrator's tolerance is
-//     tightened until the bit speed is within 1 % of its oscillation amplitude of a tight
-//     BDF reference at every sample; the table gives error, steps and wall time.
+//  2. a 10 s HFTO time run per integrator at matched accuracy: each integrator's rtol is
+//     tightened by decades until the limit-cycle amplitude and frequency are within 1 % of a
+//     tight BDF reference and the linear growth phase within 1 % pointwise; the table gives
+//     the errors, steps and wall time.
 // Usage: drillstring_bench [map|time|all] [--quick]   (--quick: 20 × 20 map, 2 s run)
 #include "drillsim/drillstring/metrics.hpp"
 #include "drillsim/drillstring/stability.hpp"
@@ -108,7 +109,7 @@ struct TimeCase {
 
 void bench_time(bool quick) {
   // The quickstart string (1 m collar elements, 422 states) at its unstable point: the 62 Hz
-  // BHA mode grows into an HFTO limit cycle within the run.
+  // BHA mode grows (Re λ = 3.1 1/s) into an HFTO limit cycle with bit stick-slip.
   const ds::DrillStringSystem sys(hfto_string(20.0, 1.0), hfto_law(), {});
   ds::TimeRunOptions run;
   run.duration_s = quick ? 2.0 : 10.0;
@@ -116,75 +117,94 @@ void bench_time(bool quick) {
   Eigen::VectorXd y0 = sys.steady_state();
   const int ib = sys.theta_index(sys.nodes() - 1);
   y0[ib + 1] += 0.01;
-  auto integrate = [&](const ds::IntegratorOptions& o, std::vector<double>& w, double& wall,
-                       ds::IntegratorStats& st) {
+  const double w_set = sys.params().top.omega_rad_s();
+  struct Result {
+    std::vector<double> w;
+    double wall = 0, amp = 0, freq = 0;
+    ds::IntegratorStats st;
+  };
+  auto integrate = [&](const ds::IntegratorOptions& o) {
     ds::TimeRunOptions r = run;
     r.integrator = o;
-    w.clear();
+    Result res;
     const double t0 = now_s();
-    const auto res = ds::run_time(sys, y0, r, [&](double, const Eigen::VectorXd& y) {
-      w.push_back(y[ib + 1]);
+    const auto tr = ds::run_time(sys, y0, r, [&](double, const Eigen::VectorXd& y) {
+      res.w.push_back(y[ib + 1] + w_set);
       return true;
     });
-    wall = now_s() - t0;
-    st = res.stats;
+    res.wall = now_s() - t0;
+    res.st = tr.stats;
+    // Limit-cycle metrics over the last 40 % of the run.
+    const int i0 = static_cast<int>(0.6 * static_cast<double>(res.w.size()));
+    const Eigen::VectorXd W = Eigen::Map<const Eigen::VectorXd>(res.w.data(), static_cast<Eigen::Index>(res.w.size()));
+    res.amp = ds::oscillation_amplitude(W, i0);
+    res.freq = ds::dominant_frequency(ds::amplitude_spectrum(W.tail(W.size() - i0), run.sample_rate_Hz), 1.0);
+    return res;
   };
-  auto atol = [&](double scale) { return ds::state_tolerances(sys, 1e-6 * scale, 1e-4 * scale, 1e-6 * scale, 1e-4 * scale); };
-  // Reference: BDF at rtol 1e-10.
+  // Tolerance level τ: rtol = τ and the absolute tolerances of the case defaults ([solver]:
+  // 1e-7 rad, 1e-5 rad/s, 1e-8 m, 1e-6 m/s at rtol 1e-6) scaled by τ/1e-6, since in the
+  // relative coordinates the states are small and the absolute part governs the error test.
+  auto atol = [&](double tau) {
+    const double f = tau / 1e-6;
+    return ds::state_tolerances(sys, 1e-7 * f, 1e-5 * f, 1e-8 * f, 1e-6 * f);
+  };
   ds::IntegratorOptions ref_o;
-  ref_o.rtol = 1e-10;
-  ref_o.atol = atol(1e-4);
-  std::vector<double> ref;
-  double wall_ref = 0;
-  ds::IntegratorStats st_ref;
-  integrate(ref_o, ref, wall_ref, st_ref);
-  double amp = 0;
-  for (size_t i = ref.size() / 2; i < ref.size(); ++i) amp = std::max(amp, std::abs(ref[i]));
-  std::printf("## HFTO time run: %.0f s simulated, %d states, 62 Hz BHA mode growing into a limit cycle\n\n",
-              run.duration_s, sys.size());
-  std::printf("Reference: CVODE BDF rtol 1e-10: %.1f s wall, %ld steps; bit-speed amplitude %.2f rad/s.\n"
-              "Matched accuracy: max |omega_bit - reference| <= 1 %% of that amplitude at every 0.5 ms sample.\n\n",
-              wall_ref, st_ref.steps, amp);
-  std::printf("| integrator | rtol | max error / amplitude | steps | RHS evals | Jacobians | wall [s] | real-time factor |\n");
-  std::printf("|---|---|---|---|---|---|---|---|\n");
-  std::vector<TimeCase> cases;
-  {
-    ds::IntegratorOptions o;
-    o.method = ds::Method::BDF;
-    o.linear_solver = ds::LinearSolver::Band;
-    cases.push_back({"CVODE BDF, band Newton", o});
-    o.linear_solver = ds::LinearSolver::Dense;
-    cases.push_back({"CVODE BDF, dense Newton", o});
-    o.method = ds::Method::Adams;
-    o.linear_solver = ds::LinearSolver::Auto;
-    cases.push_back({"CVODE Adams (fixed point)", o});
-    o.method = ds::Method::DoPri5;
-    cases.push_back({"odeint Dormand-Prince 5(4)", o});
-  }
-  for (auto& c : cases) {
-    // Tighten rtol by decades until the accuracy target is met (atol scales with it).
-    for (double rtol : {1e-4, 1e-5, 1e-6, 1e-7, 1e-8}) {
-      c.o.rtol = rtol;
-      c.o.atol = atol(rtol / 1e-6);
-      std::vector<double> w;
-      double wall = 0;
-      ds::IntegratorStats st;
-      try {
-        integrate(c.o, w, wall, st);
-      } catch (const std::exception& e) {
-        std::printf("| %s | %.0e | failed: %s | | | | | |\n", c.name.c_str(), rtol, e.what());
-        continue;
-      }
-      double err = 0;
-      for (size_t i = 0; i < std::min(w.size(), ref.size()); ++i) err = std::max(err, std::abs(w[i] - ref[i]));
-      const bool met = err <= 0.01 * amp;
-      std::printf("| %s | %.0e | %.2e%s | %ld | %ld | %ld | %.2f | %.2f |\n", c.name.c_str(), rtol, err / amp,
-                  met ? " (met)" : "", st.steps, st.rhs_evals, st.jac_evals, wall, run.duration_s / wall);
-      std::fflush(stdout);
-      if (met) break;
-      if (wall > 120.0) { std::printf("| %s | | (stopped: over 120 s per run) | | | | | |\n", c.name.c_str()); break; }
+  ref_o.rtol = 1e-11;
+  ref_o.atol = atol(1e-11);
+  const Result ref = integrate(ref_o);
+  // Linear phase: until the reference oscillation reaches 10 % of its final amplitude.
+  size_t n_lin = ref.w.size();
+  for (size_t i = 0; i < ref.w.size(); ++i)
+    if (std::abs(ref.w[i] - w_set) > 0.1 * ref.amp) { n_lin = i; break; }
+  double amp_lin = 0;
+  for (size_t i = 0; i < n_lin; ++i) amp_lin = std::max(amp_lin, std::abs(ref.w[i] - w_set));
+  std::printf("## HFTO time run: %.0f s simulated, %d states\n\n", run.duration_s, sys.size());
+  std::printf("Tolerance level tau: rtol = tau, absolute tolerances = case defaults x tau/1e-6 (the case default is tau = 1e-6).\n"
+              "Reference: CVODE BDF band, tau = 1e-11: %.1f s wall, %ld steps. Limit cycle (last 40 %%): "
+              "amplitude %.2f rad/s, %.2f Hz. Linear phase: first %.2f s.\n"
+              "Matched accuracy: limit-cycle amplitude and frequency within 1 %% of the reference, and the "
+              "bit speed within 1 %% of its amplitude at every sample of the linear phase.\n\n",
+              ref.wall, ref.st.steps, ref.amp, ref.freq, static_cast<double>(n_lin) / run.sample_rate_Hz);
+  std::printf("| integrator | tau | linear-phase error | amplitude error | frequency error | steps | RHS evals | Jacobians | wall [s] | real-time factor |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  auto row = [&](const char* name, ds::IntegratorOptions o, double rtol) {
+    o.rtol = rtol;
+    o.atol = atol(rtol);
+    Result r;
+    try {
+      r = integrate(o);
+    } catch (const std::exception& e) {
+      std::printf("| %s | %.0e | failed: %s | | | | | | | |\n", name, rtol, e.what());
+      return false;
     }
-  }
+    double e_lin = 0;
+    for (size_t i = 0; i < std::min(n_lin, r.w.size()); ++i) e_lin = std::max(e_lin, std::abs(r.w[i] - ref.w[i]));
+    e_lin /= std::max(amp_lin, 1e-300);
+    const double e_amp = std::abs(r.amp / ref.amp - 1), e_f = std::abs(r.freq / ref.freq - 1);
+    const bool met = e_lin <= 0.01 && e_amp <= 0.01 && e_f <= 0.01;
+    std::printf("| %s | %.0e | %.1e | %.1e | %.1e%s | %ld | %ld | %ld | %.2f | %.2f |\n", name, rtol, e_lin, e_amp, e_f,
+                met ? " (met)" : "", r.st.steps, r.st.rhs_evals, r.st.jac_evals, r.wall, run.duration_s / r.wall);
+    std::fflush(stdout);
+    return met;
+  };
+  const std::vector<double> rtols{1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9};
+  ds::IntegratorOptions band;
+  band.linear_solver = ds::LinearSolver::Band;
+  double band_met = 0;
+  for (double rt : rtols)
+    if (row("CVODE BDF, band Newton", band, rt)) { band_met = rt; break; }
+  // Dense Newton takes the same steps at ~30× the cost per linear solve: one run at the band's tolerance.
+  ds::IntegratorOptions dense = band;
+  dense.linear_solver = ds::LinearSolver::Dense;
+  if (band_met > 0) row("CVODE BDF, dense Newton", dense, band_met);
+  ds::IntegratorOptions adams;
+  adams.method = ds::Method::Adams;
+  for (double rt : rtols)
+    if (row("CVODE Adams (fixed point)", adams, rt)) break;
+  ds::IntegratorOptions dopri;
+  dopri.method = ds::Method::DoPri5;
+  for (double rt : rtols)
+    if (row("odeint Dormand-Prince 5(4)", dopri, rt)) break;
   std::printf("\n");
 }
 
