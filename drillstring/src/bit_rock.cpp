@@ -40,11 +40,12 @@ CuttingFrictionLaw::CuttingFrictionLaw(const CuttingFrictionParams& p, std::stri
 
 double CuttingFrictionLaw::zeta(double omega, double* dzeta) const {
   const double w_ref = p_.reference_rpm * 2.0 * M_PI / 60.0;
-  // Smooth |Ω| keeps dζ/dΩ continuous through Ω = 0.
+  // Smooth |Ω| ≈ √(Ω² + Ω_ε²) keeps dζ/dΩ continuous through Ω = 0; relative error Ω_ε²/2Ω²
+  // at speed (an offset form √(Ω²+Ω_ε²) − Ω_ε would bias ζ by −βΩ_ε/Ω_ref everywhere).
   const double eps = p_.regularisation_rad_s > 0 ? p_.regularisation_rad_s : 1e-12;
-  const double abs_w = std::sqrt(omega * omega + eps * eps) - eps;
+  const double abs_w = std::sqrt(omega * omega + eps * eps);
   const double beta = p_.rate_sensitivity;
-  if (dzeta) *dzeta = p_.ds_ratio * beta / w_ref * omega / (abs_w + eps);
+  if (dzeta) *dzeta = p_.ds_ratio * beta / w_ref * omega / abs_w;
   return p_.ds_ratio * (1.0 + beta * (abs_w / w_ref - 1.0));
 }
 

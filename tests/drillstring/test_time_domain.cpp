@@ -227,6 +227,44 @@ TEST_CASE("extremes: very high RPM, WOB -> 0 and off-bottom depth of cut", "[tim
   }
 }
 
+TEST_CASE("extremes: very high WOB keeps the exact bit law and a finite, stable solve", "[time][extremes]") {
+  // 1.5 MN on an 8.5-in bit (≈ 15× normal): sharp bit, so d = W/(ζ ε a) and TOB = a W/(2ζ(Ω))
+  // exactly (Detournay & Defourny 1992 with the rate-dependent ζ).
+  const ds::CuttingFrictionParams b = [] {
+    ds::CuttingFrictionParams q = test::rate_law(0.5);
+    q.wear_flat_m = 0.0;
+    return q;
+  }();
+  auto law = std::make_shared<ds::CuttingFrictionLaw>(b);
+  ds::StringParams p = test::short_string();
+  p.axial.wob_N = 1.5e6;
+  ds::DrillStringSystem sys(p, law, {});
+  const double zeta = b.ds_ratio * (1 + b.rate_sensitivity * (p.top.rpm / b.reference_rpm - 1));
+  const auto& op = sys.operating_point();
+  CHECK(op.doc_m == Approx(p.axial.wob_N / (zeta * b.specific_energy_Pa * b.radius_m)).epsilon(1e-6));
+  CHECK(op.tob_N_m == Approx(b.radius_m * p.axial.wob_N / (2 * zeta)).epsilon(1e-6));
+  // dT/dΩ = −T β/(Ω_ref ζ/ζ_ref): the slope scales with WOB and stays finite.
+  const double w_ref = b.reference_rpm * 2 * M_PI / 60;
+  CHECK(op.dT_domega_at_wob == Approx(-op.tob_N_m * b.ds_ratio * b.rate_sensitivity / (w_ref * zeta)).epsilon(1e-4));
+  ds::StabilityAnalyzer an(sys, {}, 5);
+  const ds::StabilityPoint P = an.at(p.top.rpm, p.axial.wob_N);
+  CHECK(std::isfinite(P.max_growth_rate));
+  CHECK_FALSE(P.stable);  // |∂T/∂Ω| 15× larger: HFTO modes unstable
+  // The time run stays finite (the bit may stick and slip: regularised friction).
+  Eigen::VectorXd y0 = sys.steady_state();
+  y0[sys.theta_index(sys.nodes() - 1) + 1] += 0.1;
+  ds::TimeRunOptions t;
+  t.duration_s = 0.2;
+  t.sample_rate_Hz = 1000;
+  bool finite = true;
+  const auto r = ds::run_time(sys, y0, t, [&](double, const Eigen::VectorXd& y) {
+    finite = finite && y.allFinite();
+    return true;
+  });
+  CHECK(finite);
+  CHECK(r.t_end_s == Approx(0.2));
+}
+
 TEST_CASE("extremes: very short stiff elements keep BDF efficient", "[time][extremes]") {
   ds::StringParams p = test::short_string();
   p.sections[1].max_element_m = 0.1;  // 1000 collar elements of 10 cm: ω_max ≈ 6e4 rad/s
