@@ -4,7 +4,13 @@
 #include "drillsim/drillstring/stability.hpp"
 #include "string_case.hpp"
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <thread>
 #include <sstream>
 
 namespace drillsim::app {
@@ -112,32 +118,69 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
 
   Eigen::MatrixXd G(wob.size(), rpm.size()), F(G.rows(), G.cols()), H(G.rows(), G.cols());
   G.setConstant(std::nan("")); F = G; H = G;
-  const double total = static_cast<double>(wob.size() * rpm.size());
-  ctx.begin("string_stability map", total, "points");
-  long done = 0, unstable = 0;
-  bool stopped = false;
-  for (int i = 0; i < wob.size() && !stopped; ++i) {
-    for (int j = 0; j < rpm.size(); ++j) {
-      const ds::StabilityPoint Q = an.at(rpm[j], wob[i]);
-      G(i, j) = Q.max_growth_rate;
-      F(i, j) = Q.max_growth_frequency_Hz;
-      double h = -std::numeric_limits<double>::infinity();
-      for (const auto& m : Q.modes) h = std::max(h, m.hohl_growth_rate);
-      H(i, j) = h;
-      unstable += Q.stable ? 0 : 1;
-      if (!ctx.update(static_cast<double>(++done))) { stopped = true; break; }
+  const long total = static_cast<long>(wob.size() * rpm.size());
+  ctx.begin("string_stability map", static_cast<double>(total), "points");
+  const auto map_start = std::chrono::steady_clock::now();
+  // Points are independent: workers (each with its own analyzer, a copy of the system) take
+  // the next point from a shared counter; each result lands in its own cell, so the map does
+  // not depend on the thread count. The main thread reports progress and watches for Ctrl-C.
+  const int nthreads = static_cast<int>(std::min<long>(ctx.threads(), total));
+  std::atomic<long> next{0}, done{0}, fallbacks{0};
+  std::atomic<bool> stop{false};
+  const ds::StabilityOptions so = stability_options(c);
+  const int report = static_cast<int>(st.integer("report_modes"));
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  auto worker = [&](ds::StabilityAnalyzer* a) {
+    try {
+      std::unique_ptr<ds::StabilityAnalyzer> own;
+      if (!a) { own = std::make_unique<ds::StabilityAnalyzer>(sys, so, report); a = own.get(); }
+      const long f0 = a->dense_fallbacks();
+      for (long k = next++; k < total && !stop; k = next++) {
+        const auto i = static_cast<Eigen::Index>(k / rpm.size()), j = static_cast<Eigen::Index>(k % rpm.size());
+        const ds::StabilityPoint Q = a->at(rpm[j], wob[i]);
+        G(i, j) = Q.max_growth_rate;
+        F(i, j) = Q.max_growth_frequency_Hz;
+        double h = -std::numeric_limits<double>::infinity();
+        for (const auto& m : Q.modes) h = std::max(h, m.hohl_growth_rate);
+        H(i, j) = h;
+        ++done;
+      }
+      fallbacks += a->dense_fallbacks() - f0;
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+      stop = true;
     }
+  };
+  std::vector<std::thread> pool;
+  for (int w = 1; w < nthreads; ++w) pool.emplace_back(worker, nullptr);
+  std::thread first(worker, &an);  // reuses the analyzer of the point above
+  while (done < total && !stop) {
+    if (!ctx.update(static_cast<double>(done.load()))) stop = true;
+    if (next >= total + nthreads) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  first.join();
+  for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+  ctx.update(static_cast<double>(done.load()));
+  const double map_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - map_start).count();
+  long unstable = 0;
+  for (Eigen::Index i = 0; i < G.rows(); ++i)
+    for (Eigen::Index j = 0; j < G.cols(); ++j) unstable += G(i, j) >= 0 ? 1 : 0;
   ctx.end();
   out.write("/string_stability/map/rpm", rpm, "rev/min", "map speeds");
   out.write("/string_stability/map/wob_N", wob, "N", "map WOB values");
   out.write("/string_stability/map/max_growth_rate_1_s", G, "1/s", "max Re(lambda) (wob x rpm); NaN = not computed");
   out.write("/string_stability/map/frequency_Hz", F, "Hz", "frequency of the most unstable eigenvalue");
   out.write("/string_stability/map/hohl_max_growth_1_s", H, "1/s", "max first-order Hohl growth over reported modes");
-  out.summary("string_stability.map.points", static_cast<double>(done));
-  out.summary("string_stability.map.unstable_fraction", done ? static_cast<double>(unstable) / static_cast<double>(done) : 0.0);
-  out.summary("string_stability.map.seconds_per_point", done ? ctx.elapsed_s() / static_cast<double>(done) : 0.0);
-  out.summary("string_stability.map.dense_fallbacks", static_cast<double>(an.dense_fallbacks()));
+  const long n_done = done.load();
+  out.summary("string_stability.map.points", static_cast<double>(n_done));
+  out.summary("string_stability.map.unstable_fraction", n_done ? static_cast<double>(unstable) / static_cast<double>(n_done) : 0.0);
+  out.summary("string_stability.map.seconds_per_point", n_done ? map_wall_s / static_cast<double>(n_done) : 0.0);
+  out.summary("string_stability.map.dense_fallbacks", static_cast<double>(fallbacks.load()));
+  out.summary("string_stability.map.threads", static_cast<double>(nthreads));
 }
 
 void run_time(const Case& c, Output& out, RunContext& ctx) {

@@ -10,6 +10,7 @@
 #include "drillsim/drillstring/ode.hpp"
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <mutex>
@@ -26,6 +27,7 @@ struct Options {
   std::string out_dir;
   std::vector<std::string> sets;
   bool quiet = false;
+  int threads = 0;  ///< --threads; 0 = hardware threads
   std::string command_line;  ///< for provenance
 };
 
@@ -106,6 +108,13 @@ std::optional<Options> parse(const std::vector<std::string>& args, std::ostream&
       if (o.out_dir.empty()) throw UsageError{"--out needs a directory"};
     } else if (a == "--quiet" || a == "-q") {
       o.quiet = true;
+    } else if (is("--threads")) {
+      const std::string v = value("--threads");
+      char* end = nullptr;
+      const long n = std::strtol(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || n < 1 || n > 1024)
+        throw UsageError{"--threads needs a whole number in [1, 1024], got '" + v + "'"};
+      o.threads = static_cast<int>(n);
     } else if (a.size() > 1 && a[0] == '-') {
       throw UsageError{"unknown option '" + a + "' for '" + cmd + "' (see 'drillsim --help')"};
     } else if (o.case_path.empty()) {
@@ -139,7 +148,7 @@ int run_or_check(const Options& opt, std::ostream& out, std::ostream& err) {
     clear_interrupt();
     install_interrupt_handler();
   }
-  RunContext ctx(opt.quiet);
+  RunContext ctx(opt.quiet, opt.threads);
 
   // 1. Everything that can be wrong with the input is found here, before any output exists.
   Case c;
@@ -249,7 +258,7 @@ std::string usage_text() {
          " — drilling-dynamics simulator\n"
          "\n"
          "usage:\n"
-         "  drillsim run CASE.toml [--out DIR] [--set key=value ...] [--quiet]\n"
+         "  drillsim run CASE.toml [--out DIR] [--set key=value ...] [--threads N] [--quiet]\n"
          "  drillsim check CASE.toml [--set key=value ...]\n"
          "  drillsim schema\n"
          "  drillsim --help | --version\n"
@@ -266,6 +275,8 @@ std::string usage_text() {
          "                   word is a string: --set bit.radius_m=0.1,\n"
          "                   --set solver.method=adams, --set string.section.0.length_m=300\n"
          "                   (items of an array of tables by 0-based index)\n"
+         "  --threads N      worker threads (default: all hardware threads); results do\n"
+         "                   not depend on it\n"
          "  --quiet, -q      no progress or summary lines (progress is only shown on a\n"
          "                   terminal, for runs longer than a few seconds)\n"
          "  --help, -h       this help\n"

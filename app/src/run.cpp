@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <thread>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -79,15 +80,12 @@ constexpr double kPrintInterval_s = 0.5;  // at most this often
 
 }  // namespace
 
-RunContext::RunContext(bool quiet)
+RunContext::RunContext(bool quiet, int threads)
     : show_(!quiet && ::isatty(2) == 1),
       start_(Clock::now()),
       task_start_(start_),
       last_print_(start_) {
-  // One thread for now. When scenes parallelise, this becomes the worker count the run was
-  // configured with (not std::thread::hardware_concurrency(), which says nothing about what
-  // the run actually used); it is stored in the output for provenance.
-  threads_ = 1;
+  threads_ = threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 }
 
 void RunContext::begin(const std::string& task, double total, const std::string& unit) {

@@ -159,7 +159,9 @@ bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev) const {
   //   step = 1 / (F'/F + Σ_k 1/(λ − λ_k) − Σ_j 1/(λ − z_j))
   std::vector<cd> found;
   found.reserve(m);
-  auto log_p = [&](cd l, cd& step) {
+  // Newton step and (only when backtracking needs it) the merit log|P|; the logs are the
+  // expensive part, and the weakly coupled roots converge by plain Newton without them.
+  auto newton = [&](cd l, cd& step, bool want_merit) {
     cd g = 0, dg = 0, dlog = 0;
     double lp = 0;
     for (int k : coupled) {
@@ -167,14 +169,14 @@ bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev) const {
       g += rho[k] * inv;
       dg -= rho[k] * inv * inv;
       dlog += inv;
-      lp -= std::log(std::abs(inv));
+      if (want_merit) lp -= std::log(std::abs(inv));
     }
     const cd f = 1.0 - g;
     dlog += -dg / f;
-    lp += std::log(std::abs(f));
+    if (want_merit) lp += std::log(std::abs(f));
     for (const cd& z : found) {
       dlog -= 1.0 / (l - z);
-      lp -= std::log(std::abs(l - z));
+      if (want_merit) lp -= std::log(std::abs(l - z));
     }
     step = 1.0 / dlog;
     return lp;
@@ -185,22 +187,29 @@ bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev) const {
     if (lam == lr_lambda_[k]) lam += 1e-12 * lr_scale_;
     bool ok = false;
     cd step;
-    double m0 = log_p(lam, step);
-    for (int it = 0; it < 100 && std::isfinite(m0) && std::isfinite(std::abs(step)); ++it) {
+    newton(lam, step, false);
+    double m0 = std::numeric_limits<double>::quiet_NaN();  // merit at lam, computed on demand
+    for (int it = 0; it < 100 && std::isfinite(std::abs(step)); ++it) {
       const double tol = std::max(1.0, std::abs(lam));
       if (std::abs(step) <= 1e-13 * tol) { lam -= step; ok = true; break; }
       if (std::abs(step) <= 1e-6 * tol) {
         // Close in: plain Newton (quadratic); the merit's rounding noise would stall backtracking.
         lam -= step;
-        m0 = log_p(lam, step);
+        newton(lam, step, false);
+        m0 = std::numeric_limits<double>::quiet_NaN();
         continue;
+      }
+      if (std::isnan(m0)) {
+        cd s0;
+        m0 = newton(lam, s0, true);
+        if (!std::isfinite(m0)) break;
       }
       bool decreased = false;
       double t = 1.0;
       for (int h = 0; h < 40 && !decreased; ++h, t *= 0.5) {
         cd step1;
         const cd l1 = lam - t * step;
-        const double m1 = log_p(l1, step1);
+        const double m1 = newton(l1, step1, true);
         if (m1 < m0) { lam = l1; step = step1; m0 = m1; decreased = true; }
       }
       if (!decreased) break;

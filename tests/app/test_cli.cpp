@@ -164,7 +164,7 @@ TEST_CASE("drillsim --version and --help", "[app]") {
   const Result h = exe({"--help"});
   CHECK(h.code == 0);
   CHECK_THAT(h.out, Contains("usage:"));
-  CHECK_THAT(h.out, Contains("drillsim run CASE.toml [--out DIR] [--set key=value ...] [--quiet]"));
+  CHECK_THAT(h.out, Contains("drillsim run CASE.toml [--out DIR] [--set key=value ...] [--threads N] [--quiet]"));
   CHECK(exe({"run", "--help"}).code == 0);
 }
 
@@ -231,6 +231,32 @@ TEST_CASE("drillsim check accepts a valid string_modes case", "[app][needs-scene
   CHECK(r.code == 0);
   CHECK(r.out == data("string_modes_ok.toml") + ": ok (scenes: string_modes)\n");
   CHECK(r.err.empty());
+}
+
+TEST_CASE("drillsim --threads: a bad count exits 2; the map does not depend on it", "[app]") {
+  for (const char* bad : {"0", "-1", "two", "2000"}) {
+    const Result r = exe({"check", data("stability_small.toml"), "--threads", bad});
+    INFO(bad << ": " << r.err);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("--threads"));
+  }
+  TempDir d1, d2;
+  REQUIRE(exe({"run", data("stability_small.toml"), "--out", d1.path.string(), "--threads", "1", "--quiet"}).code == 0);
+  REQUIRE(exe({"run", data("stability_small.toml"), "--out", d2.path.string(), "--threads", "2", "--quiet"}).code == 0);
+  auto map = [](const fs::path& h5) {
+    hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    hid_t ds = H5Dopen2(f, "/string_stability/map/max_growth_rate_1_s", H5P_DEFAULT);
+    hid_t sp = H5Dget_space(ds);
+    std::vector<double> v(static_cast<size_t>(H5Sget_simple_extent_npoints(sp)));
+    H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+    H5Sclose(sp);
+    H5Dclose(ds);
+    H5Fclose(f);
+    return v;
+  };
+  const auto a = map(d1.path / "stability_small.h5"), b = map(d2.path / "stability_small.h5");
+  REQUIRE(a.size() == 24);
+  CHECK(a == b);  // bitwise: each point is computed independently
 }
 
 TEST_CASE("every shipped case file passes drillsim check", "[app][cases]") {

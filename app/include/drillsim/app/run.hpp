@@ -20,7 +20,10 @@ class RunError : public std::runtime_error {
 /// quiet or when stderr is not a terminal. Also carries the SIGINT flag.
 class RunContext {
  public:
-  explicit RunContext(bool quiet);
+  /// threads: worker threads scenes may use (≥ 1; 0 = the machine's hardware threads).
+  /// Results never depend on it (scenes parallelise over independent points or reduce in a
+  /// fixed order); it is stored in the output for provenance.
+  explicit RunContext(bool quiet, int threads = 1);
   /// Start a named task whose progress goes from 0 to total (in `unit`, e.g. "s simulated").
   void begin(const std::string& task, double total, const std::string& unit);
   /// Report progress; returns false when the user pressed Ctrl-C (the caller stops, writes
