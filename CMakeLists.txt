@@ -18,9 +18,15 @@ include(cmake/version.cmake)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED)
 find_package(Boost 1.74 REQUIRED)
+# Optional: force_map sweeps across MPI ranks (OpenMPI); without it the sweep uses threads only.
+option(DRILLSIM_USE_MPI "Distribute force_map sweeps over MPI ranks when MPI is found" ON)
+if(DRILLSIM_USE_MPI)
+  find_package(MPI COMPONENTS C)
+endif()
 
 add_subdirectory(dem)
 add_subdirectory(drillstring)
+add_subdirectory(coupling)
 add_subdirectory(app)
 
 if(DRILLSIM_BUILD_TESTS)

@@ -30,8 +30,13 @@ target_include_directories(drillsim_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
                            ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(drillsim_app PUBLIC ${HDF5_DEFINITIONS})
 target_link_libraries(drillsim_app
-  PUBLIC drillsim::drillstring drillsim::labtest Eigen3::Eigen ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json
+  PUBLIC drillsim::drillstring drillsim::dem drillsim::coupling drillsim::labtest Eigen3::Eigen ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json
   PRIVATE drillsim::options tomlplusplus::tomlplusplus Threads::Threads)
+# force_map sweeps across MPI ranks (app/scenes/coupling_mpi.cpp); one process without MPI.
+if(MPI_C_FOUND)
+  target_link_libraries(drillsim_app PRIVATE MPI::MPI_C)
+  target_compile_definitions(drillsim_app PRIVATE DRILLSIM_HAVE_MPI=1)
+endif()
 
 add_executable(drillsim src/main.cpp)
 target_link_libraries(drillsim PRIVATE drillsim::app drillsim::options)

@@ -5,4 +5,6 @@ here="$(cd "$(dirname "$0")/.." && pwd)"
 "$here/scripts/setup.sh" "$here/build" Release
 ctest --test-dir "$here/build" --output-on-failure -j"$(nproc)"
 /usr/bin/python3 "$here/analysis/test_plot_run.py"
+/usr/bin/python3 "$here/analysis/test_plot_dem.py"
 /usr/bin/python3 "$here/analysis/test_plot_cutter_test.py"
+/usr/bin/python3 "$here/analysis/test_plot_coupling.py"

@@ -15,6 +15,19 @@ add_executable(test_dem ${TEST_DEM})
 target_link_libraries(test_dem PRIVATE drillsim_test_main drillsim::dem drillsim::options)
 catch_discover_tests(test_dem TEST_PREFIX "dem/")
 
+# Coupling: unit tests of coupling/ plus CLI tests of its scenes (map files, force_map sweeps).
+file(GLOB TEST_COUPLING CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/coupling/*.cpp)
+add_executable(test_coupling ${TEST_COUPLING})
+target_link_libraries(test_coupling PRIVATE drillsim_test_main drillsim::coupling drillsim::app drillsim::options)
+set(DRILLSIM_TEST_MPIEXEC "")
+if(MPI_C_FOUND AND MPIEXEC_EXECUTABLE)
+  set(DRILLSIM_TEST_MPIEXEC "${MPIEXEC_EXECUTABLE}")  # the 2-rank sweep test runs only with it
+endif()
+target_compile_definitions(test_coupling PRIVATE DRILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                           DRILLSIM_EXE="$<TARGET_FILE:drillsim>" DRILLSIM_MPIEXEC="${DRILLSIM_TEST_MPIEXEC}")
+add_dependencies(test_coupling drillsim)
+catch_discover_tests(test_coupling TEST_PREFIX "coupling/")
+
 file(GLOB TEST_APP CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
 if(TEST_APP)
   add_executable(test_app ${TEST_APP})

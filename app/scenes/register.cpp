@@ -1,5 +1,7 @@
 #include "drillsim/app/run.hpp"
 #include "string_case.hpp"
+#include "coupling_case.hpp"
+#include "dem_case.hpp"
 
 namespace drillsim::app {
 void register_cutter_test();  // app/scenes/cutter_test.cpp
@@ -10,6 +12,8 @@ void register_all_scenes() {
   done = true;
   register_string_tables(registry());
   register_string_scenes();
+  register_coupling_scenes();  // coupling_scenes.cpp: force_map, torque_curve, bit_compare
+  register_dem_scenes();
   register_cutter_test();
 }
 }  // namespace drillsim::app

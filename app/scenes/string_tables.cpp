@@ -1,5 +1,6 @@
 // Case-file tables of the drill-string scenes and their conversion to drillstring/ structs.
 #include "string_case.hpp"
+#include "coupling_case.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -44,9 +45,10 @@ void register_string_tables(SchemaRegistry& r) {
                 real("inertia_kg_m2", "kg m2", 2.0, 0, 1e4, "bit inertia added at the bit node"),
                 real("mass_kg", "kg", 100.0, 0, 1e5, "bit mass added at the bit node"),
                 integer("blades", 5, 1, 20, "number of blades (regenerative delay 2pi/N)")}});
-  r.add_table({"bit_rock", "Bit-rock law (Detournay & Defourny 1992 with optional rate dependence).", false, 0, 1,
-               {choice("law", "rate_dependent", {"detournay", "rate_dependent"},
-                       "detournay: rate-independent; rate_dependent: drilling strength rises with speed"),
+  r.add_table({"bit_rock", "Bit-rock law (Detournay & Defourny 1992 with optional rate dependence, or a force map + bit design).", false, 0, 1,
+               {choice("law", "rate_dependent", {"detournay", "rate_dependent", "map"},
+                       "detournay: rate-independent; rate_dependent: drilling strength rises with speed; "
+                       "map: single-cutter force map summed over a bit design (docs/COUPLING.md)"),
                 real("specific_energy_Pa", "Pa", 100e6, 0, 1e10, "intrinsic specific energy epsilon", true),
                 real("ds_ratio", "-", 0.8, 0, 10.0, "zeta = drilling strength / specific energy at reference speed", true),
                 real("contact_strength_Pa", "Pa", 60e6, 0, 1e10, "wear-flat contact strength sigma"),
@@ -59,7 +61,21 @@ void register_string_tables(SchemaRegistry& r) {
                 real("regularisation_rad_s", "rad/s", 0.01, 0, 10.0, "torque sign ~ tanh(W/W_eps); 0 = exact"),
                 real("mobilisation_doc_m", "m", 1e-4, 0, 0.01, "depth per rev over which loads ramp in"),
                 choice("stick", "regularised", {"regularised", "event"},
-                       "stick at zero speed: regularised friction or event-driven (CVodeRootInit)")}});
+                       "stick at zero speed: regularised friction or event-driven (CVodeRootInit)"),
+                // law = "map" (coupling/): the files and how the map is interpolated and extended.
+                text("map_file", "", "law = map: force-map file (HDF5 from the force_map scene), relative to the case file"),
+                text("bit_file", "", "law = map: bit design (TOML cutter layout), relative to the case file"),
+                choice("map_slopes", "finite_difference", {"finite_difference", "monotone"},
+                       "law = map: node slopes of the C1 cubic Hermite interpolation"),
+                choice("map_speed_low", "error", {"error", "clamp", "linear"},
+                       "law = map: below the map's lowest cutting speed (low RPM, inner cutters, stick)"),
+                choice("map_speed_high", "error", {"error", "clamp", "linear"}, "law = map: above its highest speed"),
+                choice("map_doc_low", "error", {"error", "clamp", "linear", "origin"},
+                       "law = map: below its smallest depth of cut (origin: F = 0 at d = 0)"),
+                choice("map_doc_high", "error", {"error", "clamp", "linear"}, "law = map: above its largest depth of cut"),
+                choice("map_wear", "error", {"error", "clamp", "linear"}, "law = map: outside its wear-flat axis"),
+                choice("map_geometry", "check", {"check", "ignore"},
+                       "law = map: refuse cutters whose back rake / chamfer differ from the map's (check)")}});
   r.add_table({"depth_of_cut", "Depth-of-cut model (axial modes).", false, 0, 1,
                {choice("model", "quasi_static", {"quasi_static", "regenerative"},
                        "quasi_static: d = 2 pi V / W; regenerative: Richard-Germay-Detournay delay"),
@@ -170,6 +186,16 @@ ds::ModelOptions model_options(const Case& c) {
 
 std::shared_ptr<ds::BitRockLaw> bit_law(const Case& c) {
   const CaseTable& t = c.table("bit_rock");
+  if (t.str("law") == "map") {
+    auto law = map_bit_law(c);  // coupling_law.cpp: files, [bit] consistency, map reach
+    check_map_window(c, *law);
+    return law;
+  }
+  return std::make_shared<ds::CuttingFrictionLaw>(detournay_params(c), t.str("law"));
+}
+
+ds::CuttingFrictionParams detournay_params(const Case& c) {
+  const CaseTable& t = c.table("bit_rock");
   ds::CuttingFrictionParams b;
   b.radius_m = c.table("bit").real("radius_m");
   b.specific_energy_Pa = t.real("specific_energy_Pa");
@@ -178,12 +204,13 @@ std::shared_ptr<ds::BitRockLaw> bit_law(const Case& c) {
   b.wear_flat_m = t.real("wear_flat_m");
   b.friction = t.real("friction");
   b.gamma = t.real("gamma");
-  const bool rate = t.str("law") == "rate_dependent";
+  // law = "map" keeps these as its analytical reference, rate-dependent.
+  const bool rate = t.str("law") != "detournay";
   b.rate_sensitivity = rate ? t.real("rate_sensitivity") : 0.0;
   b.reference_rpm = t.real("reference_rpm");
   b.regularisation_rad_s = t.str("stick") == "event" ? 0.0 : t.real("regularisation_rad_s");
   b.mobilisation_doc_m = t.real("mobilisation_doc_m");
-  return std::make_shared<ds::CuttingFrictionLaw>(b, rate ? "rate_dependent" : "detournay");
+  return b;
 }
 
 ds::DrillStringSystem make_system(const Case& c) {

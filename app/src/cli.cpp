@@ -179,8 +179,15 @@ int run_or_check(const Options& opt, std::ostream& out, std::ostream& err) {
   // 2. Output and provenance.
   std::string stem = std::filesystem::path(opt.case_path).stem().string();
   if (stem.empty()) stem = "drillsim";
-  const std::string dir =
+  std::string dir =
       opt.out_dir.empty() ? (std::filesystem::path("out") / stem).string() : opt.out_dir;
+  // Under mpirun every rank runs this; ranks > 0 keep their run record in DIR/rankN so that
+  // no two processes write one file (rank 0 writes DIR and merges what the scene shares).
+  for (const char* var : {"OMPI_COMM_WORLD_RANK", "PMI_RANK"})
+    if (const char* r = std::getenv(var); r && std::atoi(r) > 0) {
+      dir = (std::filesystem::path(dir) / ("rank" + std::string(r))).string();
+      break;
+    }
   std::optional<Output> o;
   try {
     o.emplace(dir, stem);

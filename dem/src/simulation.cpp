@@ -217,6 +217,8 @@ void Simulation::apply_rate(const RateFactors& f) {
   set_bond_tensile_scale(f.tensile_strength_scale);
   set_yield_overlap(f.yield_overlap_m);
 }
+double Simulation::bond_tensile_scale() const { return impl_->tensile_scale; }
+double Simulation::yield_overlap() const { return impl_->yield_overlap; }
 
 // ─────────────────────────────── neighbour search ───────────────────────────────────
 

@@ -263,7 +263,8 @@ TEST_CASE("every shipped case file passes drillsim check", "[app][cases]") {
   // The README points users at cases/: each must stay valid as the schema evolves.
   int n = 0;
   for (const auto& e : fs::recursive_directory_iterator(fs::path(DRILLSIM_SOURCE_DIR) / "cases")) {
-    if (e.path().extension() != ".toml") continue;
+    // Bit designs (cases/bits/) are data files read by cases, not cases.
+    if (e.path().extension() != ".toml" || e.path().parent_path().filename() == "bits") continue;
     ++n;
     const Result r = exe({"check", e.path().string()});
     INFO(e.path().string() << ": " << r.err);

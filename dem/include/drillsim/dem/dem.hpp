@@ -1,5 +1,6 @@
 #pragma once
 // Umbrella header of the DEM library.
+#include "drillsim/dem/cutting.hpp"
 #include "drillsim/dem/error.hpp"
 #include "drillsim/dem/generator.hpp"
 #include "drillsim/dem/laws.hpp"

@@ -162,6 +162,8 @@ class Simulation {
   void set_bond_tensile_scale(double scale);        ///< σ_c,eff = scale × σ_c; > 0
   void set_yield_overlap(double delta_p_m);         ///< δ_p for particle contacts; > 0
   void apply_rate(const RateFactors& f);
+  double bond_tensile_scale() const;                ///< current σ_c,eff/σ_c
+  double yield_overlap() const;                     ///< current δ_p of particle contacts [m]
 
   // ── time ──
   /// min over particles of √(m/k) and √(Θ/k_θ) with the stiffest contact a particle can have

@@ -27,8 +27,9 @@ class BitRockLaw {
   virtual std::string name() const = 0;
 
   /// Depth of cut per revolution at which WOB(Ω, d) = wob (constant-WOB operation); 0 when the
-  /// bit carries wob on its wear flats alone. Monotone root find (bracketing Newton).
-  double doc_for_wob(double omega_rad_s, double wob_N) const;
+  /// bit carries wob on its wear flats alone. Monotone root find (bracketing Newton). Virtual so
+  /// that a law with a bounded depth range (a force map) can bracket inside it.
+  virtual double doc_for_wob(double omega_rad_s, double wob_N) const;
 
   /// TOB and dTOB/dΩ at constant WOB: the torque characteristic T(Ω) that drives HFTO.
   struct AtWob {

@@ -1,0 +1,464 @@
+// Scene force_map: a sweep of single-cutter points over cutting speed × depth of cut (× wear)
+// by a pluggable point runner, in parallel on threads and across MPI ranks, restartable, into a
+// force-map file (docs/COUPLING.md).
+//
+// Flow: rank 0 reads the per-point results files of earlier (killed or partial) runs, decides
+// which points are left and broadcasts them; every rank runs every size-th of them on its
+// threads, appending each finished point to its own results file (fsync'd: a killed sweep loses
+// at most the points that were running); rank 0 gathers the new points, merges and writes the
+// map once every point is there. A results file from a different sweep (its fingerprint: the
+// runner's tables and the sweep axes, exactly) is refused unless restart = "fresh".
+#include "coupling_case.hpp"
+#include "coupling_mpi.hpp"
+
+#include "drillsim/app/run.hpp"
+#include "drillsim/coupling/synthetic.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+
+namespace drillsim::app {
+
+namespace fs = std::filesystem;
+namespace cp = drillsim::coupling;
+
+// ---------------------------------------------------------------------------------------------
+// Point runners by name
+
+namespace {
+std::vector<PointRunnerFactory>& runners() {
+  static std::vector<PointRunnerFactory> r;
+  return r;
+}
+const PointRunnerFactory* find_runner(const std::string& name) {
+  for (const auto& f : runners())
+    if (f.name == name) return &f;
+  return nullptr;
+}
+
+std::string hexf(double x) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%a", x);
+  return b;
+}
+
+// The analytic runner: coupling's synthetic rate law from [force_map.analytic].
+cp::SyntheticRateParams analytic_params(const Case& c) {
+  const CaseTable& t = c.table("force_map.analytic");
+  cp::SyntheticRateParams p;
+  p.form = t.str("form") == "saturating" ? cp::RateForm::Saturating : cp::RateForm::Linear;
+  p.specific_energy_Pa = t.real("specific_energy_Pa");
+  p.ds_ratio = t.real("ds_ratio");
+  p.rate_sensitivity = t.real("rate_sensitivity");
+  p.reference_speed_m_s = t.real("reference_speed_m_s");
+  p.saturation_speed_m_s = t.real("saturation_speed_m_s");
+  p.doc_exponent = t.real("doc_exponent");
+  p.normal_doc_exponent = t.real("normal_doc_exponent");
+  p.reference_doc_m = t.real("reference_doc_m");
+  p.contact_strength_Pa = t.real("contact_strength_Pa");
+  p.friction = t.real("friction");
+  p.noise_rel = t.real("noise_rel");
+  p.point_cost_s = t.real("point_cost_s");
+  return p;
+}
+
+void register_analytic_table(SchemaRegistry& r) {
+  r.add_table({"force_map.analytic",
+               "Analytic point runner: the synthetic single-cutter rate law of coupling/synthetic.hpp "
+               "(Ft = eps phi(d; n) + mu sigma l, Fn = zeta(v) eps phi(d; n_n) + sigma l).",
+               false, 0, 1,
+               {choice("form", "linear", {"linear", "saturating"},
+                       "zeta(v): linear zeta0[1 + beta(v/v_ref - 1)] or saturating zeta0[1 + beta (v_c/v_ref)(1 - exp(-(v - v_ref)/v_c))]"),
+                real("specific_energy_Pa", "Pa", 100e6, 0, 1e10, "intrinsic specific energy eps", true),
+                real("ds_ratio", "-", 0.8, 0, 10, "zeta0 = drilling strength / specific energy at v_ref", true),
+                real("rate_sensitivity", "-", 0.5, 0, 10, "beta (linear form: < 1)"),
+                real("reference_speed_m_s", "m/s", 0.3393, 0, 100, "v_ref (60 rpm at half an 8.5-in bit radius: 0.3393)", true),
+                real("saturation_speed_m_s", "m/s", 0.5, 0, 100, "v_c of the saturating form", true),
+                real("doc_exponent", "-", 1.0, 0, 2, "n of Ft in phi(d) = d_ref (d/d_ref)^n (1 = proportional)", true),
+                real("normal_doc_exponent", "-", -1.0, -1, 2, "n of Fn (-1: as doc_exponent; 0 not allowed)"),
+                real("reference_doc_m", "m", 1e-3, 0, 1, "d_ref", true),
+                real("contact_strength_Pa", "Pa", 60e6, 0, 1e10, "wear-flat contact stress sigma"),
+                real("friction", "-", 0.6, 0, 5, "wear-flat friction mu"),
+                real("noise_rel", "-", 0.0, 0, 1, "seeded relative pseudo-noise, reported as the standard error (tests)"),
+                real("point_cost_s", "s", 0.0, 0, 3600, "sleep per point, to exercise long sweeps (tests)")}});
+}
+
+void register_analytic_runner() {
+  add_point_runner({"analytic", "synthetic rate law (exact, optional seeded noise)", {"force_map.analytic"},
+                    [](const Case& c, std::string* doc) -> cp::PointRunner {
+                      try {
+                        const cp::SyntheticRateLaw law(analytic_params(c));
+                        if (doc) *doc = law.describe();
+                        return law.runner();
+                      } catch (const std::invalid_argument& e) {
+                        throw InputError(c.file() + ": [force_map.analytic]: " + e.what());
+                      }
+                    }});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Per-point results file: "# drillsim force_map points v1 fingerprint F" then one line per
+// point, numbers as hex floats (exact round trip), each line closed by a checksum so that a
+// line torn by a kill is recognised and ignored.
+
+constexpr const char* kHeader = "# drillsim force_map points v1 fingerprint ";
+
+std::string point_line(const cp::SweepPoint& p, const cp::PointResult& r) {
+  std::string s = "P ";
+  s += std::to_string(p.index);
+  for (double x : {p.speed_m_s, p.doc_m, p.wear_m, r.ft_N_m, r.fn_N_m, r.ft_se_N_m, r.fn_se_N_m, r.wall_s, r.work}) {
+    s += ' ';
+    s += hexf(x);
+  }
+  const std::string sum = cp::hex64(cp::fnv1a64(s));
+  s += ' ';
+  s += sum;
+  s += '\n';
+  return s;
+}
+
+class ResultsFile {
+ public:
+  ResultsFile(const std::string& path, const std::string& fingerprint) : path_(path) {
+    const bool fresh = !fs::exists(path);
+    fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT, 0644);
+    if (fd_ < 0) throw RunError("force_map: cannot open the results file " + path);
+    if (fresh) put(kHeader + fingerprint + "\n");
+  }
+  ~ResultsFile() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  ResultsFile(const ResultsFile&) = delete;
+  ResultsFile& operator=(const ResultsFile&) = delete;
+  void put(const std::string& line) {
+    const char* p = line.data();
+    std::size_t left = line.size();
+    while (left > 0) {
+      const ssize_t n = ::write(fd_, p, left);
+      if (n < 0) throw RunError("force_map: cannot write the results file " + path_);
+      p += n;
+      left -= static_cast<std::size_t>(n);
+    }
+    ::fsync(fd_);  // a point is expensive: keep it even if the machine goes down
+  }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
+
+struct Loaded {
+  std::map<std::size_t, cp::PointResult> results;
+  std::size_t torn = 0;
+};
+
+/// Read every rank*.txt in dir; points must match the sweep (index and coordinates).
+Loaded read_results(const std::string& dir, const std::string& fingerprint, const std::vector<cp::SweepPoint>& pts,
+                    const std::string& case_file) {
+  Loaded L;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return L;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("rank", 0) != 0 || e.path().extension() != ".txt") continue;
+    std::ifstream in(e.path());
+    std::string line;
+    if (!std::getline(in, line)) continue;  // empty (killed before the header): ignore
+    if (line.rfind(kHeader, 0) != 0)
+      throw InputError(e.path().string() + ": not a force_map results file (" + case_file + ")");
+    const std::string fp = line.substr(std::string(kHeader).size());
+    if (fp != fingerprint)
+      throw InputError(e.path().string() + ": holds the points of a different sweep (fingerprint " + fp +
+                       ", the case " + case_file + " gives " + fingerprint +
+                       "): set force_map.restart = \"fresh\" to discard them, or write the map elsewhere (force_map.map_file)");
+    while (std::getline(in, line)) {
+      const std::size_t cut = line.rfind(' ');
+      if (line.rfind("P ", 0) != 0 || cut == std::string::npos ||
+          cp::hex64(cp::fnv1a64(line.substr(0, cut))) != line.substr(cut + 1)) {
+        ++L.torn;
+        continue;
+      }
+      std::istringstream ss(line.substr(2, cut - 2));
+      std::size_t idx = 0;
+      ss >> idx;
+      std::vector<double> x;
+      std::string tok;
+      while (ss >> tok) x.push_back(std::strtod(tok.c_str(), nullptr));
+      if (x.size() != 9 || idx >= pts.size() || x[0] != pts[idx].speed_m_s || x[1] != pts[idx].doc_m ||
+          x[2] != pts[idx].wear_m) {
+        ++L.torn;
+        continue;
+      }
+      cp::PointResult r;
+      r.ft_N_m = x[3];
+      r.fn_N_m = x[4];
+      r.ft_se_N_m = x[5];
+      r.fn_se_N_m = x[6];
+      r.wall_s = x[7];
+      r.work = x[8];
+      L.results[idx] = r;
+    }
+  }
+  return L;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+cp::SweepAxes sweep_axes(const Case& c) {
+  const CaseTable& t = c.table("force_map");
+  cp::SweepAxes a;
+  a.speed_m_s = t.list("speed_m_s");
+  a.doc_m = t.list("doc_m");
+  a.wear_m = t.list("wear_m");
+  a.rate_model = t.str("rate_model");
+  a.seed = static_cast<std::uint64_t>(t.integer("seed"));
+  return a;
+}
+
+/// Exact text of everything that decides the points' numbers.
+std::string fingerprint(const Case& c, const PointRunnerFactory& f) {
+  std::string s = "runner=" + f.name + "\n";
+  const CaseTable& t = c.table("force_map");
+  for (const char* k : {"speed_m_s", "doc_m", "wear_m", "rate_model", "seed"})
+    s += std::string(k) + "=" + format_value(t.values_.at(k)) + "\n";
+  for (const std::string& tab : f.tables) {
+    for (const auto& [k, v] : c.table(tab).values_) {
+      std::string val = format_value(v);
+      if (const double* d = std::get_if<double>(&v)) val = hexf(*d);  // exact
+      s += tab + "." + k + "=" + val + "\n";
+    }
+  }
+  return cp::hex64(cp::fnv1a64(s));
+}
+
+void validate_force_map(const Case& c) {
+  const CaseTable& t = c.table("force_map");
+  const PointRunnerFactory* f = find_runner(t.str("runner"));
+  if (!f) t.fail("runner", "a point runner of this build");
+  try {
+    (void)cp::sweep_points(sweep_axes(c));
+  } catch (const std::invalid_argument& e) {
+    throw InputError(c.file() + ": [force_map]: " + e.what());
+  }
+  (void)f->make(c, nullptr);
+}
+
+void write_slices(Output& out, const std::string& g, const cp::SweepAxes& a, const std::vector<double>& v,
+                  const std::string& name, const std::string& doc) {
+  const std::size_t nv = a.speed_m_s.size(), nd = a.doc_m.size(), nw = a.wear_m.size();
+  for (std::size_t k = 0; k < nw; ++k) {
+    Eigen::MatrixXd M(nv, nd);
+    for (std::size_t i = 0; i < nv; ++i)
+      for (std::size_t j = 0; j < nd; ++j) M(i, j) = v[(i * nd + j) * nw + k];
+    out.write(g + "/wear_" + std::to_string(k) + "/" + name, M, "N/m", doc + " (speed x doc); NaN = not run");
+  }
+}
+
+void run_force_map(const Case& c, Output& out, RunContext& ctx) {
+  const mpi::World w = mpi::world();
+  const CaseTable& t = c.table("force_map");
+  const PointRunnerFactory& f = *find_runner(t.str("runner"));
+  std::string runner_doc;
+  const cp::PointRunner runner = f.make(c, &runner_doc);
+  const cp::SweepAxes axes = sweep_axes(c);
+  const std::vector<cp::SweepPoint> pts = cp::sweep_points(axes);
+  const std::string fp = fingerprint(c, f);
+
+  // Rank 0 decides the paths and the points left; a problem there stops every rank.
+  std::string map_path, status;
+  Loaded loaded;
+  std::vector<double> todo_idx;
+  if (w.rank == 0) {
+    try {
+      map_path = t.str("map_file").empty() ? (fs::path(out.dir()) / "force_map.h5").string()
+                                           : case_relative(c, t.str("map_file"));
+      const std::string dir = map_path + ".points";
+      if (t.str("restart") == "fresh") fs::remove_all(dir);
+      fs::create_directories(dir);
+      loaded = read_results(dir, fp, pts, c.file());
+      const std::size_t cap = t.integer("max_new_points") > 0 ? static_cast<std::size_t>(t.integer("max_new_points")) : pts.size();
+      for (const auto& p : pts)
+        if (!loaded.results.count(p.index) && todo_idx.size() < cap) todo_idx.push_back(static_cast<double>(p.index));
+    } catch (const InputError& e) {
+      status = std::string("I") + e.what();
+    } catch (const std::exception& e) {
+      status = std::string("R") + e.what();
+    }
+  }
+  mpi::bcast(status);
+  if (!status.empty()) {
+    if (status[0] == 'I') throw InputError(status.substr(1));
+    throw RunError(status.substr(1));
+  }
+  mpi::bcast(map_path);
+  mpi::bcast(todo_idx);
+
+  // This rank's share.
+  std::vector<cp::SweepPoint> mine;
+  for (std::size_t k = static_cast<std::size_t>(w.rank); k < todo_idx.size(); k += static_cast<std::size_t>(w.size))
+    mine.push_back(pts[static_cast<std::size_t>(todo_idx[k])]);
+  std::string failure;
+  std::vector<std::optional<cp::PointResult>> res;
+  // Every failure on this rank is caught so that all ranks reach the gather below.
+  ctx.begin("force_map sweep", static_cast<double>(mine.size()), "points");
+  try {
+    ResultsFile file(map_path + ".points/rank" + std::to_string(w.rank) + ".txt", fp);
+    cp::SweepRunOptions o;
+    o.threads = ctx.threads();
+    std::size_t shown = 0;
+    o.on_done = [&](const cp::SweepPoint& p, const cp::PointResult& r) {
+      file.put(point_line(p, r));
+      if (w.rank == 0) ctx.update(static_cast<double>(++shown));
+    };
+    o.keep_going = [](std::size_t) { return !interrupt_requested(); };
+    (void)cp::run_points(mine, runner, o, res);  // fills res as points finish, also on failure
+  } catch (const std::exception& e) {
+    failure = e.what();
+  }
+  res.resize(mine.size());
+  ctx.end();
+  // Gather: [failed, (index, ft, fn, ft_se, fn_se, wall, work)*].
+  std::vector<double> send{failure.empty() ? 0.0 : 1.0};
+  for (std::size_t k = 0; k < mine.size(); ++k)
+    if (res[k]) {
+      const cp::PointResult& r = *res[k];
+      send.insert(send.end(), {static_cast<double>(mine[k].index), r.ft_N_m, r.fn_N_m, r.ft_se_N_m, r.fn_se_N_m, r.wall_s, r.work});
+    }
+  const auto all = mpi::gather(send);
+  const std::string g = "/force_map";
+  out.attr(g, "runner", f.name);
+  out.attr(g, "runner_doc", runner_doc);
+  out.attr(g, "fingerprint", fp);
+  out.attr_int(g, "rank", w.rank);
+  out.attr_int(g, "ranks", w.size);
+  out.summary("force_map.runner", f.name);
+  out.summary("force_map.ranks", static_cast<double>(w.size));
+  out.summary("force_map.threads", static_cast<double>(ctx.threads()));
+  out.summary("force_map.points_this_rank", static_cast<double>(mine.size()));
+  if (w.rank != 0) {
+    if (!failure.empty()) throw RunError("force_map (rank " + std::to_string(w.rank) + "): " + failure);
+    return;  // rank 0 merges and writes the map
+  }
+
+  std::map<std::size_t, cp::PointResult> merged = loaded.results;
+  std::size_t ran_now = 0;
+  std::vector<int> failed_ranks;
+  for (std::size_t r = 0; r < all.size(); ++r) {
+    const auto& v = all[r];
+    if (!v.empty() && v[0] != 0.0) failed_ranks.push_back(static_cast<int>(r));
+    for (std::size_t k = 1; k + 7 <= v.size(); k += 7) {
+      cp::PointResult p;
+      p.ft_N_m = v[k + 1];
+      p.fn_N_m = v[k + 2];
+      p.ft_se_N_m = v[k + 3];
+      p.fn_se_N_m = v[k + 4];
+      p.wall_s = v[k + 5];
+      p.work = v[k + 6];
+      merged[static_cast<std::size_t>(v[k])] = p;
+      ++ran_now;
+    }
+  }
+  const std::size_t n = pts.size();
+  std::vector<double> ft(n, NAN), fn(n, NAN), fts(n, NAN), fns(n, NAN), wall(n, NAN);
+  double cost = 0, se_rel = 0;
+  for (const auto& [i, r] : merged) {
+    ft[i] = r.ft_N_m;
+    fn[i] = r.fn_N_m;
+    fts[i] = r.ft_se_N_m;
+    fns[i] = r.fn_se_N_m;
+    wall[i] = r.wall_s;
+    cost += r.wall_s;
+    if (std::abs(r.ft_N_m) > 0) se_rel = std::max(se_rel, r.ft_se_N_m / std::abs(r.ft_N_m));
+    if (std::abs(r.fn_N_m) > 0) se_rel = std::max(se_rel, r.fn_se_N_m / std::abs(r.fn_N_m));
+  }
+  out.write(g + "/speed_m_s", axes.speed_m_s, "m/s", "cutting speeds of the sweep");
+  out.write(g + "/doc_m", axes.doc_m, "m", "depths of cut of the sweep");
+  out.write(g + "/wear_m", axes.wear_m, "m", "wear-flat lengths of the sweep (slices wear_0, wear_1, ...)");
+  write_slices(out, g, axes, ft, "ft_N_m", "tangential force per unit length");
+  write_slices(out, g, axes, fn, "fn_N_m", "normal force per unit length");
+  write_slices(out, g, axes, fts, "ft_se_N_m", "standard error of ft");
+  write_slices(out, g, axes, fns, "fn_se_N_m", "standard error of fn");
+  out.write(g + "/point_wall_s", wall, "s", "wall time per point (index order); NaN = not run");
+  out.summary("force_map.points", static_cast<double>(n));
+  out.summary("force_map.points_done", static_cast<double>(merged.size()));
+  out.summary("force_map.points_from_file", static_cast<double>(loaded.results.size()));
+  out.summary("force_map.points_run_now", static_cast<double>(ran_now));
+  out.summary("force_map.torn_lines_ignored", static_cast<double>(loaded.torn));
+  out.summary("force_map.cost_s", cost);
+  out.summary("force_map.seconds_per_point", merged.empty() ? 0.0 : cost / static_cast<double>(merged.size()));
+  out.summary("force_map.max_relative_se", se_rel);
+  out.summary("force_map.map_file", map_path);
+  if (!failed_ranks.empty() || !failure.empty())
+    throw RunError("force_map: a point runner failed" + (failure.empty() ? std::string() : ": " + failure) +
+                   (failed_ranks.empty() ? std::string() : " (ranks with failures: " + std::to_string(failed_ranks.size()) + ")") +
+                   "; the finished points are kept in " + map_path + ".points for a restart");
+  if (merged.size() < n) {
+    out.summary("force_map.complete", "no");
+    // Not finished (max_new_points or Ctrl-C): the run counts as interrupted; run it again.
+    request_interrupt();
+    return;
+  }
+  cp::Provenance prov;
+  prov.case_file = c.file();
+  prov.case_hash = cp::hex64(cp::fnv1a64(c.text() + "\n--set\n" + c.overrides_text()));
+  prov.code_version = version_string();
+  prov.runner = f.name;
+  prov.runner_doc = runner_doc;
+  prov.back_rake_deg = t.real("back_rake_deg") >= 0 ? t.real("back_rake_deg") : NAN;
+  prov.chamfer_m = t.real("chamfer_m") >= 0 ? t.real("chamfer_m") : NAN;
+  const cp::ForceMapData m = cp::assemble_map(axes, merged, prov);
+  write_map_file(map_path, m);
+  out.summary("force_map.complete", "yes");
+}
+
+}  // namespace
+
+void add_point_runner(PointRunnerFactory f) {
+  for (auto& r : runners())
+    if (r.name == f.name) {
+      r = std::move(f);
+      return;
+    }
+  runners().push_back(std::move(f));
+}
+
+void register_force_map(SchemaRegistry& r) {
+  register_analytic_runner();
+  std::vector<std::string> names, tables{"force_map"};
+  for (const auto& f : runners()) {
+    names.push_back(f.name);
+    tables.insert(tables.end(), f.tables.begin(), f.tables.end());
+  }
+  r.add_table({"force_map", "Force-map sweep over cutting speed x depth of cut (x wear) of single-cutter points.", false, 0, 1,
+               {choice("runner", "analytic", names, "point runner: what computes one (speed, depth, wear) point"),
+                real_list("speed_m_s", "m/s", {0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0}, 0, 100, 2, 1000,
+                          "cutting speeds (strictly increasing)"),
+                real_list("doc_m", "m", {0.25e-3, 0.5e-3, 1e-3, 2e-3, 4e-3, 8e-3}, 0, 1, 2, 1000,
+                          "depths of cut (strictly increasing, >= 0)"),
+                real_list("wear_m", "m", {0.0}, 0, 0.05, 1, 100,
+                          "wear-flat lengths; one value: a map without wear axis made at that wear"),
+                text("rate_model", "none", "rock rate model the map is made with (recorded; DEM: none, C, D)"),
+                integer("seed", 1, 0, 2147483647, "sweep seed (each point's seed is a hash of it and its index)"),
+                text("map_file", "", "force-map file to write (\"\": OUT/force_map.h5); relative to the case file"),
+                choice("restart", "resume", {"resume", "fresh"},
+                       "resume: skip the points in MAP.points/ from earlier runs of this sweep; fresh: discard them"),
+                integer("max_new_points", 0, 0, 100000000,
+                        "run at most this many new points now (0 = all); an unfinished sweep ends as interrupted"),
+                real("back_rake_deg", "deg", 20.0, -1, 89.9, "cutter back rake the map is made for (-1: not stated)"),
+                real("chamfer_m", "m", 0.406e-3, -1, 0.01, "cutter chamfer the map is made for (-1: not stated)")}});
+  register_analytic_table(r);
+  r.add_scene({"force_map",
+               "Single-cutter force map: points run in parallel (threads, MPI ranks), restartable, written as an HDF5 map.",
+               tables});
+  add_scene({"force_map", validate_force_map, run_force_map});
+}
+
+}  // namespace drillsim::app

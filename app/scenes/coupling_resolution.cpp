@@ -1,0 +1,287 @@
+// Scene map_resolution: the speed-vs-accuracy study of force maps (issue 5). Maps of the
+// analytic point runner's law at several resolutions (speed × depth nodes) go through the bit
+// of [bit_rock].bit_file and the string of the case; each is compared with the exact law
+// (the same bit summation with the runner's closed-form forces, i.e. the infinitely fine map):
+//  - torque slope dT/dΩ at constant WOB over the [stability] window (max and RMS error,
+//    relative to the largest |slope| of the exact law);
+//  - stability boundary: per WOB, the speeds where the largest growth rate changes sign
+//    (bisection to boundary_tol_rpm), the largest shift against the exact law [rpm];
+//  - growth rate on the window grid (max error [1/s]);
+//  - cost: points (= DEM runs for a DEM map) and the time to build and use each map.
+#include "coupling_case.hpp"
+#include "string_case.hpp"
+
+#include "drillsim/app/run.hpp"
+#include "drillsim/coupling/operating_point.hpp"
+#include "drillsim/coupling/synthetic.hpp"
+#include "drillsim/drillstring/stability.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <thread>
+
+namespace drillsim::app {
+
+namespace cp = drillsim::coupling;
+
+namespace {
+
+constexpr double kRpm = 2 * M_PI / 60;
+
+std::vector<double> axis(double a, double b, long n, bool geometric) {
+  std::vector<double> x(static_cast<std::size_t>(n));
+  for (long i = 0; i < n; ++i) {
+    const double u = static_cast<double>(i) / static_cast<double>(n - 1);
+    x[static_cast<std::size_t>(i)] = geometric ? a * std::pow(b / a, u) : a + (b - a) * u;
+  }
+  return x;
+}
+
+cp::SyntheticRateParams runner_params(const Case& c) {
+  const CaseTable& t = c.table("force_map.analytic");
+  cp::SyntheticRateParams p;
+  p.form = t.str("form") == "saturating" ? cp::RateForm::Saturating : cp::RateForm::Linear;
+  p.specific_energy_Pa = t.real("specific_energy_Pa");
+  p.ds_ratio = t.real("ds_ratio");
+  p.rate_sensitivity = t.real("rate_sensitivity");
+  p.reference_speed_m_s = t.real("reference_speed_m_s");
+  p.saturation_speed_m_s = t.real("saturation_speed_m_s");
+  p.doc_exponent = t.real("doc_exponent");
+  p.normal_doc_exponent = t.real("normal_doc_exponent");
+  p.reference_doc_m = t.real("reference_doc_m");
+  p.contact_strength_Pa = t.real("contact_strength_Pa");
+  p.friction = t.real("friction");
+  return p;  // no noise: the study measures interpolation error alone
+}
+
+/// Sign changes of the growth rate along RPM at one WOB, bisected.
+std::vector<double> boundary(ds::StabilityAnalyzer& an, const Eigen::VectorXd& rpm, double wob, double tol) {
+  std::vector<double> out;
+  double g0 = an.at(rpm[0], wob).max_growth_rate;
+  for (long j = 1; j < rpm.size(); ++j) {
+    const double g1 = an.at(rpm[j], wob).max_growth_rate;
+    if ((g0 < 0) != (g1 < 0)) {
+      double a = rpm[j - 1], b = rpm[j], ga = g0;
+      while (b - a > tol) {
+        const double m = 0.5 * (a + b), gm = an.at(m, wob).max_growth_rate;
+        if ((gm < 0) == (ga < 0)) {
+          a = m;
+          ga = gm;
+        } else {
+          b = m;
+        }
+      }
+      out.push_back(0.5 * (a + b));
+    }
+    g0 = g1;
+  }
+  return out;
+}
+
+struct LawResult {
+  Eigen::MatrixXd slope, growth;              ///< wob × rpm
+  std::vector<std::vector<double>> crossings;  ///< per boundary WOB
+  double wall_s = 0;
+};
+
+LawResult analyse(const Case& c, std::shared_ptr<cp::MapBitLaw> law, const Eigen::VectorXd& rpm, const Eigen::VectorXd& wob,
+                  const Eigen::VectorXd& bwob, double tol, int threads) {
+  const auto t0 = std::chrono::steady_clock::now();
+  LawResult R;
+  R.slope.resize(wob.size(), rpm.size());
+  R.growth.resize(wob.size(), rpm.size());
+  for (long i = 0; i < wob.size(); ++i)
+    for (long j = 0; j < rpm.size(); ++j) R.slope(i, j) = cp::solve_at_wob(*law, rpm[j] * kRpm, wob[i]).slope;
+  const ds::DrillStringSystem sys(string_params(c), law, model_options(c));
+  const CaseTable& st = c.table("stability");
+  const ds::StabilityOptions so{st.str("method") == "full" ? ds::StabilityMethod::Full : ds::StabilityMethod::Modal,
+                                static_cast<int>(st.integer("modes")), st.boolean("low_rank_update")};
+  R.crossings.resize(static_cast<std::size_t>(bwob.size()));
+  // Jobs: the growth-rate rows (one per window WOB) and the boundaries (one per boundary WOB).
+  const long jobs = wob.size() + bwob.size();
+  std::atomic<long> next{0};
+  std::exception_ptr err;
+  std::mutex mu;
+  auto work = [&]() {
+    try {
+      ds::StabilityAnalyzer an(sys, so, 1);
+      for (long k = next++; k < jobs; k = next++) {
+        if (interrupt_requested()) return;
+        if (k < wob.size()) {
+          for (long j = 0; j < rpm.size(); ++j) R.growth(k, j) = an.at(rpm[j], wob[k]).max_growth_rate;
+        } else {
+          const long b = k - wob.size();
+          R.crossings[static_cast<std::size_t>(b)] = boundary(an, rpm, bwob[b], tol);
+        }
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> l(mu);
+      if (!err) err = std::current_exception();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 1; k < std::max(1, threads); ++k) pool.emplace_back(work);
+  work();
+  for (auto& th : pool) th.join();
+  if (err) std::rethrow_exception(err);
+  R.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return R;
+}
+
+/// The bit of [bit_rock].bit_file (the study makes its own maps; map_file is not used).
+cp::BitDesign study_bit(const Case& c) {
+  const CaseTable& br = c.table("bit_rock");
+  if (br.str("bit_file").empty()) br.fail("bit_file", "the bit design file (TOML) of the study");
+  cp::BitDesign b = read_bit_file(case_relative(c, br.str("bit_file")), "named by bit_rock.bit_file in " + c.file());
+  if (c.table("bit").integer("blades") != b.blades)
+    c.table("bit").fail("blades", "= " + std::to_string(b.blades) + ", the blade count of the bit design");
+  return b;
+}
+
+void validate_resolution(const Case& c) {
+  const CaseTable& t = c.table("map_resolution");
+  if (t.list("speed_counts").size() != t.list("doc_counts").size())
+    t.fail("doc_counts", "as many entries as speed_counts", "one map per (speed_counts[k], doc_counts[k])");
+  for (const char* k : {"speed_counts", "doc_counts"})
+    for (double n : t.list(k))
+      if (n != std::floor(n)) t.fail(k, "whole numbers >= 2");
+  if (!(t.real("speed_max_m_s") > t.real("speed_min_m_s"))) t.fail("speed_max_m_s", "> speed_min_m_s");
+  if (!(t.real("doc_max_m") > t.real("doc_min_m"))) t.fail("doc_max_m", "> doc_min_m");
+  try {
+    (void)cp::SyntheticRateLaw(runner_params(c));
+  } catch (const std::invalid_argument& e) {
+    throw InputError(c.file() + ": [force_map.analytic]: " + e.what());
+  }
+  (void)study_bit(c);
+}
+
+void run_resolution(const Case& c, Output& out, RunContext& ctx) {
+  const CaseTable& t = c.table("map_resolution");
+  const CaseTable& st = c.table("stability");
+  const cp::SyntheticRateLaw exact(runner_params(c));
+  const cp::BitDesign bit = study_bit(c);
+  cp::MapLawOptions lo;
+  lo.regularisation_rad_s = c.table("bit_rock").str("stick") == "event" ? 0.0 : c.table("bit_rock").real("regularisation_rad_s");
+  const Eigen::VectorXd rpm = Eigen::VectorXd::LinSpaced(st.integer("rpm_count"), st.real("rpm_min"), st.real("rpm_max"));
+  const Eigen::VectorXd wob = Eigen::VectorXd::LinSpaced(st.integer("wob_count"), st.real("wob_min_N"), st.real("wob_max_N"));
+  const Eigen::VectorXd bwob =
+      Eigen::VectorXd::LinSpaced(t.integer("boundary_wob_count"), st.real("wob_min_N"), st.real("wob_max_N"));
+  const double tol = t.real("boundary_tol_rpm");
+  const int threads = ctx.threads();
+  const auto ns = t.list("speed_counts"), nd = t.list("doc_counts");
+  ctx.begin("map_resolution", static_cast<double>(ns.size() + 1), "laws");
+  const LawResult ref =
+      analyse(c, std::make_shared<cp::MapBitLaw>(std::make_shared<cp::SyntheticRateLaw>(exact), bit, lo, "exact"), rpm, wob,
+              bwob, tol, threads);
+  ctx.update(1);
+  const double smax = ref.slope.cwiseAbs().maxCoeff();
+  const std::vector<std::string> cols{"speed_nodes", "doc_nodes", "points", "slope_max_rel_err", "slope_rms_rel_err",
+                                      "boundary_max_err_rpm", "boundary_mean_err_rpm", "growth_max_err_1_s", "growth_max_rel_err",
+                                      "build_s", "analysis_s"};
+  Eigen::MatrixXd table(static_cast<long>(ns.size()), static_cast<long>(cols.size()));
+  long done_rows = 0;
+  std::vector<std::string> failures;
+  for (std::size_t k = 0; k < ns.size() && !interrupt_requested(); ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    cp::SweepAxes ax;
+    ax.speed_m_s = axis(t.real("speed_min_m_s"), t.real("speed_max_m_s"), static_cast<long>(ns[k]), false);
+    ax.doc_m = axis(t.real("doc_min_m"), t.real("doc_max_m"), static_cast<long>(nd[k]), t.str("doc_spacing") == "geometric");
+    ax.wear_m = t.list("wear_m");
+    std::map<std::size_t, cp::PointResult> res;
+    for (const auto& p : cp::sweep_points(ax)) res[p.index] = exact.run(p);
+    const auto map = std::make_shared<cp::ForceMap>(cp::assemble_map(ax, res, {}), map_options(c, "resolution map"));
+    const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    LawResult R;
+    try {
+      R = analyse(c, std::make_shared<cp::MapBitLaw>(map, bit, lo, "map"), rpm, wob, bwob, tol, threads);
+    } catch (const std::invalid_argument& e) {
+      // A map too coarse to carry the window (e.g. WOB(d) not monotone): a row of NaN errors.
+      failures.push_back(std::to_string(static_cast<long>(ns[k])) + " x " + std::to_string(static_cast<long>(nd[k])) +
+                         ": " + e.what());
+      const double row[] = {ns[k], nd[k], static_cast<double>(res.size())};
+      for (std::size_t j = 0; j < cols.size(); ++j) table(static_cast<long>(k), static_cast<long>(j)) = j < 3 ? row[j] : NAN;
+      ++done_rows;
+      ctx.update(static_cast<double>(k + 2));
+      continue;
+    }
+    const Eigen::MatrixXd de = R.slope - ref.slope;
+    double bmax = 0, bsum = 0;
+    long bn = 0;
+    bool matched = true;
+    for (std::size_t b = 0; b < ref.crossings.size(); ++b) {
+      if (R.crossings[b].size() != ref.crossings[b].size()) {
+        matched = false;
+        continue;
+      }
+      for (std::size_t q = 0; q < ref.crossings[b].size(); ++q) {
+        const double e = std::abs(R.crossings[b][q] - ref.crossings[b][q]);
+        bmax = std::max(bmax, e);
+        bsum += e;
+        ++bn;
+      }
+    }
+    const double row[] = {ns[k], nd[k], static_cast<double>(res.size()), de.cwiseAbs().maxCoeff() / smax,
+                          std::sqrt(de.squaredNorm() / static_cast<double>(de.size())) / smax,
+                          matched ? bmax : std::numeric_limits<double>::infinity(), bn ? bsum / static_cast<double>(bn) : 0.0,
+                          (R.growth - ref.growth).cwiseAbs().maxCoeff(),
+                          (R.growth - ref.growth).cwiseAbs().maxCoeff() / ref.growth.cwiseAbs().maxCoeff(), build_s, R.wall_s};
+    for (std::size_t j = 0; j < cols.size(); ++j) table(static_cast<long>(k), static_cast<long>(j)) = row[j];
+    ++done_rows;
+    ctx.update(static_cast<double>(k + 2));
+  }
+  ctx.end();
+  const std::string g = "/map_resolution";
+  out.write(g + "/table", Eigen::MatrixXd(table.topRows(done_rows)), "-", "one row per map resolution; columns in 'columns'");
+  out.write_strings(g + "/columns", cols, "column names of /map_resolution/table (units in the names)");
+  out.write(g + "/rpm", rpm, "rev/min", "window speeds");
+  out.write(g + "/wob_N", wob, "N", "window WOB values");
+  out.write(g + "/boundary_wob_N", bwob, "N", "WOB values of the boundary search");
+  out.write(g + "/exact/slope_N_m_s", ref.slope, "N m s/rad", "torque slope of the exact law (wob x rpm)");
+  out.write(g + "/exact/max_growth_rate_1_s", ref.growth, "1/s", "growth rate of the exact law (wob x rpm)");
+  std::vector<double> bc;
+  for (const auto& v : ref.crossings) bc.push_back(v.empty() ? std::nan("") : v.front());
+  out.write(g + "/exact/boundary_rpm", bc, "rev/min", "first sign change of the growth rate per boundary WOB (NaN: none)");
+  out.attr(g, "law", exact.describe());
+  out.summary("map_resolution.maps", static_cast<double>(done_rows));
+  out.summary("map_resolution.maps_failed", static_cast<double>(failures.size()));
+  if (!failures.empty()) {
+    out.write_strings(g + "/failures", failures, "maps that could not carry the window, with the reason");
+    out.summary("map_resolution.first_failure", failures.front());
+  }
+  out.summary("map_resolution.exact_slope_max_N_m_s", smax);
+  for (long k = 0; k < done_rows; ++k) {
+    const std::string key = "map_resolution.map_" + std::to_string(static_cast<long>(table(k, 0))) + "x" +
+                            std::to_string(static_cast<long>(table(k, 1))) + ".";
+    out.summary(key + "slope_max_rel_err", table(k, 3));
+    out.summary(key + "boundary_max_err_rpm", table(k, 5));
+    out.summary(key + "growth_max_err_1_s", table(k, 7));
+    out.summary(key + "growth_max_rel_err", table(k, 8));
+  }
+}
+
+}  // namespace
+
+void register_map_resolution(SchemaRegistry& r) {
+  r.add_table({"map_resolution", "Force-map resolution study against the exact law of [force_map.analytic].", false, 0, 1,
+               {real_list("speed_counts", "-", {3, 5, 9, 17}, 2, 1000, 1, 20, "speed nodes of each map"),
+                real_list("doc_counts", "-", {3, 5, 9, 17}, 2, 1000, 1, 20, "depth nodes of each map (pairs with speed_counts)"),
+                real("speed_min_m_s", "m/s", 0.0, 0, 100, "lowest map speed"),
+                real("speed_max_m_s", "m/s", 3.0, 0, 100, "highest map speed", true),
+                real("doc_min_m", "m", 0.1e-3, 0, 1, "smallest map depth of cut", true),
+                real("doc_max_m", "m", 8e-3, 0, 1, "largest map depth of cut", true),
+                choice("doc_spacing", "geometric", {"geometric", "uniform"}, "spacing of the depth nodes"),
+                real_list("wear_m", "m", {0.0}, 0, 0.05, 1, 100, "wear-flat nodes (one value: no wear axis)"),
+                integer("boundary_wob_count", 5, 1, 1000, "WOB values at which the stability boundary is searched"),
+                real("boundary_tol_rpm", "rev/min", 1e-3, 0, 100, "bisection tolerance of the boundary speeds", true)}});
+  std::vector<std::string> tables{"string", "string.section", "top_drive", "axial", "bit", "bit_rock", "depth_of_cut",
+                                  "damping", "stability", "force_map.analytic", "map_resolution"};
+  r.add_scene({"map_resolution",
+               "Speed vs accuracy of force maps: torque-slope and stability-boundary error against the exact law, per resolution.",
+               tables});
+  add_scene({"map_resolution", validate_resolution, run_resolution});
+}
+
+}  // namespace drillsim::app

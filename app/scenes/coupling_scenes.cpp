@@ -1,0 +1,490 @@
+// Coupling scenes: torque_curve (T(Ω) at constant WOB and constant ROP with the slope, and the
+// E–S diagram next to the analytical Detournay–Defourny law) and bit_compare (bit designs or
+// wear states through the same string and operating window). force_map: coupling_force_map.cpp.
+#include "coupling_case.hpp"
+#include "string_case.hpp"
+
+#include "drillsim/app/run.hpp"
+#include "drillsim/coupling/operating_point.hpp"
+#include "drillsim/drillstring/metrics.hpp"
+#include "drillsim/drillstring/stability.hpp"
+
+#include <atomic>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+namespace drillsim::app {
+
+void register_force_map(SchemaRegistry& r);       // coupling_force_map.cpp
+void register_map_resolution(SchemaRegistry& r);  // coupling_resolution.cpp
+
+namespace cp = drillsim::coupling;
+
+namespace {
+
+constexpr double kRpm = 2 * M_PI / 60;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::string num(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", x);
+  return b;
+}
+
+Eigen::VectorXd linspace(double a, double b, long n) {
+  if (n == 1) return Eigen::VectorXd::Constant(1, a);
+  return Eigen::VectorXd::LinSpaced(n, a, b);
+}
+
+Eigen::VectorXd vec(const std::vector<double>& v) { return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())); }
+
+/// Depth range a law is solved in: the map's for the map law, unbounded for the others.
+cp::OperatingPoint at_wob(const ds::BitRockLaw& law, double omega, double wob) {
+  if (const auto* m = dynamic_cast<const cp::MapBitLaw*>(&law)) return cp::solve_at_wob(*m, omega, wob);
+  return cp::solve_at_wob(law, omega, wob, cp::Range{});
+}
+
+double bit_radius(const Case& c, const ds::BitRockLaw& law) {
+  if (const auto* m = dynamic_cast<const cp::MapBitLaw*>(&law)) return m->bit().radius_m;
+  return c.table("bit").real("radius_m");
+}
+
+// ---------------------------------------------------------------------------------------------
+// torque_curve
+
+struct Curve {
+  Eigen::VectorXd rpm, wob, rop;
+  Eigen::MatrixXd T, S, Sfd, D, Tse;      ///< constant WOB: wob × rpm
+  Eigen::MatrixXd rT, rW, rS, rSW;        ///< constant ROP: rop × rpm
+  double fd_max_rel = 0;
+};
+
+Curve torque_curve(const Case& c, const ds::BitRockLaw& law) {
+  const CaseTable& t = c.table("torque_curve");
+  Curve C;
+  C.rpm = linspace(t.real("rpm_min"), t.real("rpm_max"), t.integer("rpm_count"));
+  C.wob = vec(t.list("wob_N"));
+  C.rop = vec(t.list("rop_m_h"));
+  const double h_rel = t.real("fd_step_rel");
+  const auto* map = dynamic_cast<const cp::MapBitLaw*>(&law);
+  const long nw = C.wob.size(), nr = C.rpm.size(), nv = C.rop.size();
+  C.T.resize(nw, nr);
+  C.S = C.Sfd = C.D = C.Tse = C.T;
+  for (long i = 0; i < nw; ++i)
+    for (long j = 0; j < nr; ++j) {
+      const double Om = C.rpm[j] * kRpm, W = C.wob[i];
+      try {
+        const cp::OperatingPoint P = at_wob(law, Om, W);
+        const double h = h_rel * Om;
+        const double fd = (at_wob(law, Om + h, W).tob_N_m - at_wob(law, Om - h, W).tob_N_m) / (2 * h);
+        C.T(i, j) = P.tob_N_m;
+        C.S(i, j) = P.slope;
+        C.Sfd(i, j) = fd;
+        C.D(i, j) = P.doc_m;
+        C.Tse(i, j) = map ? map->evaluate_detail(Om, P.doc_m).tob_se_N_m : 0.0;
+        const double scale = std::max(std::abs(P.slope), 1e-6 * std::abs(P.tob_N_m) / std::max(Om, 1e-9));
+        C.fd_max_rel = std::max(C.fd_max_rel, std::abs(fd - P.slope) / scale);
+      } catch (const std::invalid_argument& e) {
+        throw InputError(c.file() + ": torque_curve at " + num(C.rpm[j]) + " rpm, WOB " + num(W) + " N: " + e.what());
+      }
+    }
+  C.rT.resize(nv, nr);
+  C.rW = C.rS = C.rSW = C.rT;
+  for (long i = 0; i < nv; ++i)
+    for (long j = 0; j < nr; ++j) {
+      try {
+        const cp::OperatingPoint P = cp::at_rop(law, C.rpm[j] * kRpm, C.rop[i] / 3600.0);
+        C.rT(i, j) = P.tob_N_m;
+        C.rW(i, j) = P.wob_N;
+        C.rS(i, j) = P.slope;
+        C.rSW(i, j) = P.dW_domega;
+      } catch (const std::invalid_argument& e) {
+        throw InputError(c.file() + ": torque_curve at " + num(C.rpm[j]) + " rpm, ROP " + num(C.rop[i]) + " m/h: " + e.what());
+      }
+    }
+  return C;
+}
+
+void validate_torque_curve(const Case& c) {
+  const CaseTable& t = c.table("torque_curve");
+  if (t.real("rpm_max") < t.real("rpm_min")) t.fail("rpm_max", ">= rpm_min");
+  if (t.real("es_doc_max_m") < t.real("es_doc_min_m")) t.fail("es_doc_max_m", ">= es_doc_min_m");
+  try {
+    (void)torque_curve(c, *bit_law(c));  // cheap: every window point is checked before any output
+  } catch (const std::invalid_argument& e) {
+    throw InputError(c.file() + ": " + e.what());
+  }
+}
+
+void run_torque_curve(const Case& c, Output& out, RunContext&) {
+  const std::shared_ptr<ds::BitRockLaw> law = bit_law(c);
+  const Curve C = torque_curve(c, *law);
+  const std::string g = "/torque_curve";
+  out.attr(g, "law", law->name());
+  out.write(g + "/rpm", C.rpm, "rev/min", "bit speed");
+  out.write(g + "/wob_N", C.wob, "N", "weight on bit (constant-WOB curves)");
+  out.write(g + "/tob_N_m", C.T, "N m", "torque on bit at constant WOB (wob x rpm)");
+  out.write(g + "/slope_N_m_s_rad", C.S, "N m s/rad", "dTOB/dOmega at constant WOB (implicit-function derivative)");
+  out.write(g + "/slope_fd_N_m_s_rad", C.Sfd, "N m s/rad", "central difference of the solved torques (check)");
+  out.write(g + "/doc_m", C.D, "m", "depth of cut per revolution carrying the WOB");
+  Eigen::MatrixXd rop_m_h = C.D;
+  for (long i = 0; i < C.D.rows(); ++i)
+    for (long j = 0; j < C.D.cols(); ++j) rop_m_h(i, j) = C.D(i, j) * C.rpm[j] / 60.0 * 3600.0;
+  out.write(g + "/rop_m_h", rop_m_h, "m/h", "rate of penetration at constant WOB");
+  out.write(g + "/tob_se_N_m", C.Tse, "N m", "map law: torque uncertainty bound sum r w SE(Ft) (0 otherwise)");
+  if (C.rop.size() > 0) {
+    out.write(g + "/rop/rop_m_h", C.rop, "m/h", "rate of penetration (constant-ROP curves)");
+    out.write(g + "/rop/tob_N_m", C.rT, "N m", "torque on bit at constant ROP (rop x rpm)");
+    out.write(g + "/rop/wob_N", C.rW, "N", "weight on bit at constant ROP");
+    out.write(g + "/rop/slope_N_m_s_rad", C.rS, "N m s/rad", "dTOB/dOmega at constant ROP");
+    out.write(g + "/rop/wob_slope_N_s_rad", C.rSW, "N s/rad", "dWOB/dOmega at constant ROP");
+  }
+  // E–S diagram (Detournay & Defourny 1992): this law and the analytical reference at the same states.
+  const CaseTable& t = c.table("torque_curve");
+  const Eigen::VectorXd es_rpm = vec(t.list("es_rpm"));
+  const Eigen::VectorXd es_d = linspace(t.real("es_doc_min_m"), t.real("es_doc_max_m"), t.integer("es_count"));
+  const ds::CuttingFrictionLaw ref(detournay_params(c), "detournay_defourny");
+  const double a = bit_radius(c, *law), a_ref = c.table("bit").real("radius_m");
+  Eigen::MatrixXd E(es_rpm.size(), es_d.size()), S = E, Er = E, Sr = E;
+  long outside = 0;
+  for (long i = 0; i < es_rpm.size(); ++i)
+    for (long j = 0; j < es_d.size(); ++j) {
+      const double Om = es_rpm[i] * kRpm;
+      try {
+        const ds::BitLoad L = law->evaluate(Om, es_d[j]);
+        const cp::EsPoint p = cp::es_point(L.tob_N_m, L.wob_N, a, es_d[j]);
+        E(i, j) = p.E_Pa;
+        S(i, j) = p.S_Pa;
+      } catch (const std::invalid_argument&) {
+        E(i, j) = S(i, j) = kNaN;
+        ++outside;
+      }
+      const ds::BitLoad R = ref.evaluate(Om, es_d[j]);
+      const cp::EsPoint q = cp::es_point(R.tob_N_m, R.wob_N, a_ref, es_d[j]);
+      Er(i, j) = q.E_Pa;
+      Sr(i, j) = q.S_Pa;
+    }
+  out.write(g + "/es/rpm", es_rpm, "rev/min", "bit speeds of the E-S states");
+  out.write(g + "/es/doc_m", es_d, "m", "depths of cut per revolution of the E-S states");
+  out.write(g + "/es/E_Pa", E, "Pa", "specific energy 2 TOB/(a^2 d) of this law (rpm x doc); NaN = outside the map");
+  out.write(g + "/es/S_Pa", S, "Pa", "drilling strength WOB/(a d) of this law");
+  out.write(g + "/es/reference_E_Pa", Er, "Pa", "specific energy of the analytical Detournay-Defourny law of [bit_rock]");
+  out.write(g + "/es/reference_S_Pa", Sr, "Pa", "drilling strength of the analytical law");
+  if (const auto* m = dynamic_cast<const cp::MapBitLaw*>(law.get())) {
+    const cp::BitDesign& b = m->bit();
+    std::vector<double> r, bl, w, wear, sh;
+    for (const cp::Cutter& k : b.cutters) {
+      r.push_back(k.radius_m);
+      bl.push_back(k.blade);
+      w.push_back(k.width_m);
+      wear.push_back(k.wear_flat_m);
+      sh.push_back(b.share(k));
+    }
+    out.write(g + "/bit/radius_m", r, "m", "cutter radii");
+    out.write(g + "/bit/blade", bl, "-", "cutter blade index");
+    out.write(g + "/bit/width_m", w, "m", "engagement widths");
+    out.write(g + "/bit/wear_flat_m", wear, "m", "wear-flat lengths");
+    out.write(g + "/bit/doc_share", sh, "-", "share of the depth per revolution each cutter removes");
+    out.attr(g + "/bit", "name", b.name);
+    out.attr(g + "/bit", "map", m->forces().describe());
+    out.summary("torque_curve.bit", b.name);
+    out.summary("torque_curve.cutters", static_cast<double>(b.cutters.size()));
+    out.summary("torque_curve.coverage", b.coverage());
+  }
+  long falling = 0;
+  for (long i = 0; i < C.S.size(); ++i) falling += C.S(i) < 0 ? 1 : 0;
+  out.summary("torque_curve.law", law->name());
+  out.summary("torque_curve.points", static_cast<double>(C.S.size()));
+  out.summary("torque_curve.slope_min_N_m_s", C.S.size() ? C.S.minCoeff() : 0.0);
+  out.summary("torque_curve.slope_max_N_m_s", C.S.size() ? C.S.maxCoeff() : 0.0);
+  out.summary("torque_curve.falling_fraction", C.S.size() ? static_cast<double>(falling) / static_cast<double>(C.S.size()) : 0.0);
+  out.summary("torque_curve.slope_fd_max_rel_diff", C.fd_max_rel);
+  out.summary("torque_curve.es_states_outside_map", static_cast<double>(outside));
+}
+
+// ---------------------------------------------------------------------------------------------
+// bit_compare
+
+struct BitEntry {
+  std::string label, bit_file, map_file;
+};
+
+std::vector<BitEntry> bit_entries(const Case& c) {
+  std::vector<BitEntry> v;
+  for (const CaseTable& t : c.array("bit_compare.bit")) {
+    BitEntry e{t.str("label"), t.str("bit_file"), t.str("map_file")};
+    if (e.bit_file.empty()) t.fail("bit_file", "a bit design file (TOML)");
+    if (e.label.empty()) e.label = std::filesystem::path(e.bit_file).stem().string();
+    for (char& ch : e.label)
+      if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '_' && ch != '-') ch = '_';
+    for (const BitEntry& o : v)
+      if (o.label == e.label) t.fail("label", "a label not used by another bit", "labels name the output groups");
+    v.push_back(e);
+  }
+  return v;
+}
+
+ds::StabilityOptions stab_opts(const Case& c) {
+  const CaseTable& s = c.table("stability");
+  return {s.str("method") == "full" ? ds::StabilityMethod::Full : ds::StabilityMethod::Modal,
+          static_cast<int>(s.integer("modes")), s.boolean("low_rank_update")};
+}
+
+/// (rpm, wob) of the common time-run point.
+std::pair<double, double> common_point(const Case& c) {
+  const CaseTable& b = c.table("bit_compare");
+  return {b.real("rpm") > 0 ? b.real("rpm") : c.table("top_drive").real("rpm"),
+          b.real("wob_N") > 0 ? b.real("wob_N") : c.table("axial").real("wob_N")};
+}
+
+ds::DrillStringSystem compare_system(const Case& c, std::shared_ptr<ds::BitRockLaw> law) {
+  ds::StringParams p = string_params(c);
+  const auto [rpm, wob] = common_point(c);
+  p.top.rpm = rpm;
+  p.axial.wob_N = wob;
+  try {
+    return ds::DrillStringSystem(p, std::move(law), model_options(c));
+  } catch (const std::invalid_argument& e) {
+    throw InputError(c.file() + ": " + e.what());
+  }
+}
+
+std::shared_ptr<cp::MapBitLaw> entry_law(const Case& c, const BitEntry& e) {
+  auto law = map_bit_law(c, e.map_file, e.bit_file);
+  check_map_window(c, *law);
+  const auto [rpm, wob] = common_point(c);
+  try {
+    (void)cp::solve_at_wob(*law, rpm * kRpm, wob);
+  } catch (const std::invalid_argument& x) {
+    throw InputError(c.file() + ": bit_compare bit '" + e.label + "' at the common point: " + x.what());
+  }
+  return law;
+}
+
+void validate_bit_compare(const Case& c) {
+  const auto bits = bit_entries(c);
+  if (bits.size() < 2) throw InputError(c.file() + ": bit_compare needs two or more [[bit_compare.bit]] entries");
+  const CaseTable& st = c.table("stability");
+  if (st.real("rpm_max") < st.real("rpm_min")) st.fail("rpm_max", ">= rpm_min");
+  if (st.real("wob_max_N") < st.real("wob_min_N")) st.fail("wob_max_N", ">= wob_min_N");
+  if (c.table("axial").str("mode") != "constant_wob")
+    c.table("axial").fail("mode", "constant_wob for bit_compare", "the window is RPM x WOB");
+  for (const BitEntry& e : bits) {
+    const ds::DrillStringSystem sys = compare_system(c, entry_law(c, e));
+    (void)integrator_options(c, sys);
+  }
+}
+
+/// Stability map over the [stability] window on the run's threads (one analyzer per thread).
+Eigen::MatrixXd growth_map(const ds::DrillStringSystem& sys, const ds::StabilityOptions& so, const Eigen::VectorXd& rpm,
+                           const Eigen::VectorXd& wob, int threads, RunContext& ctx, const std::string& task) {
+  Eigen::MatrixXd G = Eigen::MatrixXd::Constant(wob.size(), rpm.size(), kNaN);
+  const long total = static_cast<long>(G.size());
+  std::atomic<long> next{0}, done{0};
+  std::atomic<bool> stop{false};
+  std::exception_ptr err;
+  std::mutex mu;
+  auto work = [&]() {
+    try {
+      ds::StabilityAnalyzer an(sys, so, 1);
+      for (long k = next++; k < total && !stop; k = next++) {
+        const long i = k / rpm.size(), j = k % rpm.size();
+        G(i, j) = an.at(rpm[j], wob[i]).max_growth_rate;
+        ++done;
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> l(mu);
+      if (!err) err = std::current_exception();
+      stop = true;
+    }
+  };
+  ctx.begin(task, static_cast<double>(total), "points");
+  const int n = static_cast<int>(std::max<long>(1, std::min<long>(threads, total)));
+  std::vector<std::thread> pool;
+  for (int k = 1; k < n; ++k) pool.emplace_back(work);
+  std::thread watcher([&] {
+    while (done < total && !stop) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (interrupt_requested()) stop = true;
+    }
+  });
+  work();
+  for (auto& th : pool) th.join();
+  stop = true;
+  watcher.join();
+  ctx.update(static_cast<double>(done.load()));
+  ctx.end();
+  if (err) std::rethrow_exception(err);
+  return G;
+}
+
+/// Area of {growth < 0} over the window by the trapezoidal rule on the grid [rpm · N].
+double stable_area(const Eigen::MatrixXd& G, const Eigen::VectorXd& rpm, const Eigen::VectorXd& wob) {
+  auto weights = [](const Eigen::VectorXd& x) {
+    Eigen::VectorXd w = Eigen::VectorXd::Zero(x.size());
+    for (long k = 0; k + 1 < x.size(); ++k) {
+      w[k] += 0.5 * (x[k + 1] - x[k]);
+      w[k + 1] += 0.5 * (x[k + 1] - x[k]);
+    }
+    return w;
+  };
+  const Eigen::VectorXd wr = weights(rpm), ww = weights(wob);
+  double A = 0;
+  for (long i = 0; i < G.rows(); ++i)
+    for (long j = 0; j < G.cols(); ++j)
+      if (G(i, j) < 0) A += ww[i] * wr[j];
+  return A;
+}
+
+void run_bit_compare(const Case& c, Output& out, RunContext& ctx) {
+  const auto bits = bit_entries(c);
+  const CaseTable& st = c.table("stability");
+  const CaseTable& bc = c.table("bit_compare");
+  const Eigen::VectorXd rpm = linspace(st.real("rpm_min"), st.real("rpm_max"), st.integer("rpm_count"));
+  const Eigen::VectorXd wob = linspace(st.real("wob_min_N"), st.real("wob_max_N"), st.integer("wob_count"));
+  const auto [rpm0, wob0] = common_point(c);
+  const std::string g = "/bit_compare";
+  out.write(g + "/rpm", rpm, "rev/min", "window speeds");
+  out.write(g + "/wob_N", wob, "N", "window WOB values");
+  out.attr(g, "common_rpm", rpm0);
+  out.attr(g, "common_wob_N", wob0);
+  const std::vector<std::string> cols{"slope_at_point_N_m_s", "slope_min_N_m_s", "slope_max_N_m_s", "stable_fraction",
+                                      "stable_area_rpm_N", "growth_rate_at_point_1_s", "hfto_amplitude_rpm",
+                                      "dominant_frequency_Hz", "stick_fraction", "tob_at_point_N_m", "wall_s"};
+  Eigen::MatrixXd table = Eigen::MatrixXd::Constant(static_cast<long>(bits.size()), static_cast<long>(cols.size()), kNaN);
+  std::vector<std::string> labels;
+  const double window = (rpm[rpm.size() - 1] - rpm[0]) * (wob[wob.size() - 1] - wob[0]);
+  for (std::size_t k = 0; k < bits.size() && !interrupt_requested(); ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const BitEntry& e = bits[k];
+    labels.push_back(e.label);
+    const auto law = entry_law(c, e);
+    const ds::DrillStringSystem sys = compare_system(c, law);
+    const std::string bg = g + "/bits/" + e.label;
+    out.attr(bg, "bit", law->bit().name);
+    out.attr(bg, "bit_file", case_relative(c, e.bit_file));
+    out.attr(bg, "map", law->forces().describe());
+    // Torque slopes over the window.
+    Eigen::MatrixXd S(wob.size(), rpm.size());
+    for (long i = 0; i < wob.size(); ++i)
+      for (long j = 0; j < rpm.size(); ++j) S(i, j) = cp::solve_at_wob(*law, rpm[j] * kRpm, wob[i]).slope;
+    out.write(bg + "/torque_slope_N_m_s", S, "N m s/rad", "dTOB/dOmega at constant WOB (wob x rpm)");
+    const cp::OperatingPoint P = cp::solve_at_wob(*law, rpm0 * kRpm, wob0);
+    // Stability map and the stable area.
+    const Eigen::MatrixXd G = growth_map(sys, stab_opts(c), rpm, wob, ctx.threads(), ctx, "bit_compare " + e.label + " map");
+    out.write(bg + "/max_growth_rate_1_s", G, "1/s", "max Re(lambda) (wob x rpm); NaN = not computed");
+    ds::StabilityAnalyzer an(sys, stab_opts(c), 5);
+    const ds::StabilityPoint Q = an.at(rpm0, wob0);
+    long stable = 0, computed = 0;
+    for (long i = 0; i < G.size(); ++i) {
+      computed += std::isfinite(G(i)) ? 1 : 0;
+      stable += G(i) < 0 ? 1 : 0;
+    }
+    const double area = stable_area(G, rpm, wob);
+    // Short time run at the common point: the HFTO amplitude.
+    double amp = kNaN, f_dom = kNaN, stick = kNaN;
+    if (bc.boolean("time_run") && !interrupt_requested()) {
+      const CaseTable& tt = c.table("time");
+      ds::TimeRunOptions o;
+      o.duration_s = tt.real("duration_s");
+      o.sample_rate_Hz = tt.real("sample_rate_Hz");
+      o.integrator = integrator_options(c, sys);
+      const int b = sys.nodes() - 1;
+      Eigen::VectorXd y0 = sys.steady_state();
+      y0[sys.theta_index(b) + 1] += tt.real("perturbation_rad_s");
+      std::vector<double> ts, wb;
+      ctx.begin("bit_compare " + e.label + " time run", o.duration_s, "s simulated");
+      std::string failure;
+      try {
+        ds::run_time(sys, y0, o, [&](double t, const Eigen::VectorXd& y) {
+          ts.push_back(t);
+          wb.push_back(sys.node_omega(y.data(), b));
+          return ctx.update(t);
+        });
+      } catch (const ds::IntegrationError& x) {
+        failure = x.what();
+      }
+      ctx.end();
+      if (!failure.empty()) throw RunError("bit_compare '" + e.label + "': integrator gave up: " + failure);
+      const Eigen::VectorXd T = vec(ts), W = vec(wb);
+      int i0 = 0;
+      const double m0 = tt.real("metrics_start_s") >= 0 ? tt.real("metrics_start_s") : 0.5 * (ts.empty() ? 0.0 : ts.back());
+      while (i0 < T.size() && T[i0] < m0) ++i0;
+      amp = ds::oscillation_amplitude(W, i0) / kRpm;
+      f_dom = ds::dominant_frequency(ds::amplitude_spectrum(W.tail(W.size() - i0), o.sample_rate_Hz), 0.0);
+      stick = ds::stick_fraction(W, 0.01 * rpm0 * kRpm, i0);
+      // Keep at most ~20000 samples of the bit speed for the plots.
+      const long step = std::max<long>(1, static_cast<long>(T.size()) / 20000);
+      std::vector<double> tk, wk;
+      for (long i = 0; i < T.size(); i += step) {
+        tk.push_back(T[i]);
+        wk.push_back(W[i] / kRpm);
+      }
+      out.write(bg + "/time/t_s", tk, "s", "time (decimated)");
+      out.write(bg + "/time/bit_rpm", wk, "rev/min", "bit speed at the common point");
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double row[] = {P.slope, S.minCoeff(), S.maxCoeff(), computed ? static_cast<double>(stable) / static_cast<double>(computed) : kNaN,
+                          area, Q.max_growth_rate, amp, f_dom, stick, P.tob_N_m, wall};
+    for (std::size_t j = 0; j < cols.size(); ++j) table(static_cast<long>(k), static_cast<long>(j)) = row[j];
+    const std::string sk = "bit_compare." + e.label + ".";
+    out.summary(sk + "slope_at_point_N_m_s", P.slope);
+    out.summary(sk + "stable_fraction", row[3]);
+    out.summary(sk + "stable_area_rpm_kN", area / 1e3);
+    out.summary(sk + "growth_rate_at_point_1_s", Q.max_growth_rate);
+    out.summary(sk + "hfto_amplitude_rpm", amp);
+    out.summary(sk + "dominant_frequency_Hz", f_dom);
+    out.summary(sk + "wall_s", wall);
+  }
+  out.write(g + "/table", Eigen::MatrixXd(table.topRows(static_cast<long>(labels.size()))), "-",
+            "one row per bit, columns named by the 'columns' dataset (units in their names)");
+  out.write_strings(g + "/columns", cols, "column names of /bit_compare/table");
+  out.write_strings(g + "/labels", labels, "row labels of /bit_compare/table");
+  out.summary("bit_compare.bits", static_cast<double>(labels.size()));
+  out.summary("bit_compare.window_area_rpm_kN", window / 1e3);
+}
+
+}  // namespace
+
+void register_coupling_scenes() {
+  SchemaRegistry& r = registry();
+  register_force_map(r);
+  register_map_resolution(r);
+  r.add_table({"torque_curve", "Torque against RPM at constant WOB (and constant ROP) with the slope dT/dOmega; E-S diagram.",
+               false, 0, 1,
+               {real("rpm_min", "rev/min", 20.0, 0, 2000, "lowest bit speed", true),
+                real("rpm_max", "rev/min", 200.0, 0, 2000, "highest bit speed", true),
+                integer("rpm_count", 37, 1, 10000, "speeds"),
+                real_list("wob_N", "N", {50e3, 100e3, 150e3}, 0, 2e6, 1, 100, "weights on bit of the constant-WOB curves"),
+                real_list("rop_m_h", "m/h", {}, 0, 1000, 0, 100, "rates of penetration of constant-ROP curves (may be empty)"),
+                real("fd_step_rel", "-", 1e-5, 0, 0.1, "relative speed step of the finite-difference slope check", true),
+                real_list("es_rpm", "rev/min", {60.0, 120.0}, 0, 2000, 1, 100, "bit speeds of the E-S diagram"),
+                real("es_doc_min_m", "m", 1e-3, 0, 1, "E-S diagram: smallest depth of cut per revolution", true),
+                real("es_doc_max_m", "m", 20e-3, 0, 1, "E-S diagram: largest depth of cut per revolution", true),
+                integer("es_count", 20, 1, 10000, "E-S diagram: depths")}});
+  r.add_scene({"torque_curve",
+               "Torque-vs-RPM curves of the [bit_rock] law (e.g. a force map + bit design) with their slope, and its E-S diagram.",
+               {"bit", "bit_rock", "torque_curve"}});
+  add_scene({"torque_curve", validate_torque_curve, run_torque_curve});
+
+  r.add_table({"bit_compare", "Bit designs (or wear states) through the same string and operating window.", false, 0, 1,
+               {real("rpm", "rev/min", -1.0, -1, 2000, "common point of the time runs (-1: top_drive.rpm)"),
+                real("wob_N", "N", -1.0, -1, 2e6, "common point of the time runs (-1: axial.wob_N)"),
+                boolean("time_run", true, "run [time].duration_s at the common point per bit (HFTO amplitude)")}});
+  r.add_table({"bit_compare.bit", "One bit ([[bit_compare.bit]], two or more): its design and force map.", true, 1, 20,
+               {text("label", "", "name in the outputs (\"\": the bit file's stem)"),
+                text("bit_file", "", "bit design (TOML), relative to the case file"),
+                text("map_file", "", "force map (HDF5); \"\" = bit_rock.map_file")}});
+  r.add_scene({"bit_compare",
+               "Side-by-side bits: torque slopes, stable area of the RPM x WOB map, HFTO amplitude of a short time run.",
+               {"string", "string.section", "top_drive", "axial", "bit", "bit_rock", "depth_of_cut", "damping", "stability",
+                "solver", "time", "bit_compare", "bit_compare.bit"}});
+  add_scene({"bit_compare", validate_bit_compare, run_bit_compare});
+}
+
+}  // namespace drillsim::app

@@ -1,0 +1,60 @@
+#pragma once
+// Case tables of the DEM scenes ([rock], [specimen], [dem]) → dem/ parameter structs, shared by
+// every DEM scene (the lab tests here, the cutting scene later). The only place that knows both
+// the case schema and the engine's structs; engine ParameterErrors become InputErrors that name
+// the case file, the case field, its value and the allowed range (exit code 2).
+#include "drillsim/app/case.hpp"
+#include "drillsim/dem/dem.hpp"
+
+#include <string>
+
+namespace drillsim::app {
+
+/// Register [rock], [specimen], [dem] (shared) and [loading], [biaxial] (lab tests).
+void register_dem_tables(SchemaRegistry& r);
+/// Register the tables and the scenes dem_ucs and dem_biaxial.
+void register_dem_scenes();
+
+/// The tables every DEM scene reads.
+inline const std::vector<std::string> kDemTables{"rock", "specimen", "dem"};
+
+/// What a fidelity preset sets (each only when the case does not give the field itself).
+struct FidelityPreset {
+  std::string name;
+  double radius_scale;      ///< × the Table 1 radius distribution (rock.radius_m, radius_spread_m)
+  double time_step_factor;  ///< dem.time_step_factor
+  double width_m, height_m; ///< specimen.width_m, specimen.height_m
+};
+FidelityPreset fidelity_preset(const std::string& name);  ///< draft, standard, fine
+
+/// Everything a DEM scene needs from [rock], [specimen], [dem], validated.
+struct DemSetup {
+  std::string file;               ///< case file (for messages)
+  std::string fidelity;
+  dem::ContactModel model;
+  dem::SpecimenParams specimen;   ///< generating parameters (threads excluded from the hash)
+  dem::SimulationParams sim;      ///< contact = model, seed = specimen.seed
+  std::string rate_model;         ///< none, C, D
+  dem::RateDependency rate;
+  double rate_speed_m_s = 0.0;    ///< speed the lab scenes evaluate the rate model at
+  std::string specimen_file;      ///< "" = cache by hash
+  std::string cache_dir;
+  bool reuse = true;
+  long snapshot_every = 0;        ///< steps between snapshots; 0 = off
+  bool snapshot_bonds = true;
+  double critical_step_s = 0.0;   ///< of the smallest particle the radius distribution allows
+};
+
+/// Read and validate the shared DEM tables: schema-level ranges were checked by load_case; this
+/// adds the cross-field checks and the engine's own validation (incl. an explicit Δt against the
+/// critical step). Throws InputError.
+DemSetup dem_setup(const Case& c);
+
+/// Rethrow an engine ParameterError as the app's InputError, naming the case field the engine
+/// field came from (falls back to the engine's message after the file name).
+[[noreturn]] void throw_input_error(const Case& c, const dem::ParameterError& e);
+
+/// Rate factors at the lab-scene speed (strategy C scales σ_c, D sets δ_p; none: neutral).
+dem::RateFactors lab_rate_factors(const DemSetup& s);
+
+}  // namespace drillsim::app

@@ -1,0 +1,120 @@
+// Cutting speed, rate models C/D and the axial-force PID servo (see cutting_control.hpp).
+#include "drillsim/dem/cutting_control.hpp"
+
+#include "drillsim/dem/error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace drillsim::dem {
+
+double CuttingSpeed::value() const {
+  return speed_m_s > 0.0 ? speed_m_s : 2.0 * std::numbers::pi * track_radius_m * rpm / 60.0;
+}
+
+void CuttingSpeed::validate(const std::string& pre) const {
+  require_non_negative(pre + "speed_m_s", speed_m_s);
+  if (speed_m_s == 0.0) {
+    require_positive(pre + "rpm", rpm);
+    require_positive(pre + "track_radius_m", track_radius_m);
+  }
+  // The explicit scheme needs the cutter to move less than a small fraction of a particle per
+  // step; 50 m/s is far above drilling speeds (1–3 m/s at the gauge).
+  require_range(pre + "value (m/s)", value(), 1e-6, 50.0);
+}
+
+void CuttingRateModel::validate(const std::string& pre) const {
+  require_positive(pre + "reference_speed_m_s", reference_speed_m_s);
+  require_finite(pre + "bond_strength_slope_s_m", bond_strength_slope_s_m);
+  require_positive(pre + "yield_overlap_ref_m", yield_overlap_ref_m);
+  require_finite(pre + "yield_overlap_slope_s", yield_overlap_slope_s);
+}
+
+const char* CuttingRateModel::name(Kind k) {
+  switch (k) {
+    case Kind::None: return "none";
+    case Kind::BondStrength: return "C";
+    case Kind::YieldOverlap: return "D";
+  }
+  return "?";
+}
+
+RateFactors CuttingRateModel::factors(double v, double base_dp) const {
+  // The engine's linear laws (laws.hpp RateDependency), with the other strategy switched off.
+  RateDependency r;
+  r.reference_speed_m_s = reference_speed_m_s;
+  r.yield_overlap_ref_m = base_dp;
+  switch (kind) {
+    case Kind::None: return {1.0, base_dp};
+    case Kind::BondStrength: r.tensile_strength_slope_s_m = bond_strength_slope_s_m; break;
+    case Kind::YieldOverlap:
+      r.yield_overlap_ref_m = yield_overlap_ref_m;
+      r.yield_overlap_slope_s = yield_overlap_slope_s;
+      break;
+  }
+  return rate_factors(r, v);
+}
+
+void ServoGains::validate(const std::string& pre) const {
+  require_non_negative(pre + "kp", kp);
+  require_non_negative(pre + "ki", ki);
+  require_non_negative(pre + "kd", kd);
+  if (kp == 0.0 && ki == 0.0) throw ParameterError(pre + "kp", kp, "> 0 (or ki > 0)", "a servo needs a gain");
+  require_non_negative(pre + "filter_time_s", filter_time_s);
+  require_positive(pre + "max_speed_m_s", max_speed_m_s);
+  require_non_negative(pre + "reference_speed_m_s", reference_speed_m_s);
+}
+
+ServoGains ServoGains::at_speed(double v) const {
+  if (reference_speed_m_s <= 0.0 || !(v > 0.0)) return *this;
+  const double s = v / reference_speed_m_s;
+  ServoGains g = *this;
+  g.kp = kp * s;
+  g.ki = ki * s * s;
+  g.filter_time_s = filter_time_s / s;
+  g.max_speed_m_s = max_speed_m_s * s;
+  return g;
+}
+
+void PidServo::retune(const ServoGains& g) {
+  g.validate();
+  if (g_.ki > 0.0 && g.ki > 0.0) integral_ *= g_.ki / g.ki;
+  else integral_ = 0.0;
+  g_ = g;
+}
+
+PidServo::PidServo(const ServoGains& g) : g_(g) { g_.validate(); }
+
+void PidServo::reset() {
+  filtered_ = integral_ = output_ = 0.0;
+  started_ = saturated_ = false;
+}
+
+double PidServo::update(double target, double measured, double dt) {
+  const double prev = filtered_;
+  if (!started_) {
+    filtered_ = measured;
+    started_ = true;
+  } else if (g_.filter_time_s > 0.0) {
+    filtered_ += (measured - filtered_) * (dt / (g_.filter_time_s + dt));  // backward-Euler low-pass
+  } else {
+    filtered_ = measured;
+  }
+  const double e = target - filtered_;
+  const double deriv = dt > 0.0 ? (filtered_ - prev) / dt : 0.0;
+  const double u_free = g_.kp * e + g_.ki * integral_ - g_.kd * deriv;
+  // Conditional integration: do not integrate further into a saturated output.
+  const bool push_out = (u_free >= g_.max_speed_m_s && e > 0.0) || (u_free <= -g_.max_speed_m_s && e < 0.0);
+  if (!push_out && g_.ki > 0.0) {
+    integral_ += e * dt;
+    const double lim = g_.max_speed_m_s / g_.ki;
+    integral_ = std::clamp(integral_, -lim, lim);
+  }
+  const double u = g_.kp * e + g_.ki * integral_ - g_.kd * deriv;
+  saturated_ = std::abs(u) >= g_.max_speed_m_s;
+  output_ = -std::clamp(u, -g_.max_speed_m_s, g_.max_speed_m_s);
+  return output_;
+}
+
+}  // namespace drillsim::dem

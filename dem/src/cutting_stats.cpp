@@ -1,0 +1,340 @@
+// Means with autocorrelation-aware errors, steady-window detection, chips (cutting_stats.hpp).
+#include "drillsim/dem/cutting_stats.hpp"
+
+#include "drillsim/dem/error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace drillsim::dem {
+
+namespace {
+double mean_of(std::span<const double> x) {
+  double s = 0.0;
+  for (double v : x) s += v;
+  return x.empty() ? 0.0 : s / static_cast<double>(x.size());
+}
+
+// Lag-1 autocorrelation of y.
+double lag1(const std::vector<double>& y) {
+  const std::size_t b = y.size();
+  if (b < 3) return 0.0;
+  double m = 0.0;
+  for (double v : y) m += v;
+  m /= static_cast<double>(b);
+  double c0 = 0.0, c1 = 0.0;
+  for (std::size_t k = 0; k < b; ++k) c0 += (y[k] - m) * (y[k] - m);
+  for (std::size_t k = 0; k + 1 < b; ++k) c1 += (y[k] - m) * (y[k + 1] - m);
+  return c0 > 0.0 ? c1 / c0 : 0.0;
+}
+}  // namespace
+
+MeanEstimate estimate_mean(std::span<const double> x) {
+  MeanEstimate e;
+  const std::size_t n = x.size();
+  e.n = n;
+  e.mean = mean_of(x);
+  if (n < 2) {
+    e.se = e.se_batch = e.se_iat = std::numeric_limits<double>::quiet_NaN();
+    return e;
+  }
+  double c0 = 0.0;
+  for (double v : x) c0 += (v - e.mean) * (v - e.mean);
+  c0 /= static_cast<double>(n);
+  e.std_dev = std::sqrt(c0 * static_cast<double>(n) / static_cast<double>(n - 1));
+  if (c0 == 0.0) {
+    e.batches = n;
+    e.batch_size = 1;
+    e.n_eff = static_cast<double>(n);
+    e.batches_converged = true;
+    return e;
+  }
+  // Integrated autocorrelation time with Sokal's automatic window (c = 5).
+  // Lags are capped (O(n·M) work); a series that needs more is far from stationary anyway and
+  // the batch estimate (not converged then) shows it.
+  double tau = 0.5;
+  std::size_t M = 0;
+  const std::size_t max_lag = std::min<std::size_t>(n / 2, 20000);
+  for (std::size_t k = 1; k < max_lag; ++k) {
+    double ck = 0.0;
+    for (std::size_t i = 0; i + k < n; ++i) ck += (x[i] - e.mean) * (x[i + k] - e.mean);
+    tau += ck / static_cast<double>(n) / c0;
+    M = k;
+    if (static_cast<double>(k) >= 5.0 * tau) break;
+  }
+  (void)M;
+  e.tau_int = std::max(tau, 0.5);
+  e.n_eff = static_cast<double>(n) / (2.0 * e.tau_int);
+  e.se_iat = std::sqrt(c0 * 2.0 * e.tau_int / static_cast<double>(n));
+  // Batch means, batch size doubled until the batch means are uncorrelated.
+  std::vector<double> bm;
+  std::size_t m = 1, best_m = 1;
+  for (;; m *= 2) {
+    const std::size_t b = n / m;
+    if (b < 10) break;
+    bm.assign(b, 0.0);
+    for (std::size_t j = 0; j < b; ++j) {
+      double s = 0.0;
+      for (std::size_t i = 0; i < m; ++i) s += x[j * m + i];
+      bm[j] = s / static_cast<double>(m);
+    }
+    best_m = m;
+    if (lag1(bm) < 0.1) {
+      e.batches_converged = true;
+      break;
+    }
+  }
+  const std::size_t b = n / best_m;
+  double bmean = 0.0, bvar = 0.0;
+  bm.assign(b, 0.0);
+  for (std::size_t j = 0; j < b; ++j) {
+    double s = 0.0;
+    for (std::size_t i = 0; i < best_m; ++i) s += x[j * best_m + i];
+    bm[j] = s / static_cast<double>(best_m);
+    bmean += bm[j];
+  }
+  bmean /= static_cast<double>(b);
+  for (double v : bm) bvar += (v - bmean) * (v - bmean);
+  bvar /= static_cast<double>(b - 1);
+  e.batches = b;
+  e.batch_size = best_m;
+  e.se_batch = std::sqrt(bvar / static_cast<double>(b));
+  e.se = std::max(e.se_batch, e.se_iat);
+  return e;
+}
+
+MeanEstimate estimate_ratio(std::span<const double> a, std::span<const double> b) {
+  if (a.size() != b.size()) throw ParameterError("ratio series length", static_cast<double>(b.size()), "= " + std::to_string(a.size()));
+  const double ma = mean_of(a), mb = mean_of(b);
+  const double r = ma / mb;
+  std::vector<double> z(a.size());
+  for (std::size_t k = 0; k < a.size(); ++k) z[k] = (a[k] - r * b[k]) / mb;
+  MeanEstimate e = estimate_mean(z);
+  e.mean = r;
+  // The spread of the ratio itself (for reference), not of the linearised series.
+  double s = 0.0;
+  std::size_t cnt = 0;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    if (b[k] != 0.0) {
+      s += (a[k] / b[k] - r) * (a[k] / b[k] - r);
+      ++cnt;
+    }
+  e.std_dev = cnt > 1 ? std::sqrt(s / static_cast<double>(cnt - 1)) : 0.0;
+  return e;
+}
+
+std::size_t mser_truncation(std::span<const double> x, std::size_t batch) {
+  if (batch < 1) batch = 1;
+  const std::size_t nb = x.size() / batch;
+  if (nb < 4) return 0;
+  std::vector<double> y(nb);
+  for (std::size_t j = 0; j < nb; ++j) {
+    double s = 0.0;
+    for (std::size_t i = 0; i < batch; ++i) s += x[j * batch + i];
+    y[j] = s / static_cast<double>(batch);
+  }
+  // Suffix sums give every candidate in O(nb).
+  std::vector<double> s1(nb + 1, 0.0), s2(nb + 1, 0.0);
+  for (std::size_t j = nb; j-- > 0;) {
+    s1[j] = s1[j + 1] + y[j];
+    s2[j] = s2[j + 1] + y[j] * y[j];
+  }
+  std::size_t best = 0;
+  double best_v = std::numeric_limits<double>::infinity();
+  for (std::size_t d = 0; d <= nb / 2; ++d) {
+    const double m = static_cast<double>(nb - d);
+    const double ss = s2[d] - s1[d] * s1[d] / m;
+    const double v = ss / (m * m);
+    if (v < best_v) {
+      best_v = v;
+      best = d;
+    }
+  }
+  return best * batch;
+}
+
+void SteadyWindowParams::validate(const std::string& pre) const {
+  require_non_negative(pre + "skip_depths", skip_depths);
+  require_non_negative(pre + "skip_distance_m", skip_distance_m);
+  if (user_start_m >= 0.0 || user_end_m >= 0.0) {
+    require_non_negative(pre + "user_start_m", user_start_m);
+    if (!(user_end_m > user_start_m))
+      throw ParameterError(pre + "user_end_m", user_end_m, "> user_start_m = " + std::to_string(user_start_m));
+  }
+  if (min_samples < 4) throw ParameterError(pre + "min_samples", static_cast<double>(min_samples), ">= 4");
+}
+
+SteadyWindow detect_steady_window(std::span<const double> travel, std::span<const double> ft,
+                                  std::span<const double> fn, std::span<const double> depth,
+                                  std::span<const std::uint32_t> contacts, const SteadyWindowParams& p) {
+  p.validate();
+  const std::size_t n = travel.size();
+  if (ft.size() != n || fn.size() != n || depth.size() != n || contacts.size() != n)
+    throw ParameterError("steady window series length", static_cast<double>(ft.size()), "= " + std::to_string(n));
+  SteadyWindow w;
+  if (p.user()) {
+    w.user = true;
+    while (w.begin < n && travel[w.begin] < p.user_start_m) ++w.begin;
+    w.end = w.begin;
+    while (w.end < n && travel[w.end] <= p.user_end_m) ++w.end;
+    if (w.end > n) w.end = n;
+    if (w.end > w.begin && travel[w.end - 1] < p.user_end_m)
+      w.note = "the series ends before the chosen window end";
+  } else {
+    std::size_t first = 0;
+    while (first < n && contacts[first] == 0) ++first;
+    if (first == n) {
+      w.begin = w.end = n;
+      w.note = "the cutter never touched the rock";
+      return w;
+    }
+    const double d = mean_of(depth.subspan(first));
+    const double skip = p.skip_distance_m > 0.0 ? p.skip_distance_m : p.skip_depths * d;
+    std::size_t b = first;
+    while (b < n && travel[b] < travel[first] + skip) ++b;
+    w.end = n;
+    if (p.method == SteadyWindowParams::Method::Mser && n > b) {
+      const std::size_t t1 = mser_truncation(ft.subspan(b), 5), t2 = mser_truncation(fn.subspan(b), 5);
+      if (std::max(t1, t2) > 0) w.note = "MSER moved the start by " + std::to_string(std::max(t1, t2)) + " samples";
+      b += std::max(t1, t2);
+    } else if (p.method == SteadyWindowParams::Method::RunningMean && n > b + 2 * p.min_samples) {
+      const std::size_t rest = n - b, stride = std::max<std::size_t>(1, rest / 20), seg = std::max<std::size_t>(p.min_samples / 2, rest / 5);
+      bool found = false;
+      std::size_t k = b;
+      for (; k <= b + rest / 2 && k + seg + p.min_samples / 2 <= n; k += stride) {
+        bool ok = true;
+        for (auto s : {ft, fn}) {
+          const MeanEstimate a = estimate_mean(s.subspan(k, seg)), c = estimate_mean(s.subspan(k + seg));
+          ok = ok && std::abs(a.mean - c.mean) <= 2.0 * std::hypot(a.se, c.se);
+        }
+        if (ok) {
+          found = true;
+          break;
+        }
+      }
+      if (!found) {
+        w.note = "the running mean did not settle within the first half after the skip";
+      } else if (k > b) {
+        w.note = "the transient test moved the start by " + std::to_string(k - b) + " samples";
+        b = k;
+      }
+    }
+    w.begin = std::min(b, n);
+  }
+  if (w.begin < n) w.start_travel_m = travel[w.begin];
+  if (w.end > w.begin) w.end_travel_m = travel[w.end - 1];
+  const std::size_t m = w.end > w.begin ? w.end - w.begin : 0;
+  w.usable = m >= p.min_samples;
+  if (!w.usable) {
+    w.note += (w.note.empty() ? "" : "; ") + std::string("only ") + std::to_string(m) + " samples in the window";
+    return w;
+  }
+  const std::size_t h = w.begin + m / 2;
+  bool ok = true;
+  for (auto s : {ft, fn}) {
+    const MeanEstimate a = estimate_mean(s.subspan(w.begin, h - w.begin)), c = estimate_mean(s.subspan(h, w.end - h));
+    ok = ok && std::abs(a.mean - c.mean) <= 2.0 * std::hypot(a.se, c.se);
+  }
+  w.settled = ok;
+  if (!ok) w.note += (w.note.empty() ? "" : "; ") + std::string("the two halves of the window differ by more than 2 standard errors");
+  return w;
+}
+
+MeanEstimate specific_energy(std::span<const double> ft, std::span<const double> depth) {
+  std::vector<double> area(depth.begin(), depth.end());
+  for (double& a : area) a *= kDepth_m;
+  return estimate_ratio(ft, area);
+}
+
+MeanEstimate drilling_strength(std::span<const double> fn, std::span<const double> depth) {
+  return specific_energy(fn, depth);
+}
+
+// ───────────────────────────────────── chips ────────────────────────────────────────
+
+std::vector<std::uint32_t> bond_clusters(std::size_t n, std::span<const std::uint32_t> bi, std::span<const std::uint32_t> bj,
+                                         std::span<const std::uint8_t> intact) {
+  if (bj.size() != bi.size() || intact.size() != bi.size())
+    throw ParameterError("bond list length", static_cast<double>(bj.size()), "= " + std::to_string(bi.size()));
+  std::vector<std::uint32_t> parent(n);
+  std::iota(parent.begin(), parent.end(), 0u);
+  auto find = [&](std::uint32_t a) {
+    while (parent[a] != a) {
+      parent[a] = parent[parent[a]];
+      a = parent[a];
+    }
+    return a;
+  };
+  for (std::size_t k = 0; k < bi.size(); ++k) {
+    if (!intact[k]) continue;
+    if (bi[k] >= n || bj[k] >= n) throw ParameterError("bond particle index", std::max(bi[k], bj[k]), "< " + std::to_string(n));
+    std::uint32_t a = find(bi[k]), b = find(bj[k]);
+    if (a == b) continue;
+    if (b < a) std::swap(a, b);
+    parent[b] = a;  // the root is the lowest index
+  }
+  std::vector<std::uint32_t> label(n);
+  for (std::size_t i = 0; i < n; ++i) label[i] = find(static_cast<std::uint32_t>(i));
+  return label;
+}
+
+ChipStats find_chips(std::size_t n, std::span<const std::uint32_t> bi, std::span<const std::uint32_t> bj,
+                     std::span<const std::uint8_t> intact, std::size_t min_particles, std::span<const std::uint8_t> counted,
+                     std::span<const std::uint8_t> cut_layer) {
+  if (!counted.empty() && counted.size() != n)
+    throw ParameterError("chips counted mask size", static_cast<double>(counted.size()), "= " + std::to_string(n) + " or 0");
+  if (!cut_layer.empty() && cut_layer.size() != n)
+    throw ParameterError("chips cut-layer mask size", static_cast<double>(cut_layer.size()), "= " + std::to_string(n) + " or 0");
+  const auto label = bond_clusters(n, bi, bj, intact);
+  std::vector<std::size_t> size(n, 0), in_layer(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (counted.empty() || counted[i]) {
+      ++size[label[i]];
+      if (!cut_layer.empty() && cut_layer[i]) ++in_layer[label[i]];
+    }
+  std::size_t block = 0;
+  for (std::size_t r = 0; r < n; ++r)
+    if (size[r] > size[block]) block = r;
+  ChipStats s;
+  if (n == 0) return s;
+  s.block_particles = size[block];
+  for (std::size_t r = 0; r < n; ++r) {
+    if (r == block || size[r] == 0) continue;
+    const std::size_t k = static_cast<std::size_t>(std::floor(std::log2(static_cast<double>(size[r]))));
+    if (s.size_histogram.size() <= k) s.size_histogram.resize(k + 1, 0);
+    ++s.size_histogram[k];
+    if (size[r] >= min_particles && !cut_layer.empty() && 2 * in_layer[r] < size[r]) {
+      ++s.fragments;
+      s.fragment_particles += size[r];
+    } else if (size[r] >= min_particles) {
+      ++s.chips;
+      s.chip_particles += size[r];
+      s.chip_sizes.push_back(size[r]);
+    } else {
+      ++s.grains;
+      s.grain_particles += size[r];
+    }
+  }
+  std::sort(s.chip_sizes.rbegin(), s.chip_sizes.rend());
+  return s;
+}
+
+ChipStats find_chips(const Simulation& sim, std::size_t min_particles, std::span<const std::uint8_t> counted,
+                     std::span<const std::uint8_t> cut_layer) {
+  const auto bonds = sim.bonds();
+  std::vector<std::uint32_t> bi, bj;
+  std::vector<std::uint8_t> in;
+  bi.reserve(bonds.size());
+  bj.reserve(bonds.size());
+  in.reserve(bonds.size());
+  for (const auto& b : bonds) {
+    bi.push_back(b.i);
+    bj.push_back(b.j);
+    in.push_back(b.intact ? 1 : 0);
+  }
+  return find_chips(sim.size(), bi, bj, in, min_particles, counted, cut_layer);
+}
+
+}  // namespace drillsim::dem
