@@ -71,6 +71,10 @@ void DrillStringSystem::build_damping() {
   Ct_ = opt_.damping == DampingModel::Modal
             ? modal_damping_matrix(Kt, Mt, d.torsional_ratios)
             : rayleigh(Kt, Mt, zt, opt_.rayleigh_f1_Hz, opt_.rayleigh_f2_Hz);
+  // Eigen's default-constructed LDLT leaves its status unset and copying the system (the
+  // stability analyzer keeps a copy) would read it (UBSan): factor an empty matrix when unused.
+  Mt_ldlt_.compute(Eigen::MatrixXd());
+  Ma_ldlt_.compute(Eigen::MatrixXd());
   if (p_.mass == MassModel::Lumped) Mt_diag_inv_ = Mt.diagonal().cwiseInverse();
   else Mt_ldlt_.compute(Mt);
   if (has_axial()) {
