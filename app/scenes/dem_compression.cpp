@@ -126,7 +126,9 @@ TestResult run_test(const Case& c, const DemSetup& s, const ObtainedSpecimen& sp
   // Frictionless platens leave the horizontal rigid-body motion free, and the chain pressure on
   // the two sides balances only to within a grain (the loaded outlines differ near the platen
   // corners): the resulting drift is removed by zeroing the specimen's horizontal momentum
-  // after every chunk of steps (a ~1e-3 m/s drift at most between corrections).
+  // every kDriftEvery steps (a ~1e-4 m/s drift at most between corrections). The schedule is
+  // fixed in steps, so snapshots and output sampling do not change the results.
+  constexpr long kDriftEvery = 100;
   const bool hold_drift = sigma3 > 0 && L.platen_friction == 0.0;
   auto remove_drift = [&]() {
     double mv = 0.0, m = 0.0;
@@ -140,9 +142,10 @@ TestResult run_test(const Case& c, const DemSetup& s, const ObtainedSpecimen& sp
     while (n > 0) {
       long chunk = n;
       if (snaps && s.snapshot_every > 0) chunk = std::min(chunk, s.snapshot_every - step % s.snapshot_every);
+      if (hold_drift) chunk = std::min(chunk, kDriftEvery - step % kDriftEvery);
       sim.step(static_cast<std::size_t>(chunk));
-      if (hold_drift) remove_drift();
       step += chunk;
+      if (hold_drift && step % kDriftEvery == 0) remove_drift();
       n -= chunk;
       if (snaps && s.snapshot_every > 0 && step % s.snapshot_every == 0) snaps->write(sim, spec.info.porosity, step);
     }

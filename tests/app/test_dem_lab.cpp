@@ -287,11 +287,20 @@ TEST_CASE("dem_biaxial: 1 and 2 threads give bitwise identical HDF5 results", "[
 
 TEST_CASE("dem snapshots: the XDMF file references datasets that exist with the right shapes", "[app][dem]") {
   TempDir t;
-  const Result r = run_tiny(t.path, "s", {"dem.snapshot_every_steps=10000", "loading.max_strain=0.002"});
-  INFO(r.err);
+  // A confined test (pressure boundary, drift correction) with and without snapshots.
+  const std::vector<std::string> sets{"scene=dem_biaxial", "biaxial.confining_pressures_Pa=[10e6]",
+                                      "loading.max_strain=0.001"};
+  std::vector<std::string> with = sets;
+  with.push_back("dem.snapshot_every_steps=10000");
+  const Result r = run_tiny(t.path, "s", with), n = run_tiny(t.path, "n", sets);
+  INFO(r.err << n.err);
   REQUIRE(r.code == 0);
+  REQUIRE(n.code == 0);
+  // Writing snapshots does not change the results.
+  require_identical(datasets(t.path / "s" / "ucs_tiny.h5", "/dem_biaxial", "/cost"),
+                    datasets(t.path / "n" / "ucs_tiny.h5", "/dem_biaxial", "/cost"));
   const auto s = summary(t.path / "s");
-  const std::string xmf_name = s["dem_ucs"]["snapshots_xmf"], h5_name = s["dem_ucs"]["snapshots_h5"];
+  const std::string xmf_name = s["dem_biaxial"]["snapshots_xmf"], h5_name = s["dem_biaxial"]["snapshots_h5"];
   const fs::path xmf = t.path / "s" / xmf_name;
   REQUIRE(fs::exists(xmf));
   const std::string text = slurp(xmf);
@@ -314,7 +323,7 @@ TEST_CASE("dem snapshots: the XDMF file references datasets that exist with the 
   }
   const std::regex time("<Time Value=\"([^\"]+)\"/>");
   const auto times = std::distance(std::sregex_iterator(text.begin(), text.end(), time), std::sregex_iterator());
-  const double snaps = s["dem_ucs"]["snapshots"];
+  const double snaps = s["dem_biaxial"]["snapshots"];
   CHECK(static_cast<double>(times) == snaps);
   CHECK(snaps >= 3);
   CHECK(items == static_cast<std::size_t>(times) * 11u);  // 9 particle + 2 bond items per step
