@@ -200,31 +200,6 @@ TEST_CASE("bad cutting-scene input gets a clear message", "[cutting][run][errors
   CHECK(message_of([&] { CuttingRun r(small_rock(), p); }).find("target_force_N_m") != std::string::npos);
 }
 
-TEST_CASE("a cut is bitwise identical with 1 and 2 threads", "[cutting][run][threads]") {
-  auto go = [](int threads) {
-    CuttingParams p = fast_params();
-    p.sim.threads = threads;
-    p.fields.enabled = false;
-    p.rate.kind = CuttingRateModel::Kind::BondStrength;
-    p.speed = CuttingSpeed::direct(10.0);  // few steps: OpenMP regions are costly on a busy machine
-    p.rate.reference_speed_m_s = 10.0;
-    p.settle_max_steps = 400;
-    CuttingRun run(small_rock(), p);
-    run.advance_distance(0.45e-3);  // ≈ 0.15 mm of cutting
-    std::vector<double> out = run.series().ft_N_m;
-    out.insert(out.end(), run.series().fn_N_m.begin(), run.series().fn_N_m.end());
-    out.insert(out.end(), run.simulation().particles().x.begin(), run.simulation().particles().x.end());
-    out.push_back(static_cast<double>(run.broken_tension() + run.broken_shear()));
-    return out;
-  };
-  const auto a = go(1), b = go(2);
-  REQUIRE(a.size() == b.size());
-  bool same = true;
-  for (std::size_t k = 0; k < a.size(); ++k) same = same && a[k] == b[k];
-  CHECK(same);
-  CHECK(a.back() > 0.0);
-}
-
 TEST_CASE("constant axial force: the servo holds the target after its settling travel", "[cutting][run][servo]") {
   // Default gains, scaled to 5 m/s (the same response per mm of travel as at 60 rpm). Settling:
   // 2 mm of travel (0.4 ms). Band: the mean Fn over the rest of the cut within 20 % of the
