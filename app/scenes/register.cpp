@@ -5,6 +5,8 @@
 
 namespace drillsim::app {
 void register_cutter_test();  // app/scenes/cutter_test.cpp
+void register_dem_cut();      // app/scenes/dem_cut.cpp
+coupling::PointRunner make_dem_cut_point_runner(const Case& c, std::string* doc);  // dem_cut.cpp
 
 void register_all_scenes() {
   static bool done = false;
@@ -12,8 +14,11 @@ void register_all_scenes() {
   done = true;
   register_string_tables(registry());
   register_string_scenes();
+  add_point_runner({"dem_cut", "DEM single cutter (dem_cut scene): one constant-DOC cut per point",
+                    {"rock", "specimen", "dem", "cut"}, make_dem_cut_point_runner});
   register_coupling_scenes();  // coupling_scenes.cpp: force_map, torque_curve, bit_compare
   register_dem_scenes();
+  register_dem_cut();
   register_cutter_test();
 }
 }  // namespace drillsim::app

@@ -1,0 +1,159 @@
+#!/usr/bin/python3
+"""Plot a dem_cut run (single PDC cutter cutting DEM rock, seed 3.1).
+
+usage: /usr/bin/python3 analysis/plot_dem_cut.py RUN_DIR [--format png|pdf] [--show]
+
+Reads the run's HDF5 file (named by RUN_DIR/summary.json "h5_file", as plot_run.py) and writes
+into RUN_DIR/plots/:
+  dem_cut_forces.FMT  Ft and Fn per unit length vs cutter travel, the steady window shaded and
+                      the window means +- one standard error;
+  dem_cut_fields.FMT  cutter-frame heat maps (seed Fig. 8, 13): normal contact force, relative
+                      velocity, volumetric stress, with the cutter profile.
+Prints the path of every file written. Exit codes: 0 ok, 1 a plot failed, 2 no h5 / bad usage.
+"""
+
+import argparse
+import json
+import os
+import sys
+
+import numpy as np
+
+try:
+    import h5py
+except ImportError:  # pragma: no cover
+    sys.stderr.write("plot_dem_cut.py: h5py is not available; run it with /usr/bin/python3\n")
+    sys.exit(2)
+
+import matplotlib
+
+plt = None
+
+
+def note(msg):
+    sys.stderr.write("plot_dem_cut.py: " + msg + "\n")
+
+
+def find_h5(run_dir):
+    """summary.json's h5_file; else the only *.h5 in RUN_DIR (snapshot files excluded)."""
+    try:
+        with open(os.path.join(run_dir, "summary.json")) as f:
+            name = json.load(f).get("h5_file")
+        if name and os.path.exists(os.path.join(run_dir, name)):
+            return os.path.join(run_dir, name)
+    except (OSError, ValueError):
+        pass
+    if os.path.isdir(run_dir):
+        h5s = sorted(x for x in os.listdir(run_dir) if x.endswith(".h5") and "_snapshots" not in x)
+        if len(h5s) == 1:
+            return os.path.join(run_dir, h5s[0])
+    return None
+
+
+def series(g):
+    d = g["series"]
+    cols = [c.decode() if isinstance(c, bytes) else str(c) for c in d.attrs["columns"]]
+    a = d[()]
+    return {c: a[:, k] for k, c in enumerate(cols)}
+
+
+def scalar(g, path):
+    return float(g[path][()]) if path in g else float("nan")
+
+
+def plot_forces(g, out):
+    s = series(g)
+    x = s["travel_m"] * 1e3
+    st = g["steady"]
+    w0, w1 = scalar(st, "window_start_m") * 1e3, scalar(st, "window_end_m") * 1e3
+    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for a, key, name in ((ax[0], "ft_N_m", "F_t"), (ax[1], "fn_N_m", "F_n")):
+        a.plot(x, s[key] / 1e3, lw=0.8, color="C0", label=name)
+        m, se = scalar(st, key), scalar(st, key + "_se")
+        a.axvspan(w0, w1, color="0.9", zorder=0, label="steady window")
+        a.hlines(m / 1e3, w0, w1, color="C3", label="mean %.4g +- %.2g kN/m" % (m / 1e3, se / 1e3))
+        a.fill_between([w0, w1], (m - se) / 1e3, (m + se) / 1e3, color="C3", alpha=0.3, lw=0)
+        a.set_ylabel(name + " [kN/m]")
+        a.legend(loc="best", fontsize=8)
+    ax[1].set_xlabel("cutter travel [mm]")
+    se_v, ds_v = scalar(st, "specific_energy_Pa"), scalar(st, "drilling_strength_Pa")
+    ax[0].set_title("dem_cut: SE %.4g MPa, DS %.4g MPa, Ft/Fn %.3g" % (se_v / 1e6, ds_v / 1e6, scalar(st, "aggressiveness")))
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def plot_fields(g, out):
+    f = g["fields"]
+    xc, yc = f["x_m"][()] * 1e3, f["y_m"][()] * 1e3
+    dx = xc[1] - xc[0] if len(xc) > 1 else 1.0
+    dy = yc[1] - yc[0] if len(yc) > 1 else 1.0
+    ext = [xc[0] - dx / 2, xc[-1] + dx / 2, yc[0] - dy / 2, yc[-1] + dy / 2]
+    px, py = f["cutter_x_m"][()] * 1e3, f["cutter_y_m"][()] * 1e3
+    maps = (("normal_force_N", "normal contact force [N per m]", 1.0, "viridis"),
+            ("relative_velocity_m_s", "relative velocity [m/s]", 1.0, "magma"),
+            ("volumetric_stress_Pa", "volumetric stress [MPa] (compression < 0)", 1e-6, "coolwarm"))
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))
+    for a, (k, title, scale, cmap) in zip(ax, maps):
+        v = np.ma.masked_invalid(f[k][()] * scale)
+        kw = {}
+        if k == "volumetric_stress_Pa" and v.count():
+            lim = float(np.max(np.abs(v)))
+            kw = {"vmin": -lim, "vmax": lim}
+        im = a.imshow(v, origin="lower", extent=ext, cmap=cmap, aspect="equal", **kw)
+        a.fill(px, py, facecolor="0.6", edgecolor="k", lw=0.8)
+        a.set_xlim(ext[0], ext[1])
+        a.set_ylim(ext[2], ext[3])
+        a.set_title(title, fontsize=9)
+        a.set_xlabel("x [mm] (cutting direction)")
+        fig.colorbar(im, ax=a, shrink=0.8)
+    ax[0].set_ylabel("y [mm]")
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def main(argv=None):
+    global plt
+    ap = argparse.ArgumentParser(description="plot a dem_cut run")
+    ap.add_argument("run_dir")
+    ap.add_argument("--format", default="png", choices=["png", "pdf"])
+    ap.add_argument("--show", action="store_true")
+    a = ap.parse_args(argv)
+    if not a.show:
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as pyplot
+    plt = pyplot
+    h5 = find_h5(a.run_dir)
+    if not h5:
+        note("no HDF5 file in " + a.run_dir)
+        return 2
+    try:
+        f = h5py.File(h5, "r")
+    except OSError as e:
+        note("cannot open %s: %s" % (h5, e))
+        return 2
+    if "dem_cut" not in f:
+        note("%s has no /dem_cut group" % h5)
+        return 2
+    g = f["dem_cut"]
+    os.makedirs(os.path.join(a.run_dir, "plots"), exist_ok=True)
+    rc = 0
+    for name, fn, need in (("dem_cut_forces", plot_forces, "series"), ("dem_cut_fields", plot_fields, "fields")):
+        if need not in g:
+            note("no /dem_cut/%s: %s skipped" % (need, name))
+            continue
+        try:
+            print(fn(g, os.path.join(a.run_dir, "plots", name + "." + a.format)))
+        except Exception as e:  # noqa: BLE001 - report and go on with the other plot
+            note("%s failed: %s" % (name, e))
+            rc = 1
+    if a.show:
+        plt.show()
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())

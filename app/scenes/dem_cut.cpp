@@ -1,0 +1,577 @@
+// dem_cut: a single PDC cutter cutting a bonded-particle rock block under hydrostatic pressure
+// (seed §3.1 Fig. 6, §3.3, §3.4, §4.2). The physics is dem::CuttingRun (dem/cutting.hpp); this
+// file owns the [cut] table, its conversion, the outputs and, for force_map, the point runner.
+#include "coupling_case.hpp"
+#include "dem_case.hpp"
+#include "dem_snapshots.hpp"
+#include "dem_specimen.hpp"
+#include "drillsim/app/run.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+
+namespace drillsim::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// The validated [rock], [specimen], [dem] and [cut] tables as engine parameters.
+struct CutSetup {
+  DemSetup dem;
+  dem::CuttingParams params;
+  std::string variant;
+};
+
+void register_dem_cut_table(SchemaRegistry& r) {
+  const dem::CuttingParams d;  // library defaults
+  const dem::ServoGains g;
+  r.add_table(
+      {"cut",
+       "Single PDC cutter (dem_cut, seed 3.1 Fig. 6): geometry, kinematics, axial control, hydrostatic "
+       "pressure, steady window and cutter-frame field grids. The rate model is [rock].rate_model, "
+       "evaluated at the cutting speed every step.",
+       false, 0, 1,
+       {real("diameter_m", "m", 16e-3, 1e-3, 0.1, "cutter diameter D (seed 2.2: 16 mm)"),
+        real("length_m", "m", 8e-3, 1e-3, 0.1, "cutter body length behind the face (2D section)"),
+        real("back_rake_deg", "deg", 20.0, 1.0, 45.0, "back rake angle theta (seed 2.2: 20 deg)"),
+        choice("variant", "chamfered", {"sharp", "chamfered", "dull"},
+               "sharp (no chamfer), chamfered (chamfer_size_m x chamfer_angle_deg), dull (no chamfer, "
+               "horizontal wear flat of wear_flat_m)"),
+        real("chamfer_size_m", "m", 0.016 * dem::kInch_m, 0, 0.01,
+             "chamfer leg along the cutter axis (chamfered; seed: 0.016 in = 0.406 mm)", true),
+        real("chamfer_angle_deg", "deg", 45.0, 10.0, 80.0, "angle between chamfer and face (chamfered)"),
+        real("wear_flat_m", "m", 1e-3, 0, 0.05, "wear-flat length (dull)", true),
+        real("cutter_friction", "-", d.cutter_law.friction, 0, 10, "cutter-particle Coulomb friction"),
+        real("wall_friction", "-", d.wall_law.friction, 0, 10, "friction of the right and bottom walls"),
+        real("speed_m_s", "m/s", 0.0, 0, 100, "cutting speed; 0 = 2 pi track_radius_m rpm / 60"),
+        real("rpm", "rev/min", 60.0, 0, 1e5, "rotary speed (when speed_m_s = 0)", true),
+        real("track_radius_m", "m", 0.1, 0, 10, "radius of the cutter track (when speed_m_s = 0)", true),
+        choice("mode", "constant_doc", {"constant_doc", "constant_force"},
+               "axial control: constant depth of cut, or constant Fn through the PID servo (seed 4.2)"),
+        real("doc_m", "m", 1.5e-3, 0, 0.1, "depth of cut (constant_doc; start depth of constant_force)", true),
+        real("force_N_m", "N/m", 0.0, 0, 1e12, "target normal force per unit length (constant_force; > 0 there)"),
+        real("servo_kp", "m/s per N/m", g.kp, 0, 1, "servo proportional gain (at servo_reference_speed_m_s)"),
+        real("servo_ki", "m/s2 per N/m", g.ki, 0, 1e3, "servo integral gain"),
+        real("servo_kd", "m per N/m", g.kd, 0, 1, "servo derivative gain (on the measurement)"),
+        real("servo_filter_time_s", "s", g.filter_time_s, 0, 1, "low-pass time constant on Fn (0 = raw)"),
+        real("servo_max_speed_m_s", "m/s", g.max_speed_m_s, 0, 100, "vertical cutter speed limit", true),
+        real("servo_reference_speed_m_s", "m/s", g.reference_speed_m_s, 0, 100,
+             "speed the gains hold at (scaled with the cutting speed; 0 = no scaling)"),
+        real("pressure_Pa", "Pa", d.pressure_Pa, 0, 1e9,
+             "hydrostatic pressure on the free rock surface (3000 psi = 20.68 MPa)"),
+        boolean("allow_shallow_cut", false,
+                "run a depth of cut below two mean particle diameters (with a resolution warning) instead of refusing it"),
+        real("cut_length_m", "m", d.cut_length_m, 0, 10, "cutter travel (0: from duration_s)"),
+        real("duration_s", "s", 0.0, 0, 1e3, "cut duration; > 0 overrides cut_length_m with speed x duration"),
+        real("start_gap_m", "m", 0.0, 0, 0.1, "gap cutter to rock at the start (0 = mean radius)"),
+        integer("sample_every_steps", static_cast<long>(d.sample_every), 1, 100000000,
+                "DEM steps per row of the force series (interval means)"),
+        choice("steady_method", "running_mean", {"running_mean", "mser", "skip"},
+               "steady-window detection after the skip (see dem/cutting_stats.hpp)"),
+        real("steady_skip_depths", "-", d.steady.skip_depths, 0, 1e3, "transient skipped, in depths of cut"),
+        real("steady_skip_m", "m", 0.0, 0, 10, "transient skipped as a travel (> 0 overrides steady_skip_depths)"),
+        real("steady_start_m", "m", -1.0, -1, 10, "user window start (travel; both start and end >= 0 override)"),
+        real("steady_end_m", "m", -1.0, -1, 10, "user window end (travel)"),
+        integer("steady_min_samples", static_cast<long>(d.steady.min_samples), 2, 100000000,
+                "fewer samples in the window: flagged not usable"),
+        boolean("fields", true, "accumulate cutter-frame field grids (seed Fig. 8, 13)"),
+        real("field_x_min_m", "m", d.fields.x_min_m, -1, 1, "field grid, cutter frame: x min"),
+        real("field_x_max_m", "m", d.fields.x_max_m, -1, 1, "field grid: x max"),
+        real("field_y_min_m", "m", d.fields.y_min_m, -1, 1, "field grid: y min"),
+        real("field_y_max_m", "m", d.fields.y_max_m, -1, 1, "field grid: y max"),
+        integer("field_nx", static_cast<long>(d.fields.nx), 1, 2000, "field grid cells along x"),
+        integer("field_ny", static_cast<long>(d.fields.ny), 1, 2000, "field grid cells along y"),
+        integer("field_sample_every_steps", static_cast<long>(d.fields.sample_every), 1, 100000000,
+                "DEM steps between field samples"),
+        integer("min_chip_particles", static_cast<long>(d.min_chip_particles), 2, 1000000,
+                "bonded clusters from this size are chips"),
+        integer("settle_max_steps", static_cast<long>(d.settle_max_steps), 0, 100000000,
+                "damped settling under the new boundaries before the cut"),
+        integer("settle_final_steps", static_cast<long>(d.settle_final_steps), 0, 100000000,
+                "then undamped settling steps (walls regain friction)"),
+        integer("pressure_redetect_every_steps", static_cast<long>(d.pressure_redetect_every), 1, 1000000,
+                "steps between surface-chain detections of the pressure boundary")}});
+}
+
+/// Engine field → [cut] field (validate() prefixes of dem/cutting*.hpp).
+const std::map<std::string, std::string>& cut_field_map() {
+  static const std::map<std::string, std::string> m{
+      {"cutter.diameter_m", "diameter_m"},
+      {"cutter.length_m", "length_m"},
+      {"cutter.back_rake_deg", "back_rake_deg"},
+      {"cutter.chamfer_size_m", "chamfer_size_m"},
+      {"cutter.chamfer_angle_deg", "chamfer_angle_deg"},
+      {"cutter.wear_flat_m", "wear_flat_m"},
+      {"cutter_law.friction", "cutter_friction"},
+      {"wall_law.friction", "wall_friction"},
+      {"speed.speed_m_s", "speed_m_s"},
+      {"speed.rpm", "rpm"},
+      {"speed.track_radius_m", "track_radius_m"},
+      {"speed_m_s", "speed_m_s"},
+      {"depth_of_cut_m", "doc_m"},
+      {"target_force_N_m", "force_N_m"},
+      {"servo.kp", "servo_kp"},
+      {"servo.ki", "servo_ki"},
+      {"servo.kd", "servo_kd"},
+      {"servo.filter_time_s", "servo_filter_time_s"},
+      {"servo.max_speed_m_s", "servo_max_speed_m_s"},
+      {"servo.reference_speed_m_s", "servo_reference_speed_m_s"},
+      {"pressure_Pa", "pressure_Pa"},
+      {"cut_length_m", "cut_length_m"},
+      {"start_gap_m", "start_gap_m"},
+      {"sample_every", "sample_every_steps"},
+      {"steady.skip_depths", "steady_skip_depths"},
+      {"steady.skip_distance_m", "steady_skip_m"},
+      {"steady.user_start_m", "steady_start_m"},
+      {"steady.user_end_m", "steady_end_m"},
+      {"fields.x_max_m", "field_x_max_m"},
+      {"fields.y_max_m", "field_y_max_m"},
+      {"fields.nx", "field_nx"},
+      {"fields.ny", "field_ny"},
+      {"min_chip_particles", "min_chip_particles"},
+  };
+  return m;
+}
+
+[[noreturn]] void throw_cut_error(const Case& c, const dem::ParameterError& e) {
+  const std::string what = e.what();
+  const std::string key = " is out of range: allowed ";
+  const auto it = cut_field_map().find(e.field());
+  const auto pos = what.find(key);
+  if (it != cut_field_map().end()) {
+    c.table("cut").fail(it->second, pos != std::string::npos ? what.substr(pos + key.size()) : what);
+  }
+  throw_input_error(c, e);  // [rock]/[dem] fields, or the engine's message
+}
+
+dem::CuttingRateModel cutting_rate_model(const DemSetup& s) {
+  dem::CuttingRateModel m;
+  m.kind = s.rate_model == "C"   ? dem::CuttingRateModel::Kind::BondStrength
+           : s.rate_model == "D" ? dem::CuttingRateModel::Kind::YieldOverlap
+                                 : dem::CuttingRateModel::Kind::None;
+  m.reference_speed_m_s = s.rate.reference_speed_m_s;
+  m.bond_strength_slope_s_m = s.rate.tensile_strength_slope_s_m;
+  m.yield_overlap_ref_m = s.rate.yield_overlap_ref_m;
+  m.yield_overlap_slope_s = s.rate.yield_overlap_slope_s;
+  return m;
+}
+
+CutSetup cut_setup(const Case& c) {
+  CutSetup cs;
+  cs.dem = dem_setup(c);
+  const CaseTable& t = c.table("cut");
+  dem::CuttingParams& p = cs.params;
+  p.sim = cs.dem.sim;
+  cs.variant = t.str("variant");
+  dem::CutterGeometry& g = p.cutter;
+  g = cs.variant == "sharp" ? dem::CutterGeometry::sharp()
+      : cs.variant == "dull" ? dem::CutterGeometry::dull(t.real("wear_flat_m"))
+                             : dem::CutterGeometry::chamfered();
+  g.diameter_m = t.real("diameter_m");
+  g.length_m = t.real("length_m");
+  g.back_rake_deg = t.real("back_rake_deg");
+  if (cs.variant == "chamfered") {
+    g.chamfer_size_m = t.real("chamfer_size_m");
+    g.chamfer_angle_deg = t.real("chamfer_angle_deg");
+  }
+  // Cutter and walls as stiff as the grains (no smaller Δt), with the rock's dashpots.
+  for (dem::WallLaw* w : {&p.cutter_law, &p.wall_law}) {
+    w->modulus_Pa = cs.dem.model.linear.modulus_Pa;
+    w->stiffness_ratio = cs.dem.model.linear.stiffness_ratio;
+  }
+  p.cutter_law.friction = t.real("cutter_friction");
+  p.wall_law.friction = t.real("wall_friction");
+  p.speed = t.real("speed_m_s") > 0 ? dem::CuttingSpeed::direct(t.real("speed_m_s"))
+                                    : dem::CuttingSpeed::from_rpm(t.real("rpm"), t.real("track_radius_m"));
+  const bool force = t.str("mode") == "constant_force";
+  p.control = force ? dem::AxialControl::ConstantForce : dem::AxialControl::ConstantDepth;
+  p.depth_of_cut_m = t.real("doc_m");
+  p.target_force_N_m = t.real("force_N_m");
+  if (force && !(p.target_force_N_m > 0)) t.fail("force_N_m", "> 0 in mode constant_force [N/m]", "target Fn per unit length");
+  p.servo.kp = t.real("servo_kp");
+  p.servo.ki = t.real("servo_ki");
+  p.servo.kd = t.real("servo_kd");
+  p.servo.filter_time_s = t.real("servo_filter_time_s");
+  p.servo.max_speed_m_s = t.real("servo_max_speed_m_s");
+  p.servo.reference_speed_m_s = t.real("servo_reference_speed_m_s");
+  p.rate = cutting_rate_model(cs.dem);
+  p.pressure_Pa = t.real("pressure_Pa");
+  p.pressure_redetect_every = static_cast<std::size_t>(t.integer("pressure_redetect_every_steps"));
+  p.allow_shallow_cut = t.boolean("allow_shallow_cut");
+  p.cut_length_m = t.real("cut_length_m");
+  if (t.real("duration_s") > 0) p.cut_length_m = p.speed.value() * t.real("duration_s");
+  if (!(p.cut_length_m > 0)) t.fail("cut_length_m", "> 0 [m] (or duration_s > 0)", "cutter travel");
+  p.start_gap_m = t.real("start_gap_m");
+  p.sample_every = static_cast<std::size_t>(t.integer("sample_every_steps"));
+  const std::string sm = t.str("steady_method");
+  p.steady.method = sm == "mser" ? dem::SteadyWindowParams::Method::Mser
+                    : sm == "skip" ? dem::SteadyWindowParams::Method::Skip
+                                   : dem::SteadyWindowParams::Method::RunningMean;
+  p.steady.skip_depths = t.real("steady_skip_depths");
+  p.steady.skip_distance_m = t.real("steady_skip_m");
+  p.steady.user_start_m = t.real("steady_start_m");
+  p.steady.user_end_m = t.real("steady_end_m");
+  if ((p.steady.user_start_m >= 0) != (p.steady.user_end_m >= 0))
+    t.fail(p.steady.user_start_m >= 0 ? "steady_end_m" : "steady_start_m", ">= 0 together with the other window end [m]");
+  if (p.steady.user() && !(p.steady.user_end_m > p.steady.user_start_m))
+    t.fail("steady_end_m", "> steady_start_m = " + format_number(p.steady.user_start_m) + " [m]");
+  p.steady.min_samples = static_cast<std::size_t>(t.integer("steady_min_samples"));
+  p.fields.enabled = t.boolean("fields");
+  p.fields.x_min_m = t.real("field_x_min_m");
+  p.fields.x_max_m = t.real("field_x_max_m");
+  p.fields.y_min_m = t.real("field_y_min_m");
+  p.fields.y_max_m = t.real("field_y_max_m");
+  if (!(p.fields.x_max_m > p.fields.x_min_m)) t.fail("field_x_max_m", "> field_x_min_m = " + format_number(p.fields.x_min_m) + " [m]");
+  if (!(p.fields.y_max_m > p.fields.y_min_m)) t.fail("field_y_max_m", "> field_y_min_m = " + format_number(p.fields.y_min_m) + " [m]");
+  p.fields.nx = static_cast<std::size_t>(t.integer("field_nx"));
+  p.fields.ny = static_cast<std::size_t>(t.integer("field_ny"));
+  p.fields.sample_every = static_cast<std::size_t>(t.integer("field_sample_every_steps"));
+  p.min_chip_particles = static_cast<std::size_t>(t.integer("min_chip_particles"));
+  p.settle_max_steps = static_cast<std::size_t>(t.integer("settle_max_steps"));
+  p.settle_final_steps = static_cast<std::size_t>(t.integer("settle_final_steps"));
+  // Depth of cut against the block: a cheap check before the specimen exists (the run checks
+  // again on the relaxed block).
+  if (!(p.depth_of_cut_m < 0.5 * cs.dem.specimen.height_m))
+    t.fail("doc_m", "< half the specimen height = " + format_number(0.5 * cs.dem.specimen.height_m) + " [m]");
+  const double dmean = 2.0 * cs.dem.specimen.radius_m.mean;
+  if (!p.allow_shallow_cut && !force && p.depth_of_cut_m < 2.0 * dmean)
+    t.fail("doc_m", ">= two mean particle diameters = " + format_number(2.0 * dmean) + " [m]",
+           "the cut would be resolved by fewer than two grains; set cut.allow_shallow_cut = true to run it with a warning");
+  try {
+    p.validate();
+    (void)p.rate.factors(p.speed.value(), cs.dem.model.elastoplastic.yield_overlap_m);
+  } catch (const dem::ParameterError& e) {
+    throw_cut_error(c, e);
+  }
+  return cs;
+}
+
+std::unique_ptr<dem::CuttingRun> make_cutting_run(const Case& c, const dem::Specimen& rock, const dem::CuttingParams& p) {
+  try {
+    return std::make_unique<dem::CuttingRun>(rock, p);
+  } catch (const dem::ParameterError& e) {
+    throw_cut_error(c, e);
+  }
+}
+
+void write_estimate(Output& out, const std::string& g, const std::string& name, const dem::MeanEstimate& e,
+                    const std::string& unit, const std::string& doc) {
+  out.write_scalar(g + "/" + name, e.mean, unit, doc + " (window mean)");
+  out.write_scalar(g + "/" + name + "_se", e.se, unit,
+                   "standard error of " + name + ": max(batch means, integrated autocorrelation time)");
+  out.write_scalar(g + "/" + name + "_tau_int", e.tau_int, "samples", "integrated autocorrelation time of " + name);
+}
+
+Eigen::MatrixXd grid(const std::vector<double>& v, std::size_t nx, std::size_t ny) {
+  Eigen::MatrixXd M(static_cast<Eigen::Index>(ny), static_cast<Eigen::Index>(nx));
+  for (std::size_t iy = 0; iy < ny; ++iy)
+    for (std::size_t ix = 0; ix < nx; ++ix) M(static_cast<Eigen::Index>(iy), static_cast<Eigen::Index>(ix)) = v[iy * nx + ix];
+  return M;
+}
+
+std::string join(const std::vector<std::string>& w) {
+  std::string s;
+  for (const auto& x : w) s += (s.empty() ? "" : "; ") + x;
+  return s;
+}
+
+void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
+  const CutSetup cs = cut_setup(c);
+  const dem::CuttingParams& p = cs.params;
+  const std::string G = "/dem_cut", S = "dem_cut.";
+  const auto t0 = Clock::now();
+  ctx.begin("dem_cut: specimen", 0.0, "");
+  const ObtainedSpecimen spec = obtain_specimen(c, cs.dem);
+  ctx.end();
+  ctx.begin("dem_cut: set-up and settling", 0.0, "");
+  const auto t_setup = Clock::now();
+  std::unique_ptr<dem::CuttingRun> run = make_cutting_run(c, spec.specimen, p);
+  const double setup_wall = std::chrono::duration<double>(Clock::now() - t_setup).count();
+  ctx.end();
+
+  std::optional<SnapshotWriter> snaps;
+  const long snap_every = cs.dem.snapshot_every;
+  if (snap_every > 0) {
+    const fs::path h5(out.h5_path());
+    const std::string stem = h5.stem().string() + "_dem_cut";
+    snaps.emplace((h5.parent_path() / (stem + "_snapshots.h5")).string(), cs.dem.snapshot_bonds);
+    snaps->begin_test("cut", (h5.parent_path() / (stem + "_cut.xmf")).string(), run->simulation());
+    snaps->write(run->simulation(), spec.info.porosity, 0);
+  }
+
+  // The cut: progress on the travel; Ctrl-C stops it and the outputs cover what was cut.
+  const auto t_cut = Clock::now();
+  bool interrupted = false;
+  ctx.begin("dem_cut", p.cut_length_m * 1e3, "mm");
+  const std::size_t chunk = snap_every > 0 ? static_cast<std::size_t>(snap_every) : 5000;
+  long steps = 0;
+  run->run(
+      [&](const dem::CuttingRun& r) {
+        steps += static_cast<long>(chunk);
+        if (snaps) snaps->write(r.simulation(), spec.info.porosity, steps);
+        if (!ctx.update(r.travel_m() * 1e3)) {
+          interrupted = true;
+          return false;
+        }
+        return true;
+      },
+      chunk);
+  ctx.end();
+  const double cut_wall = std::chrono::duration<double>(Clock::now() - t_cut).count();
+  const dem::CuttingSummary sum = run->summary();
+  const dem::CuttingSeries& ser = run->series();
+
+  // Series.
+  SeriesWriter sw = out.series(
+      G + "/series",
+      {"time_s", "travel_m", "tip_x_m", "tip_y_m", "depth_m", "speed_m_s", "vy_m_s", "ft_N_m", "fn_N_m",
+       "target_N_m", "contacts", "broken_tension", "broken_shear"},
+      {"s", "m", "m", "m", "m", "m/s", "m/s", "N/m", "N/m", "N/m", "-", "-", "-"},
+      "per sample (means over sample_every_steps steps): time since the cut start, cutter travel, tip "
+      "reference, depth of cut, speeds, Ft (resisting the cut) and Fn (pushing the cutter up) per unit "
+      "length, servo target, max cutter contacts, cumulative broken bonds");
+  for (std::size_t k = 0; k < ser.size(); ++k)
+    sw.append({ser.time_s[k], ser.travel_m[k], ser.tip_x_m[k], ser.tip_y_m[k], ser.depth_m[k], ser.speed_m_s[k],
+               ser.vy_m_s[k], ser.ft_N_m[k], ser.fn_N_m[k], ser.target_N_m[k], static_cast<double>(ser.contacts[k]),
+               static_cast<double>(ser.broken_tension[k]), static_cast<double>(ser.broken_shear[k])});
+  sw.flush();
+
+  // Steady window statistics (seed §2.2: SE = Ft/(d t), DS = Fn/(d t), t = 1 m).
+  const std::string st = G + "/steady";
+  write_estimate(out, st, "ft_N_m", sum.ft_N_m, "N/m", "tangential force per unit length");
+  write_estimate(out, st, "fn_N_m", sum.fn_N_m, "N/m", "normal force per unit length");
+  write_estimate(out, st, "aggressiveness", sum.aggressiveness, "-", "Ft/Fn");
+  write_estimate(out, st, "specific_energy_Pa", sum.specific_energy_Pa, "Pa", "SE = Ft/(d 1 m)");
+  write_estimate(out, st, "drilling_strength_Pa", sum.drilling_strength_Pa, "Pa", "DS = Fn/(d 1 m)");
+  write_estimate(out, st, "depth_m", sum.depth_m, "m", "depth of cut");
+  out.write_scalar(st + "/speed_m_s", sum.speed_m_s, "m/s", "mean cutting speed in the window");
+  out.write_scalar(st + "/window_start_m", sum.window.start_travel_m, "m", "travel at the window start");
+  out.write_scalar(st + "/window_end_m", sum.window.end_travel_m, "m", "travel at the window end");
+  out.write_int(st + "/window_begin", static_cast<long>(sum.window.begin), "first series row of the window");
+  out.write_int(st + "/window_end", static_cast<long>(sum.window.end), "one past the last series row of the window");
+  out.write_int(st + "/usable", sum.window.usable ? 1 : 0, "1: at least steady_min_samples rows");
+  out.write_int(st + "/settled", sum.window.settled ? 1 : 0, "1: the window halves agree within 2 standard errors");
+  out.write_int(st + "/user_window", sum.window.user ? 1 : 0, "1: window given in the case");
+  out.write_string(st + "/note", sum.window.note, "window detection note");
+
+  // Damage and chips.
+  const std::string dg = G + "/damage";
+  out.write_int(dg + "/broken_tension", static_cast<long>(sum.broken_tension), "bonds broken in tension (whole cut)");
+  out.write_int(dg + "/broken_shear", static_cast<long>(sum.broken_shear), "bonds broken in shear (whole cut)");
+  out.write_int(dg + "/broken_tension_window", static_cast<long>(sum.broken_tension_window), "in the steady window");
+  out.write_int(dg + "/broken_shear_window", static_cast<long>(sum.broken_shear_window), "in the steady window");
+  out.write_int(dg + "/chips", static_cast<long>(sum.chips.chips), "bonded clusters >= min_chip_particles cut off");
+  out.write_int(dg + "/chip_particles", static_cast<long>(sum.chips.chip_particles), "particles in chips");
+  out.write_int(dg + "/fragments", static_cast<long>(sum.chips.fragments), "pieces cracked off below the cut layer");
+  out.write_int(dg + "/grains", static_cast<long>(sum.chips.grains), "separated clusters below min_chip_particles");
+  out.write_int(dg + "/grain_particles", static_cast<long>(sum.chips.grain_particles), "particles in grains");
+  {
+    std::vector<double> sizes(sum.chips.chip_sizes.begin(), sum.chips.chip_sizes.end());
+    out.write(dg + "/chip_sizes", sizes, "-", "particles per chip, descending");
+    std::vector<double> hist(sum.chips.size_histogram.begin(), sum.chips.size_histogram.end());
+    out.write(dg + "/size_histogram", hist, "-", "separated clusters with size in [2^k, 2^(k+1))");
+  }
+
+  // Cutter-frame fields (seed Fig. 8, 13), arrays (ny, nx), row iy at y_min + (iy + 1/2) dy.
+  const dem::CutterFrameFields& F = run->fields();
+  if (p.fields.enabled) {
+    const std::string fg = G + "/fields";
+    const std::size_t nx = p.fields.nx, ny = p.fields.ny;
+    out.write(fg + "/normal_force_N", grid(F.normal_force_N(), nx, ny), "N",
+              "mean normal force per contact (per m of depth), compression positive; NaN: no contact seen");
+    out.write(fg + "/relative_velocity_m_s", grid(F.relative_velocity_m_s(), nx, ny), "m/s",
+              "mean contact relative velocity; NaN: no contact seen");
+    out.write(fg + "/volumetric_stress_Pa", grid(F.volumetric_stress_Pa(), nx, ny), "Pa",
+              "Love-Weber (sxx + syy)/2, compression negative");
+    out.write(fg + "/stress_xx_Pa", grid(F.stress_xx_Pa(), nx, ny), "Pa", "Love-Weber sxx");
+    out.write(fg + "/stress_yy_Pa", grid(F.stress_yy_Pa(), nx, ny), "Pa", "Love-Weber syy");
+    out.write(fg + "/stress_xy_Pa", grid(F.stress_xy_Pa(), nx, ny), "Pa", "Love-Weber sxy (symmetric part)");
+    out.write(fg + "/pairs_per_sample", grid(F.pairs_per_sample(), nx, ny), "-", "mean interacting pairs in the cell");
+    std::vector<double> xc(nx), yc(ny);
+    for (std::size_t i = 0; i < nx; ++i) xc[i] = p.fields.x_min_m + (static_cast<double>(i) + 0.5) * p.fields.dx();
+    for (std::size_t i = 0; i < ny; ++i) yc[i] = p.fields.y_min_m + (static_cast<double>(i) + 0.5) * p.fields.dy();
+    out.write(fg + "/x_m", xc, "m", "cell centres along x (cutter frame, origin at the tip, x forward)");
+    out.write(fg + "/y_m", yc, "m", "cell centres along y (up)");
+    out.write_int(fg + "/samples", static_cast<long>(F.samples()), "samples averaged");
+    const dem::CutterProfile& pr = run->profile();
+    out.write(fg + "/cutter_x_m", pr.x_m, "m", "cutter profile vertices (cutter frame)");
+    out.write(fg + "/cutter_y_m", pr.y_m, "m", "cutter profile vertices (cutter frame)");
+  }
+
+  // Set-up geometry, cost, warnings.
+  const std::string sg = G + "/setup";
+  out.write_scalar(sg + "/top_surface_m", run->top_surface_m(), "m", "rock top surface y_top");
+  out.write_scalar(sg + "/left_surface_m", run->left_surface_m(), "m", "rock left surface");
+  out.write_scalar(sg + "/mean_diameter_m", run->mean_diameter_m(), "m", "mean particle diameter");
+  out.write_scalar(sg + "/time_step_s", run->simulation().time_step(), "s", "DEM time step");
+  out.write_scalar(sg + "/speed_m_s", p.speed.value(), "m/s", "cutting speed");
+  out.write_scalar(sg + "/depth_of_cut_m", p.depth_of_cut_m, "m", "requested (start) depth of cut");
+  out.write_scalar(sg + "/pressure_Pa", p.pressure_Pa, "Pa", "hydrostatic pressure");
+  out.write_int(sg + "/settle_steps", static_cast<long>(run->settle_steps()), "settling steps before the cut");
+  out.attr(G, "variant", cs.variant);
+  out.attr(G, "mode", c.table("cut").str("mode"));
+  out.attr(G, "rate_model", cs.dem.rate_model);
+  const double psteps = static_cast<double>(sum.cost.particle_steps);
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  out.write_scalar(G + "/cost/wall_time_s", wall, "s", "wall time of the scene (specimen included)");
+  out.write_scalar(G + "/cost/setup_wall_s", setup_wall, "s", "set-up and settling");
+  out.write_scalar(G + "/cost/cut_wall_s", cut_wall, "s", "the cut");
+  out.write_scalar(G + "/cost/steps", static_cast<double>(sum.cost.steps), "-", "DEM steps of the cut");
+  out.write_scalar(G + "/cost/particle_steps", psteps, "-", "sum of particles over the cut's steps");
+  out.write_scalar(G + "/cost/particle_steps_per_s", psteps / std::max(cut_wall, 1e-9), "1/s", "throughput of the cut");
+  std::vector<std::string> warnings = sum.warnings;
+  if (!spec.matches_case) warnings.push_back("the specimen file was generated with other parameters than this case's");
+  const bool lib_window_warning = std::any_of(warnings.begin(), warnings.end(),
+                                              [](const std::string& w) { return w.rfind("steady window", 0) == 0; });
+  if (!lib_window_warning && !sum.window.usable)
+    warnings.push_back("steady window has fewer than steady_min_samples rows: " + sum.window.note);
+  else if (!lib_window_warning && !sum.window.settled)
+    warnings.push_back("steady window not settled (halves disagree): " + sum.window.note);
+  if (interrupted) warnings.push_back("interrupted: the cut is shorter than cut_length_m");
+  out.write_strings(G + "/warnings", warnings, "resolution and window warnings");
+  out.write_int(G + "/interrupted", interrupted ? 1 : 0, "1: stopped by the user");
+
+  // Specimen.
+  out.write_scalar(G + "/specimen/porosity", spec.info.porosity, "-", "porosity of the packing");
+  out.write_int(G + "/specimen/particles", static_cast<long>(spec.specimen.size()), "particles");
+  out.write_int(G + "/specimen/bonds", static_cast<long>(spec.specimen.bonds.size()), "parallel bonds");
+  out.attr(G + "/specimen", "hash", spec.info.hash);
+  out.attr(G + "/specimen", "source", spec.source);
+  out.attr(G + "/specimen", "file", spec.path);
+
+  // summary.json
+  out.summary(S + "particles", static_cast<double>(spec.specimen.size()));
+  out.summary(S + "specimen_source", spec.source);
+  out.summary(S + "specimen_file", spec.path);
+  out.summary(S + "variant", cs.variant);
+  out.summary(S + "mode", c.table("cut").str("mode"));
+  out.summary(S + "rate_model", cs.dem.rate_model);
+  out.summary(S + "speed_m_s", p.speed.value());
+  out.summary(S + "doc_m", p.depth_of_cut_m);
+  out.summary(S + "pressure_Pa", p.pressure_Pa);
+  out.summary(S + "travel_m", sum.travel_m);
+  out.summary(S + "rows", static_cast<double>(ser.size()));
+  auto est = [&](const std::string& k, const dem::MeanEstimate& e) {
+    out.summary(S + k, e.mean);
+    out.summary(S + k + "_se", e.se);
+  };
+  est("ft_mean_N_m", sum.ft_N_m);
+  est("fn_mean_N_m", sum.fn_N_m);
+  est("aggressiveness", sum.aggressiveness);
+  est("specific_energy_Pa", sum.specific_energy_Pa);
+  est("drilling_strength_Pa", sum.drilling_strength_Pa);
+  est("depth_mean_m", sum.depth_m);
+  out.summary(S + "window_start_m", sum.window.start_travel_m);
+  out.summary(S + "window_end_m", sum.window.end_travel_m);
+  out.summary(S + "window_samples", static_cast<double>(sum.window.end - sum.window.begin));
+  out.summary(S + "window_usable", sum.window.usable ? "yes" : "no");
+  out.summary(S + "window_settled", sum.window.settled ? "yes" : "no");
+  out.summary(S + "broken_tension", static_cast<double>(sum.broken_tension));
+  out.summary(S + "broken_shear", static_cast<double>(sum.broken_shear));
+  out.summary(S + "chips", static_cast<double>(sum.chips.chips));
+  out.summary(S + "chip_particles", static_cast<double>(sum.chips.chip_particles));
+  out.summary(S + "wall_time_s", wall);
+  out.summary(S + "cut_wall_s", cut_wall);
+  out.summary(S + "specimen_generation_wall_s", spec.source == "generated" ? spec.info.generation_wall_s : 0.0);
+  out.summary(S + "steps", static_cast<double>(sum.cost.steps));
+  out.summary(S + "particle_steps", psteps);
+  out.summary(S + "particle_steps_per_s", psteps / std::max(cut_wall, 1e-9));
+  out.summary(S + "threads", static_cast<double>(cs.dem.sim.threads));
+  out.summary(S + "warnings", warnings.empty() ? std::string("none") : join(warnings));
+  out.summary(S + "interrupted", interrupted ? "yes" : "no");
+  if (snaps) {
+    out.summary(S + "snapshots", static_cast<double>(snaps->snapshots()));
+    out.summary(S + "snapshots_h5", fs::path(snaps->h5_path()).filename().string());
+  }
+}
+
+}  // namespace
+
+void register_dem_cut() {
+  SchemaRegistry& r = registry();
+  register_dem_cut_table(r);
+  std::vector<std::string> t = kDemTables;
+  t.push_back("cut");
+  r.add_scene({"dem_cut",
+               "DEM single PDC cutter cutting a bonded-particle rock block under hydrostatic pressure (seed 3.1): "
+               "Ft/Fn per unit length, steady-window means with standard errors, SE, DS, chips, cutter-frame fields.",
+               t});
+  add_scene({"dem_cut", [](const Case& c) { (void)cut_setup(c); },
+             [](const Case& c, Output& out, RunContext& ctx) { run_dem_cut(c, out, ctx); }});
+}
+
+
+/// force_map point runner "dem_cut": one constant-DOC cut per (speed, DOC, wear, rate model, seed)
+/// point on the case's relaxed specimen, loaded or generated once (on the first point) and
+/// shared read-only; each point builds its own CuttingRun, so the runner is thread-safe.
+coupling::PointRunner make_dem_cut_point_runner(const Case& c, std::string* doc) {
+  struct Shared {
+    Case c;
+    CutSetup cs;
+    std::once_flag once;
+    std::optional<ObtainedSpecimen> spec;
+  };
+  auto sh = std::make_shared<Shared>();
+  sh->c = c;
+  sh->cs = cut_setup(c);
+  if (doc)
+    *doc = "DEM single cutter (dem_cut): constant-DOC cut of " + format_number(sh->cs.params.cut_length_m) +
+           " m, variant " + sh->cs.variant + ", back rake " + format_number(sh->cs.params.cutter.back_rake_deg) +
+           " deg, pressure " + format_number(sh->cs.params.pressure_Pa) + " Pa";
+  return [sh](const coupling::SweepPoint& pt) {
+    std::call_once(sh->once, [&] { sh->spec.emplace(obtain_specimen(sh->c, sh->cs.dem)); });
+    coupling::PointResult res;
+    const auto t0 = Clock::now();
+    dem::CuttingParams p = sh->cs.params;
+    p.control = dem::AxialControl::ConstantDepth;
+    p.speed = dem::CuttingSpeed::direct(pt.speed_m_s);
+    p.depth_of_cut_m = pt.doc_m;
+    p.allow_shallow_cut = true;  // the map spans shallow cuts; they carry a note
+    if (pt.wear_m > 0) p.cutter = [&] {
+        dem::CutterGeometry g = dem::CutterGeometry::dull(pt.wear_m);
+        g.diameter_m = p.cutter.diameter_m;
+        g.length_m = p.cutter.length_m;
+        g.back_rake_deg = p.cutter.back_rake_deg;
+        return g;
+      }();
+    if (!(pt.speed_m_s > 0)) {  // a DEM cut needs motion (CuttingSpeed 0 would mean "from rpm")
+      res.ft_N_m = res.fn_N_m = res.ft_se_N_m = res.fn_se_N_m = kNaN;
+      res.note = "not run: cutting speed must be > 0";
+      return res;
+    }
+    DemSetup ds = sh->cs.dem;
+    if (pt.rate_model == "none" || pt.rate_model == "C" || pt.rate_model == "D") ds.rate_model = pt.rate_model;
+    p.rate = cutting_rate_model(ds);
+    if (pt.seed != 0) p.sim.seed = pt.seed;
+    try {
+      dem::CuttingRun run(sh->spec->specimen, p);
+      run.run();
+      const dem::CuttingSummary s = run.summary();
+      res.ft_N_m = s.ft_N_m.mean;
+      res.fn_N_m = s.fn_N_m.mean;
+      res.ft_se_N_m = s.ft_N_m.se;
+      res.fn_se_N_m = s.fn_N_m.se;
+      res.work = static_cast<double>(s.cost.particle_steps);
+      std::vector<std::string> w = s.warnings;
+      if (!s.window.usable) w.push_back("steady window not usable: " + s.window.note);
+      res.note = join(w);
+    } catch (const dem::ParameterError& e) {
+      res.ft_N_m = res.fn_N_m = res.ft_se_N_m = res.fn_se_N_m = kNaN;
+      res.note = std::string("refused: ") + e.what();
+    }
+    res.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    return res;
+  };
+}
+
+}  // namespace drillsim::app

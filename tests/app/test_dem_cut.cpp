@@ -1,0 +1,168 @@
+// dem_cut scene through the CLI on cases/dem_cut_quick.toml: finite positive steady forces with
+// finite standard errors, SE = Ft/(d 1 m) and DS = Fn/(d 1 m) consistent with the reported
+// means, the HDF5 groups, and bad [cut] input (exit code 2 naming the field).
+#include <catch2/catch.hpp>
+#include <hdf5.h>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using Catch::Matchers::Contains;
+
+namespace {
+
+const fs::path kQuick = fs::path(DRILLSIM_SOURCE_DIR) / "cases" / "dem_cut_quick.toml";
+
+struct CutTmp {
+  fs::path path;
+  CutTmp() {
+    static int n = 0;
+    path = fs::temp_directory_path() / ("drillsim_test_dem_cut_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~CutTmp() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
+std::string read_all(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string sh_quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+struct CliResult {
+  int code = -1;
+  std::string out, err;
+};
+
+CliResult run_cli(const std::vector<std::string>& args) {
+  CutTmp tmp;
+  std::string cmd = sh_quote(DRILLSIM_EXE);
+  for (const auto& a : args) cmd += ' ' + sh_quote(a);
+  cmd += " >" + sh_quote((tmp.path / "out").string()) + " 2>" + sh_quote((tmp.path / "err").string());
+  const int status = std::system(cmd.c_str());
+  CliResult r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = read_all(tmp.path / "out");
+  r.err = read_all(tmp.path / "err");
+  return r;
+}
+
+CliResult run_quick(const fs::path& dir, const std::vector<std::string>& sets = {}) {
+  std::vector<std::string> a{"run", kQuick.string(), "--quiet", "--out", (dir / "run").string(), "--set",
+                             "specimen.cache_dir=" + (dir / "cache").string()};
+  for (const auto& s : sets) a.insert(a.end(), {"--set", s});
+  return run_cli(a);
+}
+
+double rel(double a, double b) { return std::abs(a - b) / std::max(std::abs(a), std::abs(b)); }
+
+}  // namespace
+
+TEST_CASE("dem_cut quick case: positive steady forces with errors, SE and DS consistent", "[app][dem_cut]") {
+  CutTmp t;
+  const CliResult r = run_quick(t.path);
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const auto s = nlohmann::json::parse(read_all(t.path / "run" / "summary.json"));
+  REQUIRE(s["status"] == "complete");
+  const auto& u = s["dem_cut"];
+  const double ft = u["ft_mean_N_m"], fn = u["fn_mean_N_m"], ft_se = u["ft_mean_N_m_se"], fn_se = u["fn_mean_N_m_se"];
+  const double d = u["depth_mean_m"], se = u["specific_energy_Pa"], ds = u["drilling_strength_Pa"];
+  INFO("Ft " << ft << " +- " << ft_se << " N/m, Fn " << fn << " +- " << fn_se << " N/m, d " << d << " m");
+  CHECK(std::isfinite(ft));
+  CHECK(std::isfinite(fn));
+  CHECK(ft > 0);
+  CHECK(fn > 0);
+  CHECK(std::isfinite(ft_se));
+  CHECK(std::isfinite(fn_se));
+  CHECK(ft_se >= 0);
+  CHECK(fn_se >= 0);
+  CHECK(std::isfinite(static_cast<double>(u["specific_energy_Pa_se"])));
+  CHECK(std::isfinite(static_cast<double>(u["drilling_strength_Pa_se"])));
+  REQUIRE(d > 0);
+  CHECK(rel(se, ft / (d * 1.0)) <= 1e-12);
+  CHECK(rel(ds, fn / (d * 1.0)) <= 1e-12);
+  CHECK(static_cast<double>(u["particle_steps"]) > 0);
+  CHECK(static_cast<double>(u["particle_steps_per_s"]) > 0);
+  CHECK(u["window_usable"] == "yes");
+
+  // HDF5 layout.
+  const fs::path h5 = t.path / "run" / std::string(s["h5_file"]);
+  hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  for (const char* p : {"/dem_cut/series", "/dem_cut/steady/ft_N_m", "/dem_cut/steady/fn_N_m_se",
+                        "/dem_cut/steady/specific_energy_Pa", "/dem_cut/damage/chips", "/dem_cut/fields/normal_force_N",
+                        "/dem_cut/fields/volumetric_stress_Pa", "/dem_cut/cost/particle_steps", "/dem_cut/warnings"}) {
+    // Walk the path one link at a time (H5Lexists needs the parents).
+    std::string cur;
+    bool ok = true;
+    std::stringstream ss(std::string(p).substr(1));
+    for (std::string part; ok && std::getline(ss, part, '/');) {
+      cur += "/" + part;
+      ok = H5Lexists(f, cur.c_str(), H5P_DEFAULT) > 0;
+    }
+    INFO(p);
+    CHECK(ok);
+  }
+  H5Fclose(f);
+}
+
+TEST_CASE("dem_cut bad input exits 2 naming the field", "[app][dem_cut]") {
+  CutTmp t;
+  const CliResult neg = run_quick(t.path, {"cut.doc_m=-0.001"});
+  CHECK(neg.code == 2);
+  CHECK_THAT(neg.err, Contains("cut.doc_m"));
+  const CliResult rake = run_quick(t.path, {"cut.back_rake_deg=60"});
+  CHECK(rake.code == 2);
+  CHECK_THAT(rake.err, Contains("cut.back_rake_deg"));
+  const CliResult shallow = run_quick(t.path, {"cut.doc_m=0.5e-3"});
+  CHECK(shallow.code == 2);
+  CHECK_THAT(shallow.err, Contains("cut.doc_m"));
+  const CliResult force = run_quick(t.path, {"cut.mode=constant_force"});
+  CHECK(force.code == 2);
+  CHECK_THAT(force.err, Contains("cut.force_N_m"));
+}
+
+TEST_CASE("force_map with the dem_cut point runner: every point finite", "[app][dem_cut][force_map]") {
+  CutTmp t;
+  const fs::path cs = t.path / "map.toml";
+  {
+    std::ofstream f(cs);
+    f << "scene = \"force_map\"\n"
+         "[force_map]\nrunner = \"dem_cut\"\nspeed_m_s = [2.5, 3.0]\ndoc_m = [1.25e-3, 1.3e-3]\nwear_m = [0.0]\n"
+         "rate_model = \"none\"\n"
+         "[rock]\ndamping_ratio = 0.1\nlocal_damping = 0.0\n"
+         "[specimen]\nwidth_m = 0.010\nheight_m = 0.004\nseed = 42\nconfining_pressure_Pa = 20.68e6\n"
+         "[cut]\ncut_length_m = 1.5e-3\nsteady_skip_m = 0.5e-3\nsample_every_steps = 50\nfields = false\n";
+  }
+  const CliResult r = run_cli({"run", cs.string(), "--quiet", "--out", (t.path / "run").string(), "--set",
+                               "specimen.cache_dir=" + (t.path / "cache").string()});
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const auto s = nlohmann::json::parse(read_all(t.path / "run" / "summary.json"));
+  const auto& m = s["force_map"];
+  CHECK(m["runner"] == "dem_cut");
+  CHECK(m["complete"] == "yes");
+  CHECK(static_cast<double>(m["points_done"]) == 4.0);
+  CHECK(std::isfinite(static_cast<double>(m["max_relative_se"])));
+}
