@@ -5,6 +5,8 @@
 #include "drillsim/app/cli.hpp"
 #include "drillsim/labtest/analysis.hpp"
 
+#include "../support/cli_harness.hpp"
+
 #include <catch2/catch.hpp>
 #include <hdf5.h>
 #include <nlohmann/json.hpp>
@@ -96,55 +98,10 @@ void write_csv(const fs::path& p, const Columns& c,
 // ---------------------------------------------------------------------------------------------
 // Running the executable
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    static int n = 0;
-    path = fs::temp_directory_path() /
-           ("drillsim_test_cutter_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string sh_quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-Result run_exe(const std::vector<std::string>& args) {
-  TempDir tmp;
-  std::string cmd = sh_quote(DRILLSIM_EXE);
-  for (const std::string& a : args) {
-    cmd += ' ';  // (not += " " + ...: GCC 12 -Wrestrict false positive, PR 105329)
-    cmd += sh_quote(a);
-  }
-  cmd +=
-      " >" + sh_quote((tmp.path / "out").string()) + " 2>" + sh_quote((tmp.path / "err").string());
-  const int status = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(tmp.path / "out");
-  r.err = slurp(tmp.path / "err");
-  return r;
-}
+using drillsim::test::Result;
+using drillsim::test::slurp;
+using drillsim::test::TempDir;
+Result run_exe(const std::vector<std::string>& args) { return drillsim::test::exe(args); }
 
 /// A case with one [[cutter_test.test]] per (file, rpm); extra lines go into [cutter_test].
 std::string write_case(const fs::path& dir,

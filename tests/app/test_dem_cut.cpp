@@ -1,6 +1,8 @@
 // dem_cut scene through the CLI on cases/dem_cut_quick.toml: finite positive steady forces with
 // finite standard errors, SE = Ft/(d 1 m) and DS = Fn/(d 1 m) consistent with the reported
 // means, the HDF5 groups, and bad [cut] input (exit code 2 naming the field).
+#include "../support/cli_harness.hpp"
+
 #include <catch2/catch.hpp>
 #include <hdf5.h>
 #include <nlohmann/json.hpp>
@@ -22,50 +24,10 @@ namespace {
 
 const fs::path kQuick = fs::path(DRILLSIM_SOURCE_DIR) / "cases" / "dem_cut_quick.toml";
 
-struct CutTmp {
-  fs::path path;
-  CutTmp() {
-    static int n = 0;
-    path = fs::temp_directory_path() / ("drillsim_test_dem_cut_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~CutTmp() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string sh_quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-struct CliResult {
-  int code = -1;
-  std::string out, err;
-};
-
-CliResult run_cli(const std::vector<std::string>& args) {
-  CutTmp tmp;
-  std::string cmd = sh_quote(DRILLSIM_EXE);
-  for (const auto& a : args) cmd += ' ' + sh_quote(a);
-  cmd += " >" + sh_quote((tmp.path / "out").string()) + " 2>" + sh_quote((tmp.path / "err").string());
-  const int status = std::system(cmd.c_str());
-  CliResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = read_all(tmp.path / "out");
-  r.err = read_all(tmp.path / "err");
-  return r;
-}
+using CutTmp = drillsim::test::TempDir;
+using CliResult = drillsim::test::Result;
+using drillsim::test::slurp;
+CliResult run_cli(const std::vector<std::string>& args) { return drillsim::test::exe(args); }
 
 CliResult run_quick(const fs::path& dir, const std::vector<std::string>& sets = {}) {
   std::vector<std::string> a{"run", kQuick.string(), "--quiet", "--out", (dir / "run").string(), "--set",
@@ -83,7 +45,7 @@ TEST_CASE("dem_cut quick case: positive steady forces with errors, SE and DS con
   const CliResult r = run_quick(t.path);
   INFO(r.err);
   REQUIRE(r.code == 0);
-  const auto s = nlohmann::json::parse(read_all(t.path / "run" / "summary.json"));
+  const auto s = nlohmann::json::parse(slurp(t.path / "run" / "summary.json"));
   REQUIRE(s["status"] == "complete");
   const auto& u = s["dem_cut"];
   const double ft = u["ft_mean_N_m"], fn = u["fn_mean_N_m"], ft_se = u["ft_mean_N_m_se"], fn_se = u["fn_mean_N_m_se"];
@@ -159,7 +121,7 @@ TEST_CASE("force_map with the dem_cut point runner: every point finite", "[app][
                                "specimen.cache_dir=" + (t.path / "cache").string()});
   INFO(r.err);
   REQUIRE(r.code == 0);
-  const auto s = nlohmann::json::parse(read_all(t.path / "run" / "summary.json"));
+  const auto s = nlohmann::json::parse(slurp(t.path / "run" / "summary.json"));
   const auto& m = s["force_map"];
   CHECK(m["runner"] == "dem_cut");
   CHECK(m["complete"] == "yes");

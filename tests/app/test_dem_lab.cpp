@@ -5,6 +5,8 @@
 #include "../../app/scenes/dem_lab.hpp"
 #include "../../app/scenes/dem_specimen.hpp"
 
+#include "../support/cli_harness.hpp"
+
 #include <catch2/catch.hpp>
 #include <hdf5.h>
 #include <nlohmann/json.hpp>
@@ -29,51 +31,11 @@ namespace {
 
 const fs::path kTiny = fs::path(DRILLSIM_SOURCE_DIR) / "tests" / "app" / "data" / "dem_tiny" / "ucs_tiny.toml";
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    static int n = 0;
-    path = fs::temp_directory_path() / ("drillsim_test_dem_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string quoted(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-/// env: "NAME=value " prefix for the child's environment (may be empty).
-Result exe(const std::vector<std::string>& args, const std::string& env = {}) {
-  TempDir tmp;
-  std::string cmd = env + quoted(DRILLSIM_EXE);
-  for (const std::string& a : args) cmd += ' ' + quoted(a);
-  cmd += " >" + quoted((tmp.path / "out").string()) + " 2>" + quoted((tmp.path / "err").string());
-  const int status = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(tmp.path / "out");
-  r.err = slurp(tmp.path / "err");
-  return r;
-}
+using drillsim::test::exe;
+using drillsim::test::quoted;
+using drillsim::test::Result;
+using drillsim::test::slurp;
+using drillsim::test::TempDir;
 
 /// Run the tiny case into dir/name with the specimen cache in dir/cache.
 Result run_tiny(const fs::path& dir, const std::string& name, std::vector<std::string> sets = {},

@@ -4,6 +4,8 @@
 // string_stability against the analytical law it reproduces.
 #include "../../app/scenes/coupling_case.hpp"
 
+#include "../support/cli_harness.hpp"
+
 #include <catch2/catch.hpp>
 #include <hdf5.h>
 #include <nlohmann/json.hpp>
@@ -23,62 +25,12 @@ namespace {
 
 const fs::path kCases = fs::path(DRILLSIM_SOURCE_DIR) / "cases";
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    static int n = 0;
-    path = fs::temp_directory_path() / ("drillsim_test_coupling_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string file(const std::string& name, const std::string& text) const {
-    std::ofstream(path / name) << text;
-    return (path / name).string();
-  }
-  std::string operator/(const std::string& name) const { return (path / name).string(); }
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string quoted(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-Result shell(const std::string& cmd_line) {
-  TempDir tmp;
-  const std::string cmd = cmd_line + " >" + quoted(tmp / "out") + " 2>" + quoted(tmp / "err");
-  const int status = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(tmp / "out");
-  r.err = slurp(tmp / "err");
-  return r;
-}
-
-Result exe(const std::vector<std::string>& args) {
-  std::string cmd = quoted(DRILLSIM_EXE);
-  for (const std::string& a : args) {
-    cmd += ' ';
-    cmd += quoted(a);
-  }
-  return shell(cmd);
-}
+using drillsim::test::exe;
+using drillsim::test::quoted;
+using drillsim::test::Result;
+using drillsim::test::shell;
+using drillsim::test::slurp;
+using drillsim::test::TempDir;
 
 nlohmann::json summary(const std::string& dir) { return nlohmann::json::parse(slurp(fs::path(dir) / "summary.json")); }
 
