@@ -19,7 +19,6 @@ HDF5 file in RUN_DIR or a bad command line.
 """
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -34,6 +33,7 @@ except ImportError:  # pragma: no cover - depends on the interpreter
 
 import matplotlib
 import matplotlib.colors
+from runfiles import find_h5
 
 DPI = 150
 plt = None
@@ -50,21 +50,6 @@ def setup(show):
 
 def note(msg):
     sys.stderr.write("plot_coupling.py: " + msg + "\n")
-
-
-def find_h5(run_dir):
-    try:
-        with open(os.path.join(run_dir, "summary.json")) as f:
-            name = json.load(f).get("h5_file")
-        if name and os.path.exists(os.path.join(run_dir, name)):
-            return os.path.join(run_dir, name)
-    except (OSError, ValueError):
-        pass
-    if os.path.isdir(run_dir):
-        h5s = sorted(x for x in os.listdir(run_dir) if x.endswith(".h5"))
-        if len(h5s) == 1:
-            return os.path.join(run_dir, h5s[0])
-    return None
 
 
 def to_str(v):

@@ -19,7 +19,6 @@ others are still written), 2 no HDF5 file or a bad command line.
 """
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -33,6 +32,7 @@ except ImportError:  # pragma: no cover - depends on the interpreter used
     sys.exit(2)
 
 import matplotlib
+from runfiles import find_h5
 
 DPI = 150
 SCENES = ("dem_ucs", "dem_biaxial")
@@ -51,22 +51,6 @@ def setup_matplotlib(show=False):
 
 def note(msg):
     sys.stderr.write("plot_dem.py: " + msg + "\n")
-
-
-def find_h5(run_dir):
-    """The run's HDF5 file: summary.json names it; else the only *.h5 that is not a snapshot file."""
-    try:
-        with open(os.path.join(run_dir, "summary.json")) as f:
-            name = json.load(f).get("h5_file")
-        if name and os.path.exists(os.path.join(run_dir, name)):
-            return os.path.join(run_dir, name)
-    except (OSError, ValueError):
-        pass
-    if os.path.isdir(run_dir):
-        h5s = sorted(x for x in os.listdir(run_dir) if x.endswith(".h5") and "_snapshots" not in x)
-        if len(h5s) == 1:
-            return os.path.join(run_dir, h5s[0])
-    return None
 
 
 def to_str(v):

@@ -13,7 +13,6 @@ Prints the path of every file written. Exit codes: 0 ok, 1 a plot failed, 2 no h
 """
 
 import argparse
-import json
 import os
 import sys
 
@@ -26,28 +25,13 @@ except ImportError:  # pragma: no cover
     sys.exit(2)
 
 import matplotlib
+from runfiles import find_h5
 
 plt = None
 
 
 def note(msg):
     sys.stderr.write("plot_dem_cut.py: " + msg + "\n")
-
-
-def find_h5(run_dir):
-    """summary.json's h5_file; else the only *.h5 in RUN_DIR (snapshot files excluded)."""
-    try:
-        with open(os.path.join(run_dir, "summary.json")) as f:
-            name = json.load(f).get("h5_file")
-        if name and os.path.exists(os.path.join(run_dir, name)):
-            return os.path.join(run_dir, name)
-    except (OSError, ValueError):
-        pass
-    if os.path.isdir(run_dir):
-        h5s = sorted(x for x in os.listdir(run_dir) if x.endswith(".h5") and "_snapshots" not in x)
-        if len(h5s) == 1:
-            return os.path.join(run_dir, h5s[0])
-    return None
 
 
 def series(g):

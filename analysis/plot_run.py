@@ -27,25 +27,16 @@ except ImportError:  # pragma: no cover - depends on the interpreter used
     sys.exit(2)
 
 import matplotlib
+from runfiles import find_h5 as _find_h5
 
 H5_NAME = "drillsim.h5"
 
 
 def find_h5(run_dir):
-    """The run's HDF5 file: summary.json names it (CASE.h5); else drillsim.h5 or the only *.h5."""
-    import json
-    try:
-        with open(os.path.join(run_dir, "summary.json")) as f:
-            name = json.load(f).get("h5_file")
-        if name and os.path.exists(os.path.join(run_dir, name)):
-            return os.path.join(run_dir, name)
-    except (OSError, ValueError):
-        pass
-    if os.path.isdir(run_dir):
-        h5s = sorted(x for x in os.listdir(run_dir) if x.endswith(".h5"))
-        if len(h5s) == 1:
-            return os.path.join(run_dir, h5s[0])
-    return os.path.join(run_dir, H5_NAME)
+    """The run's HDF5 file (see runfiles.find_h5); else RUN_DIR/drillsim.h5."""
+    return _find_h5(run_dir, os.path.join(run_dir, H5_NAME))
+
+
 DPI = 150
 N_MODES_BAR = 30
 N_MODE_SHAPES = 6
