@@ -12,3 +12,5 @@ if(OpenMP_CXX_FOUND)
   target_link_libraries(drillsim_dem PRIVATE OpenMP::OpenMP_CXX)
   target_compile_definitions(drillsim_dem PRIVATE DRILLSIM_DEM_OPENMP=1)
 endif()
+# sqrt and friends need not set errno (nothing reads it): drops a branch per call in the kernels.
+target_compile_options(drillsim_dem PRIVATE -fno-math-errno)

@@ -22,7 +22,8 @@ enum : unsigned {
   kFeatViscous = 8,
   kFeatEnergy = 16,
   kFeatNoTension = 32,
-  kFeatCount = 64,
+  kFeatScatter = 64,  // serial: add into the particle sums directly (see compute_forces)
+  kFeatCount = 128,
 };
 
 inline double eff_mass(double invm_a, double invm_b, double ma, double mb) {
@@ -33,10 +34,16 @@ inline double eff_mass(double invm_a, double invm_b, double ma, double mb) {
 
 // Particle–particle contact: linear or elastoplastic normal, tangential spring with Coulomb
 // limit, optional rolling resistance and dashpots. Conventions in laws.hpp.
+// Contacts are sorted by (i, j), so in the serial (scatter) path particle i's own block is
+// contiguous: its sum is kept in registers over the block, which adds the same terms in the same
+// order as the per-particle gather (the pairs where i is the second particle all come earlier).
 template <unsigned F>
 void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
+  constexpr bool kScatter = (F & kFeatScatter) != 0, kEnergy = (F & kFeatEnergy) != 0;
+  constexpr bool kRoll = (F & (kFeatRollTergeist | kFeatRollLinear)) != 0;
   const ContactModel& cm = prm.contact;
   const double E = cm.linear.modulus_Pa, kappa = cm.linear.stiffness_ratio, mu = cm.linear.friction;
+  const double inv_kappa = 1.0 / kappa, inv_sqrt_kappa = std::sqrt(inv_kappa);
   const double hr = cm.elastoplastic.hardening_ratio, dp = yield_overlap;
   const double zn = cm.damping.normal_ratio, zs = cm.damping.shear_ratio;
   const double mlim = cm.rolling.plastic_moment_N_m, mur = cm.rolling.rolling_friction;
@@ -44,91 +51,184 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
   const double* X = p.x.data();
   const double* Y = p.y.data();
   const double* R = p.radius.data();
+  const double* VX = p.vx.data();
+  const double* VY = p.vy.data();
+  const double* W = p.omega.data();
+  const double* IM = invm.data();
+  const double* MS = p.mass.data();
+  const std::uint32_t* CI = c.i.data();
+  const std::uint32_t* CJ = c.j.data();
+  double* FS = c.fs.data();
+  double* DMAX = c.dmax.data();
+  double* MR = c.mr.data();
+  double* FNP = c.fnp.data();
+  double* DEL = c.delta.data();
+  double* CFX = c.fx.data();
+  double* CFY = c.fy.data();
+  double* CFN = c.fn.data();
+  double* CFT = c.ft.data();
+  double* PFX = p.fx.data();
+  double* PFY = p.fy.data();
+  double* PTQ = p.torque.data();
+  // Running sum of the current block's particle (scatter path).
+  std::uint32_t cur = c0 < c1 ? CI[c0] : 0;
+  double sx = 0.0, sy = 0.0, st = 0.0;
+  if constexpr (kScatter) {
+    if (c0 < c1) {
+      sx = PFX[cur];
+      sy = PFY[cur];
+      st = PTQ[cur];
+    }
+  }
+  auto flush_to = [&](std::uint32_t i) {
+    if (i == cur) return;
+    PFX[cur] = sx;
+    PFY[cur] = sy;
+    PTQ[cur] = st;
+    cur = i;
+    sx = PFX[i];
+    sy = PFY[i];
+    st = PTQ[i];
+  };
   for (std::size_t k = c0; k < c1; ++k) {
-    const std::uint32_t i = c.i[k], j = c.j[k];
+    const std::uint32_t i = CI[k], j = CJ[k];
+    if constexpr (kScatter) flush_to(i);
     const double dx = X[j] - X[i], dy = Y[j] - Y[i];
     const double rs = R[i] + R[j];
     const double d2 = dx * dx + dy * dy;
-    if (d2 >= rs * rs) {
-      if constexpr ((F & kFeatEnergy) != 0) {
-        // Springs still loaded when the pair separates release their energy (counted as lost).
-        double lost = 0.0;
-        if (c.fs[k] != 0.0) lost += 0.5 * c.fs[k] * c.fs[k] * kappa / contact_normal_stiffness(E, R[i], R[j]);
-        double lostr = 0.0;
-        if constexpr ((F & kFeatRollTergeist) != 0)
-          if (c.mr[k] != 0.0) lostr = 0.5 * c.mr[k] * c.mr[k] / c.kr[k];
-        if constexpr ((F & kFeatRollLinear) != 0)
-          if (c.mr[k] != 0.0) {
-            const double rr = R[i] * R[j] / rs;
-            lostr = 0.5 * c.mr[k] * c.mr[k] * kappa / (contact_normal_stiffness(E, R[i], R[j]) * rr * rr);
-          }
-        c.e_fric[k] = lost;
-        c.e_visc[k] = 0.0;
-        c.e_plast[k] = lostr;
+    double d = 0.0, delta = 0.0;
+    bool apart = d2 >= rs * rs;
+    if (!apart) {
+      d = std::sqrt(d2);
+      delta = rs - d;
+      apart = !(delta > 0.0);
+    }
+    if (apart) {
+      // A pair that was apart at the last evaluation has all-zero state already: every touching
+      // evaluation leaves δ > 0, and a restored history (add_specimen) sets Fₛ, δ_max or M.
+      if (kEnergy || DEL[k] != 0.0 || FS[k] != 0.0 || MR[k] != 0.0 || DMAX[k] != 0.0) {
+        if constexpr (kEnergy) {
+          // Springs still loaded when the pair separates release their energy (counted as lost).
+          double lost = 0.0;
+          if (FS[k] != 0.0) lost += 0.5 * FS[k] * FS[k] * kappa / contact_normal_stiffness(E, R[i], R[j]);
+          double lostr = 0.0;
+          if constexpr ((F & kFeatRollTergeist) != 0)
+            if (MR[k] != 0.0) lostr = 0.5 * MR[k] * MR[k] / c.kr[k];
+          if constexpr ((F & kFeatRollLinear) != 0)
+            if (MR[k] != 0.0) {
+              const double rr = R[i] * R[j] / rs;
+              lostr = 0.5 * MR[k] * MR[k] * kappa / (contact_normal_stiffness(E, R[i], R[j]) * rr * rr);
+            }
+          c.e_fric[k] = lost;
+          c.e_visc[k] = 0.0;
+          c.e_plast[k] = lostr;
+        }
+        FS[k] = DMAX[k] = MR[k] = FNP[k] = DEL[k] = 0.0;
+        CFX[k] = CFY[k] = CFN[k] = CFT[k] = 0.0;
+        if constexpr (!kScatter) c.ti[k] = c.tj[k] = 0.0;
       }
-      c.fs[k] = c.dmax[k] = c.mr[k] = c.fnp[k] = c.delta[k] = 0.0;
-      c.fx[k] = c.fy[k] = c.ti[k] = c.tj[k] = c.fn[k] = c.ft[k] = 0.0;
+      if constexpr (kScatter) {
+        sx -= 0.0;
+        sy -= 0.0;
+        st += 0.0;
+        PFX[j] += 0.0;
+        PFY[j] += 0.0;
+        PTQ[j] += 0.0;
+      }
       continue;
     }
-    const double d = std::sqrt(d2);
-    const double nx = dx / d, ny = dy / d, tx = -ny, ty = nx;
-    const double delta = rs - d;
+    const double inv_d = 1.0 / d;
+    const double nx = dx * inv_d, ny = dy * inv_d, tx = -ny, ty = nx;
     const double aA = R[i] - 0.5 * delta, aB = R[j] - 0.5 * delta;  // lever arms to the contact point
-    const double dvx = p.vx[j] - p.vx[i], dvy = p.vy[j] - p.vy[i];
+    const double dvx = VX[j] - VX[i], dvy = VY[j] - VY[i];
     const double vn = dvx * nx + dvy * ny;  // > 0 separating
-    const double vt = dvx * tx + dvy * ty - (p.omega[j] * aB + p.omega[i] * aA);
-    const double kn = contact_normal_stiffness(E, R[i], R[j]);
-    const double ks = kn / kappa;
+    const double vt = dvx * tx + dvy * ty - (W[j] * aB + W[i] * aA);
+    double kn, me = 0.0;
+    if constexpr ((F & kFeatViscous) != 0) {
+      // kₙ = E t 2 min(R)/(R_A+R_B) and m_eff = 1/(1/m_A + 1/m_B) from one division.
+      const double sm = IM[i] + IM[j];
+      if (sm > 0.0) {
+        const double q = 1.0 / (rs * sm);
+        const double kn_num = E * kDepth_m * 2.0 * std::min(R[i], R[j]);
+        kn = kn_num * sm * q;
+        me = rs * q;
+      } else {
+        kn = contact_normal_stiffness(E, R[i], R[j]);
+        me = std::min(MS[i], MS[j]);
+      }
+    } else {
+      kn = contact_normal_stiffness(E, R[i], R[j]);
+    }
+    const double ks = kn * inv_kappa;
     double fnp;
     if constexpr ((F & kFeatElastoplastic) != 0) {
-      const NormalResult r = elastoplastic_normal(kn, hr * kn, dp, delta, c.dmax[k]);
+      const NormalResult r = elastoplastic_normal(kn, hr * kn, dp, delta, DMAX[k]);
       fnp = r.force;
-      c.dmax[k] = r.delta_max;
+      DMAX[k] = r.delta_max;
     } else {
       fnp = kn * delta;
     }
     double fnd = 0.0, cs = 0.0;
     if constexpr ((F & kFeatViscous) != 0) {
-      const double me = eff_mass(invm[i], invm[j], p.mass[i], p.mass[j]);
-      fnd = -dashpot_coefficient(zn, me, kn) * vn;
-      cs = dashpot_coefficient(zs, me, ks);
+      // c = 2ζ√(m_eff k) for k = kₙ and kₛ = kₙ/κ from one square root.
+      const double sq = std::sqrt(me * kn);
+      fnd = -2.0 * zn * sq * vn;
+      cs = 2.0 * zs * sq * inv_sqrt_kappa;
     }
     double fn = fnp + fnd;
     if constexpr ((F & kFeatNoTension) != 0) fn = std::max(fn, 0.0);
-    const TangentialResult tr = coulomb_tangential(ks, mu, fnp, c.fs[k], vt * h, cs, vt);
-    c.fs[k] = tr.spring;
+    const TangentialResult tr = coulomb_tangential(ks, mu, fnp, FS[k], vt * h, cs, vt);
+    FS[k] = tr.spring;
     const double ft = tr.spring + tr.damping;
     double mom = 0.0;
     RollingResult rr{0.0, 0.0, false};
-    if constexpr ((F & (kFeatRollTergeist | kFeatRollLinear)) != 0) {
-      const double dth = (p.omega[j] - p.omega[i]) * h;
+    if constexpr (kRoll) {
+      const double dth = (W[j] - W[i]) * h;
       if constexpr ((F & kFeatRollTergeist) != 0) {
-        rr = elastoplastic_rolling(c.kr[k], mlim, c.mr[k], dth);
+        rr = elastoplastic_rolling(c.kr[k], mlim, MR[k], dth);
       } else {
         const double rr_rad = R[i] * R[j] / rs;  // PFC rolling radius
-        rr = elastoplastic_rolling(ks * rr_rad * rr_rad, mur * fnp * rr_rad, c.mr[k], dth);
+        rr = elastoplastic_rolling(ks * rr_rad * rr_rad, mur * fnp * rr_rad, MR[k], dth);
       }
-      c.mr[k] = mom = rr.moment;
+      MR[k] = mom = rr.moment;
     }
-    if constexpr ((F & kFeatEnergy) != 0) {
+    if constexpr (kEnergy) {
       c.e_fric[k] = tr.slip_work;
       c.e_visc[k] = (fnd * -vn + tr.damping * -vt) * h;
       double plast = rr.plastic_work;
       if constexpr ((F & kFeatElastoplastic) != 0) {
         // Work of the normal spring minus the change of its recoverable energy F²/(2k_e).
-        const double w = 0.5 * (fnp + c.fnp[k]) * (delta - c.delta[k]);
-        plast += w - (fnp * fnp - c.fnp[k] * c.fnp[k]) / (2.0 * kn);
+        const double w = 0.5 * (fnp + FNP[k]) * (delta - DEL[k]);
+        plast += w - (fnp * fnp - FNP[k] * FNP[k]) / (2.0 * kn);
       }
       c.e_plast[k] = plast;
     }
-    c.fnp[k] = fnp;
-    c.delta[k] = delta;
-    c.fn[k] = fn;
-    c.ft[k] = ft;
-    c.fx[k] = fn * nx + ft * tx;
-    c.fy[k] = fn * ny + ft * ty;
-    c.ti[k] = -aA * ft - mom;
-    c.tj[k] = -aB * ft + mom;
+    if constexpr (kEnergy) FNP[k] = fnp;  // only the energy account reads it
+    DEL[k] = delta;
+    CFN[k] = fn;
+    CFT[k] = ft;
+    const double fx = fn * nx + ft * tx, fy = fn * ny + ft * ty;
+    const double ti = -aA * ft - mom, tj = -aB * ft + mom;
+    CFX[k] = fx;
+    CFY[k] = fy;
+    if constexpr (kScatter) {
+      sx -= fx;
+      sy -= fy;
+      st += ti;
+      PFX[j] += fx;
+      PFY[j] += fy;
+      PTQ[j] += tj;
+    } else {
+      c.ti[k] = ti;
+      c.tj[k] = tj;
+    }
+  }
+  if constexpr (kScatter) {
+    if (c0 < c1) {
+      PFX[cur] = sx;
+      PFY[cur] = sy;
+      PTQ[cur] = st;
+    }
   }
 }
 
@@ -140,7 +240,7 @@ constexpr std::array<Kernel, sizeof...(I)> make_table(std::index_sequence<I...>)
 }
 }  // namespace
 
-void Simulation::Impl::contacts_forces() {
+void Simulation::Impl::contacts_forces(bool scatter) {
   static constexpr auto table = make_table(std::make_index_sequence<kFeatCount>{});
   const ContactModel& cm = prm.contact;
   unsigned f = 0;
@@ -150,26 +250,32 @@ void Simulation::Impl::contacts_forces() {
   if (cm.damping.normal_ratio > 0.0 || cm.damping.shear_ratio > 0.0) f |= kFeatViscous;
   if (prm.track_energy) f |= kFeatEnergy;
   if (cm.damping.no_tension) f |= kFeatNoTension;
+  if (scatter) f |= kFeatScatter;
   const Kernel kern = table[f];
   parallel_chunks(threads, c.size(), [&](std::size_t a, std::size_t e) { (this->*kern)(a, e); });
 }
 
-void Simulation::Impl::bonds_forces() {
+void Simulation::Impl::bonds_forces(bool scatter) {
   if (b.i.empty()) return;
   const ContactModel& cm = prm.contact;
   const double zn = cm.damping.normal_ratio, zs = cm.damping.shear_ratio;
   const bool visc = zn > 0.0 || zs > 0.0;
+  const double inv_sqrt_kappa_b = std::sqrt(1.0 / cm.bond.stiffness_ratio);
   const double h = hinc;
   const double scale = tensile_scale;
   parallel_chunks(threads, b.size(), [&](std::size_t b0, std::size_t b1) {
     for (std::size_t k = b0; k < b1; ++k) {
       b.broke[k] = 0;
       b.fx[k] = b.fy[k] = b.ti[k] = b.tj[k] = b.e_visc[k] = 0.0;
-      if (!b.intact[k]) continue;
+      if (!b.intact[k]) {
+        if (scatter) scatter_pair(b.i[k], b.j[k], 0.0, 0.0, 0.0, 0.0);
+        continue;
+      }
       const std::uint32_t i = b.i[k], j = b.j[k];
       const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
       const double d = std::sqrt(dx * dx + dy * dy);
-      const double nx = dx / d, ny = dy / d, tx = -ny, ty = nx;
+      const double inv_d = 1.0 / d;
+      const double nx = dx * inv_d, ny = dy * inv_d, tx = -ny, ty = nx;
       const double delta = p.radius[i] + p.radius[j] - d;
       const double aA = p.radius[i] - 0.5 * delta, aB = p.radius[j] - 0.5 * delta;
       const double dvx = p.vx[j] - p.vx[i], dvy = p.vy[j] - p.vy[i];
@@ -182,13 +288,15 @@ void Simulation::Impl::bonds_forces() {
       b.tau[k] = st.tau_Pa;
       if (auto mode = bond_failure(st, scale * b.sigma_c[k], b.tau_c[k])) {
         b.broke[k] = *mode == BreakMode::Tension ? 1 : 2;  // recorded by the serial break path
+        if (scatter) scatter_pair(i, j, 0.0, 0.0, 0.0, 0.0);
         continue;
       }
       double fnd = 0.0, fsd = 0.0;
       if (visc) {
-        const double me = eff_mass(invm[i], invm[j], p.mass[i], p.mass[j]);
-        fnd = -dashpot_coefficient(zn, me, g.kn_area_N_m) * vn;
-        fsd = -dashpot_coefficient(zs, me, g.ks_area_N_m) * vt;
+        // c = 2ζ√(m_eff k) for k̄ₙĀ and k̄ₛĀ = k̄ₙĀ/κ̄ from one square root.
+        const double sq = std::sqrt(eff_mass(invm[i], invm[j], p.mass[i], p.mass[j]) * g.kn_area_N_m);
+        fnd = -2.0 * zn * sq * vn;
+        fsd = -2.0 * zs * sq * inv_sqrt_kappa_b * vt;
         b.e_visc[k] = (fnd * -vn + fsd * -vt) * h;
       }
       const double fn = b.st[k].fn_N + fnd, fs = b.st[k].fs_N + fsd;
@@ -196,6 +304,7 @@ void Simulation::Impl::bonds_forces() {
       b.fy[k] = fn * ny + fs * ty;
       b.ti[k] = -aA * fs - b.st[k].m_Nm;
       b.tj[k] = -aB * fs + b.st[k].m_Nm;
+      if (scatter) scatter_pair(i, j, b.fx[k], b.fy[k], b.ti[k], b.tj[k]);
     }
   });
   // The one break path: in bond order, so the record does not depend on the thread count.
@@ -441,7 +550,36 @@ void Simulation::Impl::pressure_forces() {
   }
 }
 
-void Simulation::Impl::reduce_forces() {
+// Start of each particle's sum: external load, gravity and pressure (the first terms of the
+// gather, in its order).
+void Simulation::Impl::init_forces() {
+  const std::size_t n = p.size();
+  const double gx = prm.gravity_x_m_s2, gy = prm.gravity_y_m_s2;
+  const bool press = pressure_on;
+  for (std::size_t i = 0; i < n; ++i) {
+    double fx = p.ext_fx[i] + p.mass[i] * gx, fy = p.ext_fy[i] + p.mass[i] * gy;
+    if (press) {
+      fx += pfx[i];
+      fy += pfy[i];
+    }
+    p.fx[i] = fx;
+    p.fy[i] = fy;
+    p.torque[i] = p.ext_torque[i];
+  }
+}
+
+void Simulation::Impl::scatter_walls() {
+  for (std::size_t k = 0; k < wc.size(); ++k) {
+    const std::size_t i = wc.p[k];
+    p.fx[i] += wc.fx[k];
+    p.fy[i] += wc.fy[k];
+    p.torque[i] += wc.tq[k];
+  }
+}
+
+// Per-particle sums (gather over the CSR lists when the pair kernels ran in parallel; the serial
+// path has scattered them already), then local damping and the energy terms.
+void Simulation::Impl::reduce_forces(bool gather) {
   const std::size_t n = p.size();
   const double gx = prm.gravity_x_m_s2, gy = prm.gravity_y_m_s2;
   const double alpha = prm.contact.damping.local_alpha;
@@ -449,58 +587,71 @@ void Simulation::Impl::reduce_forces() {
   const bool energy = prm.track_energy;
   std::vector<double> e_local(energy && alpha > 0.0 ? n : 0, 0.0);
   const double h = hinc;
-  parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
-    for (std::size_t i = i0; i < i1; ++i) {
-      double fx = p.ext_fx[i] + p.mass[i] * gx, fy = p.ext_fy[i] + p.mass[i] * gy, tq = p.ext_torque[i];
-      if (press) {
-        fx += pfx[i];
-        fy += pfy[i];
-      }
-      for (std::uint32_t e = c_off[i]; e < c_off[i + 1]; ++e) {
-        const std::uint32_t k = c_ent[e] >> 1;
-        if (c_ent[e] & 1u) {
-          fx += c.fx[k];
-          fy += c.fy[k];
-          tq += c.tj[k];
+  if (!gather && alpha == 0.0) {
+    // nothing left per particle
+  } else {
+    parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
+      for (std::size_t i = i0; i < i1; ++i) {
+        double fx, fy, tq;
+        if (gather) {
+          fx = p.ext_fx[i] + p.mass[i] * gx;
+          fy = p.ext_fy[i] + p.mass[i] * gy;
+          tq = p.ext_torque[i];
+          if (press) {
+            fx += pfx[i];
+            fy += pfy[i];
+          }
+          for (std::uint32_t e = c_off[i]; e < c_off[i + 1]; ++e) {
+            const std::uint32_t k = c_ent[e] >> 1;
+            if (c_ent[e] & 1u) {
+              fx += c.fx[k];
+              fy += c.fy[k];
+              tq += c.tj[k];
+            } else {
+              fx -= c.fx[k];
+              fy -= c.fy[k];
+              tq += c.ti[k];
+            }
+          }
+          for (std::uint32_t e = b_off[i]; e < b_off[i + 1]; ++e) {
+            const std::uint32_t k = b_ent[e] >> 1;
+            if (b_ent[e] & 1u) {
+              fx += b.fx[k];
+              fy += b.fy[k];
+              tq += b.tj[k];
+            } else {
+              fx -= b.fx[k];
+              fy -= b.fy[k];
+              tq += b.ti[k];
+            }
+          }
+          for (std::uint32_t k = w_off[i]; k < w_off[i + 1]; ++k) {
+            fx += wc.fx[k];
+            fy += wc.fy[k];
+            tq += wc.tq[k];
+          }
         } else {
-          fx -= c.fx[k];
-          fy -= c.fy[k];
-          tq += c.ti[k];
+          fx = p.fx[i];
+          fy = p.fy[i];
+          tq = p.torque[i];
         }
-      }
-      for (std::uint32_t e = b_off[i]; e < b_off[i + 1]; ++e) {
-        const std::uint32_t k = b_ent[e] >> 1;
-        if (b_ent[e] & 1u) {
-          fx += b.fx[k];
-          fy += b.fy[k];
-          tq += b.tj[k];
-        } else {
-          fx -= b.fx[k];
-          fy -= b.fy[k];
-          tq += b.ti[k];
+        if (alpha > 0.0) {
+          // Local non-viscous damping per component: F_d = −α|F| sign(v).
+          const double dfx = local_damping_force(alpha, fx, p.vx[i]);
+          const double dfy = local_damping_force(alpha, fy, p.vy[i]);
+          const double dtq = local_damping_force(alpha, tq, p.omega[i]);
+          if (!e_local.empty())
+            e_local[i] = -((invm[i] > 0.0 ? dfx * p.vx[i] + dfy * p.vy[i] : 0.0) + (invI[i] > 0.0 ? dtq * p.omega[i] : 0.0)) * h;
+          fx += dfx;
+          fy += dfy;
+          tq += dtq;
         }
+        p.fx[i] = fx;
+        p.fy[i] = fy;
+        p.torque[i] = tq;
       }
-      for (std::uint32_t k = w_off[i]; k < w_off[i + 1]; ++k) {
-        fx += wc.fx[k];
-        fy += wc.fy[k];
-        tq += wc.tq[k];
-      }
-      if (alpha > 0.0) {
-        // Local non-viscous damping per component: F_d = −α|F| sign(v).
-        const double dfx = local_damping_force(alpha, fx, p.vx[i]);
-        const double dfy = local_damping_force(alpha, fy, p.vy[i]);
-        const double dtq = local_damping_force(alpha, tq, p.omega[i]);
-        if (!e_local.empty())
-          e_local[i] = -((invm[i] > 0.0 ? dfx * p.vx[i] + dfy * p.vy[i] : 0.0) + (invI[i] > 0.0 ? dtq * p.omega[i] : 0.0)) * h;
-        fx += dfx;
-        fy += dfy;
-        tq += dtq;
-      }
-      p.fx[i] = fx;
-      p.fy[i] = fy;
-      p.torque[i] = tq;
-    }
-  });
+    });
+  }
   if (energy) {
     std::vector<double> wrk(n, 0.0);
     // Work of external loads and pressure over this step (velocities at mid-step).
@@ -526,12 +677,20 @@ void Simulation::Impl::reduce_forces() {
   }
 }
 
+// Walls and pressure first (the pressure's dry mask needs the wall contacts; neither depends on
+// the pair forces). With one thread the pair kernels add into the particle sums directly; with
+// more, each writes its own slot and the sums are gathered per particle. Both add the same
+// terms in the same order (load, gravity, pressure; contacts, bonds, walls by index), so the
+// result is bitwise the same for any thread count.
 void Simulation::Impl::compute_forces() {
-  contacts_forces();
-  bonds_forces();
+  const bool scatter = threads <= 1;
   walls_forces();
   pressure_forces();
-  reduce_forces();
+  if (scatter) init_forces();
+  contacts_forces(scatter);
+  bonds_forces(scatter);
+  if (scatter) scatter_walls();
+  reduce_forces(!scatter);
 }
 
 }  // namespace drillsim::dem

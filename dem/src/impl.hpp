@@ -81,9 +81,11 @@ struct Simulation::Impl {
   double hinc = 0.0;  ///< increment interval of this force evaluation: dt in a step, 0 at set-up
   double time = 0.0;
   double skin = 0.0;
+  double growth = 0.0;  ///< largest radius increase since the last rebuild [m]
   double tensile_scale = 1.0;
   double yield_overlap = 0.0;
-  int threads = 1;
+  int threads_requested = 1;
+  int threads = 1;  ///< used by this step: threads_requested, or 1 for a small system
   Counters counters;
   std::vector<BondBreak> breaks;
   Energy acc;  ///< cumulative work and dissipation terms
@@ -107,11 +109,13 @@ struct Simulation::Impl {
   void build_csr();
   void build_bond_csr();
   void compute_forces();
-  void contacts_forces();
-  void bonds_forces();
+  void contacts_forces(bool scatter);
+  void bonds_forces(bool scatter);
   void walls_forces();
   void pressure_forces();
-  void reduce_forces();
+  void init_forces();
+  void scatter_walls();
+  void reduce_forces(bool gather);
   void move_walls(double h);
   void detect_chains();
   double max_radius() const;
@@ -120,6 +124,16 @@ struct Simulation::Impl {
                      double& vwx, double& vwy) const;
   template <unsigned F>
   void contact_kernel(std::size_t c0, std::size_t c1);
+  /// Serial path: add a pair force (on j; −f on i) and the torques to the particle sums, in
+  /// the same order and with the same operations as the per-particle gather.
+  void scatter_pair(std::uint32_t i, std::uint32_t j, double fx, double fy, double ti, double tj) {
+    p.fx[i] -= fx;
+    p.fy[i] -= fy;
+    p.torque[i] += ti;
+    p.fx[j] += fx;
+    p.fy[j] += fy;
+    p.torque[j] += tj;
+  }
 };
 
 }  // namespace drillsim::dem

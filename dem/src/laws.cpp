@@ -62,6 +62,8 @@ BondGeometry bond_geometry(const BondParams& p, double ra, double rb) {
   g.kn_area_N_m = kn * g.area_m2;
   g.ks_area_N_m = ks * g.area_m2;
   g.kn_inertia_Nm = kn * g.inertia_m4;
+  g.inv_area_m2 = 1.0 / g.area_m2;
+  g.radius_over_inertia_m3 = g.radius_m / g.inertia_m4;
   return g;
 }
 

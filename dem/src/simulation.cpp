@@ -25,7 +25,7 @@ void SimulationParams::validate() const {
 
 Simulation::Impl::Impl(const SimulationParams& s) : prm(s) {
   prm.validate();
-  threads = prm.threads;
+  threads_requested = threads = prm.threads;
   yield_overlap = prm.contact.elastoplastic.yield_overlap_m;
 }
 
@@ -96,8 +96,9 @@ void Simulation::set_radius(std::size_t i, double r) {
   m.p.radius.at(i) = r;
   m.update_mass(i);
   m.forces_valid = false;
-  // No rebuild needed: the skin check counts a radius increase as displacement, and
+  // No rebuild needed: the skin check counts the largest radius increase as displacement, and
   // shrinking never hides a contact.
+  if (i < m.rref.size()) m.growth = std::max(m.growth, r - m.rref[i]);
 }
 
 void Simulation::set_flags(std::size_t i, std::uint8_t flags) {
@@ -201,9 +202,9 @@ double Simulation::time_step() const {
 double Simulation::time() const { return impl_->time; }
 void Simulation::set_threads(int t) {
   if (t < 1 || t > 256) throw ParameterError("threads", t, "[1, 256]");
-  impl_->threads = t;
+  impl_->threads_requested = t;
 }
-int Simulation::threads() const { return impl_->threads; }
+int Simulation::threads() const { return impl_->threads_requested; }
 
 void Simulation::set_bond_tensile_scale(double s) {
   require_positive("rate.tensile_strength_scale", s);
@@ -230,6 +231,7 @@ void Simulation::Impl::rebuild() {
   xref = p.x;
   yref = p.y;
   rref = p.radius;
+  growth = 0.0;
   for (auto& w : walls) w.moved = 0.0;
 
   // Cell list over the bounding box; the cell edge is at least the largest cutoff.
@@ -453,43 +455,70 @@ void Simulation::Impl::move_walls(double h) {
 void Simulation::step(std::size_t nsteps) {
   auto& m = *impl_;
   auto& p = m.p;
+  m.threads = m.threads_requested > 1 && p.size() >= m.prm.parallel_min_particles ? m.threads_requested : 1;
   for (std::size_t s = 0; s < nsteps; ++s) {
     m.ensure_ready();
     const double h = m.dt;
     if (!(h > 0.0)) throw ParameterError("time_step_s", h, "> 0", "no free particle to derive a time step from");
     const std::size_t n = p.size();
     // First half kick and drift: v(t+½h) = v(t) + ½h a(t), x(t+h) = x(t) + h v(t+½h).
-    std::vector<double> disp(static_cast<std::size_t>(m.threads), 0.0);
+    // Rebuild when some particle's displacement since the last rebuild plus the largest radius
+    // growth exceeds half the skin: compared squared, so no square root per particle.
+    const double lim = 0.5 * m.skin - m.growth;
+    const double lim2 = lim > 0.0 ? lim * lim : -1.0;
+    std::vector<int> over(static_cast<std::size_t>(m.threads), 0);
     detail::parallel_chunks_indexed(m.threads, n, [&](std::size_t chunk, std::size_t i0, std::size_t i1) {
-      double dmax = 0.0;
+      int o = 0;
+      double* VX = p.vx.data();
+      double* VY = p.vy.data();
+      double* W = p.omega.data();
+      double* X = p.x.data();
+      double* Y = p.y.data();
+      double* TH = p.theta.data();
+      const double* FX = p.fx.data();
+      const double* FY = p.fy.data();
+      const double* TQ = p.torque.data();
+      const double* IM = m.invm.data();
+      const double* II = m.invI.data();
+      const double* XR = m.xref.data();
+      const double* YR = m.yref.data();
+#pragma GCC ivdep
       for (std::size_t i = i0; i < i1; ++i) {
-        p.vx[i] += 0.5 * h * p.fx[i] * m.invm[i];
-        p.vy[i] += 0.5 * h * p.fy[i] * m.invm[i];
-        p.omega[i] += 0.5 * h * p.torque[i] * m.invI[i];
-        p.x[i] += h * p.vx[i];
-        p.y[i] += h * p.vy[i];
-        p.theta[i] += h * p.omega[i];
-        const double dx = p.x[i] - m.xref[i], dy = p.y[i] - m.yref[i];
-        const double d = std::sqrt(dx * dx + dy * dy) + std::max(0.0, p.radius[i] - m.rref[i]);
-        dmax = std::max(dmax, d);
+        VX[i] += 0.5 * h * FX[i] * IM[i];
+        VY[i] += 0.5 * h * FY[i] * IM[i];
+        W[i] += 0.5 * h * TQ[i] * II[i];
+        X[i] += h * VX[i];
+        Y[i] += h * VY[i];
+        TH[i] += h * W[i];
+        const double dx = X[i] - XR[i], dy = Y[i] - YR[i];
+        o |= dx * dx + dy * dy > lim2;
       }
-      disp[chunk] = dmax;
+      over[chunk] = o;
     });
-    double dmax = 0.0;
-    for (double d : disp) dmax = std::max(dmax, d);
+    bool moved_far = false;
+    for (int o : over) moved_far = moved_far || o != 0;
     m.move_walls(h);
     m.time += h;
     double wmax = 0.0;
     for (const auto& w : m.walls) wmax = std::max(wmax, w.moved);
-    if (dmax > 0.5 * m.skin || wmax > 0.5 * m.skin || m.need_rebuild) m.rebuild();
+    if (moved_far || wmax > 0.5 * m.skin || m.need_rebuild) m.rebuild();
     m.hinc = h;
     m.compute_forces();
     // Second half kick: v(t+h) = v(t+½h) + ½h a(t+h).
     parallel_chunks(m.threads, n, [&](std::size_t i0, std::size_t i1) {
+      double* VX = p.vx.data();
+      double* VY = p.vy.data();
+      double* W = p.omega.data();
+      const double* FX = p.fx.data();
+      const double* FY = p.fy.data();
+      const double* TQ = p.torque.data();
+      const double* IM = m.invm.data();
+      const double* II = m.invI.data();
+#pragma GCC ivdep
       for (std::size_t i = i0; i < i1; ++i) {
-        p.vx[i] += 0.5 * h * p.fx[i] * m.invm[i];
-        p.vy[i] += 0.5 * h * p.fy[i] * m.invm[i];
-        p.omega[i] += 0.5 * h * p.torque[i] * m.invI[i];
+        VX[i] += 0.5 * h * FX[i] * IM[i];
+        VY[i] += 0.5 * h * FY[i] * IM[i];
+        W[i] += 0.5 * h * TQ[i] * II[i];
       }
     });
     ++m.counters.steps;

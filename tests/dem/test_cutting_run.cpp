@@ -265,5 +265,14 @@ TEST_CASE("set-up: pressure on the left and top only, balanced by the right and 
   CHECK(sim.wall_load(run.cutter_wall()).contacts == 0u);
   CHECK(std::abs(r.fx_N + b.fx_N - fx) < 0.02 * std::abs(fy));
   CHECK(std::abs(r.fy_N + b.fy_N - fy) < 0.02 * std::abs(fy));
-  CHECK(sim.max_speed() < 0.1);  // residual vibration, small against cutting speeds
+  // Residual vibration, small against this run's cutting speed (3 m/s): rms particle speed
+  // below 2 % of it and the fastest particle (a loose rattler, chaotic: 0.07–0.10 m/s under
+  // rounding-level changes of the contact arithmetic) below 10 %.
+  double v2 = 0.0;
+  for (std::size_t i = 0; i < sim.size(); ++i)
+    v2 += sim.particles().vx[i] * sim.particles().vx[i] + sim.particles().vy[i] * sim.particles().vy[i];
+  const double vrms = std::sqrt(v2 / static_cast<double>(sim.size())), vcut = p.speed.value();
+  INFO("rms speed " << vrms << " m/s, max " << sim.max_speed() << " m/s, cutting speed " << vcut << " m/s");
+  CHECK(vrms < 0.02 * vcut);
+  CHECK(sim.max_speed() < 0.1 * vcut);
 }

@@ -85,7 +85,9 @@ TEST_CASE("mesh wall: vertex normal at a convex corner, two segment contacts in 
 }
 
 namespace {
-std::vector<double> run_threads(int threads) {
+// parallel_min_particles = 0 forces the parallel (gather) path on this small specimen; the
+// serial path scatters into the particle sums, so the comparison covers both.
+std::vector<double> run_threads(int threads, bool energy) {
   SpecimenParams sp;
   sp.width_m = 0.01;
   sp.height_m = 0.01;
@@ -99,6 +101,8 @@ std::vector<double> run_threads(int threads) {
   SimulationParams p;
   p.contact = cm;
   p.threads = threads;
+  p.parallel_min_particles = 0;
+  p.track_energy = energy;
   Simulation sim(p);
   sim.add_specimen(g.specimen);
   // A cutter-like mesh pushed into the top-left corner breaks bonds; pressure elsewhere.
@@ -120,13 +124,16 @@ std::vector<double> run_threads(int threads) {
   out.insert(out.end(), sim.particles().omega.begin(), sim.particles().omega.end());
   out.push_back(static_cast<double>(sim.breaks().size()));
   out.push_back(sim.wall_load(w).fx_N);
-  out.push_back(sim.energy().dissipated_viscous);
+  out.push_back(energy ? sim.energy().dissipated_viscous : 0.0);
+  for (const auto& c : sim.contacts()) out.insert(out.end(), {c.fn_N, c.fs_N, c.fx_N, c.fy_N});
   return out;
 }
 }  // namespace
 
 TEST_CASE("results are bitwise identical with 1 and 2 threads", "[threads]") {
-  const auto a = run_threads(1), b = run_threads(2);
+  const bool energy = GENERATE(true, false);
+  INFO("energy account " << energy);
+  const auto a = run_threads(1, energy), b = run_threads(2, energy);
   REQUIRE(a.size() == b.size());
   INFO("breaks " << a[a.size() - 3] << ", wall force " << a[a.size() - 2]);
   CHECK(a[a.size() - 3] > 0);  // the run breaks bonds

@@ -193,6 +193,8 @@ struct BondGeometry {
   double kn_area_N_m;    ///< k̄ₙĀ (normal stiffness)
   double ks_area_N_m;    ///< k̄ₛĀ (shear stiffness)
   double kn_inertia_Nm;  ///< k̄ₙĪ (bending stiffness) [N·m/rad]
+  double inv_area_m2;    ///< 1/Ā (the stress kernel multiplies instead of dividing)
+  double radius_over_inertia_m3;  ///< R̄_b/Ī
 };
 BondGeometry bond_geometry(const BondParams& p, double ra_m, double rb_m);
 
@@ -218,15 +220,15 @@ struct BondStress {
 /// Peak bond stresses (P&C 2004 Eq. 11–12 in 2D). The sign of F̄ₙ matters: a compressed bond
 /// needs a larger moment to fail in tension (not |F̄ₙ|, a known bug of two open codes).
 inline BondStress bond_stress(const BondGeometry& g, const BondState& s) {
-  return {-s.fn_N / g.area_m2 + std::abs(s.m_Nm) * g.radius_m / g.inertia_m4, std::abs(s.fs_N) / g.area_m2};
+  return {-s.fn_N * g.inv_area_m2 + std::abs(s.m_Nm) * g.radius_over_inertia_m3, std::abs(s.fs_N) * g.inv_area_m2};
 }
 
 enum class BreakMode { Tension, Shear };
 /// Failure test σ̄ ≥ σ_c or τ̄ ≥ τ_c; when both hold, the larger of σ̄/σ_c and τ̄/τ_c names the mode.
+/// Strengths are positive (validated), so the test compares without dividing.
 inline std::optional<BreakMode> bond_failure(const BondStress& st, double sigma_c_Pa, double tau_c_Pa) {
-  const double rt = st.sigma_Pa / sigma_c_Pa, rs = st.tau_Pa / tau_c_Pa;
-  if (rt < 1.0 && rs < 1.0) return std::nullopt;
-  return rt >= rs ? BreakMode::Tension : BreakMode::Shear;
+  if (st.sigma_Pa < sigma_c_Pa && st.tau_Pa < tau_c_Pa) return std::nullopt;
+  return st.sigma_Pa / sigma_c_Pa >= st.tau_Pa / tau_c_Pa ? BreakMode::Tension : BreakMode::Shear;
 }
 
 /// Elastic energy of a bond: F̄ₙ²/(2k̄ₙĀ) + F̄ₛ²/(2k̄ₛĀ) + M̄²/(2k̄ₙĪ).

@@ -29,6 +29,9 @@ struct SimulationParams {
   double time_step_factor = 0.2;  ///< f in (0, 1]
   double skin_ratio = 0.25;       ///< Verlet skin / max radius; > 0
   int threads = 1;                ///< ≥ 1
+  /// Fewer particles than this run on one thread whatever `threads` says: below it the
+  /// parallel regions cost more than they save (docs/PERFORMANCE.md). The result is the same.
+  std::size_t parallel_min_particles = 4000;
   std::uint64_t seed = 1;         ///< bond strengths and per-contact α_f
   bool track_energy = true;       ///< dissipation/work bookkeeping (costs a little per contact)
   void validate() const;

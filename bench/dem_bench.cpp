@@ -1,0 +1,265 @@
+// DEM engine benchmark (docs/PERFORMANCE.md, DEM section):
+//  - particle-steps and contact updates per second against specimen size, with 1 and 2
+//    threads, unbonded (linear + Coulomb + dashpots, the LAMMPS-comparable model) and bonded
+//    (the Table 1 cutting rock: parallel bonds, Tergeist rolling, dashpots);
+//  - memory per particle (heap growth when the packing is loaded and the lists built);
+//  - the same unbonded packing, stiffness, friction, damping and Δt in LAMMPS
+//    (pair_style gran/hooke/history, 2D, set density/disc, fix nve/sphere disc), and the ratio.
+// Packings come from the specimen generator (seeded), so both codes see the same disks.
+// Usage: dem_bench [--sizes 1000,5000,20000,50000] [--steps-per-size S] [--threads 1,2]
+//                  [--lammps PATH|none] [--lammps-np 1,2] [--models unbonded,bonded]
+//                  [--workdir DIR]
+// S is the particle-step budget per measurement (steps = S / N, best of 3 runs); default 2e7.
+#include "drillsim/dem/cutting.hpp"
+#include "drillsim/dem/generator.hpp"
+#include "drillsim/dem/simulation.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <malloc.h>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace drillsim;
+namespace fs = std::filesystem;
+
+namespace {
+
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Heap bytes in use (glibc): the growth while a Simulation holds the packing is its memory.
+double heap_bytes() {
+  const struct mallinfo2 mi = mallinfo2();
+  return static_cast<double>(mi.uordblks + mi.hblkhd);
+}
+
+std::vector<long> parse_list(const char* s) {
+  std::vector<long> v;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) v.push_back(std::stol(item));
+  return v;
+}
+
+// Unbonded comparison model: the cutting rock's linear contact (E = 62 GPa, κ = 2.5, μ = 0.7)
+// with ζₙ = ζₛ = 0.1 dashpots and nothing else; energy bookkeeping off (LAMMPS has none).
+dem::SimulationParams unbonded_params() {
+  dem::SimulationParams s;
+  s.contact = dem::cutting_rock_model();
+  s.contact.bond.enabled = false;
+  s.contact.rolling.model = dem::RollingParams::Model::None;
+  s.contact.elastoplastic.enabled = false;
+  s.track_energy = false;
+  return s;
+}
+
+dem::SimulationParams bonded_params() {
+  dem::SimulationParams s;
+  s.contact = dem::cutting_rock_model();
+  s.track_energy = false;
+  return s;
+}
+
+struct Result {
+  double wall_s = 0, particle_steps_per_s = 0, contact_updates_per_s = 0, bytes_per_particle = 0;
+  double dt = 0;
+  std::size_t steps = 0, contacts_per_particle = 0;
+  double coord = 0;
+};
+
+Result run_ours(const dem::Specimen& spec, dem::SimulationParams prm, int threads, double budget, double dt) {
+  prm.threads = threads;
+  if (dt > 0.0) prm.time_step_s = dt;
+  const double rss0 = heap_bytes();
+  dem::Simulation sim(prm);
+  sim.add_specimen(spec);
+  sim.step(1);  // builds the lists and the first forces
+  Result r;
+  r.bytes_per_particle = (heap_bytes() - rss0) / static_cast<double>(spec.size());
+  r.dt = sim.time_step();
+  r.steps = std::max<std::size_t>(20, static_cast<std::size_t>(budget / static_cast<double>(spec.size())));
+  // Best of three equal runs (the machine is shared; the fastest is the least disturbed).
+  auto c0 = sim.counters(), c1 = c0;
+  r.wall_s = 1e300;
+  for (int rep = 0; rep < 3; ++rep) {
+    const auto a = sim.counters();
+    const double t0 = now_s();
+    sim.step(r.steps);
+    const double w = now_s() - t0;
+    if (w < r.wall_s) {
+      r.wall_s = w;
+      c0 = a;
+      c1 = sim.counters();
+    }
+  }
+  r.particle_steps_per_s = static_cast<double>(c1.particle_steps - c0.particle_steps) / r.wall_s;
+  r.contact_updates_per_s = static_cast<double>(c1.contact_updates - c0.contact_updates) / r.wall_s;
+  r.coord = static_cast<double>(c1.contact_updates - c0.contact_updates) /
+            static_cast<double>(c1.particle_steps - c0.particle_steps);
+  return r;
+}
+
+// LAMMPS input for the same packing and contact law. LAMMPS's gran/hooke Kn is one constant;
+// drillsim's kₙ = E·t·2 min(R)/(R_A+R_B) varies per pair (0.6–1 × E·t for Table 1 radii), so
+// LAMMPS gets the equal-radius value E·t: the cost per contact does not depend on it.
+void write_lammps(const fs::path& dir, const dem::Specimen& spec, const dem::SimulationParams& prm, double dt,
+                  std::size_t steps) {
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300, rmax = 0, rmean = 0;
+  for (std::size_t i = 0; i < spec.size(); ++i) {
+    x0 = std::min(x0, spec.x[i] - spec.radius[i]);
+    x1 = std::max(x1, spec.x[i] + spec.radius[i]);
+    y0 = std::min(y0, spec.y[i] - spec.radius[i]);
+    y1 = std::max(y1, spec.y[i] + spec.radius[i]);
+    rmax = std::max(rmax, spec.radius[i]);
+    rmean += spec.radius[i];
+  }
+  rmean /= static_cast<double>(spec.size());
+  const double pad = 20 * rmax;
+  {
+    std::ofstream d(dir / "packing.data");
+    d.precision(17);
+    d << "drillsim dem_bench packing\n\n" << spec.size() << " atoms\n1 atom types\n\n";
+    d << x0 - pad << " " << x1 + pad << " xlo xhi\n" << y0 - pad << " " << y1 + pad << " ylo yhi\n";
+    d << "-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n";
+    for (std::size_t i = 0; i < spec.size(); ++i)
+      d << i + 1 << " 1 " << 2 * spec.radius[i] << " " << spec.density[i] << " " << spec.x[i] << " " << spec.y[i]
+        << " 0\n";
+  }
+  const auto& L = prm.contact.linear;
+  const double kn = L.modulus_Pa * 1.0;  // equal radii, 1 m depth
+  const double kt = kn / L.stiffness_ratio;
+  const double rho = spec.density.empty() ? 2630.0 : spec.density[0];
+  const double meff = 0.5 * rho * std::numbers::pi * rmean * rmean;
+  // drillsim's dashpot c = 2ζ√(m_eff k); LAMMPS's is m_eff·γ, so γ = 2ζ√(k/m_eff) at the mean radius.
+  const double gn = 2 * prm.contact.damping.normal_ratio * std::sqrt(kn / meff);
+  const double gt = 2 * prm.contact.damping.shear_ratio * std::sqrt(kt / meff);
+  std::ofstream in(dir / "in.bench");
+  in.precision(10);
+  in << "units si\ndimension 2\nboundary f f p\natom_style sphere\natom_modify map array\n"
+     << "comm_modify vel yes\nread_data packing.data\n"
+     << "set group all density/disc " << rho << "\n"
+     << "pair_style gran/hooke/history " << kn << " " << kt << " " << gn << " " << gt << " " << L.friction << " 1\n"
+     << "pair_coeff * *\n"
+     << "neighbor " << prm.skin_ratio * rmax << " bin\nneigh_modify delay 0 every 1 check yes\n"
+     << "fix 1 all nve/sphere disc\nfix 2 all enforce2d\n"
+     << "timestep " << dt << "\nthermo " << steps << "\nrun " << steps << "\n";
+}
+
+// Loop time [s] from LAMMPS's screen output, or < 0.
+double lammps_loop_time(const fs::path& out) {
+  std::ifstream f(out);
+  std::string line;
+  while (std::getline(f, line)) {
+    const auto k = line.find("Loop time of ");
+    if (k != std::string::npos) return std::atof(line.c_str() + k + 13);
+  }
+  return -1.0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<long> sizes{1000, 5000, 20000, 50000}, threads{1, 2}, lnp{1, 2};
+  bool run_unbonded = true, run_bonded = true;
+  double budget = 2e7;
+  std::string lammps = "/usr/bin/lmp";
+  fs::path work = fs::temp_directory_path() / "drillsim_dem_bench";
+  for (int a = 1; a < argc; ++a) {
+    auto next = [&]() -> const char* {
+      if (a + 1 >= argc) {
+        std::fprintf(stderr, "dem_bench: %s needs a value\n", argv[a]);
+        std::exit(2);
+      }
+      return argv[++a];
+    };
+    if (!std::strcmp(argv[a], "--sizes")) sizes = parse_list(next());
+    else if (!std::strcmp(argv[a], "--threads")) threads = parse_list(next());
+    else if (!std::strcmp(argv[a], "--steps-per-size")) budget = std::atof(next());
+    else if (!std::strcmp(argv[a], "--lammps")) lammps = next();
+    else if (!std::strcmp(argv[a], "--lammps-np")) lnp = parse_list(next());
+    else if (!std::strcmp(argv[a], "--workdir")) work = next();
+    else if (!std::strcmp(argv[a], "--models")) {
+      const std::string m = next();
+      run_unbonded = m.find("unbonded") != std::string::npos;
+      run_bonded = m.find(",bonded") != std::string::npos || m.rfind("bonded", 0) == 0;
+    }
+    else {
+      std::fprintf(stderr, "dem_bench: unknown argument %s\n", argv[a]);
+      return 2;
+    }
+  }
+  const bool with_lammps = lammps != "none" && fs::exists(lammps);
+  fs::create_directories(work);
+  std::printf("%8s %-9s %4s %9s %7s %9s %12s %12s %8s\n", "N", "model", "thr", "steps", "wall_s", "nbr/part",
+              "part-step/s", "contact/s", "B/part");
+  for (long n : sizes) {
+    // Square specimen with N disks: area per disk π R̄²(1 + s²/(3R̄²)) / (1 − 0.16).
+    const double rbar = 300e-6, spread = 75e-6;
+    const double a_disk = std::numbers::pi * (rbar * rbar + spread * spread / 3.0) / 0.84;
+    dem::SpecimenParams sp;
+    sp.width_m = sp.height_m = std::sqrt(a_disk * static_cast<double>(n));
+    sp.seed = 7;
+    sp.growth_steps = 1000;
+    sp.max_relax_steps = 2000;
+    sp.threads = 1;
+    const double tg = now_s();
+    dem::GeneratedSpecimen g = dem::generate_specimen(sp, dem::cutting_rock_model());
+    const double gen_s = now_s() - tg;
+    dem::Specimen bonded = g.specimen, loose = g.specimen;
+    loose.bonds.clear();
+    loose.contacts.clear();
+    std::printf("# N=%zu generated in %.1f s (porosity %.3f, %zu bonds)\n", g.specimen.size(), gen_s, g.porosity,
+                g.bonds);
+    double dt_loose = 0;
+    for (int model = 0; model < 2; ++model) {
+      if ((model == 0 && !run_unbonded) || (model == 1 && !run_bonded)) continue;
+      for (long t : threads) {
+        const Result r = model == 0 ? run_ours(loose, unbonded_params(), static_cast<int>(t), budget, 0.0)
+                                    : run_ours(bonded, bonded_params(), static_cast<int>(t), budget, 0.0);
+        if (model == 0) dt_loose = r.dt;
+        std::printf("%8zu %-9s %4ld %9zu %7.2f %9.2f %12.4g %12.4g %8.0f\n", g.specimen.size(),
+                    model == 0 ? "unbonded" : "bonded", t, r.steps, r.wall_s, r.coord, r.particle_steps_per_s,
+                    r.contact_updates_per_s, r.bytes_per_particle);
+        std::fflush(stdout);
+      }
+    }
+    if (!with_lammps) continue;
+    const std::size_t steps = std::max<std::size_t>(20, static_cast<std::size_t>(budget / static_cast<double>(n)));
+    const fs::path dir = work / ("n" + std::to_string(n));
+    fs::create_directories(dir);
+    write_lammps(dir, loose, unbonded_params(), dt_loose, steps);
+    for (long np : lnp) {
+     double best = 1e300;
+     for (int rep = 0; rep < 3; ++rep) {
+      const std::string out = "lammps_np" + std::to_string(np) + ".out";
+      std::string cmd = "cd '" + dir.string() + "' && ";
+      if (np > 1) cmd += "mpirun --allow-run-as-root --oversubscribe -np " + std::to_string(np) + " ";
+      cmd += "env OMP_NUM_THREADS=1 '" + lammps + "' -in in.bench -log none > " + out + " 2>&1";
+      const int rc = std::system(cmd.c_str());
+      const double loop = lammps_loop_time(dir / out);
+      if (rc != 0 || loop <= 0) {
+        std::printf("# LAMMPS np=%ld failed (see %s)\n", np, (dir / out).c_str());
+        break;
+      }
+      best = std::min(best, loop);
+     }
+      if (best > 1e299) continue;
+      const double loop = best;
+      const double rate = static_cast<double>(n) * static_cast<double>(steps) / loop;
+      std::printf("%8zu %-9s %4ld %9zu %7.2f %9s %12.4g %12s %8s\n", g.specimen.size(), "LAMMPS", np, steps, loop, "-",
+                  rate, "-", "-");
+      std::fflush(stdout);
+    }
+  }
+  return 0;
+}
