@@ -3,6 +3,7 @@
 // file owns the [cut] table, its conversion, the outputs and, for force_map, the point runner.
 #include "coupling_case.hpp"
 #include "dem_case.hpp"
+#include "dem_cut_setup.hpp"
 #include "dem_snapshots.hpp"
 #include "dem_specimen.hpp"
 #include "drillsim/app/run.hpp"
@@ -24,13 +25,6 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-/// The validated [rock], [specimen], [dem] and [cut] tables as engine parameters.
-struct CutSetup {
-  DemSetup dem;
-  dem::CuttingParams params;
-  std::string variant;
-};
 
 void register_dem_cut_table(SchemaRegistry& r) {
   const dem::CuttingParams d;  // library defaults
@@ -166,6 +160,20 @@ dem::CuttingRateModel cutting_rate_model(const DemSetup& s) {
   return m;
 }
 
+dem::CutterGeometry geometry_of(const CaseTable& t, const std::string& variant) {
+  dem::CutterGeometry g = variant == "sharp" ? dem::CutterGeometry::sharp()
+                          : variant == "dull" ? dem::CutterGeometry::dull(t.real("wear_flat_m"))
+                                              : dem::CutterGeometry::chamfered();
+  g.diameter_m = t.real("diameter_m");
+  g.length_m = t.real("length_m");
+  g.back_rake_deg = t.real("back_rake_deg");
+  if (variant == "chamfered") {
+    g.chamfer_size_m = t.real("chamfer_size_m");
+    g.chamfer_angle_deg = t.real("chamfer_angle_deg");
+  }
+  return g;
+}
+
 CutSetup cut_setup(const Case& c) {
   CutSetup cs;
   cs.dem = dem_setup(c);
@@ -173,17 +181,7 @@ CutSetup cut_setup(const Case& c) {
   dem::CuttingParams& p = cs.params;
   p.sim = cs.dem.sim;
   cs.variant = t.str("variant");
-  dem::CutterGeometry& g = p.cutter;
-  g = cs.variant == "sharp" ? dem::CutterGeometry::sharp()
-      : cs.variant == "dull" ? dem::CutterGeometry::dull(t.real("wear_flat_m"))
-                             : dem::CutterGeometry::chamfered();
-  g.diameter_m = t.real("diameter_m");
-  g.length_m = t.real("length_m");
-  g.back_rake_deg = t.real("back_rake_deg");
-  if (cs.variant == "chamfered") {
-    g.chamfer_size_m = t.real("chamfer_size_m");
-    g.chamfer_angle_deg = t.real("chamfer_angle_deg");
-  }
+  p.cutter = geometry_of(t, cs.variant);
   // Cutter and walls as stiff as the grains (no smaller Δt), with the rock's dashpots.
   for (dem::WallLaw* w : {&p.cutter_law, &p.wall_law}) {
     w->modulus_Pa = cs.dem.model.linear.modulus_Pa;
@@ -496,6 +494,16 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
 }
 
 }  // namespace
+
+CutSetup dem_cut_setup(const Case& c) { return cut_setup(c); }
+dem::CutterGeometry dem_cut_geometry(const Case& c, const std::string& variant) {
+  return geometry_of(c.table("cut"), variant);
+}
+dem::CuttingRateModel dem_cut_rate_model(const DemSetup& s) { return cutting_rate_model(s); }
+std::unique_ptr<dem::CuttingRun> dem_cut_make_run(const Case& c, const dem::Specimen& rock, const dem::CuttingParams& p) {
+  return make_cutting_run(c, rock, p);
+}
+Eigen::MatrixXd dem_cut_grid(const std::vector<double>& v, std::size_t nx, std::size_t ny) { return grid(v, nx, ny); }
 
 void register_dem_cut() {
   SchemaRegistry& r = registry();

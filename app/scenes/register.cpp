@@ -6,6 +6,7 @@
 namespace drillsim::app {
 void register_cutter_test();  // app/scenes/cutter_test.cpp
 void register_dem_cut();      // app/scenes/dem_cut.cpp
+void register_dem_cut_series();  // app/scenes/dem_cut_series.cpp
 coupling::PointRunner make_dem_cut_point_runner(const Case& c, std::string* doc);  // dem_cut.cpp
 
 void register_all_scenes() {
@@ -19,6 +20,7 @@ void register_all_scenes() {
   register_coupling_scenes();  // coupling_scenes.cpp: force_map, torque_curve, bit_compare
   register_dem_scenes();
   register_dem_cut();
+  register_dem_cut_series();
   register_cutter_test();
 }
 }  // namespace drillsim::app

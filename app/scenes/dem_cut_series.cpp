@@ -1,0 +1,407 @@
+// dem_cut_series: a set of single-cutter cuts on one relaxed specimen over rotary speed (× axial
+// force level × cutter variant × rate model), the seed's figure set (§4: Fig. 8, 9, 12–17).
+// Each cut is dem_cut's (dem::CuttingRun); the points run concurrently, one per worker thread,
+// and each point's result depends only on its parameters (not on the worker count or order).
+// Per group (rate model, variant, force level) a weighted least-squares line through the window
+// means against rpm gives each trend with its standard error, so "Fn rises with rpm" is a
+// statement with an error bar (seed §4.1–4.3).
+#include "dem_cut_setup.hpp"
+#include "dem_specimen.hpp"
+#include "drillsim/app/run.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+namespace drillsim::app {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+void register_series_table(SchemaRegistry& r) {
+  r.add_table(
+      {"cut_series",
+       "Set of dem_cut runs on one specimen (seed 4, Fig. 8, 9, 12-17): the product of the rate models, "
+       "cutter variants, axial force levels and rotary speeds below, each cut otherwise as [cut]; trends "
+       "against rpm fitted per group with standard errors.",
+       false, 0, 1,
+       {real_list("rpm", "rev/min", {30.0, 60.0, 90.0}, 1e-3, 1e5, 1, 100,
+                  "rotary speeds (cutting speed 2 pi [cut].track_radius_m rpm / 60)"),
+        real_list("force_N_m", "N/m", {}, 1.0, 1e12, 0, 20,
+                  "axial force levels per unit length: each runs in constant_force mode; empty: [cut].mode as "
+                  "written"),
+        text("variants", "", "comma list of cutter variants (sharp, chamfered, dull); empty: [cut].variant"),
+        text("rate_models", "", "comma list of rate models (none, C, D); empty: [rock].rate_model"),
+        text("figure", "", "label of the figure the series reproduces (plot titles)"),
+        real("trend_sigma", "-", 2.0, 0.5, 10.0,
+             "a slope counts as a trend when |slope| exceeds this many standard errors")}});
+}
+
+std::vector<std::string> split_list(const CaseTable& t, const std::string& key, const std::vector<std::string>& allowed,
+                                    const std::string& fallback) {
+  std::vector<std::string> out;
+  std::stringstream ss(t.str(key));
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    item.erase(0, item.find_first_not_of(" \t"));
+    item.erase(item.find_last_not_of(" \t") + 1);
+    if (item.empty()) continue;
+    if (std::find(allowed.begin(), allowed.end(), item) == allowed.end()) {
+      std::string a;
+      for (const auto& x : allowed) a += (a.empty() ? "" : ", ") + x;
+      t.fail(key, "a comma list of: " + a, "'" + item + "' is not one of them");
+    }
+    if (std::find(out.begin(), out.end(), item) != out.end()) t.fail(key, "each entry once", "'" + item + "' repeats");
+    out.push_back(item);
+  }
+  if (out.empty()) out.push_back(fallback);
+  return out;
+}
+
+struct Point {
+  std::string rate_model, variant;
+  double rpm = 0, force_N_m = 0;  ///< force 0: constant DOC
+  std::size_t group = 0;
+  dem::CuttingParams params;
+  // results
+  bool done = false, failed = false;
+  std::string note;
+  dem::CuttingSummary sum;
+  dem::CuttingSeries series;
+  dem::CutterFrameFields fields;
+  dem::CutterProfile profile;
+  double wall_s = 0;
+};
+
+struct Group {
+  std::string rate_model, variant;
+  double force_N_m = 0;
+  std::vector<std::size_t> points;
+};
+
+/// Weighted least-squares line y = a + b x through (x_i, y_i ± s_i). The slope's standard error
+/// is scaled by sqrt(χ²/(n−2)) when that exceeds 1 (scatter beyond the stated errors).
+struct Trend {
+  double slope = kNaN, slope_se = kNaN, chi2_dof = kNaN;
+  double first = kNaN, first_se = kNaN, last = kNaN, last_se = kNaN;  ///< values at the lowest/highest x
+  double rel_change = kNaN, rel_change_se = kNaN;                      ///< (last − first)/first
+  double z = kNaN;                                                     ///< slope / slope_se
+  std::string verdict = "n/a";
+};
+
+Trend fit_trend(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& s, double zmin) {
+  Trend t;
+  const std::size_t n = x.size();
+  if (n < 2) return t;
+  double sw = 0, swx = 0, swy = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(s[i] > 0) || !std::isfinite(y[i])) return t;
+    const double w = 1.0 / (s[i] * s[i]);
+    sw += w;
+    swx += w * x[i];
+    swy += w * y[i];
+  }
+  const double xm = swx / sw, ym = swy / sw;
+  double sxx = 0, sxy = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double w = 1.0 / (s[i] * s[i]);
+    sxx += w * (x[i] - xm) * (x[i] - xm);
+    sxy += w * (x[i] - xm) * (y[i] - ym);
+  }
+  if (!(sxx > 0)) return t;
+  t.slope = sxy / sxx;
+  t.slope_se = 1.0 / std::sqrt(sxx);
+  if (n > 2) {
+    double chi2 = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double r = (y[i] - (ym + t.slope * (x[i] - xm))) / s[i];
+      chi2 += r * r;
+    }
+    t.chi2_dof = chi2 / static_cast<double>(n - 2);
+    if (t.chi2_dof > 1) t.slope_se *= std::sqrt(t.chi2_dof);
+  }
+  const auto lo = static_cast<std::size_t>(std::min_element(x.begin(), x.end()) - x.begin());
+  const auto hi = static_cast<std::size_t>(std::max_element(x.begin(), x.end()) - x.begin());
+  t.first = y[lo];
+  t.first_se = s[lo];
+  t.last = y[hi];
+  t.last_se = s[hi];
+  t.rel_change = (t.last - t.first) / t.first;
+  t.rel_change_se = std::abs(t.last / t.first) * std::hypot(t.last_se / t.last, t.first_se / t.first);
+  t.z = t.slope / t.slope_se;
+  t.verdict = t.z > zmin ? "rises" : t.z < -zmin ? "falls" : "no trend";
+  return t;
+}
+
+void run_series(const Case& c, Output& out, RunContext& ctx) {
+  const CutSetup cs = dem_cut_setup(c);
+  const CaseTable& t = c.table("cut_series");
+  const CaseTable& ct = c.table("cut");
+  if (ct.real("speed_m_s") > 0)
+    ct.fail("speed_m_s", "0 with scene dem_cut_series (the series sets the speed from cut_series.rpm)");
+  const auto rms = split_list(t, "rate_models", {"none", "C", "D"}, cs.dem.rate_model);
+  const auto vars = split_list(t, "variants", {"sharp", "chamfered", "dull"}, cs.variant);
+  std::vector<double> forces = t.list("force_N_m");
+  const bool base_force = cs.params.control == dem::AxialControl::ConstantForce;
+  if (forces.empty()) forces.push_back(base_force ? cs.params.target_force_N_m : 0.0);
+  const std::vector<double>& rpms = t.list("rpm");
+  const double zmin = t.real("trend_sigma");
+
+  // Points: rpm innermost; one group per (rate model, variant, force).
+  std::vector<Point> pts;
+  std::vector<Group> groups;
+  for (const auto& rm : rms)
+    for (const auto& v : vars)
+      for (double f : forces) {
+        Group g{rm, v, f, {}};
+        for (double r : rpms) {
+          Point p;
+          p.rate_model = rm;
+          p.variant = v;
+          p.rpm = r;
+          p.force_N_m = f;
+          p.group = groups.size();
+          p.params = cs.params;
+          p.params.cutter = dem_cut_geometry(c, v);
+          p.params.speed = dem::CuttingSpeed::from_rpm(r, ct.real("track_radius_m"));
+          if (f > 0) {
+            p.params.control = dem::AxialControl::ConstantForce;
+            p.params.target_force_N_m = f;
+          } else {
+            p.params.control = dem::AxialControl::ConstantDepth;
+          }
+          DemSetup ds = cs.dem;
+          ds.rate_model = rm;
+          p.params.rate = dem_cut_rate_model(ds);
+          try {
+            p.params.validate();
+            (void)p.params.rate.factors(p.params.speed.value(), cs.dem.model.elastoplastic.yield_overlap_m);
+          } catch (const dem::ParameterError& e) {
+            t.fail("rpm", "speeds the rate model accepts", e.what());
+          }
+          g.points.push_back(pts.size());
+          pts.push_back(std::move(p));
+        }
+        groups.push_back(std::move(g));
+      }
+
+  ctx.begin("dem_cut_series: specimen", 0.0, "");
+  const ObtainedSpecimen spec = obtain_specimen(c, cs.dem);
+  ctx.end();
+
+  // Workers: each takes the next point; results land in the point's own slot.
+  const int dem_threads = std::max(1, cs.dem.sim.threads);
+  const int workers = std::max(1, std::min<int>(static_cast<int>(pts.size()), ctx.threads() / dem_threads));
+  std::atomic<std::size_t> next{0}, finished{0};
+  std::atomic<bool> stop{false};
+  std::mutex err_mu;
+  std::string first_error;
+  auto work = [&] {
+    for (;;) {
+      const std::size_t k = next.fetch_add(1);
+      if (k >= pts.size() || stop.load()) return;
+      Point& p = pts[k];
+      const auto t0 = Clock::now();
+      try {
+        dem::CuttingRun run(spec.specimen, p.params);
+        run.run([&](const dem::CuttingRun&) { return !stop.load(); }, 5000);
+        p.sum = run.summary();
+        p.series = run.series();
+        p.fields = run.fields();
+        p.profile = run.profile();
+        p.done = !stop.load();
+      } catch (const dem::ParameterError& e) {
+        p.failed = true;
+        p.note = e.what();
+        std::lock_guard<std::mutex> lk(err_mu);
+        if (first_error.empty()) first_error = e.what();
+      }
+      p.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+      finished.fetch_add(1);
+    }
+  };
+  const auto t_run = Clock::now();
+  ctx.begin("dem_cut_series (" + std::to_string(workers) + " workers)", static_cast<double>(pts.size()), "cuts");
+  std::vector<std::thread> pool;
+  for (int w = 0; w < workers; ++w) pool.emplace_back(work);
+  while (finished.load() < pts.size() && !stop.load()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    if (!ctx.update(static_cast<double>(finished.load()))) stop.store(true);
+    // Stop early only for user interrupts; a refused point is reported with the others.
+  }
+  for (auto& th : pool) th.join();
+  ctx.end();
+  const double wall = std::chrono::duration<double>(Clock::now() - t_run).count();
+  const bool interrupted = stop.load();
+
+  // Points table.
+  const std::string G = "/dem_cut_series", S = "dem_cut_series.";
+  SeriesWriter pw = out.series(
+      G + "/points",
+      {"group", "rpm", "speed_m_s", "target_force_N_m", "depth_m", "depth_se_m", "ft_N_m", "ft_se_N_m", "fn_N_m",
+       "fn_se_N_m", "aggressiveness", "aggressiveness_se", "specific_energy_Pa", "specific_energy_se_Pa",
+       "drilling_strength_Pa", "drilling_strength_se_Pa", "window_samples", "usable", "settled", "broken_tension",
+       "broken_shear", "chips", "done", "wall_s"},
+      {"-", "rev/min", "m/s", "N/m", "m", "m", "N/m", "N/m", "N/m", "N/m", "-", "-", "Pa", "Pa", "Pa", "Pa", "-", "-",
+       "-", "-", "-", "-", "-", "s"},
+      "one row per cut: steady-window means and standard errors (target_force 0: constant depth of cut); "
+      "usable/settled/done 1 or 0");
+  std::vector<std::string> pvar, prm, pnote;
+  for (const Point& p : pts) {
+    const auto& s = p.sum;
+    const bool ok = p.done && !p.failed;
+    auto m = [&](const dem::MeanEstimate& e) { return ok ? e.mean : kNaN; };
+    auto se = [&](const dem::MeanEstimate& e) { return ok ? e.se : kNaN; };
+    pw.append({static_cast<double>(p.group), p.rpm, p.params.speed.value(), p.force_N_m, m(s.depth_m), se(s.depth_m),
+               m(s.ft_N_m), se(s.ft_N_m), m(s.fn_N_m), se(s.fn_N_m), m(s.aggressiveness), se(s.aggressiveness),
+               m(s.specific_energy_Pa), se(s.specific_energy_Pa), m(s.drilling_strength_Pa),
+               se(s.drilling_strength_Pa), static_cast<double>(s.window.end - s.window.begin),
+               s.window.usable ? 1.0 : 0.0, s.window.settled ? 1.0 : 0.0, static_cast<double>(s.broken_tension),
+               static_cast<double>(s.broken_shear), static_cast<double>(s.chips.chips), ok ? 1.0 : 0.0, p.wall_s});
+    pvar.push_back(p.variant);
+    prm.push_back(p.rate_model);
+    std::string note = p.note;
+    for (const auto& w : s.warnings) note += (note.empty() ? "" : "; ") + w;
+    pnote.push_back(note);
+  }
+  pw.flush();
+  out.write_strings(G + "/point_variant", pvar, "cutter variant per row of points");
+  out.write_strings(G + "/point_rate_model", prm, "rate model per row of points");
+  out.write_strings(G + "/point_notes", pnote, "warnings and refusals per row of points");
+
+  // Per point: series and cutter-frame fields.
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    const Point& p = pts[k];
+    if (p.failed) continue;
+    char name[48];
+    std::snprintf(name, sizeof name, "/point_%02zu", k);
+    const std::string pg = G + name;
+    const auto& ser = p.series;
+    SeriesWriter sw = out.series(pg + "/series", {"time_s", "travel_m", "depth_m", "ft_N_m", "fn_N_m", "target_N_m"},
+                                 {"s", "m", "m", "N/m", "N/m", "N/m"}, "force series of the cut (interval means)");
+    for (std::size_t i = 0; i < ser.size(); ++i)
+      sw.append({ser.time_s[i], ser.travel_m[i], ser.depth_m[i], ser.ft_N_m[i], ser.fn_N_m[i], ser.target_N_m[i]});
+    sw.flush();
+    out.write_scalar(pg + "/window_start_m", p.sum.window.start_travel_m, "m", "steady window start (travel)");
+    out.write_scalar(pg + "/window_end_m", p.sum.window.end_travel_m, "m", "steady window end (travel)");
+    if (p.params.fields.enabled) {
+      const std::size_t nx = p.params.fields.nx, ny = p.params.fields.ny;
+      const dem::CutterFrameFields& F = p.fields;
+      out.write(pg + "/fields/normal_force_N", dem_cut_grid(F.normal_force_N(), nx, ny), "N",
+                "mean normal force per contact; NaN: no contact seen");
+      out.write(pg + "/fields/relative_velocity_m_s", dem_cut_grid(F.relative_velocity_m_s(), nx, ny), "m/s",
+                "mean contact relative velocity");
+      out.write(pg + "/fields/volumetric_stress_Pa", dem_cut_grid(F.volumetric_stress_Pa(), nx, ny), "Pa",
+                "Love-Weber (sxx + syy)/2, compression negative");
+      std::vector<double> xc(nx), yc(ny);
+      for (std::size_t i = 0; i < nx; ++i)
+        xc[i] = p.params.fields.x_min_m + (static_cast<double>(i) + 0.5) * p.params.fields.dx();
+      for (std::size_t i = 0; i < ny; ++i)
+        yc[i] = p.params.fields.y_min_m + (static_cast<double>(i) + 0.5) * p.params.fields.dy();
+      out.write(pg + "/fields/x_m", xc, "m", "cell centres along x (cutter frame)");
+      out.write(pg + "/fields/y_m", yc, "m", "cell centres along y");
+      out.write(pg + "/fields/cutter_x_m", p.profile.x_m, "m", "cutter profile (cutter frame)");
+      out.write(pg + "/fields/cutter_y_m", p.profile.y_m, "m", "cutter profile (cutter frame)");
+    }
+  }
+
+  // Trends per group.
+  struct Q {
+    const char* key;
+    dem::MeanEstimate dem::CuttingSummary::*m;
+    const char* unit;
+  };
+  const Q qs[] = {{"fn_N_m", &dem::CuttingSummary::fn_N_m, "N/m"},
+                  {"ft_N_m", &dem::CuttingSummary::ft_N_m, "N/m"},
+                  {"aggressiveness", &dem::CuttingSummary::aggressiveness, "-"},
+                  {"depth_m", &dem::CuttingSummary::depth_m, "m"}};
+  for (std::size_t gi = 0; gi < groups.size(); ++gi) {
+    const Group& g = groups[gi];
+    char name[48];
+    std::snprintf(name, sizeof name, "/trends/group_%02zu", gi);
+    const std::string tg = G + name;
+    out.attr(G + name, "rate_model", g.rate_model);
+    out.attr(G + name, "variant", g.variant);
+    out.attr(G + name, "target_force_N_m", g.force_N_m);
+    const std::string sk = S + "groups." + std::to_string(gi) + ".";
+    out.summary(sk + "rate_model", g.rate_model);
+    out.summary(sk + "variant", g.variant);
+    out.summary(sk + "target_force_N_m", g.force_N_m);
+    for (const Q& q : qs) {
+      std::vector<double> x, y, s;
+      for (std::size_t k : g.points) {
+        const Point& p = pts[k];
+        if (!p.done || p.failed) continue;
+        x.push_back(p.rpm);
+        y.push_back((p.sum.*q.m).mean);
+        s.push_back((p.sum.*q.m).se);
+      }
+      const Trend tr = fit_trend(x, y, s, zmin);
+      const std::string qk = tg + "/" + q.key;
+      out.write_scalar(qk + "/slope_per_rpm", tr.slope, std::string(q.unit) + " per rev/min", "weighted LS slope");
+      out.write_scalar(qk + "/slope_se_per_rpm", tr.slope_se, std::string(q.unit) + " per rev/min",
+                       "its standard error (scaled by sqrt(chi2/dof) when > 1)");
+      out.write_scalar(qk + "/z", tr.z, "-", "slope / standard error");
+      out.write_scalar(qk + "/chi2_dof", tr.chi2_dof, "-", "reduced chi-square of the line (NaN: 2 points)");
+      out.write_scalar(qk + "/rel_change", tr.rel_change, "-", "(value at the highest rpm - at the lowest) / at the lowest");
+      out.write_scalar(qk + "/rel_change_se", tr.rel_change_se, "-", "its standard error");
+      out.write_string(qk + "/verdict", tr.verdict, "rises / falls (|z| > trend_sigma) or no trend");
+      const std::string sq = sk + q.key + ".";
+      out.summary(sq + "slope_per_rpm", tr.slope);
+      out.summary(sq + "slope_se_per_rpm", tr.slope_se);
+      out.summary(sq + "z", tr.z);
+      out.summary(sq + "rel_change", tr.rel_change);
+      out.summary(sq + "rel_change_se", tr.rel_change_se);
+      out.summary(sq + "verdict", tr.verdict);
+    }
+  }
+
+  std::size_t ndone = 0, nfailed = 0;
+  for (const Point& p : pts) ndone += p.done && !p.failed, nfailed += p.failed;
+  out.attr(G, "figure", t.str("figure"));
+  out.write_scalar(G + "/cost/wall_time_s", wall, "s", "wall time of the cuts");
+  out.write_int(G + "/cost/workers", workers, "concurrent cuts");
+  out.write_int(G + "/specimen/particles", static_cast<long>(spec.specimen.size()), "particles");
+  out.write_int(G + "/interrupted", interrupted ? 1 : 0, "1: stopped by the user");
+  out.summary(S + "figure", t.str("figure"));
+  out.summary(S + "points", static_cast<double>(pts.size()));
+  out.summary(S + "points_done", static_cast<double>(ndone));
+  out.summary(S + "points_failed", static_cast<double>(nfailed));
+  out.summary(S + "groups_count", static_cast<double>(groups.size()));
+  out.summary(S + "particles", static_cast<double>(spec.specimen.size()));
+  out.summary(S + "workers", static_cast<double>(workers));
+  out.summary(S + "wall_time_s", wall);
+  out.summary(S + "interrupted", interrupted ? "yes" : "no");
+  if (!first_error.empty()) out.summary(S + "first_error", first_error);
+}
+
+}  // namespace
+
+void register_dem_cut_series() {
+  SchemaRegistry& r = registry();
+  register_series_table(r);
+  std::vector<std::string> tables = kDemTables;
+  tables.push_back("cut");
+  tables.push_back("cut_series");
+  r.add_scene({"dem_cut_series",
+               "Set of dem_cut runs over rpm (x force level x cutter variant x rate model) on one specimen, run "
+               "concurrently, with per-group trend fits (seed 4 figure set).",
+               tables});
+  add_scene({"dem_cut_series",
+             [](const Case& c) {
+               (void)dem_cut_setup(c);
+               const CaseTable& t = c.table("cut_series");
+               (void)split_list(t, "rate_models", {"none", "C", "D"}, "none");
+               (void)split_list(t, "variants", {"sharp", "chamfered", "dull"}, "chamfered");
+             },
+             [](const Case& c, Output& out, RunContext& ctx) { run_series(c, out, ctx); }});
+}
+
+}  // namespace drillsim::app

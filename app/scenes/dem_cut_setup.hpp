@@ -1,0 +1,34 @@
+#pragma once
+// The [cut] table as engine parameters, shared by dem_cut (one cut), dem_cut_series (a set of
+// cuts for the paper's figures) and the force_map point runner.
+#include "dem_case.hpp"
+#include "drillsim/app/case.hpp"
+#include "drillsim/dem/cutting.hpp"
+
+#include <Eigen/Dense>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace drillsim::app {
+
+/// The validated [rock], [specimen], [dem] and [cut] tables as engine parameters.
+struct CutSetup {
+  DemSetup dem;
+  dem::CuttingParams params;
+  std::string variant;
+};
+
+/// Read and validate [cut] (with the DEM tables); throws InputError naming the field.
+CutSetup dem_cut_setup(const Case& c);
+/// The cutter geometry of a variant ("sharp", "chamfered", "dull") with the [cut] dimensions.
+dem::CutterGeometry dem_cut_geometry(const Case& c, const std::string& variant);
+/// The rate model of [rock] as the cutting scene's (evaluated at the cutting speed every step).
+dem::CuttingRateModel dem_cut_rate_model(const DemSetup& s);
+/// Build the cut; an engine ParameterError becomes an InputError naming the [cut] field.
+std::unique_ptr<dem::CuttingRun> dem_cut_make_run(const Case& c, const dem::Specimen& rock, const dem::CuttingParams& p);
+/// Row-major (ny, nx) grid of a cell vector.
+Eigen::MatrixXd dem_cut_grid(const std::vector<double>& v, std::size_t nx, std::size_t ny);
+
+}  // namespace drillsim::app
