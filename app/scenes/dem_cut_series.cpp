@@ -45,6 +45,21 @@ void register_series_table(SchemaRegistry& r) {
 }
 
 std::vector<std::string> split_list(const CaseTable& t, const std::string& key, const std::vector<std::string>& allowed,
+                                    const std::string& fallback);
+
+/// Cross-field checks of [cut_series] against [cut] (before anything runs).
+void check_series(const Case& c) {
+  const CaseTable& ct = c.table("cut");
+  if (ct.real("speed_m_s") > 0)
+    ct.fail("speed_m_s", "0 with scene dem_cut_series (the series sets the speed from cut_series.rpm)");
+  const CaseTable& t = c.table("cut_series");
+  const auto rms = split_list(t, "rate_models", {"none", "C", "D"}, "none");
+  (void)split_list(t, "variants", {"sharp", "chamfered", "dull"}, "chamfered");
+  if (std::find(rms.begin(), rms.end(), "D") != rms.end() && !c.table("rock").boolean("elastoplastic"))
+    t.fail("rate_models", "without D unless rock.elastoplastic = true", "strategy D moves the elastoplastic yield overlap");
+}
+
+std::vector<std::string> split_list(const CaseTable& t, const std::string& key, const std::vector<std::string>& allowed,
                                     const std::string& fallback) {
   std::vector<std::string> out;
   std::stringstream ss(t.str(key));
@@ -144,8 +159,8 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
   const CutSetup cs = dem_cut_setup(c);
   const CaseTable& t = c.table("cut_series");
   const CaseTable& ct = c.table("cut");
-  if (ct.real("speed_m_s") > 0)
-    ct.fail("speed_m_s", "0 with scene dem_cut_series (the series sets the speed from cut_series.rpm)");
+  const CaseTable& rk = c.table("rock");
+  check_series(c);
   const auto rms = split_list(t, "rate_models", {"none", "C", "D"}, cs.dem.rate_model);
   const auto vars = split_list(t, "variants", {"sharp", "chamfered", "dull"}, cs.variant);
   std::vector<double> forces = t.list("force_N_m");
@@ -177,8 +192,11 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
           } else {
             p.params.control = dem::AxialControl::ConstantDepth;
           }
+          // dem_setup keeps only the slope of [rock].rate_model; a series may name others.
           DemSetup ds = cs.dem;
           ds.rate_model = rm;
+          ds.rate.tensile_strength_slope_s_m = rm == "C" ? rk.real("rate_tensile_strength_slope_s_m") : 0.0;
+          ds.rate.yield_overlap_slope_s = rm == "D" ? rk.real("rate_yield_overlap_slope_s") : 0.0;
           p.params.rate = dem_cut_rate_model(ds);
           try {
             p.params.validate();
@@ -397,9 +415,7 @@ void register_dem_cut_series() {
   add_scene({"dem_cut_series",
              [](const Case& c) {
                (void)dem_cut_setup(c);
-               const CaseTable& t = c.table("cut_series");
-               (void)split_list(t, "rate_models", {"none", "C", "D"}, "none");
-               (void)split_list(t, "variants", {"sharp", "chamfered", "dull"}, "chamfered");
+               check_series(c);
              },
              [](const Case& c, Output& out, RunContext& ctx) { run_series(c, out, ctx); }});
 }

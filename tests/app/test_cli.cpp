@@ -191,7 +191,7 @@ TEST_CASE("drillsim check accepts a valid string_modes case", "[app][needs-scene
   CHECK(r.err.empty());
 }
 
-TEST_CASE("drillsim --threads: a bad count exits 2; the map does not depend on it", "[app]") {
+TEST_CASE("drillsim --threads: a bad count exits 2, the map does not depend on it", "[app]") {
   for (const char* bad : {"0", "-1", "two", "2000"}) {
     const Result r = exe({"check", data("stability_small.toml"), "--threads", bad});
     INFO(bad << ": " << r.err);

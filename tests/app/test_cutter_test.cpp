@@ -404,7 +404,7 @@ TEST_CASE("cutter_test regression: affine model and the rate fit", "[labtest]") 
 // ---------------------------------------------------------------------------------------------
 // The scene through the executable
 
-TEST_CASE("drillsim run cutter_test recovers DS, SE and the rate hardening; flags the tone",
+TEST_CASE("drillsim run cutter_test recovers DS, SE and the rate hardening, flags the tone",
           "[app][cutter_test]") {
   // Three tests with DS = 150 MPa (1 + 0.25 (rpm/60 - 1)), SE = 120 MPa, 20 N white noise; the
   // 60 rpm record carries a 37 Hz tone of 15 N on Fn. 99 % intervals must hold the truth.

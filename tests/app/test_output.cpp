@@ -125,7 +125,7 @@ nlohmann::json read_json(const fs::path& p) {
 
 }  // namespace
 
-TEST_CASE("datasets carry units and docs; tmp file renamed on close", "[app]") {
+TEST_CASE("datasets carry units and docs, tmp file renamed on close", "[app]") {
   TempDir tmp;
   const std::string dir = (tmp.path / "run").string();
   {

@@ -49,7 +49,7 @@ TEST_CASE("one-cutter bit: TOB and WOB are the per-length forces times the width
   CHECK(bit.evaluate(5.0, -1e-3).tob_N_m == 0.0);
 }
 
-TEST_CASE("map bit law: analytic derivatives match central differences; sign symmetry", "[coupling][bit]") {
+TEST_CASE("map bit law: analytic derivatives match central differences, sign symmetry", "[coupling][bit]") {
   const SyntheticRateLaw law(saturating());
   const auto map = std::make_shared<ForceMap>(
       test::sample_map(law, test::linspace(0, 3, 13), test::linspace(0.25e-3, 4e-3, 9), {0, 0.5e-3, 1e-3}),

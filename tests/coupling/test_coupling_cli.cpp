@@ -129,7 +129,7 @@ TEST_CASE("bad bit designs: overlapping or negative radii, zero width -> exit 2"
   CHECK_THAT(r.err, Contains("bit.blades") && Contains("the blade count of the bit design"));
 }
 
-TEST_CASE("force_map: threads give the serial map; a stopped sweep resumes to the same map", "[coupling][cli]") {
+TEST_CASE("force_map: threads give the serial map, a stopped sweep resumes to the same map", "[coupling][cli]") {
   TempDir t;
   const std::string c = t.file("m.toml", map_case("serial.h5"));
   REQUIRE(exe({"run", c, "--out", t / "o1", "--threads", "1", "--quiet"}).code == 0);

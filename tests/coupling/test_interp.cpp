@@ -121,7 +121,7 @@ TEST_CASE("values converge at O(h^3) and derivatives at O(h^2) on smooth functio
   }
 }
 
-TEST_CASE("monotone slopes keep monotone data monotone; finite differences overshoot", "[coupling][interp]") {
+TEST_CASE("monotone slopes keep monotone data monotone, finite differences overshoot", "[coupling][interp]") {
   const std::vector<double> x{0, 1, 2, 3, 4, 5}, y{0, 1};
   const std::vector<double> step{0, 0, 0, 1, 1, 1};
   std::vector<double> v;
@@ -185,7 +185,7 @@ ForceMapData linear_map() {
 }
 }  // namespace
 
-TEST_CASE("force map: range errors name the point and the range; extrapolation modes", "[coupling][interp]") {
+TEST_CASE("force map: range errors name the point and the range, extrapolation modes", "[coupling][interp]") {
   MapOptions o;
   o.label = "test.h5";
   const ForceMap strict(linear_map(), o);

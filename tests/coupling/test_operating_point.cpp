@@ -22,7 +22,7 @@ MapOptions extrapolating() {
 }
 }  // namespace
 
-TEST_CASE("constant-WOB solver finds the root; slope = implicit-function derivative = finite differences",
+TEST_CASE("constant-WOB solver finds the root, slope = implicit-function derivative = finite differences",
           "[coupling][operating]") {
   SyntheticRateParams sp;
   sp.form = RateForm::Saturating;
@@ -87,7 +87,7 @@ TEST_CASE("linear synthetic law: torque slope at constant WOB equals the analyti
   }
 }
 
-TEST_CASE("constant ROP: slope against finite differences; the out-of-reach WOB error", "[coupling][operating]") {
+TEST_CASE("constant ROP: slope against finite differences, the out-of-reach WOB error", "[coupling][operating]") {
   SyntheticRateParams sp;
   sp.form = RateForm::Saturating;
   const SyntheticRateLaw law(sp);
