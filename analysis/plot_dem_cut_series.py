@@ -64,7 +64,9 @@ def group_label(tg):
 
 
 def plot_trends(g, out, title):
-    p = table(g["points"])
+    p = table(g["means"]) if "means" in g else table(g["points"])
+    if "n" in p:
+        p["done"] = p["n"]
     groups = sorted(g["trends"].keys()) if "trends" in g else []
     fig, ax = plt.subplots(1, 3, figsize=(14, 4.4))
     quantities = (("fn_N_m", "F_n [kN/m]", 1e-3), ("ft_N_m", "F_t [kN/m]", 1e-3), ("aggressiveness", "F_t / F_n [-]", 1.0))
@@ -78,6 +80,7 @@ def plot_trends(g, out, title):
             x = p["rpm"][sel][order]
             y = p[key][sel][order] * scale
             e = p[key.replace("_N_m", "_se_N_m") if key != "aggressiveness" else "aggressiveness_se"][sel][order] * scale
+            # (means table: mean over the replicates, error from their spread and the windows)
             z = float(tg[key]["z"][()]) if key in tg else float("nan")
             verdict = tg[key]["verdict"][()] if key in tg else b""
             verdict = verdict.decode() if isinstance(verdict, bytes) else str(verdict)
@@ -105,6 +108,8 @@ def plot_forces(g, out, title):
         s = table(g[name]["series"])
         x = s["travel_m"] * 1e3
         lab = "#%d: %.0f rpm, group %d" % (k, p["rpm"][k], int(p["group"][k]))
+        if "replicate" in p and np.max(p["replicate"]) > 0:
+            lab += ", rep %d" % int(p["replicate"][k])
         w0 = float(g[name]["window_start_m"][()]) * 1e3
         w1 = float(g[name]["window_end_m"][()]) * 1e3
         for a, key in ((ax[0], "ft_N_m"), (ax[1], "fn_N_m")):
@@ -126,7 +131,8 @@ def plot_forces(g, out, title):
 
 def plot_fields(g, out, title):
     p = table(g["points"])
-    ks = [k for k in range(len(p["rpm"])) if int(p["group"][k]) == 0 and "point_%02d/fields" % k in g]
+    rep = p["replicate"] if "replicate" in p else np.zeros(len(p["rpm"]))
+    ks = [k for k in range(len(p["rpm"])) if int(p["group"][k]) == 0 and rep[k] == 0 and "point_%02d/fields" % k in g]
     if not ks:
         return False
     names = (("normal_force_N", "normal contact force [kN]", 1e-3, "viridis"),

@@ -38,8 +38,12 @@ void register_series_table(SchemaRegistry& r) {
                   "axial force levels per unit length: each runs in constant_force mode; empty: [cut].mode as "
                   "written"),
         text("variants", "", "comma list of cutter variants (sharp, chamfered, dull); empty: [cut].variant"),
-        text("rate_models", "", "comma list of rate models (none, C, D); empty: [rock].rate_model"),
+        text("rate_models", "", "comma list of rate models (none, C, D; D turns the elastoplastic contact on for its cuts, "
+             "seed 3.4.2); empty: [rock].rate_model"),
         text("figure", "", "label of the figure the series reproduces (plot titles)"),
+        integer("replicates", 1, 1, 100,
+                "specimens per point (seeds specimen.seed, +1, ...): each point's mean and error come from "
+                "the replicate spread as well as the window errors"),
         real("trend_sigma", "-", 2.0, 0.5, 10.0,
              "a slope counts as a trend when |slope| exceeds this many standard errors")}});
 }
@@ -53,10 +57,11 @@ void check_series(const Case& c) {
   if (ct.real("speed_m_s") > 0)
     ct.fail("speed_m_s", "0 with scene dem_cut_series (the series sets the speed from cut_series.rpm)");
   const CaseTable& t = c.table("cut_series");
+  if (t.integer("replicates") > 1 && !c.table("specimen").str("file").empty())
+    t.fail("replicates", "1 with a named specimen.file (replicates generate one specimen per seed)");
   const auto rms = split_list(t, "rate_models", {"none", "C", "D"}, "none");
   (void)split_list(t, "variants", {"sharp", "chamfered", "dull"}, "chamfered");
-  if (std::find(rms.begin(), rms.end(), "D") != rms.end() && !c.table("rock").boolean("elastoplastic"))
-    t.fail("rate_models", "without D unless rock.elastoplastic = true", "strategy D moves the elastoplastic yield overlap");
+  (void)rms;
 }
 
 std::vector<std::string> split_list(const CaseTable& t, const std::string& key, const std::vector<std::string>& allowed,
@@ -83,7 +88,7 @@ std::vector<std::string> split_list(const CaseTable& t, const std::string& key, 
 struct Point {
   std::string rate_model, variant;
   double rpm = 0, force_N_m = 0;  ///< force 0: constant DOC
-  std::size_t group = 0;
+  std::size_t group = 0, replicate = 0, cell = 0;  ///< cell: (group, rpm) index
   dem::CuttingParams params;
   // results
   bool done = false, failed = false;
@@ -170,14 +175,20 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
   const double zmin = t.real("trend_sigma");
 
   // Points: rpm innermost; one group per (rate model, variant, force).
+  const std::size_t nrep = static_cast<std::size_t>(t.integer("replicates"));
   std::vector<Point> pts;
   std::vector<Group> groups;
+  std::size_t ncell = 0;
   for (const auto& rm : rms)
     for (const auto& v : vars)
       for (double f : forces) {
         Group g{rm, v, f, {}};
-        for (double r : rpms) {
+        for (std::size_t ir = 0; ir < rpms.size(); ++ir)
+         for (std::size_t rep = 0; rep < nrep; ++rep) {
+          const double r = rpms[ir];
           Point p;
+          p.replicate = rep;
+          p.cell = ncell + ir;
           p.rate_model = rm;
           p.variant = v;
           p.rpm = r;
@@ -198,6 +209,9 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
           ds.rate.tensile_strength_slope_s_m = rm == "C" ? rk.real("rate_tensile_strength_slope_s_m") : 0.0;
           ds.rate.yield_overlap_slope_s = rm == "D" ? rk.real("rate_yield_overlap_slope_s") : 0.0;
           p.params.rate = dem_cut_rate_model(ds);
+          // Strategy D is the elastoplastic contact with δ_p(v) (seed §3.4.2); C and none keep
+          // the [rock] contact (linear unless rock.elastoplastic = true).
+          if (rm == "D") p.params.sim.contact.elastoplastic.enabled = true;
           try {
             p.params.validate();
             (void)p.params.rate.factors(p.params.speed.value(), cs.dem.model.elastoplastic.yield_overlap_m);
@@ -207,12 +221,21 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
           g.points.push_back(pts.size());
           pts.push_back(std::move(p));
         }
+        ncell += rpms.size();
         groups.push_back(std::move(g));
       }
 
-  ctx.begin("dem_cut_series: specimen", 0.0, "");
-  const ObtainedSpecimen spec = obtain_specimen(c, cs.dem);
+  ctx.begin("dem_cut_series: specimens", static_cast<double>(nrep), "");
+  std::vector<ObtainedSpecimen> specs;
+  for (std::size_t rep = 0; rep < nrep; ++rep) {
+    DemSetup ds = cs.dem;
+    ds.specimen.seed = cs.dem.specimen.seed + rep;
+    ds.sim.seed = ds.specimen.seed;
+    specs.push_back(obtain_specimen(c, ds));
+    (void)ctx.update(static_cast<double>(rep + 1));
+  }
   ctx.end();
+  const ObtainedSpecimen& spec = specs.front();
 
   // Workers: each takes the next point; results land in the point's own slot.
   const int dem_threads = std::max(1, cs.dem.sim.threads);
@@ -228,7 +251,7 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
       Point& p = pts[k];
       const auto t0 = Clock::now();
       try {
-        dem::CuttingRun run(spec.specimen, p.params);
+        dem::CuttingRun run(specs[p.replicate].specimen, p.params);
         run.run([&](const dem::CuttingRun&) { return !stop.load(); }, 5000);
         p.sum = run.summary();
         p.series = run.series();
@@ -263,11 +286,11 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
   const std::string G = "/dem_cut_series", S = "dem_cut_series.";
   SeriesWriter pw = out.series(
       G + "/points",
-      {"group", "rpm", "speed_m_s", "target_force_N_m", "depth_m", "depth_se_m", "ft_N_m", "ft_se_N_m", "fn_N_m",
+      {"group", "rpm", "replicate", "speed_m_s", "target_force_N_m", "depth_m", "depth_se_m", "ft_N_m", "ft_se_N_m", "fn_N_m",
        "fn_se_N_m", "aggressiveness", "aggressiveness_se", "specific_energy_Pa", "specific_energy_se_Pa",
        "drilling_strength_Pa", "drilling_strength_se_Pa", "window_samples", "usable", "settled", "broken_tension",
        "broken_shear", "chips", "done", "wall_s"},
-      {"-", "rev/min", "m/s", "N/m", "m", "m", "N/m", "N/m", "N/m", "N/m", "-", "-", "Pa", "Pa", "Pa", "Pa", "-", "-",
+      {"-", "rev/min", "-", "m/s", "N/m", "m", "m", "N/m", "N/m", "N/m", "N/m", "-", "-", "Pa", "Pa", "Pa", "Pa", "-", "-",
        "-", "-", "-", "-", "-", "s"},
       "one row per cut: steady-window means and standard errors (target_force 0: constant depth of cut); "
       "usable/settled/done 1 or 0");
@@ -277,7 +300,7 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
     const bool ok = p.done && !p.failed;
     auto m = [&](const dem::MeanEstimate& e) { return ok ? e.mean : kNaN; };
     auto se = [&](const dem::MeanEstimate& e) { return ok ? e.se : kNaN; };
-    pw.append({static_cast<double>(p.group), p.rpm, p.params.speed.value(), p.force_N_m, m(s.depth_m), se(s.depth_m),
+    pw.append({static_cast<double>(p.group), p.rpm, static_cast<double>(p.replicate), p.params.speed.value(), p.force_N_m, m(s.depth_m), se(s.depth_m),
                m(s.ft_N_m), se(s.ft_N_m), m(s.fn_N_m), se(s.fn_N_m), m(s.aggressiveness), se(s.aggressiveness),
                m(s.specific_energy_Pa), se(s.specific_energy_Pa), m(s.drilling_strength_Pa),
                se(s.drilling_strength_Pa), static_cast<double>(s.window.end - s.window.begin),
@@ -330,16 +353,68 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
     }
   }
 
-  // Trends per group.
+  // Per (group, rpm) cell: the mean over its replicates. Its standard error is the larger of
+  // the replicate spread's (s/sqrt(n), n ≥ 2) and the window errors' sqrt(Σ se²)/n.
+  struct Cell {
+    std::size_t group = 0;
+    double rpm = 0;
+    std::size_t n = 0;
+    double m[4] = {0, 0, 0, 0}, se[4] = {0, 0, 0, 0}, spread_se[4] = {kNaN, kNaN, kNaN, kNaN};
+  };
+  const dem::MeanEstimate dem::CuttingSummary::*qm[4] = {&dem::CuttingSummary::fn_N_m, &dem::CuttingSummary::ft_N_m,
+                                                          &dem::CuttingSummary::aggressiveness,
+                                                          &dem::CuttingSummary::depth_m};
+  std::vector<Cell> cells(ncell);
+  for (std::size_t gi = 0; gi < groups.size(); ++gi)
+    for (std::size_t k : groups[gi].points) {
+      cells[pts[k].cell].group = gi;
+      cells[pts[k].cell].rpm = pts[k].rpm;
+    }
+  for (Cell& cl : cells) {
+    std::vector<const Point*> in;
+    for (const Point& p : pts)
+      if (p.cell == static_cast<std::size_t>(&cl - cells.data()) && p.done && !p.failed) in.push_back(&p);
+    cl.n = in.size();
+    for (int q = 0; q < 4; ++q) {
+      if (in.empty()) {
+        cl.m[q] = cl.se[q] = kNaN;
+        continue;
+      }
+      double sum = 0, s2 = 0;
+      for (const Point* p : in) sum += (p->sum.*qm[q]).mean, s2 += (p->sum.*qm[q]).se * (p->sum.*qm[q]).se;
+      const double n = static_cast<double>(in.size());
+      cl.m[q] = sum / n;
+      double se = std::sqrt(s2) / n;
+      if (in.size() >= 2) {
+        double v = 0;
+        for (const Point* p : in) v += ((p->sum.*qm[q]).mean - cl.m[q]) * ((p->sum.*qm[q]).mean - cl.m[q]);
+        cl.spread_se[q] = std::sqrt(v / (n - 1) / n);
+        se = std::max(se, cl.spread_se[q]);
+      }
+      cl.se[q] = se;
+    }
+  }
+  {
+    SeriesWriter mw = out.series(
+        G + "/means",
+        {"group", "rpm", "n", "fn_N_m", "fn_se_N_m", "ft_N_m", "ft_se_N_m", "aggressiveness", "aggressiveness_se",
+         "depth_m", "depth_se_m", "fn_spread_se_N_m", "ft_spread_se_N_m"},
+        {"-", "rev/min", "-", "N/m", "N/m", "N/m", "N/m", "-", "-", "m", "m", "N/m", "N/m"},
+        "per (group, rpm): mean over the replicates; se = max(replicate spread s/sqrt(n), sqrt(sum se_i^2)/n); "
+        "spread_se NaN with one replicate");
+    for (const Cell& cl : cells)
+      mw.append({static_cast<double>(cl.group), cl.rpm, static_cast<double>(cl.n), cl.m[0], cl.se[0], cl.m[1], cl.se[1],
+                 cl.m[2], cl.se[2], cl.m[3], cl.se[3], cl.spread_se[0], cl.spread_se[1]});
+    mw.flush();
+  }
+
+  // Trends per group (through the cell means).
   struct Q {
     const char* key;
-    dem::MeanEstimate dem::CuttingSummary::*m;
+    int q;
     const char* unit;
   };
-  const Q qs[] = {{"fn_N_m", &dem::CuttingSummary::fn_N_m, "N/m"},
-                  {"ft_N_m", &dem::CuttingSummary::ft_N_m, "N/m"},
-                  {"aggressiveness", &dem::CuttingSummary::aggressiveness, "-"},
-                  {"depth_m", &dem::CuttingSummary::depth_m, "m"}};
+  const Q qs[] = {{"fn_N_m", 0, "N/m"}, {"ft_N_m", 1, "N/m"}, {"aggressiveness", 2, "-"}, {"depth_m", 3, "m"}};
   for (std::size_t gi = 0; gi < groups.size(); ++gi) {
     const Group& g = groups[gi];
     char name[48];
@@ -354,12 +429,11 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
     out.summary(sk + "target_force_N_m", g.force_N_m);
     for (const Q& q : qs) {
       std::vector<double> x, y, s;
-      for (std::size_t k : g.points) {
-        const Point& p = pts[k];
-        if (!p.done || p.failed) continue;
-        x.push_back(p.rpm);
-        y.push_back((p.sum.*q.m).mean);
-        s.push_back((p.sum.*q.m).se);
+      for (const Cell& cl : cells) {
+        if (cl.group != gi || cl.n == 0) continue;
+        x.push_back(cl.rpm);
+        y.push_back(cl.m[q.q]);
+        s.push_back(cl.se[q.q]);
       }
       const Trend tr = fit_trend(x, y, s, zmin);
       const std::string qk = tg + "/" + q.key;
@@ -390,6 +464,7 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
   out.write_int(G + "/interrupted", interrupted ? 1 : 0, "1: stopped by the user");
   out.summary(S + "figure", t.str("figure"));
   out.summary(S + "points", static_cast<double>(pts.size()));
+  out.summary(S + "replicates", static_cast<double>(nrep));
   out.summary(S + "points_done", static_cast<double>(ndone));
   out.summary(S + "points_failed", static_cast<double>(nfailed));
   out.summary(S + "groups_count", static_cast<double>(groups.size()));

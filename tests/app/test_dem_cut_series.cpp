@@ -36,11 +36,11 @@ struct Table {
   double at(std::size_t r, std::size_t c) const { return m[r * cols + c]; }
 };
 
-Table points(const fs::path& h5file) {
+Table points(const fs::path& h5file, const std::string& name = "points") {
   h5::H5Id f = h5::open_file(h5file.string(), h5::Mode::Read);
-  const auto dims = h5::shape(f.get(), "/dem_cut_series/points");
+  const auto dims = h5::shape(f.get(), "/dem_cut_series/" + name);
   REQUIRE(dims.size() == 2u);
-  return {h5::read_f64(f.get(), "/dem_cut_series/points"), dims[1]};
+  return {h5::read_f64(f.get(), "/dem_cut_series/" + name), dims[1]};
 }
 
 }  // namespace
@@ -58,10 +58,11 @@ TEST_CASE("dem_cut_series quick: all points run, trends are the weighted fits of
   CHECK(u["groups_count"] == 2.0);
   const Table p = points(t.path / "run" / "dem_cut_series_quick.h5");
   REQUIRE(p.m.size() == 4 * p.cols);
-  // columns: group rpm speed target depth depth_se ft ft_se fn fn_se ...
-  constexpr std::size_t kGroup = 0, kRpm = 1, kSpeed = 2, kFn = 8, kFnSe = 9;
+  // columns: group rpm replicate speed target depth depth_se ft ft_se fn fn_se ...
+  constexpr std::size_t kGroup = 0, kRpm = 1, kRep = 2, kSpeed = 3, kFn = 9, kFnSe = 10;
   for (std::size_t k = 0; k < 4; ++k) {
     CHECK(p.at(k, kGroup) == static_cast<double>(k / 2));
+    CHECK(p.at(k, kRep) == 0.0);
     CHECK(p.at(k, kRpm) == (k % 2 == 0 ? 180.0 : 360.0));
     CHECK(p.at(k, kSpeed) == Approx(2 * M_PI * 0.1 * p.at(k, kRpm) / 60).epsilon(1e-12));
     CHECK(p.at(k, kFn) > 0);
@@ -95,6 +96,28 @@ TEST_CASE("dem_cut_series quick: all points run, trends are the weighted fits of
       for (std::size_t c = 0; c + 1 < p.cols; ++c)  // the last column is the wall time
         CHECK(q.at(k, c) == p.at(k, c));
   }
+}
+
+TEST_CASE("dem_cut_series replicates: one specimen per seed, the cell mean and its spread error", "[app][dem_cut]") {
+  drillsim::test::TempDir t;
+  const auto r = run_quick(t.path, "rep", {"cut_series.replicates=2", "cut_series.rate_models=none", "cut_series.rpm=[360]"});
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const fs::path h5 = t.path / "rep" / "dem_cut_series_quick.h5";
+  const Table p = points(h5), m = points(h5, "means");
+  REQUIRE(p.m.size() == 2 * p.cols);
+  REQUIRE(m.m.size() == m.cols);
+  constexpr std::size_t kRep = 2, kFn = 9, kFnSe = 10;
+  CHECK(p.at(0, kRep) == 0.0);
+  CHECK(p.at(1, kRep) == 1.0);
+  const double a = p.at(0, kFn), b = p.at(1, kFn);
+  CHECK(a != b);  // different specimens
+  // means columns: group rpm n fn fn_se ... fn_spread_se (11)
+  CHECK(m.at(0, 2) == 2.0);
+  CHECK(m.at(0, 3) == Approx(0.5 * (a + b)).epsilon(1e-12));
+  const double spread = std::abs(a - b) / 2.0;  // s/sqrt(2) with s = |a - b|/sqrt(2)
+  CHECK(m.at(0, 11) == Approx(spread).epsilon(1e-9));
+  CHECK(m.at(0, 4) == Approx(std::max(spread, std::hypot(p.at(0, kFnSe), p.at(1, kFnSe)) / 2.0)).epsilon(1e-9));
 }
 
 TEST_CASE("dem_cut_series: bad input names the field and exits 2", "[app][dem_cut]") {
