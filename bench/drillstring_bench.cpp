@@ -27,7 +27,7 @@ double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-// The 2000 m HFTO string of cases/quickstart.toml (5-in DP, HWDP, 6¾-in collars; PI top drive
+// The 2000 m HFTO string of cases/hfto_quick.toml (5-in DP, HWDP, 6¾-in collars; PI top drive
 // tuned to the pipe impedance; rate-dependent bit at constant WOB), meshed coarser or finer.
 ds::StringParams hfto_string(double dp_elem_m, double bha_elem_m) {
   ds::StringParams p;
