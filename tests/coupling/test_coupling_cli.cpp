@@ -279,3 +279,29 @@ TEST_CASE("map_resolution: torque-slope and boundary errors fall as the map is r
   CHECK(e17 < 0.05);  // the docs table: ~2 % at 17 x 17 on the 2000 m string
   CHECK(s["map_17x17"]["growth_max_rel_err"].get<double>() < s["map_5x5"]["growth_max_rel_err"].get<double>());
 }
+
+TEST_CASE("quickstart: the DEM-made map drives the torque curve, the stability map and a time run", "[coupling][cli]") {
+  // The README's main case, shortened: the shipped DEM map (dem_cut points) through the sharp
+  // bit into the 2000 m string. The map's own provenance names the dem_cut runner.
+  TempDir t;
+  const std::string out = (t.path / "qs").string();
+  const Result r = exe({"run", (kCases / "quickstart.toml").string(), "--quiet", "--out", out, "--set",
+                        "time.duration_s=0.2", "--set", "stability.rpm_count=4", "--set", "stability.wob_count=3"});
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const auto s = summary(out);
+  REQUIRE(s["status"] == "complete");
+  const double tob = s["string_stability"]["point"]["tob_N_m"], slope = s["string_stability"]["point"]["torque_slope_N_m_s"];
+  const double lo = s["torque_curve"]["slope_min_N_m_s"], hi = s["torque_curve"]["slope_max_N_m_s"];
+  INFO("TOB " << tob << " N m, slope " << slope << " in [" << lo << ", " << hi << "] N m s");
+  // 100 kN over 35 cutters at ~1 mm each of a map with Ft ~ 0.5-1 MN/m x 15.4 mm: a few kN m.
+  CHECK(tob > 1e3);
+  CHECK(tob < 3e4);
+  CHECK(std::isfinite(slope));
+  CHECK(slope >= lo);  // the point (60 rpm, 100 kN) lies on one of the torque curves
+  CHECK(slope <= hi);
+  CHECK(s["string_stability"]["map"]["points"] == 12.0);
+  CHECK(s["string_time"]["simulated_s"] == Approx(0.2));
+  const coupling::ForceMapData m = app::read_map_file((kCases / "maps" / "dem_rate_map.h5").string(), "test");
+  CHECK_THAT(m.provenance.runner, Contains("dem_cut"));
+}
