@@ -1,6 +1,7 @@
 // dem_cut scene through the CLI on cases/dem_cut_quick.toml: finite positive steady forces with
-// finite standard errors, SE = Ft/(d 1 m) and DS = Fn/(d 1 m) consistent with the reported
-// means, the HDF5 groups, and bad [cut] input (exit code 2 naming the field).
+// finite standard errors within the bands of a stored reference run, SE = Ft/(d 1 m) and
+// DS = Fn/(d 1 m) consistent with the reported means, the HDF5 groups, and bad [cut] input
+// (exit code 2 naming the field).
 #include "../support/cli_harness.hpp"
 
 #include <catch2/catch.hpp>
@@ -67,6 +68,19 @@ TEST_CASE("dem_cut quick case: positive steady forces with errors, SE and DS con
   CHECK(static_cast<double>(u["particle_steps"]) > 0);
   CHECK(static_cast<double>(u["particle_steps_per_s"]) > 0);
   CHECK(u["window_usable"] == "yes");
+
+  // Against the stored reference run (tests/data/dem_cut_quick_reference.json; how to
+  // regenerate it is in the file): within 3 combined standard errors, errors within 3x.
+  {
+    const auto ref = nlohmann::json::parse(slurp(fs::path(DRILLSIM_SOURCE_DIR) / "tests" / "data" / "dem_cut_quick_reference.json"));
+    for (const char* k : {"ft_mean_N_m", "fn_mean_N_m"}) {
+      const double x = u[k], se = u[std::string(k) + "_se"], r0 = ref[k], se0 = ref[std::string(k) + "_se"];
+      INFO(k << " = " << x << " +- " << se << " against the reference " << r0 << " +- " << se0);
+      CHECK(std::abs(x - r0) < 3.0 * std::hypot(se, se0));
+      CHECK(se < 3.0 * se0);
+      CHECK(se > se0 / 3.0);
+    }
+  }
 
   // HDF5 layout.
   const fs::path h5 = t.path / "run" / std::string(s["h5_file"]);
