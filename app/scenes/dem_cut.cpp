@@ -380,31 +380,8 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
     out.write(dg + "/size_histogram", hist, "-", "separated clusters with size in [2^k, 2^(k+1))");
   }
 
-  // Cutter-frame fields (seed Fig. 8, 13), arrays (ny, nx), row iy at y_min + (iy + 1/2) dy.
-  const dem::CutterFrameFields& F = run->fields();
-  if (p.fields.enabled) {
-    const std::string fg = G + "/fields";
-    const std::size_t nx = p.fields.nx, ny = p.fields.ny;
-    out.write(fg + "/normal_force_N", grid(F.normal_force_N(), nx, ny), "N",
-              "mean normal force per contact (per m of depth), compression positive; NaN: no contact seen");
-    out.write(fg + "/relative_velocity_m_s", grid(F.relative_velocity_m_s(), nx, ny), "m/s",
-              "mean contact relative velocity; NaN: no contact seen");
-    out.write(fg + "/volumetric_stress_Pa", grid(F.volumetric_stress_Pa(), nx, ny), "Pa",
-              "Love-Weber (sxx + syy)/2, compression negative");
-    out.write(fg + "/stress_xx_Pa", grid(F.stress_xx_Pa(), nx, ny), "Pa", "Love-Weber sxx");
-    out.write(fg + "/stress_yy_Pa", grid(F.stress_yy_Pa(), nx, ny), "Pa", "Love-Weber syy");
-    out.write(fg + "/stress_xy_Pa", grid(F.stress_xy_Pa(), nx, ny), "Pa", "Love-Weber sxy (symmetric part)");
-    out.write(fg + "/pairs_per_sample", grid(F.pairs_per_sample(), nx, ny), "-", "mean interacting pairs in the cell");
-    std::vector<double> xc(nx), yc(ny);
-    for (std::size_t i = 0; i < nx; ++i) xc[i] = p.fields.x_min_m + (static_cast<double>(i) + 0.5) * p.fields.dx();
-    for (std::size_t i = 0; i < ny; ++i) yc[i] = p.fields.y_min_m + (static_cast<double>(i) + 0.5) * p.fields.dy();
-    out.write(fg + "/x_m", xc, "m", "cell centres along x (cutter frame, origin at the tip, x forward)");
-    out.write(fg + "/y_m", yc, "m", "cell centres along y (up)");
-    out.write_int(fg + "/samples", static_cast<long>(F.samples()), "samples averaged");
-    const dem::CutterProfile& pr = run->profile();
-    out.write(fg + "/cutter_x_m", pr.x_m, "m", "cutter profile vertices (cutter frame)");
-    out.write(fg + "/cutter_y_m", pr.y_m, "m", "cutter profile vertices (cutter frame)");
-  }
+  // Cutter-frame fields (seed Fig. 8, 13).
+  if (p.fields.enabled) dem_cut_write_fields(out, G + "/fields", p.fields, run->fields(), run->profile());
 
   // Set-up geometry, cost, warnings.
   const std::string sg = G + "/setup";
@@ -503,7 +480,29 @@ dem::CuttingRateModel dem_cut_rate_model(const DemSetup& s) { return cutting_rat
 std::unique_ptr<dem::CuttingRun> dem_cut_make_run(const Case& c, const dem::Specimen& rock, const dem::CuttingParams& p) {
   return make_cutting_run(c, rock, p);
 }
-Eigen::MatrixXd dem_cut_grid(const std::vector<double>& v, std::size_t nx, std::size_t ny) { return grid(v, nx, ny); }
+void dem_cut_write_fields(Output& out, const std::string& fg, const dem::FieldGridParams& g,
+                          const dem::CutterFrameFields& F, const dem::CutterProfile& pr) {
+  // Arrays (ny, nx), row iy at y_min + (iy + 1/2) dy.
+  const std::size_t nx = g.nx, ny = g.ny;
+  out.write(fg + "/normal_force_N", grid(F.normal_force_N(), nx, ny), "N",
+            "mean normal force per contact (per m of depth), compression positive; NaN: no contact seen");
+  out.write(fg + "/relative_velocity_m_s", grid(F.relative_velocity_m_s(), nx, ny), "m/s",
+            "mean contact relative velocity; NaN: no contact seen");
+  out.write(fg + "/volumetric_stress_Pa", grid(F.volumetric_stress_Pa(), nx, ny), "Pa",
+            "Love-Weber (sxx + syy)/2, compression negative");
+  out.write(fg + "/stress_xx_Pa", grid(F.stress_xx_Pa(), nx, ny), "Pa", "Love-Weber sxx");
+  out.write(fg + "/stress_yy_Pa", grid(F.stress_yy_Pa(), nx, ny), "Pa", "Love-Weber syy");
+  out.write(fg + "/stress_xy_Pa", grid(F.stress_xy_Pa(), nx, ny), "Pa", "Love-Weber sxy (symmetric part)");
+  out.write(fg + "/pairs_per_sample", grid(F.pairs_per_sample(), nx, ny), "-", "mean interacting pairs in the cell");
+  std::vector<double> xc(nx), yc(ny);
+  for (std::size_t i = 0; i < nx; ++i) xc[i] = g.x_min_m + (static_cast<double>(i) + 0.5) * g.dx();
+  for (std::size_t i = 0; i < ny; ++i) yc[i] = g.y_min_m + (static_cast<double>(i) + 0.5) * g.dy();
+  out.write(fg + "/x_m", xc, "m", "cell centres along x (cutter frame, origin at the tip, x forward)");
+  out.write(fg + "/y_m", yc, "m", "cell centres along y (up)");
+  out.write_int(fg + "/samples", static_cast<long>(F.samples()), "samples averaged");
+  out.write(fg + "/cutter_x_m", pr.x_m, "m", "cutter profile vertices (cutter frame)");
+  out.write(fg + "/cutter_y_m", pr.y_m, "m", "cutter profile vertices (cutter frame)");
+}
 
 void register_dem_cut() {
   SchemaRegistry& r = registry();

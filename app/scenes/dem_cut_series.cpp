@@ -332,25 +332,7 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
     sw.flush();
     out.write_scalar(pg + "/window_start_m", p.sum.window.start_travel_m, "m", "steady window start (travel)");
     out.write_scalar(pg + "/window_end_m", p.sum.window.end_travel_m, "m", "steady window end (travel)");
-    if (p.params.fields.enabled) {
-      const std::size_t nx = p.params.fields.nx, ny = p.params.fields.ny;
-      const dem::CutterFrameFields& F = p.fields;
-      out.write(pg + "/fields/normal_force_N", dem_cut_grid(F.normal_force_N(), nx, ny), "N",
-                "mean normal force per contact; NaN: no contact seen");
-      out.write(pg + "/fields/relative_velocity_m_s", dem_cut_grid(F.relative_velocity_m_s(), nx, ny), "m/s",
-                "mean contact relative velocity");
-      out.write(pg + "/fields/volumetric_stress_Pa", dem_cut_grid(F.volumetric_stress_Pa(), nx, ny), "Pa",
-                "Love-Weber (sxx + syy)/2, compression negative");
-      std::vector<double> xc(nx), yc(ny);
-      for (std::size_t i = 0; i < nx; ++i)
-        xc[i] = p.params.fields.x_min_m + (static_cast<double>(i) + 0.5) * p.params.fields.dx();
-      for (std::size_t i = 0; i < ny; ++i)
-        yc[i] = p.params.fields.y_min_m + (static_cast<double>(i) + 0.5) * p.params.fields.dy();
-      out.write(pg + "/fields/x_m", xc, "m", "cell centres along x (cutter frame)");
-      out.write(pg + "/fields/y_m", yc, "m", "cell centres along y");
-      out.write(pg + "/fields/cutter_x_m", p.profile.x_m, "m", "cutter profile (cutter frame)");
-      out.write(pg + "/fields/cutter_y_m", p.profile.y_m, "m", "cutter profile (cutter frame)");
-    }
+    if (p.params.fields.enabled) dem_cut_write_fields(out, pg + "/fields", p.params.fields, p.fields, p.profile);
   }
 
   // Per (group, rpm) cell: the mean over its replicates. Its standard error is the larger of

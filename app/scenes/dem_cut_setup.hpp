@@ -3,6 +3,7 @@
 // cuts for the paper's figures) and the force_map point runner.
 #include "dem_case.hpp"
 #include "drillsim/app/case.hpp"
+#include "drillsim/app/output.hpp"
 #include "drillsim/dem/cutting.hpp"
 
 #include <Eigen/Dense>
@@ -28,7 +29,8 @@ dem::CutterGeometry dem_cut_geometry(const Case& c, const std::string& variant);
 dem::CuttingRateModel dem_cut_rate_model(const DemSetup& s);
 /// Build the cut; an engine ParameterError becomes an InputError naming the [cut] field.
 std::unique_ptr<dem::CuttingRun> dem_cut_make_run(const Case& c, const dem::Specimen& rock, const dem::CuttingParams& p);
-/// Row-major (ny, nx) grid of a cell vector.
-Eigen::MatrixXd dem_cut_grid(const std::vector<double>& v, std::size_t nx, std::size_t ny);
+/// The cutter-frame field grids of a cut (seed Fig. 8, 13) into group fg.
+void dem_cut_write_fields(Output& out, const std::string& fg, const dem::FieldGridParams& g,
+                          const dem::CutterFrameFields& F, const dem::CutterProfile& profile);
 
 }  // namespace drillsim::app

@@ -74,11 +74,11 @@ TEST_CASE("dem_cut quick case: positive steady forces with errors, SE and DS con
   {
     const auto ref = nlohmann::json::parse(slurp(fs::path(DRILLSIM_SOURCE_DIR) / "tests" / "data" / "dem_cut_quick_reference.json"));
     for (const char* k : {"ft_mean_N_m", "fn_mean_N_m"}) {
-      const double x = u[k], se = u[std::string(k) + "_se"], r0 = ref[k], se0 = ref[std::string(k) + "_se"];
-      INFO(k << " = " << x << " +- " << se << " against the reference " << r0 << " +- " << se0);
-      CHECK(std::abs(x - r0) < 3.0 * std::hypot(se, se0));
-      CHECK(se < 3.0 * se0);
-      CHECK(se > se0 / 3.0);
+      const double x = u[k], x_se = u[std::string(k) + "_se"], r0 = ref[k], r0_se = ref[std::string(k) + "_se"];
+      INFO(k << " = " << x << " +- " << x_se << " against the reference " << r0 << " +- " << r0_se);
+      CHECK(std::abs(x - r0) < 3.0 * std::hypot(x_se, r0_se));
+      CHECK(x_se < 3.0 * r0_se);
+      CHECK(x_se > r0_se / 3.0);
     }
   }
 
