@@ -6,7 +6,8 @@ usage: /usr/bin/python3 analysis/plot_coupling.py RUN_DIR [--format png|pdf] [--
 Reads the run's HDF5 file (named by RUN_DIR/summary.json, else the only *.h5 in RUN_DIR) and,
 for each coupling group present, writes figures into RUN_DIR/plots/ and prints their paths:
 
-  /torque_curve    torque_curve.*   TOB and dTOB/dOmega vs RPM at constant WOB (and ROP)
+  /torque_curve    bit_torque_curve.*  TOB and dTOB/dOmega vs RPM at constant WOB (and ROP) (named
+                   apart from plot_run.py's torque_curve.* of string_stability)
                    es_diagram.*     specific energy vs drilling strength, this law and the
                                     analytical Detournay-Defourny law
   /force_map       force_map.*      Ft, Fn per unit length over speed x depth of cut
@@ -105,7 +106,7 @@ def plot_torque_curve(f, out_dir, fmt):
     a.legend(fontsize=8)
     b.legend(fontsize=8, title="lines: implicit derivative, o: finite diff.", title_fontsize=7)
     fig.suptitle("Torque vs RPM: %s%s" % (to_str(g.attrs.get("law", "")), suffix(f)))
-    save(fig, out_dir, "torque_curve", fmt)
+    save(fig, out_dir, "bit_torque_curve", fmt)
 
 
 def plot_es(f, out_dir, fmt):
@@ -230,7 +231,7 @@ def plot_resolution(f, out_dir, fmt):
     save(fig, out_dir, "map_resolution", fmt)
 
 
-PLOTS = [("torque_curve", "torque_curve/rpm", plot_torque_curve),
+PLOTS = [("bit_torque_curve", "torque_curve/rpm", plot_torque_curve),
          ("es_diagram", "torque_curve/es", plot_es),
          ("force_map", "force_map/speed_m_s", plot_force_map),
          ("bit_compare", "bit_compare/table", plot_bit_compare),

@@ -141,7 +141,7 @@ class PlotCouplingTest(unittest.TestCase):
         run = self.make_run("all", [write_torque_curve, write_force_map, write_bit_compare, write_resolution])
         r = self.run_script(run)
         self.assertEqual(r.returncode, 0, r.stderr)
-        names = ["torque_curve", "es_diagram", "force_map", "bit_compare", "map_resolution"]
+        names = ["bit_torque_curve", "es_diagram", "force_map", "bit_compare", "map_resolution"]
         printed = r.stdout.split()
         for n in names:
             p = os.path.join(run, "plots", n + ".png")
@@ -152,7 +152,7 @@ class PlotCouplingTest(unittest.TestCase):
         run = self.make_run("part", [write_torque_curve], status="interrupted")
         r = self.run_script(run, "--format", "pdf")
         self.assertEqual(r.returncode, 0, r.stderr)
-        self.assertTrue(os.path.exists(os.path.join(run, "plots", "torque_curve.pdf")))
+        self.assertTrue(os.path.exists(os.path.join(run, "plots", "bit_torque_curve.pdf")))
         self.assertFalse(os.path.exists(os.path.join(run, "plots", "force_map.pdf")))
 
     def test_bit_compare_without_time_runs(self):
