@@ -553,19 +553,7 @@ void Simulation::Impl::pressure_forces() {
 // Start of each particle's sum: external load, gravity and pressure (the first terms of the
 // gather, in its order).
 void Simulation::Impl::init_forces() {
-  const std::size_t n = p.size();
-  const double gx = prm.gravity_x_m_s2, gy = prm.gravity_y_m_s2;
-  const bool press = pressure_on;
-  for (std::size_t i = 0; i < n; ++i) {
-    double fx = p.ext_fx[i] + p.mass[i] * gx, fy = p.ext_fy[i] + p.mass[i] * gy;
-    if (press) {
-      fx += pfx[i];
-      fy += pfy[i];
-    }
-    p.fx[i] = fx;
-    p.fy[i] = fy;
-    p.torque[i] = p.ext_torque[i];
-  }
+  for (std::size_t i = 0; i < p.size(); ++i) start_sum(i, p.fx[i], p.fy[i], p.torque[i]);
 }
 
 void Simulation::Impl::scatter_walls() {
@@ -581,26 +569,17 @@ void Simulation::Impl::scatter_walls() {
 // path has scattered them already), then local damping and the energy terms.
 void Simulation::Impl::reduce_forces(bool gather) {
   const std::size_t n = p.size();
-  const double gx = prm.gravity_x_m_s2, gy = prm.gravity_y_m_s2;
   const double alpha = prm.contact.damping.local_alpha;
   const bool press = pressure_on;
   const bool energy = prm.track_energy;
   std::vector<double> e_local(energy && alpha > 0.0 ? n : 0, 0.0);
   const double h = hinc;
-  if (!gather && alpha == 0.0) {
-    // nothing left per particle
-  } else {
+  if (gather || alpha > 0.0) {  // else the scatter path left nothing to do per particle
     parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
       for (std::size_t i = i0; i < i1; ++i) {
         double fx, fy, tq;
         if (gather) {
-          fx = p.ext_fx[i] + p.mass[i] * gx;
-          fy = p.ext_fy[i] + p.mass[i] * gy;
-          tq = p.ext_torque[i];
-          if (press) {
-            fx += pfx[i];
-            fy += pfy[i];
-          }
+          start_sum(i, fx, fy, tq);
           for (std::uint32_t e = c_off[i]; e < c_off[i + 1]; ++e) {
             const std::uint32_t k = c_ent[e] >> 1;
             if (c_ent[e] & 1u) {

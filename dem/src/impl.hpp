@@ -124,6 +124,17 @@ struct Simulation::Impl {
                      double& vwx, double& vwy) const;
   template <unsigned F>
   void contact_kernel(std::size_t c0, std::size_t c1);
+  /// The first terms of particle i's force sum, shared by both paths so that they add the
+  /// same terms in the same order: external load, gravity, then the pressure boundary.
+  void start_sum(std::size_t i, double& fx, double& fy, double& tq) const {
+    fx = p.ext_fx[i] + p.mass[i] * prm.gravity_x_m_s2;
+    fy = p.ext_fy[i] + p.mass[i] * prm.gravity_y_m_s2;
+    tq = p.ext_torque[i];
+    if (pressure_on) {
+      fx += pfx[i];
+      fy += pfy[i];
+    }
+  }
   /// Serial path: add a pair force (on j; −f on i) and the torques to the particle sums, in
   /// the same order and with the same operations as the per-particle gather.
   void scatter_pair(std::uint32_t i, std::uint32_t j, double fx, double fy, double ti, double tj) {
