@@ -51,17 +51,21 @@ void register_series_table(SchemaRegistry& r) {
 std::vector<std::string> split_list(const CaseTable& t, const std::string& key, const std::vector<std::string>& allowed,
                                     const std::string& fallback);
 
-/// Cross-field checks of [cut_series] against [cut] (before anything runs).
-void check_series(const Case& c) {
+struct SeriesLists {
+  std::vector<std::string> rate_models, variants;
+};
+
+/// Cross-field checks of [cut_series] against [cut] (before anything runs), and its lists
+/// (empty: the [rock] rate model and the [cut] variant).
+SeriesLists check_series(const Case& c, const CutSetup& cs) {
   const CaseTable& ct = c.table("cut");
   if (ct.real("speed_m_s") > 0)
     ct.fail("speed_m_s", "0 with scene dem_cut_series (the series sets the speed from cut_series.rpm)");
   const CaseTable& t = c.table("cut_series");
   if (t.integer("replicates") > 1 && !c.table("specimen").str("file").empty())
     t.fail("replicates", "1 with a named specimen.file (replicates generate one specimen per seed)");
-  const auto rms = split_list(t, "rate_models", {"none", "C", "D"}, "none");
-  (void)split_list(t, "variants", {"sharp", "chamfered", "dull"}, "chamfered");
-  (void)rms;
+  return {split_list(t, "rate_models", {"none", "C", "D"}, cs.dem.rate_model),
+          split_list(t, "variants", {"sharp", "chamfered", "dull"}, cs.variant)};
 }
 
 std::vector<std::string> split_list(const CaseTable& t, const std::string& key, const std::vector<std::string>& allowed,
@@ -165,9 +169,7 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
   const CaseTable& t = c.table("cut_series");
   const CaseTable& ct = c.table("cut");
   const CaseTable& rk = c.table("rock");
-  check_series(c);
-  const auto rms = split_list(t, "rate_models", {"none", "C", "D"}, cs.dem.rate_model);
-  const auto vars = split_list(t, "variants", {"sharp", "chamfered", "dull"}, cs.variant);
+  const SeriesLists lists = check_series(c, cs);
   std::vector<double> forces = t.list("force_N_m");
   const bool base_force = cs.params.control == dem::AxialControl::ConstantForce;
   if (forces.empty()) forces.push_back(base_force ? cs.params.target_force_N_m : 0.0);
@@ -179,36 +181,35 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
   std::vector<Point> pts;
   std::vector<Group> groups;
   std::size_t ncell = 0;
-  for (const auto& rm : rms)
-    for (const auto& v : vars)
+  for (const auto& rm : lists.rate_models) {
+    // dem_setup keeps only the slope of [rock].rate_model; a series may name others.
+    DemSetup ds = cs.dem;
+    ds.rate_model = rm;
+    ds.rate.tensile_strength_slope_s_m = rm == "C" ? rk.real("rate_tensile_strength_slope_s_m") : 0.0;
+    ds.rate.yield_overlap_slope_s = rm == "D" ? rk.real("rate_yield_overlap_slope_s") : 0.0;
+    const dem::CuttingRateModel rate = dem_cut_rate_model(ds);
+    for (const auto& v : lists.variants) {
+      const dem::CutterGeometry geometry = dem_cut_geometry(c, v);
       for (double f : forces) {
         Group g{rm, v, f, {}};
-        for (std::size_t ir = 0; ir < rpms.size(); ++ir)
-         for (std::size_t rep = 0; rep < nrep; ++rep) {
-          const double r = rpms[ir];
+        for (std::size_t ir = 0; ir < rpms.size(); ++ir) {
           Point p;
-          p.replicate = rep;
           p.cell = ncell + ir;
           p.rate_model = rm;
           p.variant = v;
-          p.rpm = r;
+          p.rpm = rpms[ir];
           p.force_N_m = f;
           p.group = groups.size();
           p.params = cs.params;
-          p.params.cutter = dem_cut_geometry(c, v);
-          p.params.speed = dem::CuttingSpeed::from_rpm(r, ct.real("track_radius_m"));
+          p.params.cutter = geometry;
+          p.params.speed = dem::CuttingSpeed::from_rpm(p.rpm, ct.real("track_radius_m"));
           if (f > 0) {
             p.params.control = dem::AxialControl::ConstantForce;
             p.params.target_force_N_m = f;
           } else {
             p.params.control = dem::AxialControl::ConstantDepth;
           }
-          // dem_setup keeps only the slope of [rock].rate_model; a series may name others.
-          DemSetup ds = cs.dem;
-          ds.rate_model = rm;
-          ds.rate.tensile_strength_slope_s_m = rm == "C" ? rk.real("rate_tensile_strength_slope_s_m") : 0.0;
-          ds.rate.yield_overlap_slope_s = rm == "D" ? rk.real("rate_yield_overlap_slope_s") : 0.0;
-          p.params.rate = dem_cut_rate_model(ds);
+          p.params.rate = rate;
           // Strategy D is the elastoplastic contact with δ_p(v) (seed §3.4.2); C and none keep
           // the [rock] contact (linear unless rock.elastoplastic = true).
           if (rm == "D") p.params.sim.contact.elastoplastic.enabled = true;
@@ -218,12 +219,17 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
           } catch (const dem::ParameterError& e) {
             t.fail("rpm", "speeds the rate model accepts", e.what());
           }
-          g.points.push_back(pts.size());
-          pts.push_back(std::move(p));
+          for (std::size_t rep = 0; rep < nrep; ++rep) {  // the same cut in each specimen
+            p.replicate = rep;
+            g.points.push_back(pts.size());
+            pts.push_back(p);
+          }
         }
         ncell += rpms.size();
         groups.push_back(std::move(g));
       }
+    }
+  }
 
   ctx.begin("dem_cut_series: specimens", static_cast<double>(nrep), "");
   std::vector<ObtainedSpecimen> specs;
@@ -470,10 +476,7 @@ void register_dem_cut_series() {
                "concurrently, with per-group trend fits (seed 4 figure set).",
                tables});
   add_scene({"dem_cut_series",
-             [](const Case& c) {
-               (void)dem_cut_setup(c);
-               check_series(c);
-             },
+             [](const Case& c) { (void)check_series(c, dem_cut_setup(c)); },
              [](const Case& c, Output& out, RunContext& ctx) { run_series(c, out, ctx); }});
 }
 
