@@ -166,6 +166,28 @@ double lammps_loop_time(const fs::path& out) {
   return -1.0;
 }
 
+// Best of three LAMMPS runs of DIR/in.bench on np MPI ranks (one thread each): the loop time
+// [s], or < 0 when a run failed (reported with the path of its output).
+double lammps_best_loop(const fs::path& dir, const std::string& lammps, long np) {
+  const std::string out = "lammps_np" + std::to_string(np) + ".out";
+  std::ostringstream c;
+  c << "cd '" << dir.string() << "' && ";
+  if (np > 1) c << "mpirun --allow-run-as-root --oversubscribe -np " << np << " ";
+  c << "env OMP_NUM_THREADS=1 '" << lammps << "' -in in.bench -log none > " << out << " 2>&1";
+  const std::string cmd = c.str();
+  double best = -1.0;
+  for (int rep = 0; rep < 3; ++rep) {
+    const int rc = std::system(cmd.c_str());
+    const double loop = lammps_loop_time(dir / out);
+    if (rc != 0 || loop <= 0) {
+      std::printf("# LAMMPS np=%ld failed (see %s)\n", np, (dir / out).c_str());
+      return -1.0;
+    }
+    best = best < 0 ? loop : std::min(best, loop);
+  }
+  return best;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -235,26 +257,12 @@ int main(int argc, char** argv) {
     }
     if (!with_lammps) continue;
     const std::size_t steps = std::max<std::size_t>(20, static_cast<std::size_t>(budget / static_cast<double>(n)));
-    const fs::path dir = work / ("n" + std::to_string(n));
+    const fs::path dir = work / fs::path("n").concat(std::to_string(n));
     fs::create_directories(dir);
     write_lammps(dir, loose, unbonded_params(), dt_loose, steps);
     for (long np : lnp) {
-     double best = 1e300;
-     for (int rep = 0; rep < 3; ++rep) {
-      const std::string out = "lammps_np" + std::to_string(np) + ".out";
-      std::string cmd = "cd '" + dir.string() + "' && ";
-      if (np > 1) cmd += "mpirun --allow-run-as-root --oversubscribe -np " + std::to_string(np) + " ";
-      cmd += "env OMP_NUM_THREADS=1 '" + lammps + "' -in in.bench -log none > " + out + " 2>&1";
-      const int rc = std::system(cmd.c_str());
-      const double loop = lammps_loop_time(dir / out);
-      if (rc != 0 || loop <= 0) {
-        std::printf("# LAMMPS np=%ld failed (see %s)\n", np, (dir / out).c_str());
-        break;
-      }
-      best = std::min(best, loop);
-     }
-      if (best > 1e299) continue;
-      const double loop = best;
+      const double loop = lammps_best_loop(dir, lammps, np);
+      if (loop < 0) continue;
       const double rate = static_cast<double>(n) * static_cast<double>(steps) / loop;
       std::printf("%8zu %-9s %4ld %9zu %7.2f %9s %12.4g %12s %8s\n", g.specimen.size(), "LAMMPS", np, steps, loop, "-",
                   rate, "-", "-");
