@@ -8,6 +8,7 @@
 #include "drillsim/coupling/force_map.hpp"
 #include "drillsim/coupling/map_bit_law.hpp"
 #include "drillsim/coupling/sweep.hpp"
+#include "drillsim/coupling/synthetic.hpp"
 
 #include <functional>
 
@@ -30,6 +31,8 @@ void write_map_file(const std::string& path, const coupling::ForceMapData& m);
 /// Throws InputError for a missing file, a file that is not HDF5, the wrong schema, a missing
 /// axis or dataset, a wrong unit or shape, or invalid values (naming `what`, e.g. the field).
 coupling::ForceMapData read_map_file(const std::string& path, const std::string& what);
+/// The analytic point runner's parameters from [force_map.analytic] (coupling/synthetic.hpp).
+coupling::SyntheticRateParams analytic_runner_params(const Case& c);
 
 /// Bit design TOML (docs/COUPLING.md): name, radius_m, blades, optional [defaults] for cutter
 /// fields, and [[cutter]] items. Throws InputError naming the file and the entry.

@@ -50,25 +50,6 @@ std::string hexf(double x) {
   return b;
 }
 
-// The analytic runner: coupling's synthetic rate law from [force_map.analytic].
-cp::SyntheticRateParams analytic_params(const Case& c) {
-  const CaseTable& t = c.table("force_map.analytic");
-  cp::SyntheticRateParams p;
-  p.form = t.str("form") == "saturating" ? cp::RateForm::Saturating : cp::RateForm::Linear;
-  p.specific_energy_Pa = t.real("specific_energy_Pa");
-  p.ds_ratio = t.real("ds_ratio");
-  p.rate_sensitivity = t.real("rate_sensitivity");
-  p.reference_speed_m_s = t.real("reference_speed_m_s");
-  p.saturation_speed_m_s = t.real("saturation_speed_m_s");
-  p.doc_exponent = t.real("doc_exponent");
-  p.normal_doc_exponent = t.real("normal_doc_exponent");
-  p.reference_doc_m = t.real("reference_doc_m");
-  p.contact_strength_Pa = t.real("contact_strength_Pa");
-  p.friction = t.real("friction");
-  p.noise_rel = t.real("noise_rel");
-  p.point_cost_s = t.real("point_cost_s");
-  return p;
-}
 
 void register_analytic_table(SchemaRegistry& r) {
   r.add_table({"force_map.analytic",
@@ -95,7 +76,7 @@ void register_analytic_runner() {
   add_point_runner({"analytic", "synthetic rate law (exact, optional seeded noise)", {"force_map.analytic"},
                     [](const Case& c, std::string* doc) -> cp::PointRunner {
                       try {
-                        const cp::SyntheticRateLaw law(analytic_params(c));
+                        const cp::SyntheticRateLaw law(analytic_runner_params(c));
                         if (doc) *doc = law.describe();
                         return law.runner();
                       } catch (const std::invalid_argument& e) {
@@ -420,6 +401,26 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
 }
 
 }  // namespace
+
+// The analytic runner: coupling's synthetic rate law from [force_map.analytic].
+cp::SyntheticRateParams analytic_runner_params(const Case& c) {
+  const CaseTable& t = c.table("force_map.analytic");
+  cp::SyntheticRateParams p;
+  p.form = t.str("form") == "saturating" ? cp::RateForm::Saturating : cp::RateForm::Linear;
+  p.specific_energy_Pa = t.real("specific_energy_Pa");
+  p.ds_ratio = t.real("ds_ratio");
+  p.rate_sensitivity = t.real("rate_sensitivity");
+  p.reference_speed_m_s = t.real("reference_speed_m_s");
+  p.saturation_speed_m_s = t.real("saturation_speed_m_s");
+  p.doc_exponent = t.real("doc_exponent");
+  p.normal_doc_exponent = t.real("normal_doc_exponent");
+  p.reference_doc_m = t.real("reference_doc_m");
+  p.contact_strength_Pa = t.real("contact_strength_Pa");
+  p.friction = t.real("friction");
+  p.noise_rel = t.real("noise_rel");
+  p.point_cost_s = t.real("point_cost_s");
+  return p;
+}
 
 void add_point_runner(PointRunnerFactory f) {
   for (auto& r : runners())

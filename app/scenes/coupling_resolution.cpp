@@ -41,20 +41,10 @@ std::vector<double> axis(double a, double b, long n, bool geometric) {
 }
 
 cp::SyntheticRateParams runner_params(const Case& c) {
-  const CaseTable& t = c.table("force_map.analytic");
-  cp::SyntheticRateParams p;
-  p.form = t.str("form") == "saturating" ? cp::RateForm::Saturating : cp::RateForm::Linear;
-  p.specific_energy_Pa = t.real("specific_energy_Pa");
-  p.ds_ratio = t.real("ds_ratio");
-  p.rate_sensitivity = t.real("rate_sensitivity");
-  p.reference_speed_m_s = t.real("reference_speed_m_s");
-  p.saturation_speed_m_s = t.real("saturation_speed_m_s");
-  p.doc_exponent = t.real("doc_exponent");
-  p.normal_doc_exponent = t.real("normal_doc_exponent");
-  p.reference_doc_m = t.real("reference_doc_m");
-  p.contact_strength_Pa = t.real("contact_strength_Pa");
-  p.friction = t.real("friction");
-  return p;  // no noise: the study measures interpolation error alone
+  cp::SyntheticRateParams p = analytic_runner_params(c);
+  p.noise_rel = 0.0;  // no noise: the study measures interpolation error alone
+  p.point_cost_s = 0.0;
+  return p;
 }
 
 /// Sign changes of the growth rate along RPM at one WOB, bisected.
