@@ -66,6 +66,25 @@ void register_dem_cut_table(SchemaRegistry& r) {
         boolean("clamp_to_walls", false,
                 "hold the grains touching the right and bottom walls at rest (a block glued to the rig); needed at zero "
                 "pressure, where friction alone does not hold the block"),
+        choice("domain", "finite_block", {"finite_block", "conveyor"},
+               "finite_block: the seed's block, the cutter travels through it; conveyor: rock recycled (fresh tiles "
+               "ahead, slabs deleted behind), so a cut runs at constant grain count for any length "
+               "(docs/STEADY_CUTTING.md)"),
+        boolean("cuttings_removal", false,
+                "remove separated clusters (no intact-bond path to the block) once they rise cuttings_height_m above "
+                "the top surface or lie cuttings_behind_m behind the cutter in the groove"),
+        real("cuttings_height_m", "m", 0.0, 0, 1, "cuttings removal: height above the top surface (0 = one DOC)"),
+        real("cuttings_behind_m", "m", 0.0, 0, 1,
+             "cuttings removal: distance behind the cutter's rear at the surface (0 = two grain diameters)"),
+        integer("cuttings_check_every_steps", 0, 0, 100000000,
+                "steps between removal and recycling checks (0 = sample_every_steps)"),
+        real("conveyor_tile_m", "m", d.conveyor.tile_length_m, 0, 1,
+             "conveyor: length of a fresh tile (>= 4 grain diameters)"),
+        real("conveyor_behind_m", "m", 0.0, 0, 1, "conveyor: rock kept behind the tip (0 = max(3 DOC, 8 grain diameters))"),
+        real("conveyor_ahead_m", "m", 0.0, 0, 1,
+             "conveyor: rock kept ahead of the cutter face (0 = specimen width - conveyor_behind_m)"),
+        integer("conveyor_bond_delay_steps", static_cast<long>(d.conveyor.bond_delay_steps), 1, 100000000,
+                "conveyor: steps between placing a tile and bonding it to the block (the pressure closes the join first)"),
         boolean("allow_shallow_cut", false,
                 "run a depth of cut below two mean particle diameters (with a resolution warning) instead of refusing it"),
         real("cut_length_m", "m", d.cut_length_m, 0, 10, "cutter travel (0: from duration_s)"),
@@ -136,6 +155,13 @@ const std::map<std::string, std::string>& cut_field_map() {
       {"fields.nx", "field_nx"},
       {"fields.ny", "field_ny"},
       {"min_chip_particles", "min_chip_particles"},
+      {"cuttings.height_above_surface_m", "cuttings_height_m"},
+      {"cuttings.distance_behind_m", "cuttings_behind_m"},
+      {"conveyor.tile_length_m", "conveyor_tile_m"},
+      {"conveyor.behind_m", "conveyor_behind_m"},
+      {"conveyor.ahead_m", "conveyor_ahead_m"},
+      {"conveyor.bond_delay_steps", "conveyor_bond_delay_steps"},
+      {"conveyor.tile.height_m", "conveyor_tile_m"},
   };
   return m;
 }
@@ -241,6 +267,25 @@ CutSetup cut_setup(const Case& c) {
   p.min_chip_particles = static_cast<std::size_t>(t.integer("min_chip_particles"));
   p.settle_max_steps = static_cast<std::size_t>(t.integer("settle_max_steps"));
   p.settle_final_steps = static_cast<std::size_t>(t.integer("settle_final_steps"));
+  p.cuttings.enabled = t.boolean("cuttings_removal");
+  p.cuttings.height_above_surface_m = t.real("cuttings_height_m");
+  p.cuttings.distance_behind_m = t.real("cuttings_behind_m");
+  p.cuttings.check_every = static_cast<std::size_t>(t.integer("cuttings_check_every_steps"));
+  p.conveyor.enabled = t.str("domain") == "conveyor";
+  p.conveyor.tile_length_m = t.real("conveyor_tile_m");
+  p.conveyor.behind_m = t.real("conveyor_behind_m");
+  p.conveyor.ahead_m = t.real("conveyor_ahead_m");
+  p.conveyor.bond_delay_steps = static_cast<std::size_t>(t.integer("conveyor_bond_delay_steps"));
+  p.conveyor.tile = cs.dem.specimen;  // same grains, porosity, height and confining pressure
+  if (p.conveyor.enabled && !p.cuttings.enabled)
+    t.fail("cuttings_removal", "true with domain = \"conveyor\"",
+           "without it the crushed rock piles up ahead of the cutter and the grain count grows without bound");
+  const double tile_min = std::max(8.0 * cs.dem.specimen.radius_m.mean, 8.0 * cs.dem.specimen.radius_m.max_value());
+  if (p.conveyor.enabled && !(p.conveyor.tile_length_m >= tile_min))
+    t.fail("conveyor_tile_m", ">= max(4 mean grain diameters, 8 largest radii) = " + format_number(tile_min) + " [m]",
+           "a tile must hold several grains across (the generator's smallest specimen)");
+  if (p.conveyor.enabled && !(p.conveyor.tile_length_m <= cs.dem.specimen.width_m))
+    t.fail("conveyor_tile_m", "<= the specimen width = " + format_number(cs.dem.specimen.width_m) + " [m]");
   // Depth of cut against the block: a cheap check before the specimen exists (the run checks
   // again on the relaxed block).
   if (!(p.depth_of_cut_m < 0.5 * cs.dem.specimen.height_m))
@@ -317,6 +362,8 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   ctx.begin("dem_cut", p.cut_length_m * 1e3, "mm");
   const std::size_t chunk = snap_every > 0 ? static_cast<std::size_t>(snap_every) : 5000;
   long steps = 0;
+  std::string domain_failure;
+  try {
   run->run(
       [&](const dem::CuttingRun& r) {
         steps += static_cast<long>(chunk);
@@ -328,6 +375,9 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
         return true;
       },
       chunk);
+  } catch (const dem::DomainError& e) {
+    domain_failure = e.what();  // the outputs below keep what was cut; the run is then marked failed
+  }
   ctx.end();
   const double cut_wall = std::chrono::duration<double>(Clock::now() - t_cut).count();
   const dem::CuttingSummary sum = run->summary();
@@ -337,15 +387,16 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   SeriesWriter sw = out.series(
       G + "/series",
       {"time_s", "travel_m", "tip_x_m", "tip_y_m", "depth_m", "speed_m_s", "vy_m_s", "ft_N_m", "fn_N_m",
-       "target_N_m", "contacts", "broken_tension", "broken_shear"},
-      {"s", "m", "m", "m", "m", "m/s", "m/s", "N/m", "N/m", "N/m", "-", "-", "-"},
+       "target_N_m", "contacts", "broken_tension", "broken_shear", "particles"},
+      {"s", "m", "m", "m", "m", "m/s", "m/s", "N/m", "N/m", "N/m", "-", "-", "-", "-"},
       "per sample (means over sample_every_steps steps): time since the cut start, cutter travel, tip "
       "reference, depth of cut, speeds, Ft (resisting the cut) and Fn (pushing the cutter up) per unit "
-      "length, servo target, max cutter contacts, cumulative broken bonds");
+      "length, servo target, max cutter contacts, cumulative broken bonds, grains in the domain");
   for (std::size_t k = 0; k < ser.size(); ++k)
     sw.append({ser.time_s[k], ser.travel_m[k], ser.tip_x_m[k], ser.tip_y_m[k], ser.depth_m[k], ser.speed_m_s[k],
                ser.vy_m_s[k], ser.ft_N_m[k], ser.fn_N_m[k], ser.target_N_m[k], static_cast<double>(ser.contacts[k]),
-               static_cast<double>(ser.broken_tension[k]), static_cast<double>(ser.broken_shear[k])});
+               static_cast<double>(ser.broken_tension[k]), static_cast<double>(ser.broken_shear[k]),
+               static_cast<double>(ser.particles[k])});
   sw.flush();
 
   // Steady window statistics (seed §2.2: SE = Ft/(d t), DS = Fn/(d t), t = 1 m).
@@ -365,6 +416,8 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   out.write_int(st + "/settled", sum.window.settled ? 1 : 0, "1: the window halves agree within 2 standard errors");
   out.write_int(st + "/user_window", sum.window.user ? 1 : 0, "1: window given in the case");
   out.write_string(st + "/note", sum.window.note, "window detection note");
+
+  dem_cut_write_steady_domain(out, G, sum, run->removals());
 
   // Damage and chips.
   const std::string dg = G + "/damage";
@@ -419,6 +472,7 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   else if (!lib_window_warning && !sum.window.settled)
     warnings.push_back("steady window not settled (halves disagree): " + sum.window.note);
   if (interrupted) warnings.push_back("interrupted: the cut is shorter than cut_length_m");
+  if (!domain_failure.empty()) warnings.push_back("failed: " + domain_failure);
   out.write_strings(G + "/warnings", warnings, "resolution and window warnings");
   out.write_int(G + "/interrupted", interrupted ? 1 : 0, "1: stopped by the user");
 
@@ -461,6 +515,7 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   out.summary(S + "broken_shear", static_cast<double>(sum.broken_shear));
   out.summary(S + "chips", static_cast<double>(sum.chips.chips));
   out.summary(S + "chip_particles", static_cast<double>(sum.chips.chip_particles));
+  dem_cut_summary_steady_domain(out, S, sum, p);
   out.summary(S + "wall_time_s", wall);
   out.summary(S + "cut_wall_s", cut_wall);
   out.summary(S + "specimen_generation_wall_s", spec.source == "generated" ? spec.info.generation_wall_s : 0.0);
@@ -474,6 +529,7 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
     out.summary(S + "snapshots", static_cast<double>(snaps->snapshots()));
     out.summary(S + "snapshots_h5", fs::path(snaps->h5_path()).filename().string());
   }
+  if (!domain_failure.empty()) throw std::runtime_error(domain_failure);
 }
 
 }  // namespace
@@ -508,6 +564,102 @@ void dem_cut_write_fields(Output& out, const std::string& fg, const dem::FieldGr
   out.write_int(fg + "/samples", static_cast<long>(F.samples()), "samples averaged");
   out.write(fg + "/cutter_x_m", pr.x_m, "m", "cutter profile vertices (cutter frame)");
   out.write(fg + "/cutter_y_m", pr.y_m, "m", "cutter profile vertices (cutter frame)");
+}
+
+void dem_cut_write_steady_domain(Output& out, const std::string& G, const dem::CuttingSummary& sum,
+                                 const std::vector<dem::RemovalEvent>& ev) {
+  const dem::Stationarity& st = sum.stationarity;
+  const std::string g = G + "/stationarity";
+  auto drift = [&](const std::string& n, const dem::DriftEstimate& d) {
+    out.write_scalar(g + "/drift_" + n + "_N_m_per_m", d.slope_per_m, "N/m per m",
+                     "least-squares slope of " + n + " against travel over the steady window (batch means)");
+    out.write_scalar(g + "/drift_" + n + "_se_N_m_per_m", d.se_per_m, "N/m per m", "standard error of that slope");
+    out.write_scalar(g + "/drift_" + n + "_z", d.z, "-", "slope / SE");
+    out.write_scalar(g + "/drift_" + n + "_relative", d.relative_change, "-", "slope x window length / mean");
+  };
+  drift("fn", st.fn);
+  drift("ft", st.ft);
+  out.write_scalar(g + "/correlation_length_m", st.correlation_length_m, "m",
+                   "travel between effectively independent samples: 2 tau_int x sample spacing (max of Ft, Fn)");
+  out.write_int(g + "/stationary", st.stationary ? 1 : 0, "1: |drift z| <= 2 for Fn and Ft");
+  out.write_int(g + "/evaluated", st.evaluated ? 1 : 0, "1: enough samples to judge");
+  std::vector<double> a, b, fn, fnse, ft, ftse;
+  for (std::size_t k = 0; k < st.stretch_fn.size(); ++k) {
+    a.push_back(st.stretch_start_m[k]);
+    b.push_back(st.stretch_end_m[k]);
+    fn.push_back(st.stretch_fn[k].mean);
+    fnse.push_back(st.stretch_fn[k].se);
+    ft.push_back(st.stretch_ft[k].mean);
+    ftse.push_back(st.stretch_ft[k].se);
+  }
+  out.write(g + "/stretch_start_m", a, "m", "consecutive stretches of the steady window: start travel");
+  out.write(g + "/stretch_end_m", b, "m", "stretch end travel");
+  out.write(g + "/stretch_fn_N_m", fn, "N/m", "mean Fn per stretch");
+  out.write(g + "/stretch_fn_se_N_m", fnse, "N/m", "its standard error");
+  out.write(g + "/stretch_ft_N_m", ft, "N/m", "mean Ft per stretch");
+  out.write(g + "/stretch_ft_se_N_m", ftse, "N/m", "its standard error");
+
+  const dem::DomainStats& d = sum.domain;
+  const std::string c = G + "/cuttings";
+  out.write_int(c + "/removed_particles", static_cast<long>(d.removed_particles), "grains removed as cuttings");
+  out.write_int(c + "/removed_clusters", static_cast<long>(d.removed_clusters), "separated clusters removed");
+  out.write_scalar(c + "/removed_mass_kg", d.removed_mass_kg, "kg", "mass removed as cuttings (per 1 m depth)");
+  std::vector<double> hist(d.fragment_histogram.begin(), d.fragment_histogram.end());
+  out.write(c + "/fragment_histogram", hist, "-", "removed clusters with size in [2^k, 2^(k+1)) grains");
+  std::vector<double> et, ex, en, ec, em, er;
+  for (const auto& e : ev) {
+    et.push_back(e.time_s);
+    ex.push_back(e.travel_m);
+    en.push_back(static_cast<double>(e.particles));
+    ec.push_back(static_cast<double>(e.clusters));
+    em.push_back(e.mass_kg);
+    er.push_back(e.recycled ? 1.0 : 0.0);
+  }
+  out.write(c + "/event_time_s", et, "s", "removal events: time since the cut start");
+  out.write(c + "/event_travel_m", ex, "m", "removal events: cutter travel");
+  out.write(c + "/event_particles", en, "-", "grains removed in the event");
+  out.write(c + "/event_clusters", ec, "-", "clusters removed in the event");
+  out.write(c + "/event_mass_kg", em, "kg", "mass removed in the event");
+  out.write(c + "/event_recycled", er, "-", "1: intact slab deleted behind the cutter (conveyor), 0: cuttings");
+  const std::string m = G + "/domain";
+  out.write_int(m + "/recycled_tiles", static_cast<long>(d.recycled_tiles), "fresh tiles added ahead of the cutter");
+  out.write_int(m + "/particles_start", static_cast<long>(d.particles_start), "grains at the start of the cut");
+  out.write_int(m + "/particles_end", static_cast<long>(d.particles_end), "grains at the end");
+  out.write_int(m + "/particles_max", static_cast<long>(d.particles_max), "most grains at a check");
+  out.write_int(m + "/added_particles", static_cast<long>(d.added_particles), "grains added in tiles");
+  out.write_int(m + "/deleted_particles", static_cast<long>(d.deleted_particles), "grains deleted in slabs behind");
+  out.write_int(m + "/join_bonds", static_cast<long>(d.join_bonds), "bonds installed across tile joins");
+  out.write_scalar(m + "/mass_start_kg", d.mass_start_kg, "kg", "grain mass at the start (per 1 m depth)");
+  out.write_scalar(m + "/mass_end_kg", d.mass_end_kg, "kg", "grain mass at the end");
+  out.write_scalar(m + "/added_mass_kg", d.added_mass_kg, "kg", "mass added in tiles");
+  out.write_scalar(m + "/deleted_mass_kg", d.deleted_mass_kg, "kg", "mass deleted in slabs");
+  out.write_scalar(m + "/mass_balance_kg", d.mass_start_kg + d.added_mass_kg - d.mass_end_kg - d.removed_mass_kg - d.deleted_mass_kg,
+                   "kg", "start + added - end - cuttings - deleted (0 up to rounding)");
+  out.write(m + "/tile_join_x_m", d.tile_join_x_m, "m", "x of each tile join when placed (world)");
+  out.write_scalar(m + "/tile_top_offset_m", d.tile_top_offset_m, "m", "mean tile top minus block top");
+}
+
+void dem_cut_summary_steady_domain(Output& out, const std::string& S, const dem::CuttingSummary& sum,
+                                   const dem::CuttingParams& p) {
+  const dem::Stationarity& st = sum.stationarity;
+  out.summary(S + "domain_mode", p.conveyor.enabled ? "conveyor" : "finite_block");
+  out.summary(S + "stationarity.drift_fn_z", st.fn.z);
+  out.summary(S + "stationarity.drift_ft_z", st.ft.z);
+  out.summary(S + "stationarity.drift_fn_relative", st.fn.relative_change);
+  out.summary(S + "stationarity.drift_ft_relative", st.ft.relative_change);
+  out.summary(S + "stationarity.correlation_length_m", st.correlation_length_m);
+  out.summary_bool(S + "stationarity.stationary", st.stationary);
+  out.summary_bool(S + "stationarity.evaluated", st.evaluated);
+  const dem::DomainStats& d = sum.domain;
+  out.summary(S + "cuttings.removed_particles", static_cast<double>(d.removed_particles));
+  out.summary(S + "cuttings.removed_mass_kg", d.removed_mass_kg);
+  out.summary(S + "cuttings.removed_clusters", static_cast<double>(d.removed_clusters));
+  out.summary(S + "domain.recycled_tiles", static_cast<double>(d.recycled_tiles));
+  out.summary(S + "domain.particles_start", static_cast<double>(d.particles_start));
+  out.summary(S + "domain.particles_end", static_cast<double>(d.particles_end));
+  out.summary(S + "domain.particles_max", static_cast<double>(d.particles_max));
+  out.summary(S + "domain.mass_balance_kg",
+              d.mass_start_kg + d.added_mass_kg - d.mass_end_kg - d.removed_mass_kg - d.deleted_mass_kg);
 }
 
 void register_dem_cut() {
@@ -565,7 +717,10 @@ coupling::PointRunner make_dem_cut_point_runner(const Case& c, std::string* doc)
     DemSetup ds = sh->cs.dem;
     if (pt.rate_model == "none" || pt.rate_model == "C" || pt.rate_model == "D") ds.rate_model = pt.rate_model;
     p.rate = cutting_rate_model(ds);
-    if (pt.seed != 0) p.sim.seed = pt.seed;
+    if (pt.seed != 0) {
+      p.sim.seed = pt.seed;
+      p.conveyor.tile.seed = pt.seed;
+    }
     try {
       dem::CuttingRun run(sh->spec->specimen, p);
       run.run();
@@ -581,6 +736,9 @@ coupling::PointRunner make_dem_cut_point_runner(const Case& c, std::string* doc)
     } catch (const dem::ParameterError& e) {
       res.ft_N_m = res.fn_N_m = res.ft_se_N_m = res.fn_se_N_m = kNaN;
       res.note = std::string("refused: ") + e.what();
+    } catch (const dem::DomainError& e) {
+      res.ft_N_m = res.fn_N_m = res.ft_se_N_m = res.fn_se_N_m = kNaN;
+      res.note = std::string("failed: ") + e.what();
     }
     res.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
     return res;

@@ -221,6 +221,7 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
           }
           for (std::size_t rep = 0; rep < nrep; ++rep) {  // the same cut in each specimen
             p.replicate = rep;
+            p.params.conveyor.tile.seed = cs.dem.specimen.seed + rep;  // fresh rock of that specimen's seed
             g.points.push_back(pts.size());
             pts.push_back(p);
           }
@@ -264,7 +265,7 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
         p.fields = run.fields();
         p.profile = run.profile();
         p.done = !stop.load();
-      } catch (const dem::ParameterError& e) {
+      } catch (const std::exception& e) {  // refused (ParameterError) or the domain grew (DomainError)
         p.failed = true;
         p.note = e.what();
         std::lock_guard<std::mutex> lk(err_mu);

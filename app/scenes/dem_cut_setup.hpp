@@ -29,6 +29,12 @@ dem::CutterGeometry dem_cut_geometry(const Case& c, const std::string& variant);
 dem::CuttingRateModel dem_cut_rate_model(const DemSetup& s);
 /// Build the cut; an engine ParameterError becomes an InputError naming the [cut] field.
 std::unique_ptr<dem::CuttingRun> dem_cut_make_run(const Case& c, const dem::Specimen& rock, const dem::CuttingParams& p);
+/// Stationarity, cuttings and domain bookkeeping of a cut into G/{stationarity,cuttings,domain}.
+void dem_cut_write_steady_domain(Output& out, const std::string& G, const dem::CuttingSummary& sum,
+                                 const std::vector<dem::RemovalEvent>& events);
+/// The same headline numbers into summary.json under S (e.g. "dem_cut.").
+void dem_cut_summary_steady_domain(Output& out, const std::string& S, const dem::CuttingSummary& sum,
+                                   const dem::CuttingParams& p);
 /// The cutter-frame field grids of a cut (seed Fig. 8, 13) into group fg.
 void dem_cut_write_fields(Output& out, const std::string& fg, const dem::FieldGridParams& g,
                           const dem::CutterFrameFields& F, const dem::CutterProfile& profile);

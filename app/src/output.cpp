@@ -588,6 +588,11 @@ void Output::summary(const std::string& key, double value) {
   summary_slot(impl_->summary, key) = value;
 }
 
+void Output::summary_bool(const std::string& key, bool value) {
+  if (impl_->closed) throw std::logic_error("output: summary() after close()");
+  summary_slot(impl_->summary, key) = value;
+}
+
 void Output::summary(const std::string& key, const std::string& value) {
   if (impl_->closed) throw std::logic_error("output: summary() after close()");
   summary_slot(impl_->summary, key) = value;

@@ -186,6 +186,16 @@ double CutterProfile::front_x_below(double y) const {
   return best;
 }
 
+double CutterProfile::rear_x_below(double y) const {
+  Poly p{x_m, y_m, {}};
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < size(); ++k)
+    if (y_m[k] <= y) best = std::min(best, x_m[k]);
+  double xl, xr;
+  if (chord(p, y, xl, xr)) best = std::min(best, xl);
+  return best;
+}
+
 double CutterProfile::distance(double x, double y) const {
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t k = 0; k < size(); ++k) {

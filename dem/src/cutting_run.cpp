@@ -46,6 +46,8 @@ void CuttingParams::validate() const {
   if (fields.enabled) fields.validate("fields.");
   if (min_chip_particles < 2) throw ParameterError("min_chip_particles", static_cast<double>(min_chip_particles), ">= 2");
   require_positive("settle_speed_m_s", settle_speed_m_s);
+  cuttings.validate("cuttings.");
+  if (conveyor.enabled) conveyor.validate("conveyor.");
 }
 
 namespace {
@@ -166,15 +168,7 @@ CuttingRun::CuttingRun(const Specimen& rock, const CuttingParams& p)
   }
   if (p_.clamp_to_walls) {
     // Grains within a tenth of a mean diameter of the right or bottom wall are held at rest.
-    const Particles& q = sim_.particles();
-    const double tol = 0.1 * d_mean_;
-    for (std::size_t i = 0; i < q.size(); ++i) {
-      if (q.x[i] + q.radius[i] >= x_right_ - tol || q.y[i] - q.radius[i] <= y_bottom_ + tol) {
-        sim_.set_velocity(i, 0.0, 0.0, 0.0);
-        sim_.set_flags(i, static_cast<std::uint8_t>(q.flags[i] | kFixed));
-        ++clamped_;
-      }
-    }
+    clamp_edges(0);
   } else if (p_.pressure_Pa == 0.0) {
     warnings_.push_back("boundary: at zero pressure only wall friction holds the block; it can split through and "
                         "be thrown about (docs/RESULTS.md): set clamp_to_walls");
@@ -208,7 +202,7 @@ CuttingRun::CuttingRun(const Specimen& rock, const CuttingParams& p)
   }
   const double face_end = x0_ + p_.cut_length_m + profile_.front_x_below(d);
   const double margin = std::max(2.0 * d, 4.0 * d_mean_);
-  if (face_end > x_right_ - margin)
+  if (!p_.conveyor.enabled && face_end > x_right_ - margin)
     throw ParameterError("cut_length_m", p_.cut_length_m,
                          "<= " + std::to_string(p_.cut_length_m - (face_end - (x_right_ - margin))) + " m",
                          "the cutter face must stop " + std::to_string(margin) +
@@ -236,6 +230,57 @@ CuttingRun::CuttingRun(const Specimen& rock, const CuttingParams& p)
   // The layer the cutter removes: disks reaching above the tip level at the start.
   in_cut_layer_.assign(sim_.size(), 0);
   for (std::size_t i = 0; i < pp.size(); ++i) in_cut_layer_[i] = pp.y[i] + pp.radius[i] > y0_ ? 1 : 0;
+  clamped_flag_.resize(sim_.size(), 0);
+  setup_domain(margin);
+}
+
+void CuttingRun::setup_domain(double margin) {
+  domain_.particles_start = domain_.particles_max = sim_.size();
+  domain_.mass_start_kg = domain_mass_kg();
+  const bool conv = p_.conveyor.enabled;
+  if (!conv && !p_.cuttings.enabled) return;
+  // Particles come and go: hold Δt fixed (a tile grain is drawn from the same distribution, so
+  // the critical step stays within the margin of time_step_factor).
+  sim_.set_time_step(sim_.time_step());
+  const double d = p_.depth_of_cut_m;
+  check_every_ = p_.cuttings.check_every > 0 ? p_.cuttings.check_every : p_.sample_every;
+  cut_up_m_ = p_.cuttings.height_above_surface_m > 0 ? p_.cuttings.height_above_surface_m : d;
+  cut_behind_m_ = p_.cuttings.distance_behind_m > 0 ? p_.cuttings.distance_behind_m : 2.0 * d_mean_;
+  if (!conv) return;
+  const ConveyorParams& cv = p_.conveyor;
+  const double width = x_right_ - x_left_;
+  if (cv.tile_length_m < 4.0 * d_mean_)
+    throw ParameterError("conveyor.tile_length_m", cv.tile_length_m, ">= 4 mean grain diameters = " + std::to_string(4.0 * d_mean_) + " m",
+                         "a tile must hold several grains across");
+  {
+    SpecimenParams tp = cv.tile;
+    tp.width_m = cv.tile_length_m;
+    try {
+      tp.validate("conveyor.tile.");
+    } catch (const ParameterError& e) {
+      throw ParameterError("conveyor.tile_length_m", cv.tile_length_m, "a tile the generator accepts", e.what());
+    }
+  }
+  behind_m_ = cv.behind_m > 0 ? cv.behind_m : std::max(3.0 * d, 8.0 * d_mean_);
+  const double behind_min = std::max(2.0 * d, 4.0 * d_mean_);
+  if (behind_m_ < behind_min)
+    throw ParameterError("conveyor.behind_m", behind_m_, ">= max(2 DOC, 4 grain diameters) = " + std::to_string(behind_min) + " m",
+                         "the rock under and just behind the cutter must stay");
+  ahead_m_ = cv.ahead_m > 0 ? cv.ahead_m : width - behind_m_;
+  const double ahead_min = std::max(margin, cv.tile_length_m);
+  if (ahead_m_ < ahead_min)
+    throw ParameterError(cv.ahead_m > 0 ? "conveyor.ahead_m" : "conveyor.behind_m", cv.ahead_m > 0 ? ahead_m_ : behind_m_,
+                         cv.ahead_m > 0 ? ">= max(tile_length_m, max(2 DOC, 4 grain diameters)) = " + std::to_string(ahead_min) + " m"
+                                        : "<= block width - " + std::to_string(ahead_min) + " m = " + std::to_string(width - ahead_min) + " m",
+                         "the rock ahead of the cutter face (ahead_m, default block width - behind_m) must hold a tile and the "
+                         "face's margin to the right wall");
+  if (ahead_m_ > width)
+    throw ParameterError("conveyor.ahead_m", ahead_m_, "<= block width = " + std::to_string(width) + " m");
+  if (!(cv.tile.height_m > 0.0) || std::abs(cv.tile.height_m - (y_top_ - y_bottom_)) > 0.25 * (y_top_ - y_bottom_))
+    throw ParameterError("conveyor.tile.height_m", cv.tile.height_m,
+                         "within 25 % of the block height " + std::to_string(y_top_ - y_bottom_) + " m",
+                         "tiles are generated at the block's height (the app sets it from [specimen])");
+  x_delete_ = x_left_;
 }
 
 double CuttingRun::time_s() const { return sim_.time() - t0_; }
@@ -294,6 +339,7 @@ void CuttingRun::step_once() {
   const WallLoad l = sim_.wall_load(cutter_);
   ft_ = -l.fx_N;
   fn_ = l.fy_N;
+  if (check_every_ > 0) manage_domain();
   const auto& br = sim_.breaks();
   for (; breaks_seen_ < br.size(); ++breaks_seen_) (br[breaks_seen_].mode == BreakMode::Tension ? n_tension_ : n_shear_)++;
   if (l.contacts > 0 && first_contact_travel_ < 0.0) first_contact_travel_ = travel_m();
@@ -331,6 +377,7 @@ void CuttingRun::push_sample() {
   s.contacts.push_back(s_contacts_);
   s.broken_tension.push_back(n_tension_);
   s.broken_shear.push_back(n_shear_);
+  s.particles.push_back(static_cast<std::uint32_t>(sim_.size()));
   in_sample_ = 0;
   s_ft_ = s_fn_ = s_depth_ = s_v_ = s_vy_ = 0.0;
   s_contacts_ = 0;
@@ -457,13 +504,18 @@ CuttingSummary CuttingRun::summary(const SteadyWindowParams& wp) const {
     const std::uint64_t t0 = b > 0 ? S.broken_tension[b - 1] : 0, s0 = b > 0 ? S.broken_shear[b - 1] : 0;
     s.broken_tension_window = S.broken_tension[w.end - 1] - t0;
     s.broken_shear_window = S.broken_shear[w.end - 1] - s0;
+    s.stationarity = assess_stationarity(sub(S.travel_m), sub(S.ft_N_m), sub(S.fn_N_m));
   }
+  s.domain = domain_;
+  s.domain.particles_end = sim_.size();
+  s.domain.mass_end_kg = domain_mass_kg();
   if (w.end > w.begin && s.depth_m.mean < 2.0 * d_mean_) {
     std::ostringstream os;
     os << "resolution: the mean depth of cut in the window, " << s.depth_m.mean << " m, is below two mean particle diameters ("
        << 2.0 * d_mean_ << " m)";
     s.warnings.push_back(os.str());
   }
+  if (s.stationarity.evaluated && !s.stationarity.stationary) s.warnings.push_back("stationarity: " + s.stationarity.note);
   if (!w.usable) s.warnings.push_back("steady window: " + (w.note.empty() ? std::string("not usable") : w.note));
   else if (!w.settled) s.warnings.push_back("steady window: " + w.note);
   return s;

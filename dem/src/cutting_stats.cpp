@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <sstream>
 
 namespace drillsim::dem {
 
@@ -335,6 +336,84 @@ ChipStats find_chips(const Simulation& sim, std::size_t min_particles, std::span
     in.push_back(b.intact ? 1 : 0);
   }
   return find_chips(sim.size(), bi, bj, in, min_particles, counted, cut_layer);
+}
+
+// ───────────────────────────────── stationarity ─────────────────────────────────────
+
+DriftEstimate estimate_drift(std::span<const double> t, std::span<const double> x, std::size_t batch) {
+  DriftEstimate d;
+  const std::size_t n = std::min(t.size(), x.size());
+  if (n < 4) return d;
+  batch = std::max<std::size_t>(1, std::min(batch, n / 8));
+  const std::size_t b = n / batch;
+  if (b < 3) return d;
+  std::vector<double> bt(b), bx(b);
+  for (std::size_t k = 0; k < b; ++k) {
+    double st = 0, sx = 0;
+    for (std::size_t q = k * batch; q < (k + 1) * batch; ++q) {
+      st += t[q];
+      sx += x[q];
+    }
+    bt[k] = st / static_cast<double>(batch);
+    bx[k] = sx / static_cast<double>(batch);
+  }
+  double mt = 0, mx = 0;
+  for (std::size_t k = 0; k < b; ++k) {
+    mt += bt[k];
+    mx += bx[k];
+  }
+  mt /= static_cast<double>(b);
+  mx /= static_cast<double>(b);
+  double stt = 0, stx = 0;
+  for (std::size_t k = 0; k < b; ++k) {
+    stt += (bt[k] - mt) * (bt[k] - mt);
+    stx += (bt[k] - mt) * (bx[k] - mx);
+  }
+  if (!(stt > 0)) return d;
+  d.slope_per_m = stx / stt;
+  double rss = 0;
+  for (std::size_t k = 0; k < b; ++k) {
+    const double r = bx[k] - mx - d.slope_per_m * (bt[k] - mt);
+    rss += r * r;
+  }
+  d.se_per_m = std::sqrt(rss / static_cast<double>(b - 2) / stt);
+  d.z = d.se_per_m > 0 ? d.slope_per_m / d.se_per_m : 0.0;
+  d.relative_change = mx != 0 ? d.slope_per_m * (t[n - 1] - t[0]) / mx : 0.0;
+  d.batches = b;
+  return d;
+}
+
+Stationarity assess_stationarity(std::span<const double> travel, std::span<const double> ft,
+                                 std::span<const double> fn, std::size_t stretches, double z_limit) {
+  Stationarity s;
+  const std::size_t n = std::min({travel.size(), ft.size(), fn.size()});
+  if (n < 16) {
+    s.note = "fewer than 16 samples in the window: stationarity not judged";
+    return s;
+  }
+  const MeanEstimate eft = estimate_mean(ft.first(n)), efn = estimate_mean(fn.first(n));
+  const std::size_t batch = std::max(eft.batch_size, efn.batch_size);
+  s.ft = estimate_drift(travel.first(n), ft.first(n), batch);
+  s.fn = estimate_drift(travel.first(n), fn.first(n), batch);
+  const double ds = (travel[n - 1] - travel[0]) / static_cast<double>(n - 1);
+  s.correlation_length_m = 2.0 * std::max(eft.tau_int, efn.tau_int) * ds;
+  stretches = std::max<std::size_t>(1, std::min(stretches, n / 8));
+  for (std::size_t k = 0; k < stretches; ++k) {
+    const std::size_t a = k * n / stretches, e = (k + 1) * n / stretches;
+    s.stretch_start_m.push_back(travel[a]);
+    s.stretch_end_m.push_back(travel[e - 1]);
+    s.stretch_ft.push_back(estimate_mean(ft.subspan(a, e - a)));
+    s.stretch_fn.push_back(estimate_mean(fn.subspan(a, e - a)));
+  }
+  s.evaluated = true;
+  s.stationary = std::abs(s.fn.z) <= z_limit && std::abs(s.ft.z) <= z_limit;
+  if (!s.stationary) {
+    std::ostringstream os;
+    os << "drift over the steady window beyond " << z_limit << " SE: Fn " << s.fn.relative_change * 100.0 << " % (z "
+       << s.fn.z << "), Ft " << s.ft.relative_change * 100.0 << " % (z " << s.ft.z << ")";
+    s.note = os.str();
+  }
+  return s;
 }
 
 }  // namespace drillsim::dem

@@ -65,6 +65,8 @@ struct Simulation::Impl {
   SimulationParams prm;
   Particles p;
   std::vector<double> invm, invI;  ///< 0 for kinematic particles / held rotation
+  std::vector<std::uint64_t> uid;  ///< persistent particle ids (Simulation::particle_id)
+  std::uint64_t next_uid = 0;
   std::vector<double> xref, yref, rref;  ///< at the last rebuild
   ContactArrays c;
   BondArrays b;

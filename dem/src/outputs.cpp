@@ -95,6 +95,17 @@ void Simulation::set_wall_enabled(std::size_t id, bool enabled) {
   impl_->forces_valid = false;
 }
 
+void Simulation::move_line_wall(std::size_t id, double px, double py) {
+  auto& w = impl_->walls.at(id);
+  if (!w.line) throw ParameterError("move_line_wall id", static_cast<double>(id), "a line wall");
+  require_finite("wall.px_m", px);
+  require_finite("wall.py_m", py);
+  w.px = px;
+  w.py = py;
+  impl_->need_rebuild = true;  // contacts with the old position are dropped by the candidate search
+  impl_->forces_valid = false;
+}
+
 std::vector<double> Simulation::wall_geometry(std::size_t id) const {
   const auto& w = impl_->walls.at(id);
   if (w.line) return {w.px, w.py, w.nx, w.ny};
@@ -138,28 +149,41 @@ std::size_t Simulation::add_bond(std::size_t i, std::size_t j, double sigma_c, d
   return b.size() - 1;
 }
 
-std::size_t Simulation::install_bonds() {
-  auto& m = *impl_;
+namespace {
+// Bonds between the neighbour pairs accepted by `take` whose gap is below the install ratio and
+// that are not yet bonded; strengths drawn in pair order from a stream seeded by (seed, number of
+// bonds so far).
+template <class Take>
+std::size_t install_bonds_if(Simulation& sim, Simulation::Impl& m, Take take) {
   const BondParams& bp = m.prm.contact.bond;
   if (!bp.enabled) throw ParameterError("bond.enabled", 0.0, "true", "install_bonds needs bonds enabled");
   if (m.need_rebuild || m.c.size() == 0) m.rebuild();
   std::vector<std::uint64_t> have;
   for (std::size_t k = 0; k < m.b.size(); ++k) have.push_back((std::uint64_t(m.b.i[k]) << 32) | m.b.j[k]);
   std::sort(have.begin(), have.end());
-  // Strengths drawn in pair order from a stream seeded by (seed, number of bonds so far).
   Rng rng(hash_pair(m.prm.seed, 0xB0D5ULL, m.b.size()));
   std::size_t added = 0;
   for (std::size_t k = 0; k < m.c.size(); ++k) {
     const std::uint32_t i = m.c.i[k], j = m.c.j[k];
+    if (!take(i, j)) continue;
     const double gap = std::hypot(m.p.x[j] - m.p.x[i], m.p.y[j] - m.p.y[i]) - m.p.radius[i] - m.p.radius[j];
     if (gap >= bp.install_gap_ratio * std::min(m.p.radius[i], m.p.radius[j])) continue;
     if (std::binary_search(have.begin(), have.end(), (std::uint64_t(i) << 32) | j)) continue;
     const double sc = bp.tensile_strength_Pa.sample(rng);
     const double tc = bp.shear_strength_Pa.sample(rng);
-    add_bond(i, j, sc, tc);
+    sim.add_bond(i, j, sc, tc);
     ++added;
   }
   return added;
+}
+}  // namespace
+
+std::size_t Simulation::install_bonds() {
+  return install_bonds_if(*this, *impl_, [](std::uint32_t, std::uint32_t) { return true; });
+}
+
+std::size_t Simulation::install_bonds_across(std::size_t first) {
+  return install_bonds_if(*this, *impl_, [first](std::uint32_t i, std::uint32_t j) { return i < first && j >= first; });
 }
 
 std::size_t Simulation::bond_count() const { return impl_->b.size(); }

@@ -61,6 +61,7 @@ std::size_t Simulation::add_particle(double x, double y, double radius, double d
   for (auto* v : {&p.vx, &p.vy, &p.theta, &p.omega, &p.mass, &p.inertia, &p.fx, &p.fy, &p.torque, &p.ext_fx,
                   &p.ext_fy, &p.ext_torque, &m.invm, &m.invI})
     v->push_back(0.0);
+  m.uid.push_back(m.next_uid++);
   p.x.push_back(x);
   p.y.push_back(y);
   p.radius.push_back(radius);
@@ -328,9 +329,10 @@ void Simulation::Impl::rebuild() {
   }
   const RollingParams& rp = prm.contact.rolling;
   if (rp.model == RollingParams::Model::Tergeist) {
-    // α_f per pair from (seed, i, j): the same pair always gets the same angle.
+    // α_f per pair from (seed, id_i, id_j): the same pair always gets the same angle, also
+    // after particles were removed (ids equal indices until then).
     for (std::size_t k = 0; k < m; ++k) {
-      Rng r(hash_pair(prm.seed ^ 0xA5A5A5A5ULL, c.i[k], c.j[k]));
+      Rng r(hash_pair(prm.seed ^ 0xA5A5A5A5ULL, uid[c.i[k]], uid[c.j[k]]));
       c.kr[k] = rp.plastic_moment_N_m / rp.free_rolling_angle_rad.sample(r);
     }
   }

@@ -84,6 +84,7 @@ class Output {
   /// entry into an object (or the reverse) is a logic_error.
   void summary(const std::string& key, double value);
   void summary(const std::string& key, const std::string& value);
+  void summary_bool(const std::string& key, bool value);  ///< a JSON true/false
 
   /// Close the file and write summary.json. status: "complete", "interrupted" or "failed".
   /// Root attributes written here: status, wall_time_s. The file is renamed to NAME.h5 in every

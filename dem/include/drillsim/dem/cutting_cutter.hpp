@@ -72,6 +72,8 @@ struct CutterProfile {
   double segment_angle_deg(std::size_t k) const;
   /// Foremost x of the profile at or below height y (for placing the cutter in front of a block).
   double front_x_below(double y_m) const;
+  /// Rearmost x of the profile at or below height y.
+  double rear_x_below(double y_m) const;
   /// Distance from (x, y) to the profile boundary (0 on it), in the profile frame.
   double distance(double x_m, double y_m) const;
 };

@@ -80,6 +80,34 @@ SteadyWindow detect_steady_window(std::span<const double> travel, std::span<cons
                                   std::span<const double> fn, std::span<const double> depth,
                                   std::span<const std::uint32_t> contacts, const SteadyWindowParams& p);
 
+/// Drift of a force over the travel: least-squares slope on batch means (batches at least as
+/// long as the series' own batch size, so the means are nearly independent; ≥ 8 batches), with
+/// the slope's standard error from the residuals and z = slope/se.
+struct DriftEstimate {
+  double slope_per_m = 0.0;     ///< [N/m per m of travel]
+  double se_per_m = 0.0;
+  double z = 0.0;
+  double relative_change = 0.0; ///< slope × window length / mean
+  std::size_t batches = 0;
+};
+DriftEstimate estimate_drift(std::span<const double> travel_m, std::span<const double> x, std::size_t batch);
+
+/// Stationarity of a steady window: drift of Fn and Ft, the force correlation length (travel
+/// between effectively independent samples, 2 τ_int × sample spacing, the larger of Ft and Fn),
+/// the means over `stretches` consecutive equal stretches, and the verdict: stationary unless
+/// |z| > z_limit (2) for Fn or Ft.
+struct Stationarity {
+  DriftEstimate fn, ft;
+  double correlation_length_m = 0.0;
+  std::vector<double> stretch_start_m, stretch_end_m;
+  std::vector<MeanEstimate> stretch_fn, stretch_ft;
+  bool stationary = false;
+  bool evaluated = false;  ///< false: too few samples (< 16) to judge
+  std::string note;
+};
+Stationarity assess_stationarity(std::span<const double> travel_m, std::span<const double> ft,
+                                 std::span<const double> fn, std::size_t stretches = 4, double z_limit = 2.0);
+
 /// Specific energy SE = Ft/(d·t) and drilling strength DS = Fn/(d·t) (seed §2.2 after [25],
 /// t = 1 m): ratios of means with the delta-method error (d may vary at constant force).
 MeanEstimate specific_energy(std::span<const double> ft_N_m, std::span<const double> depth_m);

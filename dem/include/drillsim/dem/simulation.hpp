@@ -127,6 +127,18 @@ class Simulation {
   void set_flags(std::size_t i, std::uint8_t flags);
   void set_group(std::size_t i, int group);
   void set_external_load(std::size_t i, double fx_N, double fy_N, double torque_N_m);
+  /// Remove the particles with remove[i] != 0 (remove.size() == size()). The others keep their
+  /// order and are renumbered 0..n'−1; their contact history, bonds, wall contacts and
+  /// per-pair α_f survive (pairs are keyed by the particles' ids, not their indices), and
+  /// contacts, bonds and wall contacts of removed particles are dropped. Forces are
+  /// re-evaluated at the next step without advancing any spring. Returns the old → new index
+  /// map (kRemoved for removed particles). The energy account does not follow what leaves:
+  /// balance() is not conserved across a removal.
+  std::vector<std::uint32_t> remove_particles(const std::vector<std::uint8_t>& remove);
+  static constexpr std::uint32_t kRemoved = 0xFFFFFFFFu;
+  /// Persistent id of particle i: its index at insertion counted over the whole run (ids are
+  /// never reused), so the per-pair random draws follow the particles through removals.
+  std::uint64_t particle_id(std::size_t i) const;
 
   // ── walls ──
   std::size_t add_wall(const LineWall& w);  ///< returns the wall id
@@ -135,6 +147,8 @@ class Simulation {
   /// Prescribed motion (ω ignored for line walls).
   void set_wall_motion(std::size_t id, double vx_m_s, double vy_m_s, double omega_rad_s = 0.0);
   void set_wall_enabled(std::size_t id, bool enabled);
+  /// Put line wall `id` through (px, py) (its normal kept); contacts re-found at the next step.
+  void move_line_wall(std::size_t id, double px_m, double py_m);
   /// Current geometry: line → {px, py, nx, ny}; mesh → x0, y0, x1, y1, ... (world).
   std::vector<double> wall_geometry(std::size_t id) const;
   WallLoad wall_load(std::size_t id) const;
@@ -144,6 +158,10 @@ class Simulation {
   /// bond.install_gap_ratio·min(R_A,R_B) (touching pairs included); strengths drawn in pair
   /// order from the seed. Returns the number installed. Requires contact.bond.enabled.
   std::size_t install_bonds();
+  /// install_bonds restricted to pairs across a join: one particle below index `first`, the
+  /// other at or above it (a tile of fresh rock appended at `first`). Same gap rule and strength
+  /// distributions as install_bonds.
+  std::size_t install_bonds_across(std::size_t first);
   /// One bond with given strengths (σ_c, τ_c > 0), reference state = current geometry.
   std::size_t add_bond(std::size_t i, std::size_t j, double sigma_c_Pa, double tau_c_Pa);
   std::size_t bond_count() const;

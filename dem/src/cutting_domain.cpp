@@ -1,0 +1,262 @@
+// The steady-state cutting domain (cutting.hpp: CuttingsRemovalParams, ConveyorParams;
+// docs/STEADY_CUTTING.md): cuttings removal, fresh tiles ahead of the cutter, slabs deleted
+// behind it, and their bookkeeping.
+#include "drillsim/dem/cutting.hpp"
+
+#include "drillsim/dem/error.hpp"
+#include "drillsim/dem/random.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+namespace drillsim::dem {
+
+void CuttingsRemovalParams::validate(const std::string& prefix) const {
+  require_non_negative(prefix + "height_above_surface_m", height_above_surface_m);
+  require_non_negative(prefix + "distance_behind_m", distance_behind_m);
+}
+
+void ConveyorParams::validate(const std::string& prefix) const {
+  require_positive(prefix + "tile_length_m", tile_length_m);
+  require_non_negative(prefix + "behind_m", behind_m);
+  require_non_negative(prefix + "ahead_m", ahead_m);
+  if (bond_delay_steps < 1) throw ParameterError(prefix + "bond_delay_steps", 0.0, ">= 1");
+  require_range(prefix + "max_growth", max_growth, 1.05, 10.0);
+}
+
+double CuttingRun::domain_mass_kg() const {
+  double m = 0.0;
+  for (double v : sim_.particles().mass) m += v;
+  return m;
+}
+
+double CuttingRun::surface_rear_x() const { return tip_x_ + profile_.rear_x_below(std::max(0.0, depth_of_cut_m())); }
+
+void CuttingRun::set_pressure_geometry() {
+  if (!(p_.pressure_Pa > 0.0)) return;
+  PressureBoundaryParams pb;
+  pb.pressure_Pa = p_.pressure_Pa;
+  pb.redetect_every = p_.pressure_redetect_every;
+  pb.dry_walls = {right_, bottom_, cutter_};
+  constexpr double far = 1e3;
+  pb.excluded_regions = {Box{x_right_ - r_max_, far, -far, far}, Box{-far, far, -far, y_bottom_ + r_max_}};
+  sim_.set_pressure_boundary(pb);
+}
+
+void CuttingRun::clamp_edges(std::size_t first) {
+  const Particles& q = sim_.particles();
+  const double tol = 0.1 * d_mean_;
+  clamped_flag_.resize(q.size(), 0);
+  // Grains clamped to the right wall before it moved are inside the rock now: free them.
+  for (std::size_t i = 0; i < first; ++i) {
+    if (!clamped_flag_[i] || q.y[i] - q.radius[i] <= y_bottom_ + tol) continue;
+    sim_.set_flags(i, static_cast<std::uint8_t>(q.flags[i] & ~kFixed));
+    clamped_flag_[i] = 0;
+    --clamped_;
+  }
+  for (std::size_t i = first; i < q.size(); ++i) {
+    if (q.x[i] + q.radius[i] >= x_right_ - tol || q.y[i] - q.radius[i] <= y_bottom_ + tol) {
+      sim_.set_velocity(i, 0.0, 0.0, 0.0);
+      sim_.set_flags(i, static_cast<std::uint8_t>(q.flags[i] | kFixed));
+      clamped_flag_[i] = 1;
+      ++clamped_;
+    }
+  }
+}
+
+void CuttingRun::erase(const std::vector<std::uint8_t>& mask) {
+  auto keep_aligned = [&](std::vector<std::uint8_t>& v) {
+    if (v.size() != mask.size()) return;
+    std::size_t o = 0;
+    for (std::size_t k = 0; k < v.size(); ++k)
+      if (!mask[k]) v[o++] = v[k];
+    v.resize(o);
+  };
+  keep_aligned(bonded_at_start_);
+  keep_aligned(in_cut_layer_);
+  keep_aligned(clamped_flag_);
+  sim_.remove_particles(mask);
+}
+
+void CuttingRun::remove_cuttings() {
+  const Particles& q = sim_.particles();
+  const std::size_t n = q.size();
+  const std::vector<BondRecord> bonds = sim_.bonds();
+  std::vector<std::uint32_t> bi, bj;
+  std::vector<std::uint8_t> in;
+  bi.reserve(bonds.size());
+  bj.reserve(bonds.size());
+  in.reserve(bonds.size());
+  for (const auto& b : bonds) {
+    bi.push_back(b.i);
+    bj.push_back(b.j);
+    in.push_back(b.intact ? 1 : 0);
+  }
+  const std::vector<std::uint32_t> label = bond_clusters(n, bi, bj, in);
+  std::vector<std::uint32_t> count(n, 0);
+  std::vector<double> mass(n, 0.0), mx(n, 0.0), my(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t l = label[i];
+    ++count[l];
+    mass[l] += q.mass[i];
+    mx[l] += q.mass[i] * q.x[i];
+    my[l] += q.mass[i] * q.y[i];
+  }
+  const std::uint32_t block = static_cast<std::uint32_t>(std::max_element(count.begin(), count.end()) - count.begin());
+  const double y_up = y_top_ + cut_up_m_, x_back = surface_rear_x() - cut_behind_m_;
+  // Behind the cutter only what lies in the groove leaves (unbonded rattlers and cracked pieces
+  // of the rock under the groove floor stay).
+  const double y_groove = y0_ - d_mean_;
+  std::vector<std::uint8_t> leave_label(n, 0);
+  RemovalEvent ev;
+  for (std::size_t l = 0; l < n; ++l) {
+    if (count[l] == 0 || l == block) continue;
+    const double cx = mx[l] / mass[l], cy = my[l] / mass[l];
+    if (cy > y_up || (cx < x_back && cy > y_groove)) {
+      leave_label[l] = 1;
+      ++ev.clusters;
+      const std::size_t bin = static_cast<std::size_t>(std::floor(std::log2(static_cast<double>(count[l]))));
+      if (domain_.fragment_histogram.size() <= bin) domain_.fragment_histogram.resize(bin + 1, 0);
+      ++domain_.fragment_histogram[bin];
+    }
+  }
+  if (ev.clusters == 0) return;
+  std::vector<std::uint8_t> mask(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (leave_label[label[i]]) {
+      mask[i] = 1;
+      ++ev.particles;
+      ev.mass_kg += q.mass[i];
+    }
+  ev.time_s = time_s();
+  ev.travel_m = travel_m();
+  domain_.removed_particles += ev.particles;
+  domain_.removed_clusters += ev.clusters;
+  domain_.removed_mass_kg += ev.mass_kg;
+  removals_.push_back(ev);
+  erase(mask);
+}
+
+void CuttingRun::delete_slab(double x_cut) {
+  const Particles& q = sim_.particles();
+  const std::size_t n = q.size();
+  std::vector<std::uint8_t> mask(n, 0);
+  RemovalEvent ev;
+  ev.recycled = true;
+  for (std::size_t i = 0; i < n; ++i)
+    if (q.x[i] < x_cut) {
+      mask[i] = 1;
+      ++ev.particles;
+      ev.mass_kg += q.mass[i];
+    }
+  ++domain_.deleted_slabs;
+  if (ev.particles == 0) return;
+  ev.time_s = time_s();
+  ev.travel_m = travel_m();
+  ev.clusters = 1;
+  domain_.deleted_particles += ev.particles;
+  domain_.deleted_mass_kg += ev.mass_kg;
+  removals_.push_back(ev);
+  erase(mask);
+}
+
+void CuttingRun::add_tile() {
+  const ConveyorParams& cv = p_.conveyor;
+  SpecimenParams tp = cv.tile;
+  tp.width_m = cv.tile_length_m;
+  tp.seed = hash_pair(cv.tile.seed, 0x711E5ULL, tiles_made_);
+  tp.threads = 1;
+  Specimen t = generate_specimen(tp, p_.sim.contact).specimen;
+  double xmin = std::numeric_limits<double>::infinity(), ymin = xmin, xmax = -xmin;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    xmin = std::min(xmin, t.x[i] - t.radius[i]);
+    xmax = std::max(xmax, t.x[i] + t.radius[i]);
+    ymin = std::min(ymin, t.y[i] - t.radius[i]);
+  }
+  const double dx = x_right_ - xmin, dy = y_bottom_ - ymin;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    t.x[i] += dx;
+    t.y[i] += dy;
+  }
+  std::fill(t.vx.begin(), t.vx.end(), 0.0);
+  std::fill(t.vy.begin(), t.vy.end(), 0.0);
+  std::fill(t.omega.begin(), t.omega.end(), 0.0);
+  if (!sim_.particles().group.empty()) std::fill(t.group.begin(), t.group.end(), sim_.particles().group.front());
+  // Top of the tile against the block's (same statistics, so a small random offset).
+  {
+    const double w = d_mean_;
+    const std::size_t nc = std::max<std::size_t>(1, static_cast<std::size_t>((xmax - xmin) / w));
+    std::vector<double> top(nc, -std::numeric_limits<double>::infinity());
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      const auto c = std::min(nc - 1, static_cast<std::size_t>(std::max(0.0, (t.x[i] - dx - xmin) / w)));
+      top[c] = std::max(top[c], t.y[i] + t.radius[i]);
+    }
+    double s = 0.0;
+    std::size_t m = 0;
+    for (double v : top)
+      if (std::isfinite(v)) {
+        s += v;
+        ++m;
+      }
+    top_offset_sum_ += s / static_cast<double>(std::max<std::size_t>(m, 1)) - y_top_;
+  }
+  domain_.tile_join_x_m.push_back(x_right_);
+  const std::size_t first = sim_.size();
+  tile_first_id_ = sim_.size() ? sim_.particle_id(first - 1) + 1 : 0;
+  sim_.add_specimen(t);
+  const Particles& q = sim_.particles();
+  std::vector<std::uint8_t> bonded(t.size(), 0);
+  for (const auto& b : t.bonds)
+    if (b.intact) bonded[b.i] = bonded[b.j] = 1;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    bonded_at_start_.push_back(bonded[i]);
+    in_cut_layer_.push_back(q.y[first + i] + q.radius[first + i] > y0_ ? 1 : 0);
+    domain_.added_mass_kg += q.mass[first + i];
+  }
+  domain_.added_particles += t.size();
+  x_right_ = xmax + dx;
+  sim_.move_line_wall(right_, x_right_, 0.0);
+  set_pressure_geometry();
+  if (p_.clamp_to_walls) clamp_edges(first);
+  else clamped_flag_.resize(q.size(), 0);
+  ++tiles_made_;
+  ++domain_.recycled_tiles;
+  domain_.tile_top_offset_m = top_offset_sum_ / static_cast<double>(tiles_made_);
+  tile_pending_ = true;
+  bond_wait_ = cv.bond_delay_steps;
+}
+
+void CuttingRun::manage_domain() {
+  const bool conv = p_.conveyor.enabled;
+  if (conv && tile_pending_ && --bond_wait_ == 0) {
+    // The tile's particles are the ones with ids from tile_first_id_ on: at the end, in order.
+    std::size_t first = sim_.size();
+    while (first > 0 && sim_.particle_id(first - 1) >= tile_first_id_) --first;
+    domain_.join_bonds += sim_.install_bonds_across(first);
+    tile_pending_ = false;
+  }
+  if (++since_check_ < check_every_) return;
+  since_check_ = 0;
+  if (conv) {
+    const double face = tip_x_ + profile_.front_x_below(p_.depth_of_cut_m);
+    if (!tile_pending_ && x_right_ - face < ahead_m_) add_tile();
+    const double L = p_.conveyor.tile_length_m;
+    if (tip_x_ - behind_m_ >= x_delete_ + L) {
+      x_delete_ += L;
+      delete_slab(x_delete_);
+    }
+  }
+  if (p_.cuttings.enabled) remove_cuttings();
+  domain_.particles_max = std::max(domain_.particles_max, sim_.size());
+  if (conv && static_cast<double>(sim_.size()) > p_.conveyor.max_growth * static_cast<double>(domain_.particles_start)) {
+    std::ostringstream os;
+    os << "steady domain: " << sim_.size() << " grains against " << domain_.particles_start
+       << " at the start (limit conveyor.max_growth = " << p_.conveyor.max_growth
+       << "x): the domain cannot keep its grain count bounded (is cuttings removal on?)";
+    throw DomainError(os.str());
+  }
+}
+
+}  // namespace drillsim::dem
