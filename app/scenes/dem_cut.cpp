@@ -80,6 +80,8 @@ void register_dem_cut_table(SchemaRegistry& r) {
                 "steps between removal and recycling checks (0 = sample_every_steps)"),
         real("conveyor_tile_m", "m", d.conveyor.tile_length_m, 0, 1,
              "conveyor: length of a fresh tile (>= 4 grain diameters)"),
+        real("conveyor_ribbon_m", "m", d.conveyor.ribbon_length_m, 0, 10,
+             "conveyor: tiles are cut in order from generated ribbons this long (>= 2 tiles); one generated join per ribbon"),
         real("conveyor_behind_m", "m", 0.0, 0, 1, "conveyor: rock kept behind the tip (0 = max(3 DOC, 8 grain diameters))"),
         real("conveyor_ahead_m", "m", 0.0, 0, 1,
              "conveyor: rock kept ahead of the cutter face (0 = specimen width - conveyor_behind_m)"),
@@ -162,6 +164,7 @@ const std::map<std::string, std::string>& cut_field_map() {
       {"conveyor.ahead_m", "conveyor_ahead_m"},
       {"conveyor.bond_delay_steps", "conveyor_bond_delay_steps"},
       {"conveyor.tile.height_m", "conveyor_tile_m"},
+      {"conveyor.ribbon_length_m", "conveyor_ribbon_m"},
   };
   return m;
 }
@@ -280,12 +283,15 @@ CutSetup cut_setup(const Case& c) {
   if (p.conveyor.enabled && !p.cuttings.enabled)
     t.fail("cuttings_removal", "true with domain = \"conveyor\"",
            "without it the crushed rock piles up ahead of the cutter and the grain count grows without bound");
-  const double tile_min = std::max(8.0 * cs.dem.specimen.radius_m.mean, 8.0 * cs.dem.specimen.radius_m.max_value());
+  p.conveyor.ribbon_length_m = t.real("conveyor_ribbon_m");
+  const double tile_min = 8.0 * cs.dem.specimen.radius_m.mean;
   if (p.conveyor.enabled && !(p.conveyor.tile_length_m >= tile_min))
-    t.fail("conveyor_tile_m", ">= max(4 mean grain diameters, 8 largest radii) = " + format_number(tile_min) + " [m]",
-           "a tile must hold several grains across (the generator's smallest specimen)");
+    t.fail("conveyor_tile_m", ">= 4 mean grain diameters = " + format_number(tile_min) + " [m]",
+           "a tile must hold several grains across");
   if (p.conveyor.enabled && !(p.conveyor.tile_length_m <= cs.dem.specimen.width_m))
     t.fail("conveyor_tile_m", "<= the specimen width = " + format_number(cs.dem.specimen.width_m) + " [m]");
+  if (p.conveyor.enabled && !(p.conveyor.ribbon_length_m >= 2.0 * p.conveyor.tile_length_m))
+    t.fail("conveyor_ribbon_m", ">= 2 conveyor_tile_m = " + format_number(2.0 * p.conveyor.tile_length_m) + " [m]");
   // Depth of cut against the block: a cheap check before the specimen exists (the run checks
   // again on the relaxed block).
   if (!(p.depth_of_cut_m < 0.5 * cs.dem.specimen.height_m))
@@ -636,7 +642,14 @@ void dem_cut_write_steady_domain(Output& out, const std::string& G, const dem::C
   out.write_scalar(m + "/mass_balance_kg", d.mass_start_kg + d.added_mass_kg - d.mass_end_kg - d.removed_mass_kg - d.deleted_mass_kg,
                    "kg", "start + added - end - cuttings - deleted (0 up to rounding)");
   out.write(m + "/tile_join_x_m", d.tile_join_x_m, "m", "x of each tile join when placed (world)");
-  out.write_scalar(m + "/tile_top_offset_m", d.tile_top_offset_m, "m", "mean tile top minus block top");
+  out.write_scalar(m + "/tile_top_offset_m", d.tile_top_offset_m, "m", "mean ribbon top minus block top");
+  std::vector<double> jg(d.join_generated.begin(), d.join_generated.end());
+  out.write(m + "/join_generated", jg, "-", "per tile join: 1 generated (block or ribbon to a new ribbon), 0 inside a ribbon");
+  out.write_int(m + "/ribbons", static_cast<long>(d.ribbons), "ribbons of fresh rock generated");
+  out.write_int(m + "/ribbon_bonds", static_cast<long>(d.ribbon_bonds), "ribbon bonds restored across tile-to-tile joins");
+  out.write_scalar(m + "/bulk_bonds_per_m", d.bulk_bonds_per_m, "1/m", "intact bonds crossing a vertical line in the block, per m");
+  out.write_scalar(m + "/join_bonds_per_m", d.join_bonds_per_m, "1/m", "bonds across generated joins, per m of join");
+  out.write_scalar(m + "/max_join_overlap_ratio", d.max_join_overlap_ratio, "-", "largest overlap/R created by a tile insertion");
 }
 
 void dem_cut_summary_steady_domain(Output& out, const std::string& S, const dem::CuttingSummary& sum,

@@ -24,7 +24,49 @@ void ConveyorParams::validate(const std::string& prefix) const {
   require_non_negative(prefix + "ahead_m", ahead_m);
   if (bond_delay_steps < 1) throw ParameterError(prefix + "bond_delay_steps", 0.0, ">= 1");
   require_range(prefix + "max_growth", max_growth, 1.05, 10.0);
+  require_range(prefix + "join_max_gap_ratio", join_max_gap_ratio, 0.0, 0.25);
+  if (!(ribbon_length_m >= 2.0 * tile_length_m))
+    throw ParameterError(prefix + "ribbon_length_m", ribbon_length_m, ">= 2 tile_length_m = " + std::to_string(2.0 * tile_length_m) + " m");
 }
+
+namespace {
+// The specimen without the particles with drop[i] != 0 (their bonds and contact history go too).
+Specimen subset(const Specimen& s, const std::vector<std::uint8_t>& drop) {
+  Specimen o;
+  std::vector<std::uint32_t> map(s.size(), 0xFFFFFFFFu);
+  std::uint32_t n = 0;
+  auto opt = [&](const auto& v, auto& out, std::size_t i) {
+    if (!v.empty()) out.push_back(v[i]);
+  };
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (drop[i]) continue;
+    map[i] = n++;
+    o.x.push_back(s.x[i]);
+    o.y.push_back(s.y[i]);
+    o.radius.push_back(s.radius[i]);
+    o.density.push_back(s.density[i]);
+    opt(s.theta, o.theta, i);
+    opt(s.vx, o.vx, i);
+    opt(s.vy, o.vy, i);
+    opt(s.omega, o.omega, i);
+    opt(s.flags, o.flags, i);
+    opt(s.group, o.group, i);
+  }
+  for (Specimen::Bond b : s.bonds) {
+    if (drop[b.i] || drop[b.j]) continue;
+    b.i = map[b.i];
+    b.j = map[b.j];
+    o.bonds.push_back(b);
+  }
+  for (Specimen::ContactHistory h : s.contacts) {
+    if (drop[h.i] || drop[h.j]) continue;
+    h.i = map[h.i];
+    h.j = map[h.j];
+    o.contacts.push_back(h);
+  }
+  return o;
+}
+}  // namespace
 
 double CuttingRun::domain_mass_kg() const {
   double m = 0.0;
@@ -162,20 +204,24 @@ void CuttingRun::delete_slab(double x_cut) {
   erase(mask);
 }
 
-void CuttingRun::add_tile() {
+void CuttingRun::make_ribbon() {
   const ConveyorParams& cv = p_.conveyor;
   SpecimenParams tp = cv.tile;
-  tp.width_m = cv.tile_length_m;
-  tp.seed = hash_pair(cv.tile.seed, 0x711E5ULL, tiles_made_);
+  // Generated an overlap longer and laid over the block's right face; its grains that overlap a
+  // block grain go, so the rest fill the pockets of the face (two flat faces pressed together
+  // would leave wide gaps).
+  const double overlap = 2.0 * r_max_;
+  tp.width_m = cv.ribbon_length_m + overlap;
+  tp.seed = hash_pair(cv.tile.seed, 0x711E5ULL, domain_.ribbons);
   tp.threads = 1;
   Specimen t = generate_specimen(tp, p_.sim.contact).specimen;
   double xmin = std::numeric_limits<double>::infinity(), ymin = xmin, xmax = -xmin;
   for (std::size_t i = 0; i < t.size(); ++i) {
     xmin = std::min(xmin, t.x[i] - t.radius[i]);
-    xmax = std::max(xmax, t.x[i] + t.radius[i]);
+    xmax = std::max(xmax, t.x[i]);
     ymin = std::min(ymin, t.y[i] - t.radius[i]);
   }
-  const double dx = x_right_ - xmin, dy = y_bottom_ - ymin;
+  const double dx = x_right_ - overlap - xmin, dy = y_bottom_ - ymin;
   for (std::size_t i = 0; i < t.size(); ++i) {
     t.x[i] += dx;
     t.y[i] += dy;
@@ -184,48 +230,125 @@ void CuttingRun::add_tile() {
   std::fill(t.vy.begin(), t.vy.end(), 0.0);
   std::fill(t.omega.begin(), t.omega.end(), 0.0);
   if (!sim_.particles().group.empty()) std::fill(t.group.begin(), t.group.end(), sim_.particles().group.front());
-  // Top of the tile against the block's (same statistics, so a small random offset).
-  {
-    const double w = d_mean_;
-    const std::size_t nc = std::max<std::size_t>(1, static_cast<std::size_t>((xmax - xmin) / w));
-    std::vector<double> top(nc, -std::numeric_limits<double>::infinity());
-    for (std::size_t i = 0; i < t.size(); ++i) {
-      const auto c = std::min(nc - 1, static_cast<std::size_t>(std::max(0.0, (t.x[i] - dx - xmin) / w)));
-      top[c] = std::max(top[c], t.y[i] + t.radius[i]);
-    }
-    double s = 0.0;
-    std::size_t m = 0;
-    for (double v : top)
-      if (std::isfinite(v)) {
-        s += v;
-        ++m;
+  const Particles& q = sim_.particles();
+  std::vector<std::size_t> face;
+  for (std::size_t i = 0; i < q.size(); ++i)
+    if (q.x[i] + q.radius[i] > x_right_ - overlap - 2.0 * r_max_) face.push_back(i);
+  std::vector<std::uint8_t> drop(t.size(), 0);
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    if (t.x[k] - t.radius[k] > x_right_) continue;
+    for (std::size_t i : face) {
+      const double gx = t.x[k] - q.x[i], gy = t.y[k] - q.y[i], rr = t.radius[k] + q.radius[i];
+      if (gx * gx + gy * gy < rr * rr) {
+        drop[k] = 1;
+        break;
       }
-    top_offset_sum_ += s / static_cast<double>(std::max<std::size_t>(m, 1)) - y_top_;
+    }
   }
+  ribbon_ = subset(t, drop);
+  ribbon_used_.assign(ribbon_.size(), 0);
+  ribbon_uid_.assign(ribbon_.size(), 0);
+  ribbon_cut_ = x_right_;
+  ribbon_end_ = xmax + dx;
+  ++domain_.ribbons;
+  // Top of the ribbon against the block's (same statistics, so a small random offset).
+  const double w = d_mean_;
+  const std::size_t nc = std::max<std::size_t>(1, static_cast<std::size_t>((ribbon_end_ - x_right_) / w));
+  std::vector<double> top(nc, -std::numeric_limits<double>::infinity());
+  for (std::size_t i = 0; i < ribbon_.size(); ++i) {
+    const double c = (ribbon_.x[i] - x_right_) / w;
+    if (c < 0) continue;
+    const auto ci = std::min(nc - 1, static_cast<std::size_t>(c));
+    top[ci] = std::max(top[ci], ribbon_.y[i] + ribbon_.radius[i]);
+  }
+  double s = 0.0;
+  std::size_t m = 0;
+  for (double v : top)
+    if (std::isfinite(v)) {
+      s += v;
+      ++m;
+    }
+  top_offset_sum_ += s / static_cast<double>(std::max<std::size_t>(m, 1)) - y_top_;
+  domain_.tile_top_offset_m = top_offset_sum_ / static_cast<double>(domain_.ribbons);
+}
+
+void CuttingRun::add_tile() {
+  const double L = p_.conveyor.tile_length_m;
+  const bool fresh = ribbon_.size() == 0 || ribbon_cut_ + L > ribbon_end_ - r_max_;
+  if (fresh) make_ribbon();
+  // The tile: the ribbon's grains not yet inserted with their centre before the next cut.
+  std::vector<std::uint8_t> out(ribbon_.size(), 1);
+  std::vector<std::size_t> picked;
+  for (std::size_t k = 0; k < ribbon_.size(); ++k)
+    if (!ribbon_used_[k] && ribbon_.x[k] < ribbon_cut_ + L) {
+      out[k] = 0;
+      picked.push_back(k);
+    }
+  const Specimen t = subset(ribbon_, out);
   domain_.tile_join_x_m.push_back(x_right_);
+  domain_.join_generated.push_back(fresh ? 1 : 0);
   const std::size_t first = sim_.size();
-  tile_first_id_ = sim_.size() ? sim_.particle_id(first - 1) + 1 : 0;
+  tile_first_id_ = first > 0 ? sim_.particle_id(first - 1) + 1 : 0;
   sim_.add_specimen(t);
   const Particles& q = sim_.particles();
+  for (std::size_t a = 0; a < picked.size(); ++a) {
+    ribbon_used_[picked[a]] = 1;
+    ribbon_uid_[picked[a]] = sim_.particle_id(first + a);
+  }
   std::vector<std::uint8_t> bonded(t.size(), 0);
   for (const auto& b : t.bonds)
     if (b.intact) bonded[b.i] = bonded[b.j] = 1;
+  double xr = x_right_;
   for (std::size_t i = 0; i < t.size(); ++i) {
     bonded_at_start_.push_back(bonded[i]);
     in_cut_layer_.push_back(q.y[first + i] + q.radius[first + i] > y0_ ? 1 : 0);
     domain_.added_mass_kg += q.mass[first + i];
+    xr = std::max(xr, q.x[first + i] + q.radius[first + i]);
   }
   domain_.added_particles += t.size();
-  x_right_ = xmax + dx;
+  // Largest overlap the insertion created with the grains already there (a fit check).
+  for (std::size_t i = first; i < q.size(); ++i)
+    for (std::size_t j = 0; j < first; ++j) {
+      const double gx = q.x[i] - q.x[j], gy = q.y[i] - q.y[j], rr = q.radius[i] + q.radius[j];
+      const double d2 = gx * gx + gy * gy;
+      if (d2 < rr * rr)
+        domain_.max_join_overlap_ratio =
+            std::max(domain_.max_join_overlap_ratio, (rr - std::sqrt(d2)) / std::min(q.radius[i], q.radius[j]));
+    }
+  if (!fresh) {
+    // Inside a ribbon: the ribbon's own bonds across the cut come back (stress-free at the
+    // present geometry, the ribbon's strengths).
+    std::vector<std::pair<std::uint64_t, std::size_t>> ids;
+    ids.reserve(q.size());
+    for (std::size_t i = 0; i < q.size(); ++i) ids.emplace_back(sim_.particle_id(i), i);  // ascending ids
+    auto index_of = [&](std::uint64_t id) -> std::size_t {
+      auto it = std::lower_bound(ids.begin(), ids.end(), std::make_pair(id, std::size_t{0}));
+      return it != ids.end() && it->first == id ? it->second : static_cast<std::size_t>(-1);
+    };
+    std::vector<std::uint8_t> now(ribbon_.size(), 0);
+    for (std::size_t k : picked) now[k] = 1;
+    for (const auto& b : ribbon_.bonds) {
+      if (!b.intact || now[b.i] == now[b.j]) continue;
+      const std::size_t old = now[b.i] ? b.j : b.i, cur = now[b.i] ? b.i : b.j;
+      if (!ribbon_used_[old]) continue;  // beyond the cut: comes with a later tile
+      const std::size_t io = index_of(ribbon_uid_[old]), ic = index_of(ribbon_uid_[cur]);
+      if (io == static_cast<std::size_t>(-1) || ic == static_cast<std::size_t>(-1)) continue;
+      sim_.add_bond(io, ic, b.sigma_c_Pa, b.tau_c_Pa);
+      ++domain_.ribbon_bonds;
+    }
+  } else {
+    tile_pending_ = true;
+    bond_wait_ = p_.conveyor.bond_delay_steps;
+    ++generated_joins_;
+  }
+  ribbon_cut_ += L;
+  x_right_ = xr;
   sim_.move_line_wall(right_, x_right_, 0.0);
   set_pressure_geometry();
   if (p_.clamp_to_walls) clamp_edges(first);
   else clamped_flag_.resize(q.size(), 0);
   ++tiles_made_;
   ++domain_.recycled_tiles;
-  domain_.tile_top_offset_m = top_offset_sum_ / static_cast<double>(tiles_made_);
-  tile_pending_ = true;
-  bond_wait_ = cv.bond_delay_steps;
 }
 
 void CuttingRun::manage_domain() {
@@ -234,7 +357,10 @@ void CuttingRun::manage_domain() {
     // The tile's particles are the ones with ids from tile_first_id_ on: at the end, in order.
     std::size_t first = sim_.size();
     while (first > 0 && sim_.particle_id(first - 1) >= tile_first_id_) --first;
-    domain_.join_bonds += sim_.install_bonds_across(first);
+    const double H = y_top_ - y_bottom_;
+    const auto target = static_cast<std::size_t>(std::llround(domain_.bulk_bonds_per_m * H));
+    domain_.join_bonds += sim_.install_bonds_across(first, p_.conveyor.join_max_gap_ratio, target);
+    domain_.join_bonds_per_m = static_cast<double>(domain_.join_bonds) / (H * static_cast<double>(generated_joins_));
     tile_pending_ = false;
   }
   if (++since_check_ < check_every_) return;

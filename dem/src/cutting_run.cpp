@@ -254,11 +254,11 @@ void CuttingRun::setup_domain(double margin) {
                          "a tile must hold several grains across");
   {
     SpecimenParams tp = cv.tile;
-    tp.width_m = cv.tile_length_m;
+    tp.width_m = cv.ribbon_length_m;
     try {
       tp.validate("conveyor.tile.");
     } catch (const ParameterError& e) {
-      throw ParameterError("conveyor.tile_length_m", cv.tile_length_m, "a tile the generator accepts", e.what());
+      throw ParameterError("conveyor.ribbon_length_m", cv.ribbon_length_m, "a ribbon the generator accepts", e.what());
     }
   }
   behind_m_ = cv.behind_m > 0 ? cv.behind_m : std::max(3.0 * d, 8.0 * d_mean_);
@@ -281,6 +281,17 @@ void CuttingRun::setup_domain(double margin) {
                          "within 25 % of the block height " + std::to_string(y_top_ - y_bottom_) + " m",
                          "tiles are generated at the block's height (the app sets it from [specimen])");
   x_delete_ = x_left_;
+  // Bonds per metre crossing vertical lines through the inner block (the join's target).
+  const Particles& q = sim_.particles();
+  const std::vector<BondRecord> bonds = sim_.bonds();
+  double crossings = 0.0;
+  const int lines = 7;
+  for (int k = 1; k <= lines; ++k) {
+    const double x = x_left_ + width * (0.15 + 0.7 * (k - 1) / (lines - 1));
+    for (const auto& b : bonds)
+      if (b.intact && (q.x[b.i] < x) != (q.x[b.j] < x)) crossings += 1.0;
+  }
+  domain_.bulk_bonds_per_m = crossings / lines / (y_top_ - y_bottom_);
 }
 
 double CuttingRun::time_s() const { return sim_.time() - t0_; }

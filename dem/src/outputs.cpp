@@ -154,7 +154,7 @@ namespace {
 // that are not yet bonded; strengths drawn in pair order from a stream seeded by (seed, number of
 // bonds so far).
 template <class Take>
-std::size_t install_bonds_if(Simulation& sim, Simulation::Impl& m, Take take) {
+std::size_t install_bonds_if(Simulation& sim, Simulation::Impl& m, Take take, double gap_ratio = -1.0) {
   const BondParams& bp = m.prm.contact.bond;
   if (!bp.enabled) throw ParameterError("bond.enabled", 0.0, "true", "install_bonds needs bonds enabled");
   if (m.need_rebuild || m.c.size() == 0) m.rebuild();
@@ -167,7 +167,7 @@ std::size_t install_bonds_if(Simulation& sim, Simulation::Impl& m, Take take) {
     const std::uint32_t i = m.c.i[k], j = m.c.j[k];
     if (!take(i, j)) continue;
     const double gap = std::hypot(m.p.x[j] - m.p.x[i], m.p.y[j] - m.p.y[i]) - m.p.radius[i] - m.p.radius[j];
-    if (gap >= bp.install_gap_ratio * std::min(m.p.radius[i], m.p.radius[j])) continue;
+    if (gap_ratio < 0.0 && gap >= bp.install_gap_ratio * std::min(m.p.radius[i], m.p.radius[j])) continue;
     if (std::binary_search(have.begin(), have.end(), (std::uint64_t(i) << 32) | j)) continue;
     const double sc = bp.tensile_strength_Pa.sample(rng);
     const double tc = bp.shear_strength_Pa.sample(rng);
@@ -184,6 +184,30 @@ std::size_t Simulation::install_bonds() {
 
 std::size_t Simulation::install_bonds_across(std::size_t first) {
   return install_bonds_if(*this, *impl_, [first](std::uint32_t i, std::uint32_t j) { return i < first && j >= first; });
+}
+
+std::size_t Simulation::install_bonds_across(std::size_t first, double max_gap_ratio, std::size_t max_count) {
+  require_positive("join max_gap_ratio", max_gap_ratio);
+  auto& m = *impl_;
+  if (m.need_rebuild || m.c.size() == 0) m.rebuild();
+  // The max_count smallest gaps across the join set the threshold; ties at it are kept out.
+  std::vector<double> gaps;
+  for (std::size_t k = 0; k < m.c.size(); ++k) {
+    const std::uint32_t i = m.c.i[k], j = m.c.j[k];
+    if (!(i < first && j >= first)) continue;
+    const double r = std::min(m.p.radius[i], m.p.radius[j]);
+    const double g = std::hypot(m.p.x[j] - m.p.x[i], m.p.y[j] - m.p.y[i]) - m.p.radius[i] - m.p.radius[j];
+    if (g < max_gap_ratio * r) gaps.push_back(g / r);
+  }
+  std::sort(gaps.begin(), gaps.end());
+  double limit = max_gap_ratio;
+  if (gaps.size() > max_count) limit = max_count > 0 ? gaps[max_count - 1] : -1e300;
+  return install_bonds_if(*this, m, [&](std::uint32_t i, std::uint32_t j) {
+    if (!(i < first && j >= first)) return false;
+    const double r = std::min(m.p.radius[i], m.p.radius[j]);
+    const double g = std::hypot(m.p.x[j] - m.p.x[i], m.p.y[j] - m.p.y[i]) - m.p.radius[i] - m.p.radius[j];
+    return g / r <= limit;
+  }, limit);
 }
 
 std::size_t Simulation::bond_count() const { return impl_->b.size(); }

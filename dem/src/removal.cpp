@@ -34,6 +34,29 @@ std::vector<std::uint32_t> Simulation::remove_particles(const std::vector<std::u
   if (next == n) return map;
 
   auto& p = m.p;
+  // The survivors' force sums without the removed neighbours: subtract the pair forces of the
+  // dropped pairs (exactly zero for pairs that were not touching, so removing particles that
+  // touch nothing changes nothing at all). With local damping the sums are not linear in the
+  // pair forces: evaluate them again instead. The pressure forces are those of the old chain
+  // until the next step's detection.
+  const bool keep_forces = m.forces_valid && !(m.prm.contact.damping.local_alpha > 0.0);
+  if (keep_forces) {
+    auto drop = [&](std::uint32_t i, std::uint32_t j, double fx, double fy, double ti, double tj) {
+      if (keep[i] == keep[j]) return;
+      if (keep[i]) {
+        p.fx[i] += fx;
+        p.fy[i] += fy;
+        p.torque[i] -= ti;
+      } else {
+        p.fx[j] -= fx;
+        p.fy[j] -= fy;
+        p.torque[j] -= tj;
+      }
+    };
+    for (std::size_t k = 0; k < m.c.size(); ++k) drop(m.c.i[k], m.c.j[k], m.c.fx[k], m.c.fy[k], m.c.ti[k], m.c.tj[k]);
+    for (std::size_t k = 0; k < m.b.size(); ++k)
+      if (m.b.intact[k] || m.b.broke[k]) drop(m.b.i[k], m.b.j[k], m.b.fx[k], m.b.fy[k], m.b.ti[k], m.b.tj[k]);
+  }
   for (auto* v : {&p.x, &p.y, &p.vx, &p.vy, &p.theta, &p.omega, &p.radius, &p.density, &p.mass, &p.inertia, &p.fx,
                   &p.fy, &p.torque, &p.ext_fx, &p.ext_fy, &p.ext_torque, &m.invm, &m.invI})
     compact(*v, keep);
@@ -98,12 +121,12 @@ std::vector<std::uint32_t> Simulation::remove_particles(const std::vector<std::u
   // Pressure chains hold particle indices: detect them again at the next force evaluation.
   m.chains.clear();
   m.chains_valid = false;
-  m.pfx.assign(next, 0.0);
-  m.pfy.assign(next, 0.0);
-  m.dry.assign(next, 0);
+  for (auto* v : {&m.pfx, &m.pfy, &m.psxx, &m.psxy, &m.psyx, &m.psyy})
+    if (v->size() == n) compact(*v, keep);
+  if (m.dry.size() == n) compact(m.dry, keep);
   m.need_rebuild = true;
   m.bonds_csr_dirty = true;
-  m.forces_valid = false;
+  m.forces_valid = keep_forces;
   m.crit_dirty = true;
   return map;
 }

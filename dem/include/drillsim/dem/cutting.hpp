@@ -67,13 +67,24 @@ struct CuttingsRemovalParams {
 /// wall moves to its far side, and after bond_delay_steps (the pressure closes the join first)
 /// bonds are installed across the join with the bulk's gap rule and strength distributions.
 /// Whole tile-length slabs more than behind_m behind the tip are deleted. The grain count and
-/// the cost per millimetre of cut stay constant for any cut length.
+/// the cost per millimetre of cut stay constant for any cut length. Tiles come from ribbons
+/// (ribbon_length_m): within a ribbon the joins are the ribbon's bulk; only its first join is
+/// generated (overlap-and-trim against the block face, then the bulk's bond density).
 struct ConveyorParams {
   bool enabled = false;
   double tile_length_m = 4e-3;   ///< ≥ 4 mean grain diameters
   double behind_m = 0.0;         ///< 0 = max(3 DOC, 8 mean grain diameters)
   double ahead_m = 0.0;          ///< 0 = block width − behind_m
-  std::size_t bond_delay_steps = 2000;
+  /// Tiles are cut in order from a ribbon of fresh rock this long (generated in one piece), so
+  /// consecutive tiles fit exactly and their joins get the ribbon's own bonds back: the rock ahead
+  /// is continuous bulk, with one generated join (block or ribbon to the next ribbon) per ribbon.
+  double ribbon_length_m = 48e-3;  ///< ≥ 2 tiles
+  std::size_t bond_delay_steps = 2000;  ///< at a ribbon's first join
+  /// The join gets as many bonds per metre as intact bonds cross a vertical line through the
+  /// block at the start (a free tile face against the rock leaves wider gaps than the bulk, so
+  /// the bulk's gap rule alone gives about half of them): the pairs across it with the smallest
+  /// gaps, up to join_max_gap_ratio·min(R) (within the neighbour skin).
+  double join_max_gap_ratio = 0.25;
   /// Generator of the tiles: width_m is replaced by tile_length_m and the seed of tile k by a
   /// hash of (seed, k); height, grains, porosity and confining pressure as the block's.
   SpecimenParams tile;
@@ -166,6 +177,12 @@ struct DomainStats {
   std::vector<std::size_t> fragment_histogram;
   std::vector<double> tile_join_x_m;  ///< x of each join (world) when placed
   double tile_top_offset_m = 0.0;     ///< mean (tile top − block top) over the tiles
+  double bulk_bonds_per_m = 0.0;      ///< intact bonds crossing a vertical line in the block, per m of line
+  double join_bonds_per_m = 0.0;      ///< bonds installed across generated joins, per m of join (mean)
+  std::size_t ribbons = 0;            ///< ribbons generated (= generated joins)
+  std::size_t ribbon_bonds = 0;       ///< ribbon bonds restored across tile-to-tile joins
+  std::vector<std::uint8_t> join_generated;  ///< per tile join: 1 = generated, 0 = inside a ribbon
+  double max_join_overlap_ratio = 0.0;///< largest new overlap/R at a tile insertion
 };
 
 struct CuttingSummary {
@@ -284,6 +301,7 @@ class CuttingRun {
   void manage_domain();       ///< cuttings removal and recycling, every check interval
   void remove_cuttings();
   void add_tile();
+  void make_ribbon();
   void delete_slab(double x_cut);
   void erase(const std::vector<std::uint8_t>& mask);  ///< remove + keep per-particle state aligned
   void set_pressure_geometry();
@@ -324,7 +342,11 @@ class CuttingRun {
   std::vector<RemovalEvent> removals_;
   std::size_t since_check_ = 0, check_every_ = 0;
   double cut_up_m_ = 0, cut_behind_m_ = 0, behind_m_ = 0, ahead_m_ = 0, x_delete_ = 0;
-  std::size_t tiles_made_ = 0, bond_wait_ = 0;
+  std::size_t tiles_made_ = 0, bond_wait_ = 0, generated_joins_ = 0;
+  Specimen ribbon_;                      ///< current ribbon, world coordinates
+  std::vector<std::uint8_t> ribbon_used_;
+  std::vector<std::uint64_t> ribbon_uid_;  ///< engine ids of the inserted ribbon grains
+  double ribbon_cut_ = 0, ribbon_end_ = 0;
   std::uint64_t tile_first_id_ = 0;
   bool tile_pending_ = false;
   double top_offset_sum_ = 0;

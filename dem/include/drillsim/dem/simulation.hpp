@@ -162,6 +162,11 @@ class Simulation {
   /// other at or above it (a tile of fresh rock appended at `first`). Same gap rule and strength
   /// distributions as install_bonds.
   std::size_t install_bonds_across(std::size_t first);
+  /// Bonds across a join with a target count: of the not yet bonded pairs across it (one index
+  /// below `first`, one at or above) whose gap is below max_gap_ratio·min(R_A, R_B), the
+  /// max_count with the smallest gaps, in pair order with the bulk's strength distributions.
+  /// A bond over a gap is installed at its current length (stress-free, as every bond).
+  std::size_t install_bonds_across(std::size_t first, double max_gap_ratio, std::size_t max_count);
   /// One bond with given strengths (σ_c, τ_c > 0), reference state = current geometry.
   std::size_t add_bond(std::size_t i, std::size_t j, double sigma_c_Pa, double tau_c_Pa);
   std::size_t bond_count() const;
