@@ -290,6 +290,24 @@ CutSetup cut_setup(const Case& c) {
            "a tile must hold several grains across");
   if (p.conveyor.enabled && !(p.conveyor.tile_length_m <= cs.dem.specimen.width_m))
     t.fail("conveyor_tile_m", "<= the specimen width = " + format_number(cs.dem.specimen.width_m) + " [m]");
+  if (p.conveyor.enabled) {
+    // The zones against the block, before any work (the run checks again on the relaxed block).
+    const double W = cs.dem.specimen.width_m, dd = p.depth_of_cut_m;
+    const double margin = std::max(2.0 * dd, 8.0 * cs.dem.specimen.radius_m.mean);
+    const double behind = p.conveyor.behind_m > 0 ? p.conveyor.behind_m : std::max(3.0 * dd, 16.0 * cs.dem.specimen.radius_m.mean);
+    if (p.conveyor.behind_m > 0 && p.conveyor.behind_m < margin)
+      t.fail("conveyor_behind_m", ">= max(2 doc_m, 4 mean grain diameters) = " + format_number(margin) + " [m]",
+             "the rock under and just behind the cutter must stay");
+    const double ahead = p.conveyor.ahead_m > 0 ? p.conveyor.ahead_m : W - behind;
+    if (p.conveyor.ahead_m > 0 && p.conveyor.ahead_m > W)
+      t.fail("conveyor_ahead_m", "<= the specimen width = " + format_number(W) + " [m]");
+    if (ahead < std::max(margin, p.conveyor.tile_length_m))
+      t.fail(p.conveyor.ahead_m > 0 ? "conveyor_ahead_m" : "conveyor_behind_m",
+             p.conveyor.ahead_m > 0 ? ">= max(conveyor_tile_m, 2 doc_m, 4 grain diameters) = " +
+                                          format_number(std::max(margin, p.conveyor.tile_length_m)) + " [m]"
+                                    : "<= specimen width - max(conveyor_tile_m, 2 doc_m, 4 grain diameters) [m]",
+             "the rock ahead of the cutter face must hold a tile and the face's margin to the right wall");
+  }
   if (p.conveyor.enabled && !(p.conveyor.ribbon_length_m >= 2.0 * p.conveyor.tile_length_m))
     t.fail("conveyor_ribbon_m", ">= 2 conveyor_tile_m = " + format_number(2.0 * p.conveyor.tile_length_m) + " [m]");
   // Depth of cut against the block: a cheap check before the specimen exists (the run checks
@@ -369,10 +387,17 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   const std::size_t chunk = snap_every > 0 ? static_cast<std::size_t>(snap_every) : 5000;
   long steps = 0;
   std::string domain_failure;
+  // Cost along the travel (is the cost per millimetre constant?): one row per chunk.
+  std::vector<double> cost_travel, cost_wall, cost_psteps, cost_particles;
+  const double psteps0 = static_cast<double>(run->counters().particle_steps);
   try {
   run->run(
       [&](const dem::CuttingRun& r) {
         steps += static_cast<long>(chunk);
+        cost_travel.push_back(r.travel_m());
+        cost_wall.push_back(std::chrono::duration<double>(Clock::now() - t_cut).count());
+        cost_psteps.push_back(static_cast<double>(r.counters().particle_steps) - psteps0);
+        cost_particles.push_back(static_cast<double>(r.simulation().size()));
         if (snaps) snaps->write(r.simulation(), spec.info.porosity, steps);
         if (!ctx.update(r.travel_m() * 1e3)) {
           interrupted = true;
@@ -469,6 +494,10 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   out.write_scalar(G + "/cost/steps", static_cast<double>(sum.cost.steps), "-", "DEM steps of the cut");
   out.write_scalar(G + "/cost/particle_steps", psteps, "-", "sum of particles over the cut's steps");
   out.write_scalar(G + "/cost/particle_steps_per_s", psteps / std::max(cut_wall, 1e-9), "1/s", "throughput of the cut");
+  out.write(G + "/cost/progress_travel_m", cost_travel, "m", "cutter travel at each progress check (every chunk of steps)");
+  out.write(G + "/cost/progress_wall_s", cost_wall, "s", "wall time of the cut at that check");
+  out.write(G + "/cost/progress_particle_steps", cost_psteps, "-", "particle-steps of the cut at that check");
+  out.write(G + "/cost/progress_particles", cost_particles, "-", "grains in the domain at that check");
   std::vector<std::string> warnings = sum.warnings;
   if (!spec.matches_case) warnings.push_back("the specimen file was generated with other parameters than this case's");
   const bool lib_window_warning = std::any_of(warnings.begin(), warnings.end(),
@@ -649,6 +678,24 @@ void dem_cut_write_steady_domain(Output& out, const std::string& G, const dem::C
   out.write_int(m + "/ribbon_bonds", static_cast<long>(d.ribbon_bonds), "ribbon bonds restored across tile-to-tile joins");
   out.write_scalar(m + "/bulk_bonds_per_m", d.bulk_bonds_per_m, "1/m", "intact bonds crossing a vertical line in the block, per m");
   out.write_scalar(m + "/join_bonds_per_m", d.join_bonds_per_m, "1/m", "bonds across generated joins, per m of join");
+  auto joins = [&](const std::string& kind, const dem::JoinCrossing& jc) {
+    const std::string jg = m + "/joins_" + kind;
+    out.write_int(jg + "/joins", static_cast<long>(jc.joins), "joins crossed in the window");
+    out.write_scalar(jg + "/half_width_m", jc.half_width_m, "m", "face within this of a join counts as near");
+    out.write_scalar(jg + "/fn_near_N_m", jc.fn_near.mean, "N/m", "mean Fn with the face near a join");
+    out.write_scalar(jg + "/fn_near_se_N_m", jc.fn_near.se, "N/m", "its standard error");
+    out.write_scalar(jg + "/fn_away_N_m", jc.fn_away.mean, "N/m", "mean Fn elsewhere in the window");
+    out.write_scalar(jg + "/fn_away_se_N_m", jc.fn_away.se, "N/m", "its standard error");
+    out.write_scalar(jg + "/ft_near_N_m", jc.ft_near.mean, "N/m", "mean Ft with the face near a join");
+    out.write_scalar(jg + "/ft_near_se_N_m", jc.ft_near.se, "N/m", "its standard error");
+    out.write_scalar(jg + "/ft_away_N_m", jc.ft_away.mean, "N/m", "mean Ft elsewhere in the window");
+    out.write_scalar(jg + "/ft_away_se_N_m", jc.ft_away.se, "N/m", "its standard error");
+    out.write_scalar(jg + "/z_fn", jc.z_fn, "-", "(near - away) / combined SE, Fn");
+    out.write_scalar(jg + "/z_ft", jc.z_ft, "-", "(near - away) / combined SE, Ft");
+    out.write_int(jg + "/evaluated", jc.evaluated ? 1 : 0, "1: >= 16 samples near and away");
+  };
+  joins("ribbon", sum.joins_ribbon);
+  joins("generated", sum.joins_generated);
   out.write_scalar(m + "/max_join_overlap_ratio", d.max_join_overlap_ratio, "-", "largest overlap/R created by a tile insertion");
 }
 
@@ -671,6 +718,14 @@ void dem_cut_summary_steady_domain(Output& out, const std::string& S, const dem:
   out.summary(S + "domain.particles_start", static_cast<double>(d.particles_start));
   out.summary(S + "domain.particles_end", static_cast<double>(d.particles_end));
   out.summary(S + "domain.particles_max", static_cast<double>(d.particles_max));
+  if (sum.joins_ribbon.evaluated) {
+    out.summary(S + "domain.join_ribbon_z_fn", sum.joins_ribbon.z_fn);
+    out.summary(S + "domain.join_ribbon_z_ft", sum.joins_ribbon.z_ft);
+  }
+  if (sum.joins_generated.evaluated) {
+    out.summary(S + "domain.join_generated_z_fn", sum.joins_generated.z_fn);
+    out.summary(S + "domain.join_generated_z_ft", sum.joins_generated.z_ft);
+  }
   out.summary(S + "domain.mass_balance_kg",
               d.mass_start_kg + d.added_mass_kg - d.mass_end_kg - d.removed_mass_kg - d.deleted_mass_kg);
 }

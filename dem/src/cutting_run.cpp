@@ -516,6 +516,16 @@ CuttingSummary CuttingRun::summary(const SteadyWindowParams& wp) const {
     s.broken_tension_window = S.broken_tension[w.end - 1] - t0;
     s.broken_shear_window = S.broken_shear[w.end - 1] - s0;
     s.stationarity = assess_stationarity(sub(S.travel_m), sub(S.ft_N_m), sub(S.fn_N_m));
+    if (p_.conveyor.enabled && !domain_.tile_join_x_m.empty()) {
+      std::vector<double> face(m), jr, jg;
+      const double front = profile_.front_x_below(p_.depth_of_cut_m);
+      for (std::size_t k = 0; k < m; ++k) face[k] = S.tip_x_m[b + k] + front;
+      for (std::size_t k = 0; k < domain_.tile_join_x_m.size(); ++k)
+        (domain_.join_generated[k] ? jg : jr).push_back(domain_.tile_join_x_m[k]);
+      const double hw = 0.25 * p_.conveyor.tile_length_m;
+      s.joins_ribbon = join_crossing(face, sub(S.ft_N_m), sub(S.fn_N_m), jr, hw);
+      s.joins_generated = join_crossing(face, sub(S.ft_N_m), sub(S.fn_N_m), jg, hw);
+    }
   }
   s.domain = domain_;
   s.domain.particles_end = sim_.size();

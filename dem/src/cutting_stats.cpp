@@ -416,4 +416,32 @@ Stationarity assess_stationarity(std::span<const double> travel, std::span<const
   return s;
 }
 
+JoinCrossing join_crossing(std::span<const double> face_x, std::span<const double> ft, std::span<const double> fn,
+                           std::span<const double> joins, double half_width) {
+  JoinCrossing j;
+  j.half_width_m = half_width;
+  const std::size_t n = std::min({face_x.size(), ft.size(), fn.size()});
+  std::vector<double> fnn, ftn, fna, fta;
+  for (std::size_t k = 0; k < n; ++k) {
+    bool near = false;
+    for (double x : joins) near = near || std::abs(face_x[k] - x) <= half_width;
+    (near ? fnn : fna).push_back(fn[k]);
+    (near ? ftn : fta).push_back(ft[k]);
+  }
+  for (double x : joins) j.joins += (x >= face_x.front() - half_width && x <= face_x[n - 1] + half_width) ? 1 : 0;
+  if (fnn.size() < 16 || fna.size() < 16) return j;
+  j.fn_near = estimate_mean(fnn);
+  j.ft_near = estimate_mean(ftn);
+  j.fn_away = estimate_mean(fna);
+  j.ft_away = estimate_mean(fta);
+  auto z = [](const MeanEstimate& a, const MeanEstimate& b) {
+    const double s = std::hypot(a.se, b.se);
+    return s > 0 ? (a.mean - b.mean) / s : 0.0;
+  };
+  j.z_fn = z(j.fn_near, j.fn_away);
+  j.z_ft = z(j.ft_near, j.ft_away);
+  j.evaluated = true;
+  return j;
+}
+
 }  // namespace drillsim::dem

@@ -200,6 +200,9 @@ struct CuttingSummary {
   Counters cost;                      ///< engine counters of the cut (settling excluded)
   Stationarity stationarity;          ///< drift and correlation over the steady window
   DomainStats domain;
+  /// Window forces near tile joins inside ribbons / near generated joins, against elsewhere
+  /// (half width: a quarter of a tile; conveyor only).
+  JoinCrossing joins_ribbon, joins_generated;
   std::vector<std::string> warnings;
 };
 

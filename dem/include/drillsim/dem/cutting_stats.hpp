@@ -108,6 +108,18 @@ struct Stationarity {
 Stationarity assess_stationarity(std::span<const double> travel_m, std::span<const double> ft,
                                  std::span<const double> fn, std::size_t stretches = 4, double z_limit = 2.0);
 
+/// Forces while the cutter face is within half_width_m of a join (of recycled rock) against
+/// the forces elsewhere: the join must not show. z = (near − away)/√(se_near² + se_away²).
+struct JoinCrossing {
+  std::size_t joins = 0;
+  double half_width_m = 0.0;
+  MeanEstimate fn_near, ft_near, fn_away, ft_away;
+  double z_fn = 0.0, z_ft = 0.0;
+  bool evaluated = false;  ///< ≥ 16 samples on each side
+};
+JoinCrossing join_crossing(std::span<const double> face_x_m, std::span<const double> ft, std::span<const double> fn,
+                           std::span<const double> joins_x_m, double half_width_m);
+
 /// Specific energy SE = Ft/(d·t) and drilling strength DS = Fn/(d·t) (seed §2.2 after [25],
 /// t = 1 m): ratios of means with the delta-method error (d may vary at constant force).
 MeanEstimate specific_energy(std::span<const double> ft_N_m, std::span<const double> depth_m);
