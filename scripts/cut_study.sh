@@ -8,6 +8,8 @@
 #   pressure        the same cut at 6.9 MPa and at 0 (specimen relaxed at the same pressure; at 0
 #                   the block glued to the rig, clamp_to_walls, and once without: p_0_free), the
 #                   reference glued too, and the 20 mm cut at 0 (~25 min on two cores)
+#   steady          30 mm cuts in the steady-state domain: reference, clamped walls, cuttings
+#                   height 0.5 and 2 DOC; and the finite block with cuttings removal (~1 h on two cores)
 # Then: /usr/bin/python3 analysis/speed_accuracy_table.py out/studies/STUDY
 # DRILLSIM=path runs another build of drillsim (default build/bin/drillsim, built if missing).
 set -euo pipefail
@@ -38,7 +40,19 @@ case "$study" in
       "p_0_h12|cut.pressure_Pa=0 specimen.confining_pressure_Pa=0 cut.clamp_to_walls=true specimen.height_m=0.012"
       "cut_20mm_p0|specimen.width_m=0.028 cut.cut_length_m=0.02 cut.pressure_Pa=0 specimen.confining_pressure_Pa=0 cut.clamp_to_walls=true"
     ) ;;
-  *) echo "usage: scripts/cut_study.sh speed_accuracy|pressure [NAME ...]" >&2; exit 2 ;;
+  steady)
+    # 30 mm cuts in the steady-state domain (conveyor + cuttings removal, docs/STEADY_CUTTING.md),
+    # the cuttings height and the clamped walls varied; finite_removal: the seed's finite block
+    # (28 mm, 20 mm cut) with cuttings removal only, against speed_accuracy's cut_20mm (~1 h on two cores)
+    c="cut.domain=\"conveyor\" cut.cuttings_removal=true cut.cut_length_m=0.03"
+    variants=(
+      "steady_ref|$c"
+      "finite_removal|specimen.width_m=0.028 cut.cut_length_m=0.02 cut.cuttings_removal=true"
+      "steady_clamped|$c cut.clamp_to_walls=true"
+      "steady_h0.5|$c cut.cuttings_height_m=0.75e-3"
+      "steady_h2|$c cut.cuttings_height_m=3e-3"
+    ) ;;
+  *) echo "usage: scripts/cut_study.sh speed_accuracy|pressure|steady [NAME ...]" >&2; exit 2 ;;
 esac
 shift
 bin="${DRILLSIM:-$here/build/bin/drillsim}"

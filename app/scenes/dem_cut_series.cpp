@@ -296,11 +296,13 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
       {"group", "rpm", "replicate", "speed_m_s", "target_force_N_m", "depth_m", "depth_se_m", "ft_N_m", "ft_se_N_m", "fn_N_m",
        "fn_se_N_m", "aggressiveness", "aggressiveness_se", "specific_energy_Pa", "specific_energy_se_Pa",
        "drilling_strength_Pa", "drilling_strength_se_Pa", "window_samples", "usable", "settled", "broken_tension",
-       "broken_shear", "chips", "done", "wall_s"},
+       "broken_shear", "chips", "done", "wall_s", "drift_fn_z", "drift_ft_z", "stationary", "correlation_length_m",
+       "removed_particles", "recycled_tiles"},
       {"-", "rev/min", "-", "m/s", "N/m", "m", "m", "N/m", "N/m", "N/m", "N/m", "-", "-", "Pa", "Pa", "Pa", "Pa", "-", "-",
-       "-", "-", "-", "-", "-", "s"},
+       "-", "-", "-", "-", "-", "s", "-", "-", "-", "m", "-", "-"},
       "one row per cut: steady-window means and standard errors (target_force 0: constant depth of cut); "
-      "usable/settled/done 1 or 0");
+      "usable/settled/done 1 or 0; drift z of Fn and Ft over the window and the stationarity verdict (1: both "
+      "abs z <= 2), force correlation length, cuttings removed and tiles recycled (steady-state domain)");
   std::vector<std::string> pvar, prm, pnote;
   for (const Point& p : pts) {
     const auto& s = p.sum;
@@ -312,7 +314,11 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
                m(s.specific_energy_Pa), se(s.specific_energy_Pa), m(s.drilling_strength_Pa),
                se(s.drilling_strength_Pa), static_cast<double>(s.window.end - s.window.begin),
                s.window.usable ? 1.0 : 0.0, s.window.settled ? 1.0 : 0.0, static_cast<double>(s.broken_tension),
-               static_cast<double>(s.broken_shear), static_cast<double>(s.chips.chips), ok ? 1.0 : 0.0, p.wall_s});
+               static_cast<double>(s.broken_shear), static_cast<double>(s.chips.chips), ok ? 1.0 : 0.0, p.wall_s,
+               ok ? s.stationarity.fn.z : kNaN, ok ? s.stationarity.ft.z : kNaN,
+               ok && s.stationarity.evaluated ? (s.stationarity.stationary ? 1.0 : 0.0) : kNaN,
+               ok ? s.stationarity.correlation_length_m : kNaN, static_cast<double>(s.domain.removed_particles),
+               static_cast<double>(s.domain.recycled_tiles)});
     pvar.push_back(p.variant);
     prm.push_back(p.rate_model);
     std::string note = p.note;
