@@ -125,18 +125,7 @@ void CuttingRun::erase(const std::vector<std::uint8_t>& mask) {
 void CuttingRun::remove_cuttings() {
   const Particles& q = sim_.particles();
   const std::size_t n = q.size();
-  const std::vector<BondRecord> bonds = sim_.bonds();
-  std::vector<std::uint32_t> bi, bj;
-  std::vector<std::uint8_t> in;
-  bi.reserve(bonds.size());
-  bj.reserve(bonds.size());
-  in.reserve(bonds.size());
-  for (const auto& b : bonds) {
-    bi.push_back(b.i);
-    bj.push_back(b.j);
-    in.push_back(b.intact ? 1 : 0);
-  }
-  const std::vector<std::uint32_t> label = bond_clusters(n, bi, bj, in);
+  const std::vector<std::uint32_t> label = bond_clusters(sim_);
   std::vector<std::uint32_t> count(n, 0);
   std::vector<double> mass(n, 0.0), mx(n, 0.0), my(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) {

@@ -322,20 +322,35 @@ ChipStats find_chips(std::size_t n, std::span<const std::uint32_t> bi, std::span
   return s;
 }
 
+namespace {
+struct BondLists {
+  std::vector<std::uint32_t> i, j;
+  std::vector<std::uint8_t> intact;
+};
+BondLists bond_lists(const Simulation& sim) {
+  const auto bonds = sim.bonds();
+  BondLists l;
+  l.i.reserve(bonds.size());
+  l.j.reserve(bonds.size());
+  l.intact.reserve(bonds.size());
+  for (const auto& b : bonds) {
+    l.i.push_back(b.i);
+    l.j.push_back(b.j);
+    l.intact.push_back(b.intact ? 1 : 0);
+  }
+  return l;
+}
+}  // namespace
+
+std::vector<std::uint32_t> bond_clusters(const Simulation& sim) {
+  const BondLists l = bond_lists(sim);
+  return bond_clusters(sim.size(), l.i, l.j, l.intact);
+}
+
 ChipStats find_chips(const Simulation& sim, std::size_t min_particles, std::span<const std::uint8_t> counted,
                      std::span<const std::uint8_t> cut_layer) {
-  const auto bonds = sim.bonds();
-  std::vector<std::uint32_t> bi, bj;
-  std::vector<std::uint8_t> in;
-  bi.reserve(bonds.size());
-  bj.reserve(bonds.size());
-  in.reserve(bonds.size());
-  for (const auto& b : bonds) {
-    bi.push_back(b.i);
-    bj.push_back(b.j);
-    in.push_back(b.intact ? 1 : 0);
-  }
-  return find_chips(sim.size(), bi, bj, in, min_particles, counted, cut_layer);
+  const BondLists l = bond_lists(sim);
+  return find_chips(sim.size(), l.i, l.j, l.intact, min_particles, counted, cut_layer);
 }
 
 // ───────────────────────────────── stationarity ─────────────────────────────────────

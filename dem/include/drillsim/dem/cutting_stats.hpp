@@ -132,6 +132,9 @@ MeanEstimate drilling_strength(std::span<const double> fn_N_m, std::span<const d
 std::vector<std::uint32_t> bond_clusters(std::size_t n, std::span<const std::uint32_t> bond_i,
                                          std::span<const std::uint32_t> bond_j, std::span<const std::uint8_t> intact);
 
+/// The same over the simulation's bonds.
+std::vector<std::uint32_t> bond_clusters(const Simulation& sim);
+
 /// Chips: bonded clusters, other than the block (the largest cluster), with at least
 /// min_particles particles. Smaller separated clusters are grains (pulverised material). Only
 /// particles with counted[i] != 0 are considered (e.g. those bonded at set-up, so unbonded
