@@ -310,6 +310,12 @@ CutSetup cut_setup(const Case& c) {
   }
   if (p.conveyor.enabled && !(p.conveyor.ribbon_length_m >= 2.0 * p.conveyor.tile_length_m))
     t.fail("conveyor_ribbon_m", ">= 2 conveyor_tile_m = " + format_number(2.0 * p.conveyor.tile_length_m) + " [m]");
+  if (p.conveyor.enabled) {
+    // Block and first ribbon are generated as one specimen (no generated join within the first
+    // ribbon length): [specimen].width_m is the block, the specimen made is a ribbon longer.
+    p.conveyor.block_width_m = cs.dem.specimen.width_m;
+    cs.dem.specimen.width_m += p.conveyor.ribbon_length_m;
+  }
   // Depth of cut against the block: a cheap check before the specimen exists (the run checks
   // again on the relaxed block).
   if (!(p.depth_of_cut_m < 0.5 * cs.dem.specimen.height_m))
@@ -696,7 +702,7 @@ void dem_cut_write_steady_domain(Output& out, const std::string& G, const dem::C
   };
   joins("ribbon", sum.joins_ribbon);
   joins("generated", sum.joins_generated);
-  out.write_scalar(m + "/max_join_overlap_ratio", d.max_join_overlap_ratio, "-", "largest overlap/R created by a tile insertion");
+
 }
 
 void dem_cut_summary_steady_domain(Output& out, const std::string& S, const dem::CuttingSummary& sum,

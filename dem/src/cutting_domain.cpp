@@ -29,44 +29,6 @@ void ConveyorParams::validate(const std::string& prefix) const {
     throw ParameterError(prefix + "ribbon_length_m", ribbon_length_m, ">= 2 tile_length_m = " + std::to_string(2.0 * tile_length_m) + " m");
 }
 
-namespace {
-// The specimen without the particles with drop[i] != 0 (their bonds and contact history go too).
-Specimen subset(const Specimen& s, const std::vector<std::uint8_t>& drop) {
-  Specimen o;
-  std::vector<std::uint32_t> map(s.size(), 0xFFFFFFFFu);
-  std::uint32_t n = 0;
-  auto opt = [&](const auto& v, auto& out, std::size_t i) {
-    if (!v.empty()) out.push_back(v[i]);
-  };
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (drop[i]) continue;
-    map[i] = n++;
-    o.x.push_back(s.x[i]);
-    o.y.push_back(s.y[i]);
-    o.radius.push_back(s.radius[i]);
-    o.density.push_back(s.density[i]);
-    opt(s.theta, o.theta, i);
-    opt(s.vx, o.vx, i);
-    opt(s.vy, o.vy, i);
-    opt(s.omega, o.omega, i);
-    opt(s.flags, o.flags, i);
-    opt(s.group, o.group, i);
-  }
-  for (Specimen::Bond b : s.bonds) {
-    if (drop[b.i] || drop[b.j]) continue;
-    b.i = map[b.i];
-    b.j = map[b.j];
-    o.bonds.push_back(b);
-  }
-  for (Specimen::ContactHistory h : s.contacts) {
-    if (drop[h.i] || drop[h.j]) continue;
-    h.i = map[h.i];
-    h.j = map[h.j];
-    o.contacts.push_back(h);
-  }
-  return o;
-}
-}  // namespace
 
 double CuttingRun::domain_mass_kg() const {
   double m = 0.0;
@@ -234,7 +196,7 @@ void CuttingRun::make_ribbon() {
       }
     }
   }
-  ribbon_ = subset(t, drop);
+  ribbon_ = specimen_subset(t, drop);
   ribbon_used_.assign(ribbon_.size(), 0);
   ribbon_uid_.assign(ribbon_.size(), 0);
   ribbon_cut_ = x_right_;
@@ -261,11 +223,20 @@ void CuttingRun::make_ribbon() {
   domain_.tile_top_offset_m = top_offset_sum_ / static_cast<double>(domain_.ribbons);
 }
 
-void CuttingRun::add_tile() {
+std::size_t CuttingRun::index_of_id(std::uint64_t id) const {
+  // Ids grow with the index (removal keeps the order): binary search.
+  std::size_t lo = 0, hi = sim_.size();
+  while (lo < hi) {
+    const std::size_t mid = (lo + hi) / 2;
+    if (sim_.particle_id(mid) < id) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo < sim_.size() && sim_.particle_id(lo) == id ? lo : static_cast<std::size_t>(-1);
+}
+
+std::size_t CuttingRun::place_frozen_tile() {
   const double L = p_.conveyor.tile_length_m;
-  const bool fresh = ribbon_.size() == 0 || ribbon_cut_ + L > ribbon_end_ - r_max_;
-  if (fresh) make_ribbon();
-  // The tile: the ribbon's grains not yet inserted with their centre before the next cut.
+  // The next tile: the ribbon's grains not yet placed with their centre before the next cut.
   std::vector<std::uint8_t> out(ribbon_.size(), 1);
   std::vector<std::size_t> picked;
   for (std::size_t k = 0; k < ribbon_.size(); ++k)
@@ -273,16 +244,19 @@ void CuttingRun::add_tile() {
       out[k] = 0;
       picked.push_back(k);
     }
-  const Specimen t = subset(ribbon_, out);
-  domain_.tile_join_x_m.push_back(x_right_);
-  domain_.join_generated.push_back(fresh ? 1 : 0);
+  Specimen t = specimen_subset(ribbon_, out);
+  t.flags.assign(t.size(), kFixed);  // held at their ribbon positions until released
+  t.vx.assign(t.size(), 0.0);
+  t.vy.assign(t.size(), 0.0);
+  t.omega.assign(t.size(), 0.0);
   const std::size_t first = sim_.size();
-  tile_first_id_ = first > 0 ? sim_.particle_id(first - 1) + 1 : 0;
   sim_.add_specimen(t);
   const Particles& q = sim_.particles();
+  frozen_ids_.clear();
   for (std::size_t a = 0; a < picked.size(); ++a) {
     ribbon_used_[picked[a]] = 1;
     ribbon_uid_[picked[a]] = sim_.particle_id(first + a);
+    frozen_ids_.push_back(sim_.particle_id(first + a));
   }
   std::vector<std::uint8_t> bonded(t.size(), 0);
   for (const auto& b : t.bonds)
@@ -291,53 +265,58 @@ void CuttingRun::add_tile() {
   for (std::size_t i = 0; i < t.size(); ++i) {
     bonded_at_start_.push_back(bonded[i]);
     in_cut_layer_.push_back(q.y[first + i] + q.radius[first + i] > y0_ ? 1 : 0);
-    domain_.added_mass_kg += q.mass[first + i];
     xr = std::max(xr, q.x[first + i] + q.radius[first + i]);
+    domain_.added_mass_kg += q.mass[first + i];
   }
   domain_.added_particles += t.size();
-  // Largest overlap the insertion created with the grains already there (a fit check).
-  for (std::size_t i = first; i < q.size(); ++i)
-    for (std::size_t j = 0; j < first; ++j) {
-      const double gx = q.x[i] - q.x[j], gy = q.y[i] - q.y[j], rr = q.radius[i] + q.radius[j];
-      const double d2 = gx * gx + gy * gy;
-      if (d2 < rr * rr)
-        domain_.max_join_overlap_ratio =
-            std::max(domain_.max_join_overlap_ratio, (rr - std::sqrt(d2)) / std::min(q.radius[i], q.radius[j]));
-    }
-  if (!fresh) {
-    // Inside a ribbon: the ribbon's own bonds across the cut come back (stress-free at the
-    // present geometry, the ribbon's strengths).
-    std::vector<std::pair<std::uint64_t, std::size_t>> ids;
-    ids.reserve(q.size());
-    for (std::size_t i = 0; i < q.size(); ++i) ids.emplace_back(sim_.particle_id(i), i);  // ascending ids
-    auto index_of = [&](std::uint64_t id) -> std::size_t {
-      auto it = std::lower_bound(ids.begin(), ids.end(), std::make_pair(id, std::size_t{0}));
-      return it != ids.end() && it->first == id ? it->second : static_cast<std::size_t>(-1);
-    };
-    std::vector<std::uint8_t> now(ribbon_.size(), 0);
-    for (std::size_t k : picked) now[k] = 1;
-    for (const auto& b : ribbon_.bonds) {
-      if (!b.intact || now[b.i] == now[b.j]) continue;
-      const std::size_t old = now[b.i] ? b.j : b.i, cur = now[b.i] ? b.i : b.j;
-      if (!ribbon_used_[old]) continue;  // beyond the cut: comes with a later tile
-      const std::size_t io = index_of(ribbon_uid_[old]), ic = index_of(ribbon_uid_[cur]);
-      if (io == static_cast<std::size_t>(-1) || ic == static_cast<std::size_t>(-1)) continue;
-      sim_.add_bond(io, ic, b.sigma_c_Pa, b.tau_c_Pa);
-      ++domain_.ribbon_bonds;
-    }
-  } else {
-    tile_pending_ = true;
-    bond_wait_ = p_.conveyor.bond_delay_steps;
-    ++generated_joins_;
+  ++tiles_made_;
+  ++domain_.recycled_tiles;
+  clamped_flag_.resize(q.size(), 0);
+  // The ribbon's own bonds to the grains placed before (the previous tile, never moved since
+  // it was placed: the geometry is the ribbon's, so their state comes back as it was).
+  std::vector<std::uint8_t> now(ribbon_.size(), 0);
+  for (std::size_t k : picked) now[k] = 1;
+  for (const auto& b : ribbon_.bonds) {
+    if (!b.intact || now[b.i] == now[b.j]) continue;
+    const std::size_t old = now[b.i] ? b.j : b.i, cur = now[b.i] ? b.i : b.j;
+    if (!ribbon_used_[old]) continue;  // beyond the cut: comes with a later tile
+    const std::size_t io = index_of_id(ribbon_uid_[old]), ic = index_of_id(ribbon_uid_[cur]);
+    if (io == static_cast<std::size_t>(-1) || ic == static_cast<std::size_t>(-1)) continue;
+    // The engine orders a pair by index; swapping A and B keeps Fn and Fs and flips the moment.
+    const std::size_t si = now[b.i] ? ic : io, sj = now[b.i] ? io : ic;
+    BondState st = b.state;
+    if (si > sj) st.m_Nm = -st.m_Nm;
+    sim_.add_bond(std::min(si, sj), std::max(si, sj), b.sigma_c_Pa, b.tau_c_Pa, st);
+    ++domain_.ribbon_bonds;
   }
   ribbon_cut_ += L;
   x_right_ = xr;
   sim_.move_line_wall(right_, x_right_, 0.0);
   set_pressure_geometry();
+  return first;
+}
+
+void CuttingRun::add_tile() {
+  const double L = p_.conveyor.tile_length_m;
+  // Release the frozen tile: it joins the rock the cutter meets.
+  const Particles& q = sim_.particles();
+  for (std::uint64_t id : frozen_ids_) {
+    const std::size_t i = index_of_id(id);
+    if (i != static_cast<std::size_t>(-1) && !clamped_flag_[i]) sim_.set_flags(i, static_cast<std::uint8_t>(q.flags[i] & ~kFixed));
+  }
+  domain_.tile_join_x_m.push_back(x_right_);
+  const bool fresh = ribbon_.size() == 0 || ribbon_cut_ + L > ribbon_end_ - r_max_;
+  domain_.join_generated.push_back(fresh ? 1 : 0);
+  if (fresh) make_ribbon();
+  const std::size_t first = place_frozen_tile();
+  if (fresh) {
+    // A generated join: bonded after the pressure has closed it.
+    tile_first_id_ = sim_.particle_id(first);
+    tile_pending_ = true;
+    bond_wait_ = p_.conveyor.bond_delay_steps;
+    ++generated_joins_;
+  }
   if (p_.clamp_to_walls) clamp_edges(first);
-  else clamped_flag_.resize(q.size(), 0);
-  ++tiles_made_;
-  ++domain_.recycled_tiles;
 }
 
 void CuttingRun::manage_domain() {

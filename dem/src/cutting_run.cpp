@@ -115,7 +115,48 @@ CuttingRun::CuttingRun(const Specimen& rock, const CuttingParams& p)
   p_.validate();
   if (rock.size() < 16) throw ParameterError("specimen particles", static_cast<double>(rock.size()), ">= 16");
   profile_ = make_cutter_profile(p_.cutter);
-  const Extent e = extent_of(rock);
+  // Conveyor with block and first ribbon in one specimen: the block is its left part.
+  Specimen block_part;
+  const bool split = p_.conveyor.enabled && p_.conveyor.block_width_m > 0.0;
+  if (split) {
+    double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin;
+    for (std::size_t i = 0; i < rock.size(); ++i) {
+      xmin = std::min(xmin, rock.x[i] - rock.radius[i]);
+      xmax = std::max(xmax, rock.x[i]);
+    }
+    const double xs = xmin + p_.conveyor.block_width_m;
+    if (!(xs < xmax - p_.conveyor.tile_length_m))
+      throw ParameterError("conveyor.block_width_m", p_.conveyor.block_width_m,
+                           "< specimen width - tile_length_m", "the specimen must hold the block and at least a tile of ribbon");
+    // The block and, held at rest behind it, the ribbon's first tile: the block settles against
+    // its own continuation, and the tile is released when the next one is placed.
+    const double xt = xs + p_.conveyor.tile_length_m;
+    std::vector<std::uint8_t> beyond(rock.size(), 0);
+    for (std::size_t i = 0; i < rock.size(); ++i) beyond[i] = rock.x[i] >= xt ? 1 : 0;
+    block_part = specimen_subset(rock, beyond);
+    block_part.flags.assign(block_part.size(), 0);
+    std::size_t b = 0;
+    for (std::size_t i = 0; i < rock.size(); ++i)
+      if (!beyond[i]) block_part.flags[b++] = rock.x[i] >= xs ? kFixed : 0;
+    // The whole specimen is the first ribbon; its block grains are inserted already (their
+    // engine ids are their block indices, the block being added first, in order).
+    ribbon_ = rock;
+    ribbon_used_.assign(rock.size(), 0);
+    ribbon_uid_.assign(rock.size(), 0);
+    std::uint64_t id = 0;
+    for (std::size_t i = 0; i < rock.size(); ++i)
+      if (!beyond[i]) {
+        ribbon_used_[i] = 1;
+        ribbon_uid_[i] = id;
+        if (rock.x[i] >= xs) frozen_ids_.push_back(id);
+        ++id;
+      }
+    ribbon_cut_ = xt;
+    ribbon_end_ = xmax;
+    domain_.ribbons = 1;
+  }
+  const Specimen& blk = split ? block_part : rock;
+  const Extent e = extent_of(blk);
   d_mean_ = e.dmean;
   r_max_ = e.rmax;
   x_right_ = e.xmax;
@@ -142,7 +183,7 @@ CuttingRun::CuttingRun(const Specimen& rock, const CuttingParams& p)
     sp.contact.damping.normal_ratio = std::max(sp.contact.damping.normal_ratio, 0.5);
     sp.track_energy = false;
     Simulation settle(sp);
-    settle.add_specimen(rock);
+    settle.add_specimen(blk);
     const std::size_t r = settle.add_wall(LineWall{x_right_, 0.0, -1.0, 0.0, 0.0, 0.0, p_.wall_law});
     const std::size_t b = settle.add_wall(LineWall{0.0, y_bottom_, 0.0, 1.0, 0.0, 0.0, p_.wall_law});
     if (p_.pressure_Pa > 0.0) settle.set_pressure_boundary(pressure_params(p_, {r, b}, x_right_, y_bottom_, r_max_));

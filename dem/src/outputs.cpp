@@ -178,6 +178,12 @@ std::size_t install_bonds_if(Simulation& sim, Simulation::Impl& m, Take take, do
 }
 }  // namespace
 
+std::size_t Simulation::add_bond(std::size_t i, std::size_t j, double sigma_c, double tau_c, const BondState& st) {
+  const std::size_t k = add_bond(i, j, sigma_c, tau_c);
+  impl_->b.st[k] = st;
+  return k;
+}
+
 std::size_t Simulation::install_bonds() {
   return install_bonds_if(*this, *impl_, [](std::uint32_t, std::uint32_t) { return true; });
 }

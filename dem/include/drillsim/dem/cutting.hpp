@@ -79,6 +79,10 @@ struct ConveyorParams {
   /// consecutive tiles fit exactly and their joins get the ribbon's own bonds back: the rock ahead
   /// is continuous bulk, with one generated join (block or ribbon to the next ribbon) per ribbon.
   double ribbon_length_m = 48e-3;  ///< ≥ 2 tiles
+  /// > 0: the specimen given to CuttingRun is block and first ribbon in one piece; its first
+  /// block_width_m (from its left edge, by grain centre) is the block, the rest the first
+  /// ribbon, so the rock ahead stays bulk for the first ribbon length (no generated join).
+  double block_width_m = 0.0;
   std::size_t bond_delay_steps = 2000;  ///< at a ribbon's first join
   /// The join gets as many bonds per metre as intact bonds cross a vertical line through the
   /// block at the start (a free tile face against the rock leaves wider gaps than the bulk, so
@@ -182,7 +186,7 @@ struct DomainStats {
   std::size_t ribbons = 0;            ///< ribbons generated (= generated joins)
   std::size_t ribbon_bonds = 0;       ///< ribbon bonds restored across tile-to-tile joins
   std::vector<std::uint8_t> join_generated;  ///< per tile join: 1 = generated, 0 = inside a ribbon
-  double max_join_overlap_ratio = 0.0;///< largest new overlap/R at a tile insertion
+
 };
 
 struct CuttingSummary {
@@ -305,6 +309,8 @@ class CuttingRun {
   void remove_cuttings();
   void add_tile();
   void make_ribbon();
+  std::size_t place_frozen_tile();  ///< returns the first index of the tile
+  std::size_t index_of_id(std::uint64_t id) const;
   void delete_slab(double x_cut);
   void erase(const std::vector<std::uint8_t>& mask);  ///< remove + keep per-particle state aligned
   void set_pressure_geometry();
@@ -349,6 +355,7 @@ class CuttingRun {
   Specimen ribbon_;                      ///< current ribbon, world coordinates
   std::vector<std::uint8_t> ribbon_used_;
   std::vector<std::uint64_t> ribbon_uid_;  ///< engine ids of the inserted ribbon grains
+  std::vector<std::uint64_t> frozen_ids_;  ///< the tile held at its ribbon positions (next to release)
   double ribbon_cut_ = 0, ribbon_end_ = 0;
   std::uint64_t tile_first_id_ = 0;
   bool tile_pending_ = false;

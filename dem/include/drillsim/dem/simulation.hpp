@@ -169,6 +169,8 @@ class Simulation {
   std::size_t install_bonds_across(std::size_t first, double max_gap_ratio, std::size_t max_count);
   /// One bond with given strengths (σ_c, τ_c > 0), reference state = current geometry.
   std::size_t add_bond(std::size_t i, std::size_t j, double sigma_c_Pa, double tau_c_Pa);
+  /// The same with a given state (a bond restored where its reference geometry still holds).
+  std::size_t add_bond(std::size_t i, std::size_t j, double sigma_c_Pa, double tau_c_Pa, const BondState& state);
   std::size_t bond_count() const;
   std::size_t intact_bond_count() const;
   std::vector<BondRecord> bonds() const;

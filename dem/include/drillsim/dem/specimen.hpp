@@ -33,4 +33,8 @@ struct Specimen {
   std::size_t size() const { return x.size(); }
 };
 
+/// The specimen without the particles with drop[i] != 0 (drop.size() == s.size()); their bonds
+/// and contact history go too, the others are renumbered in order.
+Specimen specimen_subset(const Specimen& s, const std::vector<std::uint8_t>& drop);
+
 }  // namespace drillsim::dem
