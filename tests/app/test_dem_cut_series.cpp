@@ -59,7 +59,7 @@ TEST_CASE("dem_cut_series quick: all points run, trends are the weighted fits of
   const Table p = points(t.path / "run" / "dem_cut_series_quick.h5");
   REQUIRE(p.m.size() == 4 * p.cols);
   // columns: group rpm replicate speed target depth depth_se ft ft_se fn fn_se ...
-  constexpr std::size_t kGroup = 0, kRpm = 1, kRep = 2, kSpeed = 3, kFn = 9, kFnSe = 10;
+  constexpr std::size_t kGroup = 0, kRpm = 1, kRep = 2, kSpeed = 3, kFn = 9, kFnSe = 10, kWall = 24;  // wall_s: not reproducible
   for (std::size_t k = 0; k < 4; ++k) {
     CHECK(p.at(k, kGroup) == static_cast<double>(k / 2));
     CHECK(p.at(k, kRep) == 0.0);
@@ -93,8 +93,8 @@ TEST_CASE("dem_cut_series quick: all points run, trends are the weighted fits of
     const Table q = points(t.path / "run1" / "dem_cut_series_quick.h5");
     REQUIRE(q.m.size() == p.m.size());
     for (std::size_t k = 0; k < 4; ++k)
-      for (std::size_t c = 0; c + 1 < p.cols; ++c)  // the last column is the wall time
-        CHECK(q.at(k, c) == p.at(k, c));
+      for (std::size_t c = 0; c < p.cols; ++c)
+        if (c != kWall) CHECK(q.at(k, c) == p.at(k, c));
   }
 }
 
