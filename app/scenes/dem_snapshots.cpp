@@ -26,6 +26,7 @@ void SnapshotWriter::begin_test(const std::string& test, const std::string& xmf_
   test_ = test;
   xmf_ = xmf_path;
   steps_.clear();
+  variable_ = false;
   xmf_paths_.push_back(xmf_path);
   const dem::Particles& p = sim.particles();
   n_ = p.size();
@@ -52,6 +53,32 @@ void SnapshotWriter::write(const dem::Simulation& sim, double porosity, long ste
   const std::string g = "/" + test_ + "/" + name;
   const dem::Particles& p = sim.particles();
   const std::size_t n = p.size();
+  const std::size_t nb = bonds_ ? sim.bond_count() : 0;
+  const hid_t f = file_.get();
+  // A domain whose grains come and go (the steady-state cutting domain): the grains' radius,
+  // vertex cells and engine ids, and the bond connectivity, are written with every snapshot.
+  const bool own = n != n_ || nb != nb_ || variable_;
+  if (own) {
+    variable_ = true;
+    std::vector<std::int32_t> ids(n);
+    std::vector<double> uid(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      ids[i] = static_cast<std::int32_t>(i);
+      uid[i] = static_cast<double>(sim.particle_id(i));
+    }
+    h5::write(f, g + "/radius", p.radius, {n}, "m", "particle radius");
+    h5::write(f, g + "/particle_ids", ids, {n}, "-", "one vertex cell per particle");
+    h5::write(f, g + "/particle_id", uid, {n}, "-", "persistent engine id of each particle (follows it through removals)");
+    if (nb > 0) {
+      std::vector<std::int32_t> conn(2 * nb);
+      const auto bonds = sim.bonds();
+      for (std::size_t k = 0; k < nb; ++k) {
+        conn[2 * k] = static_cast<std::int32_t>(bonds[k].i);
+        conn[2 * k + 1] = static_cast<std::int32_t>(bonds[k].j);
+      }
+      h5::write(f, g + "/bond_connectivity", conn, {nb, 2}, "-", "particle indices of each bond");
+    }
+  }
   std::vector<double> pos(3 * n, 0.0), vel(3 * n, 0.0), tens(9 * n, 0.0), mean(n);
   for (std::size_t i = 0; i < n; ++i) {
     pos[3 * i] = p.x[i], pos[3 * i + 1] = p.y[i];
@@ -62,29 +89,30 @@ void SnapshotWriter::write(const dem::Simulation& sim, double porosity, long ste
     tens[9 * i] = s[i].xx, tens[9 * i + 1] = s[i].xy, tens[9 * i + 3] = s[i].yx, tens[9 * i + 4] = s[i].yy;
     mean[i] = s[i].mean();
   }
-  std::vector<std::int32_t> broken(n, 0);
-  const std::vector<std::int32_t> bst = bond_states(sim);
+  std::vector<std::int32_t> broken(n, 0), fixed(n, 0);
+  std::vector<std::int32_t> bst = bond_states(sim);
   const auto bonds = sim.bonds();
   for (std::size_t k = 0; k < bonds.size(); ++k)
     if (!bonds[k].intact) ++broken[bonds[k].i], ++broken[bonds[k].j];
-  const hid_t f = file_.get();
+  for (std::size_t i = 0; i < n; ++i) fixed[i] = (p.flags[i] & dem::kFixed) ? 1 : 0;
+  bst.resize(nb);
   h5::write(f, g + "/position", pos, {n, 3}, "m", "particle centre (x, y, 0)");
   h5::write(f, g + "/velocity", vel, {n, 3}, "m/s", "particle velocity (vx, vy, 0)");
   h5::write(f, g + "/angular_velocity", p.omega, {n}, "rad/s", "counter-clockwise angular velocity");
   h5::write(f, g + "/broken_bonds", broken, {n}, "-", "broken bonds of the particle");
+  h5::write(f, g + "/kinematic", fixed, {n}, "-", "1: held at rest (clamped, or the held tile of the conveyor)");
   h5::write(f, g + "/stress", tens, {n, 9}, "Pa",
             "Love-Weber stress per particle (xx, xy, 0, yx, yy, 0, 0, 0, 0), V = pi R^2 t/(1 - porosity), compression negative");
   h5::write(f, g + "/mean_stress", mean, {n}, "Pa", "(sxx + syy)/2");
-  if (nb_ > 0) h5::write(f, g + "/bond_state", bst, {nb_}, "-", "0 intact, 1 broken in tension, 2 broken in shear");
+  if (nb > 0) h5::write(f, g + "/bond_state", bst, {nb}, "-", "0 intact, 1 broken in tension, 2 broken in shear");
   h5::attr(f, g, "time_s", sim.time());
   H5Fflush(f, H5F_SCOPE_GLOBAL);
-  steps_.push_back({g, sim.time()});
+  steps_.push_back({g, sim.time(), n, nb, own});
   write_xmf();
 }
 
 void SnapshotWriter::write_xmf() const {
   const std::string h5 = fs::path(h5_path_).filename().string();
-  const std::string N = std::to_string(n_), NB = std::to_string(nb_);
   auto item = [&](const std::string& dims, const std::string& type, int prec, const std::string& path) {
     return "<DataItem Dimensions=\"" + dims + "\" NumberType=\"" + type + "\" Precision=\"" + std::to_string(prec) +
            "\" Format=\"HDF\">" + h5 + ":" + path + "</DataItem>";
@@ -98,6 +126,8 @@ void SnapshotWriter::write_xmf() const {
   o << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
     << "    <Grid Name=\"" << test_ << "\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
   for (const Step& s : steps_) {
+    const std::string N = std::to_string(s.n), NB = std::to_string(s.nb);
+    const std::string topo = s.own ? s.group : "/" + test_;  // where radius, cells and bonds are
     const std::string geo = "          <Geometry GeometryType=\"XYZ\">\n            " +
                             item(N + " 3", "Float", 8, s.group + "/position") + "\n          </Geometry>\n";
     o << "      <Grid Name=\"" << s.group.substr(s.group.rfind('/') + 1)
@@ -105,18 +135,19 @@ void SnapshotWriter::write_xmf() const {
       << "        <Time Value=\"" << s.time_s << "\"/>\n"
       << "        <Grid Name=\"particles\" GridType=\"Uniform\">\n"
       << "          <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << N << "\" NodesPerElement=\"1\">\n"
-      << "            " << item(N, "Int", 4, "/" + test_ + "/particle_ids") << "\n          </Topology>\n"
-      << geo << attribute("radius", "Scalar", "Node", item(N, "Float", 8, "/" + test_ + "/radius"))
+      << "            " << item(N, "Int", 4, topo + "/particle_ids") << "\n          </Topology>\n"
+      << geo << attribute("radius", "Scalar", "Node", item(N, "Float", 8, topo + "/radius"))
       << attribute("velocity", "Vector", "Node", item(N + " 3", "Float", 8, s.group + "/velocity"))
       << attribute("angular_velocity", "Scalar", "Node", item(N, "Float", 8, s.group + "/angular_velocity"))
       << attribute("broken_bonds", "Scalar", "Node", item(N, "Int", 4, s.group + "/broken_bonds"))
+      << attribute("kinematic", "Scalar", "Node", item(N, "Int", 4, s.group + "/kinematic"))
       << attribute("stress", "Tensor", "Node", item(N + " 9", "Float", 8, s.group + "/stress"))
       << attribute("mean_stress", "Scalar", "Node", item(N, "Float", 8, s.group + "/mean_stress"))
       << "        </Grid>\n";
-    if (nb_ > 0) {
+    if (s.nb > 0) {
       o << "        <Grid Name=\"bonds\" GridType=\"Uniform\">\n"
         << "          <Topology TopologyType=\"Polyline\" NumberOfElements=\"" << NB << "\" NodesPerElement=\"2\">\n"
-        << "            " << item(NB + " 2", "Int", 4, "/" + test_ + "/bond_connectivity") << "\n          </Topology>\n"
+        << "            " << item(NB + " 2", "Int", 4, topo + "/bond_connectivity") << "\n          </Topology>\n"
         << geo << attribute("bond_state", "Scalar", "Cell", item(NB, "Int", 4, s.group + "/bond_state"))
         << "        </Grid>\n";
     }

@@ -7,7 +7,9 @@
 //   bonds (optional): Polyline cells of 2 nodes with bond_state 0 intact, 1 broken in
 //              tension, 2 broken in shear.
 // The .xmf is rewritten (atomically) after every snapshot, so an interrupted run leaves a file
-// ParaView opens with every snapshot written so far.
+// ParaView opens with every snapshot written so far. When the grains or bonds change (the
+// steady-state cutting domain removes and adds grains), every later snapshot carries its own
+// radius, cells, persistent particle ids and bond connectivity.
 #include "dem_h5.hpp"
 #include "drillsim/dem/dem.hpp"
 
@@ -36,9 +38,12 @@ class SnapshotWriter {
   h5::H5Id file_;
   std::string test_, xmf_;
   std::size_t n_ = 0, nb_ = 0;
+  bool variable_ = false;  ///< the domain changed: topology written per step from then on
   struct Step {
     std::string group;
     double time_s;
+    std::size_t n, nb;
+    bool own;  ///< radius, cells and bonds in the step's group (else the test's)
   };
   std::vector<Step> steps_;
   std::vector<std::string> xmf_paths_;
