@@ -53,15 +53,17 @@ def window(r):
     return {k: v[sel] for k, v in c.items()}
 
 
-def block_means(x, y, L):
-    """Means of y over consecutive L-long stretches of x (stretches with < 5 samples left out)."""
-    out = []
+def block_means(x, y, L, starts=False):
+    """Means of y over consecutive L-long stretches of x (stretches with < 5 samples left out);
+    with starts=True also the start of each stretch kept."""
+    out, at = [], []
     nb = int((x[-1] - x[0]) // L)
     for b in range(nb):
         sel = (x >= x[0] + b * L) & (x < x[0] + (b + 1) * L)
         if sel.sum() >= 5:
             out.append(float(np.mean(y[sel])))
-    return np.array(out)
+            at.append(x[0] + b * L)
+    return (np.array(out), np.array(at)) if starts else np.array(out)
 
 
 def error_vs_length(w, lengths):
@@ -101,14 +103,13 @@ def table_run(r):
 
 
 def table_stretches(w, L):
-    fn = block_means(w["travel_m"], w["fn_N_m"], L)
+    fn, at = block_means(w["travel_m"], w["fn_N_m"], L, starts=True)
     ft = block_means(w["travel_m"], w["ft_N_m"], L)
     print("\nMeans over consecutive %.0f mm stretches of the steady window [kN/m]:\n" % (L * 1e3))
     print("| stretch | from [mm] | Fn | Ft | Ft/Fn |")
     print("|---:|---:|---:|---:|---:|")
-    x0 = w["travel_m"][0]
     for k, (a, b) in enumerate(zip(fn, ft)):
-        print("| %d | %.0f | %.0f | %.0f | %.2f |" % (k + 1, (x0 + k * L) * 1e3, a / 1e3, b / 1e3, b / a))
+        print("| %d | %.0f | %.0f | %.0f | %.2f |" % (k + 1, at[k] * 1e3, a / 1e3, b / 1e3, b / a))
     if len(fn) >= 2:
         print("| sd/mean | | %.1f %% | %.1f %% | |" % (100 * np.std(fn, ddof=1) / np.mean(fn), 100 * np.std(ft, ddof=1) / np.mean(ft)))
 

@@ -163,7 +163,6 @@ const std::map<std::string, std::string>& cut_field_map() {
       {"conveyor.behind_m", "conveyor_behind_m"},
       {"conveyor.ahead_m", "conveyor_ahead_m"},
       {"conveyor.bond_delay_steps", "conveyor_bond_delay_steps"},
-      {"conveyor.tile.height_m", "conveyor_tile_m"},
       {"conveyor.ribbon_length_m", "conveyor_ribbon_m"},
   };
   return m;
@@ -298,14 +297,14 @@ CutSetup cut_setup(const Case& c) {
     if (p.conveyor.behind_m > 0 && p.conveyor.behind_m < margin)
       t.fail("conveyor_behind_m", ">= max(2 doc_m, 4 mean grain diameters) = " + format_number(margin) + " [m]",
              "the rock under and just behind the cutter must stay");
-    const double ahead = p.conveyor.ahead_m > 0 ? p.conveyor.ahead_m : W - behind;
+    const double ahead = p.conveyor.ahead_m > 0 ? p.conveyor.ahead_m : W + p.conveyor.tile_length_m - behind;
     if (p.conveyor.ahead_m > 0 && p.conveyor.ahead_m > W)
       t.fail("conveyor_ahead_m", "<= the specimen width = " + format_number(W) + " [m]");
-    if (ahead < std::max(margin, p.conveyor.tile_length_m))
+    if (ahead < margin + p.conveyor.tile_length_m)
       t.fail(p.conveyor.ahead_m > 0 ? "conveyor_ahead_m" : "conveyor_behind_m",
-             p.conveyor.ahead_m > 0 ? ">= max(conveyor_tile_m, 2 doc_m, 4 grain diameters) = " +
-                                          format_number(std::max(margin, p.conveyor.tile_length_m)) + " [m]"
-                                    : "<= specimen width - max(conveyor_tile_m, 2 doc_m, 4 grain diameters) [m]",
+             p.conveyor.ahead_m > 0 ? ">= conveyor_tile_m + max(2 doc_m, 4 grain diameters) = " +
+                                          format_number(margin + p.conveyor.tile_length_m) + " [m]"
+                                    : "<= specimen width - conveyor_tile_m - max(2 doc_m, 4 grain diameters) [m]",
              "the rock ahead of the cutter face must hold a tile and the face's margin to the right wall");
   }
   if (p.conveyor.enabled && !(p.conveyor.ribbon_length_m >= 2.0 * p.conveyor.tile_length_m))

@@ -24,7 +24,8 @@ void ConveyorParams::validate(const std::string& prefix) const {
   require_non_negative(prefix + "ahead_m", ahead_m);
   if (bond_delay_steps < 1) throw ParameterError(prefix + "bond_delay_steps", 0.0, ">= 1");
   require_range(prefix + "max_growth", max_growth, 1.05, 10.0);
-  require_range(prefix + "join_max_gap_ratio", join_max_gap_ratio, 0.0, 0.25);
+  if (!(join_max_gap_ratio > 0.0 && join_max_gap_ratio <= 0.25))
+    throw ParameterError(prefix + "join_max_gap_ratio", join_max_gap_ratio, "(0, 0.25]", "within the neighbour skin");
   if (!(ribbon_length_m >= 2.0 * tile_length_m))
     throw ParameterError(prefix + "ribbon_length_m", ribbon_length_m, ">= 2 tile_length_m = " + std::to_string(2.0 * tile_length_m) + " m");
 }
@@ -78,6 +79,8 @@ void CuttingRun::erase(const std::vector<std::uint8_t>& mask) {
       if (!mask[k]) v[o++] = v[k];
     v.resize(o);
   };
+  for (std::size_t k = 0; k < mask.size() && k < clamped_flag_.size(); ++k)
+    if (mask[k] && clamped_flag_[k]) --clamped_;
   keep_aligned(bonded_at_start_);
   keep_aligned(in_cut_layer_);
   keep_aligned(clamped_flag_);
@@ -144,8 +147,8 @@ void CuttingRun::delete_slab(double x_cut) {
       ++ev.particles;
       ev.mass_kg += q.mass[i];
     }
-  ++domain_.deleted_slabs;
   if (ev.particles == 0) return;
+  ++domain_.deleted_slabs;
   ev.time_s = time_s();
   ev.travel_m = travel_m();
   ev.clusters = 1;
@@ -298,17 +301,19 @@ std::size_t CuttingRun::place_frozen_tile() {
 
 void CuttingRun::add_tile() {
   const double L = p_.conveyor.tile_length_m;
-  // Release the frozen tile: it joins the rock the cutter meets.
+  // The next ribbon first (it can fail): nothing is changed until it exists.
+  const bool fresh = ribbon_.size() == 0 || ribbon_cut_ + L > ribbon_end_ - r_max_;
+  if (fresh) make_ribbon();
+  // Release the held tile: it joins the rock the cutter meets.
   const Particles& q = sim_.particles();
   for (std::uint64_t id : frozen_ids_) {
     const std::size_t i = index_of_id(id);
     if (i != static_cast<std::size_t>(-1) && !clamped_flag_[i]) sim_.set_flags(i, static_cast<std::uint8_t>(q.flags[i] & ~kFixed));
   }
   domain_.tile_join_x_m.push_back(x_right_);
-  const bool fresh = ribbon_.size() == 0 || ribbon_cut_ + L > ribbon_end_ - r_max_;
   domain_.join_generated.push_back(fresh ? 1 : 0);
-  if (fresh) make_ribbon();
   const std::size_t first = place_frozen_tile();
+  if (first >= sim_.size()) throw DomainError("steady domain: a tile of the ribbon holds no grains (ribbon too short or too sparse)");
   if (fresh) {
     // A generated join: bonded after the pressure has closed it.
     tile_first_id_ = sim_.particle_id(first);
@@ -320,6 +325,18 @@ void CuttingRun::add_tile() {
 }
 
 void CuttingRun::manage_domain() {
+  try {
+    manage_domain_step();
+  } catch (const DomainError&) {
+    throw;
+  } catch (const std::exception& e) {
+    // A failure in the middle of a cut (a ribbon the generator refuses, a released grain below
+    // the fixed step): the cut stops, and what it computed is kept by the caller.
+    throw DomainError(std::string("steady domain: ") + e.what());
+  }
+}
+
+void CuttingRun::manage_domain_step() {
   const bool conv = p_.conveyor.enabled;
   if (conv && tile_pending_ && --bond_wait_ == 0) {
     // The tile's particles are the ones with ids from tile_first_id_ on: at the end, in order.
@@ -328,7 +345,8 @@ void CuttingRun::manage_domain() {
     const double H = y_top_ - y_bottom_;
     const auto target = static_cast<std::size_t>(std::llround(domain_.bulk_bonds_per_m * H));
     domain_.join_bonds += sim_.install_bonds_across(first, p_.conveyor.join_max_gap_ratio, target);
-    domain_.join_bonds_per_m = static_cast<double>(domain_.join_bonds) / (H * static_cast<double>(generated_joins_));
+    ++bonded_joins_;
+    domain_.join_bonds_per_m = static_cast<double>(domain_.join_bonds) / (H * static_cast<double>(bonded_joins_));
     tile_pending_ = false;
   }
   if (++since_check_ < check_every_) return;
@@ -344,11 +362,15 @@ void CuttingRun::manage_domain() {
   }
   if (p_.cuttings.enabled) remove_cuttings();
   domain_.particles_max = std::max(domain_.particles_max, sim_.size());
-  if (conv && static_cast<double>(sim_.size()) > p_.conveyor.max_growth * static_cast<double>(domain_.particles_start)) {
+  // The domain holds up to two tiles more than at the start (one released, one held): the limit
+  // is max_growth times that.
+  const double W = std::max(x_right_start_ - x_left_, p_.conveyor.tile_length_m);
+  const double bound = p_.conveyor.max_growth * static_cast<double>(domain_.particles_start) * (1.0 + 2.0 * p_.conveyor.tile_length_m / W);
+  if (conv && static_cast<double>(sim_.size()) > bound) {
     std::ostringstream os;
     os << "steady domain: " << sim_.size() << " grains against " << domain_.particles_start
-       << " at the start (limit conveyor.max_growth = " << p_.conveyor.max_growth
-       << "x): the domain cannot keep its grain count bounded (is cuttings removal on?)";
+       << " at the start (limit: conveyor.max_growth = " << p_.conveyor.max_growth
+       << " x the start plus two tiles = " << bound << "): the domain cannot keep its grain count bounded";
     throw DomainError(os.str());
   }
 }

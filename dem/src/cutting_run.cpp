@@ -308,10 +308,11 @@ void CuttingRun::setup_domain(double margin) {
     throw ParameterError("conveyor.behind_m", behind_m_, ">= max(2 DOC, 4 grain diameters) = " + std::to_string(behind_min) + " m",
                          "the rock under and just behind the cutter must stay");
   ahead_m_ = cv.ahead_m > 0 ? cv.ahead_m : width - behind_m_;
-  const double ahead_min = std::max(margin, cv.tile_length_m);
+  // The rock ahead of the face includes the held tile: the free rock must keep the margin.
+  const double ahead_min = margin + cv.tile_length_m;
   if (ahead_m_ < ahead_min)
     throw ParameterError(cv.ahead_m > 0 ? "conveyor.ahead_m" : "conveyor.behind_m", cv.ahead_m > 0 ? ahead_m_ : behind_m_,
-                         cv.ahead_m > 0 ? ">= max(tile_length_m, max(2 DOC, 4 grain diameters)) = " + std::to_string(ahead_min) + " m"
+                         cv.ahead_m > 0 ? ">= tile_length_m + max(2 DOC, 4 grain diameters) = " + std::to_string(ahead_min) + " m"
                                         : "<= block width - " + std::to_string(ahead_min) + " m = " + std::to_string(width - ahead_min) + " m",
                          "the rock ahead of the cutter face (ahead_m, default block width - behind_m) must hold a tile and the "
                          "face's margin to the right wall");
@@ -322,6 +323,7 @@ void CuttingRun::setup_domain(double margin) {
                          "within 25 % of the block height " + std::to_string(y_top_ - y_bottom_) + " m",
                          "tiles are generated at the block's height (the app sets it from [specimen])");
   x_delete_ = x_left_;
+  x_right_start_ = x_right_;
   // Bonds per metre crossing vertical lines through the inner block (the join's target).
   const Particles& q = sim_.particles();
   const std::vector<BondRecord> bonds = sim_.bonds();
@@ -564,8 +566,8 @@ CuttingSummary CuttingRun::summary(const SteadyWindowParams& wp) const {
       for (std::size_t k = 0; k < domain_.tile_join_x_m.size(); ++k)
         (domain_.join_generated[k] ? jg : jr).push_back(domain_.tile_join_x_m[k]);
       const double hw = 0.25 * p_.conveyor.tile_length_m;
-      s.joins_ribbon = join_crossing(face, sub(S.ft_N_m), sub(S.fn_N_m), jr, hw);
-      s.joins_generated = join_crossing(face, sub(S.ft_N_m), sub(S.fn_N_m), jg, hw);
+      s.joins_ribbon = join_crossing(face, sub(S.ft_N_m), sub(S.fn_N_m), jr, jg, hw);
+      s.joins_generated = join_crossing(face, sub(S.ft_N_m), sub(S.fn_N_m), jg, jr, hw);
     }
   }
   s.domain = domain_;

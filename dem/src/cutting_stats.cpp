@@ -9,6 +9,8 @@
 #include <numeric>
 #include <sstream>
 
+#include <boost/math/distributions/students_t.hpp>
+
 namespace drillsim::dem {
 
 namespace {
@@ -395,11 +397,12 @@ DriftEstimate estimate_drift(std::span<const double> t, std::span<const double> 
   d.z = d.se_per_m > 0 ? d.slope_per_m / d.se_per_m : 0.0;
   d.relative_change = mx != 0 ? d.slope_per_m * (t[n - 1] - t[0]) / mx : 0.0;
   d.batches = b;
+  d.z_critical = boost::math::quantile(boost::math::students_t(static_cast<double>(b - 2)), 0.975);
   return d;
 }
 
 Stationarity assess_stationarity(std::span<const double> travel, std::span<const double> ft,
-                                 std::span<const double> fn, std::size_t stretches, double z_limit) {
+                                 std::span<const double> fn, std::size_t stretches) {
   Stationarity s;
   const std::size_t n = std::min({travel.size(), ft.size(), fn.size()});
   if (n < 16) {
@@ -420,33 +423,67 @@ Stationarity assess_stationarity(std::span<const double> travel, std::span<const
     s.stretch_ft.push_back(estimate_mean(ft.subspan(a, e - a)));
     s.stretch_fn.push_back(estimate_mean(fn.subspan(a, e - a)));
   }
-  s.evaluated = true;
-  s.stationary = std::abs(s.fn.z) <= z_limit && std::abs(s.ft.z) <= z_limit;
-  if (!s.stationary) {
-    std::ostringstream os;
-    os << "drift over the steady window beyond " << z_limit << " SE: Fn " << s.fn.relative_change * 100.0 << " % (z "
-       << s.fn.z << "), Ft " << s.ft.relative_change * 100.0 << " % (z " << s.ft.z << ")";
-    s.note = os.str();
+  s.evaluated = s.fn.batches >= 3 && s.ft.batches >= 3;
+  if (!s.evaluated) {
+    s.note = "too few batches to judge the drift";
+    return s;
   }
+  s.stationary = std::abs(s.fn.z) <= s.fn.z_critical && std::abs(s.ft.z) <= s.ft.z_critical;
+  std::ostringstream os;
+  if (!s.stationary)
+    os << "drift over the steady window beyond its 95 % band (t, " << s.fn.batches - 2 << " dof: |z| > "
+       << s.fn.z_critical << "): Fn " << s.fn.relative_change * 100.0 << " % (z " << s.fn.z << "), Ft "
+       << s.ft.relative_change * 100.0 << " % (z " << s.ft.z << ")";
+  if (!eft.batches_converged || !efn.batches_converged)
+    os << (os.tellp() > 0 ? "; " : "") << "batch means still correlated (series short for its correlation length): the drift's SE is low";
+  s.note = os.str();
   return s;
 }
 
 JoinCrossing join_crossing(std::span<const double> face_x, std::span<const double> ft, std::span<const double> fn,
-                           std::span<const double> joins, double half_width) {
+                           std::span<const double> joins, std::span<const double> other, double half_width) {
   JoinCrossing j;
   j.half_width_m = half_width;
   const std::size_t n = std::min({face_x.size(), ft.size(), fn.size()});
-  std::vector<double> fnn, ftn, fna, fta;
-  for (std::size_t k = 0; k < n; ++k) {
-    bool near = false;
-    for (double x : joins) near = near || std::abs(face_x[k] - x) <= half_width;
-    (near ? fnn : fna).push_back(fn[k]);
-    (near ? ftn : fta).push_back(ft[k]);
+  std::vector<double> fna, fta, cfn, cft;
+  auto near_any = [&](double x, std::span<const double> xs) {
+    for (double v : xs)
+      if (std::abs(x - v) <= half_width) return true;
+    return false;
+  };
+  for (std::size_t k = 0; k < n; ++k)
+    if (!near_any(face_x[k], joins) && !near_any(face_x[k], other)) {
+      fna.push_back(fn[k]);
+      fta.push_back(ft[k]);
+    }
+  for (double x : joins) {
+    double sn = 0, st = 0;
+    std::size_t m = 0;
+    for (std::size_t k = 0; k < n; ++k)
+      if (std::abs(face_x[k] - x) <= half_width) {
+        sn += fn[k];
+        st += ft[k];
+        ++m;
+      }
+    if (m >= 4) {
+      cfn.push_back(sn / static_cast<double>(m));
+      cft.push_back(st / static_cast<double>(m));
+    }
   }
-  for (double x : joins) j.joins += (x >= face_x.front() - half_width && x <= face_x[n - 1] + half_width) ? 1 : 0;
-  if (fnn.size() < 16 || fna.size() < 16) return j;
-  j.fn_near = estimate_mean(fnn);
-  j.ft_near = estimate_mean(ftn);
+  j.joins = cfn.size();
+  if (cfn.size() < 3 || fna.size() < 16) return j;
+  auto crossing_mean = [](const std::vector<double>& v) {
+    MeanEstimate e;
+    e.n = v.size();
+    for (double x : v) e.mean += x / static_cast<double>(v.size());
+    double ss = 0;
+    for (double x : v) ss += (x - e.mean) * (x - e.mean);
+    e.std_dev = std::sqrt(ss / static_cast<double>(v.size() - 1));
+    e.se = e.std_dev / std::sqrt(static_cast<double>(v.size()));
+    return e;
+  };
+  j.fn_near = crossing_mean(cfn);
+  j.ft_near = crossing_mean(cft);
   j.fn_away = estimate_mean(fna);
   j.ft_away = estimate_mean(fta);
   auto z = [](const MeanEstimate& a, const MeanEstimate& b) {

@@ -67,6 +67,9 @@ struct Simulation::Impl {
   std::vector<double> invm, invI;  ///< 0 for kinematic particles / held rotation
   std::vector<std::uint64_t> uid;  ///< persistent particle ids (Simulation::particle_id)
   std::uint64_t next_uid = 0;
+  /// Bonds dropped by remove_particles: the strength stream of install_bonds is seeded by
+  /// bonds ever made (size + dropped), so it never repeats after removals (= size without).
+  std::uint64_t bonds_dropped = 0;
   std::vector<double> xref, yref, rref;  ///< at the last rebuild
   ContactArrays c;
   BondArrays b;

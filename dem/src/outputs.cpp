@@ -161,7 +161,7 @@ std::size_t install_bonds_if(Simulation& sim, Simulation::Impl& m, Take take, do
   std::vector<std::uint64_t> have;
   for (std::size_t k = 0; k < m.b.size(); ++k) have.push_back((std::uint64_t(m.b.i[k]) << 32) | m.b.j[k]);
   std::sort(have.begin(), have.end());
-  Rng rng(hash_pair(m.prm.seed, 0xB0D5ULL, m.b.size()));
+  Rng rng(hash_pair(m.prm.seed, 0xB0D5ULL, m.b.size() + m.bonds_dropped));
   std::size_t added = 0;
   for (std::size_t k = 0; k < m.c.size(); ++k) {
     const std::uint32_t i = m.c.i[k], j = m.c.j[k];
@@ -196,24 +196,29 @@ std::size_t Simulation::install_bonds_across(std::size_t first, double max_gap_r
   require_positive("join max_gap_ratio", max_gap_ratio);
   auto& m = *impl_;
   if (m.need_rebuild || m.c.size() == 0) m.rebuild();
-  // The max_count smallest gaps across the join set the threshold; ties at it are kept out.
-  std::vector<double> gaps;
+  std::vector<std::uint64_t> have;
+  for (std::size_t k = 0; k < m.b.size(); ++k) have.push_back((std::uint64_t(m.b.i[k]) << 32) | m.b.j[k]);
+  std::sort(have.begin(), have.end());
+  // Candidates: not yet bonded pairs across the join within the gap limit; the max_count with
+  // the smallest gaps (ties in pair order) are bonded, in pair order.
+  std::vector<std::pair<double, std::uint64_t>> cand;
   for (std::size_t k = 0; k < m.c.size(); ++k) {
     const std::uint32_t i = m.c.i[k], j = m.c.j[k];
     if (!(i < first && j >= first)) continue;
+    const std::uint64_t key = (std::uint64_t(i) << 32) | j;
+    if (std::binary_search(have.begin(), have.end(), key)) continue;
     const double r = std::min(m.p.radius[i], m.p.radius[j]);
     const double g = std::hypot(m.p.x[j] - m.p.x[i], m.p.y[j] - m.p.y[i]) - m.p.radius[i] - m.p.radius[j];
-    if (g < max_gap_ratio * r) gaps.push_back(g / r);
+    if (g < max_gap_ratio * r) cand.emplace_back(g / r, key);
   }
-  std::sort(gaps.begin(), gaps.end());
-  double limit = max_gap_ratio;
-  if (gaps.size() > max_count) limit = max_count > 0 ? gaps[max_count - 1] : -1e300;
+  std::stable_sort(cand.begin(), cand.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  if (cand.size() > max_count) cand.resize(max_count);
+  std::vector<std::uint64_t> take;
+  for (const auto& c : cand) take.push_back(c.second);
+  std::sort(take.begin(), take.end());
   return install_bonds_if(*this, m, [&](std::uint32_t i, std::uint32_t j) {
-    if (!(i < first && j >= first)) return false;
-    const double r = std::min(m.p.radius[i], m.p.radius[j]);
-    const double g = std::hypot(m.p.x[j] - m.p.x[i], m.p.y[j] - m.p.y[i]) - m.p.radius[i] - m.p.radius[j];
-    return g / r <= limit;
-  }, limit);
+    return std::binary_search(take.begin(), take.end(), (std::uint64_t(i) << 32) | j);
+  }, max_gap_ratio);
 }
 
 std::size_t Simulation::bond_count() const { return impl_->b.size(); }

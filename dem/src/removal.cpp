@@ -89,6 +89,7 @@ std::vector<std::uint32_t> Simulation::remove_particles(const std::vector<std::u
       kb[k] = keep[b.i[k]] && keep[b.j[k]];
       if (kb[k]) bmap[k] = nb++;
     }
+    m.bonds_dropped += b.size() - nb;
     compact(b.geo, kb);
     compact(b.st, kb);
     for (auto* v : {&b.sigma_c, &b.tau_c, &b.sigma, &b.tau, &b.fx, &b.fy, &b.ti, &b.tj, &b.e_visc}) compact(*v, kb);

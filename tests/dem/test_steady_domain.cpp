@@ -29,8 +29,8 @@ Specimen small_block(std::uint64_t seed, const ContactModel& m, double w = 6e-3,
 
 // Run `steps` steps of a block that is squeezed by a moving wall (so that forces, bonds and
 // contacts all change); `far` extra free disks sit 1 m away, first or last in the index order,
-// and are removed after `remove_at` steps (never when remove_at = 0).
-Simulation squeezed(const Specimen& s, const ContactModel& m, std::size_t far, bool far_first, std::size_t remove_at,
+// and are removed before step `remove_at` (never when remove_at < 0).
+Simulation squeezed(const Specimen& s, const ContactModel& m, std::size_t far, bool far_first, long remove_at,
                     std::size_t steps) {
   SimulationParams sp{m};
   sp.seed = 3;
@@ -48,7 +48,7 @@ Simulation squeezed(const Specimen& s, const ContactModel& m, std::size_t far, b
   sim.add_wall(LineWall{0.0, ymax - 4.2e-3, 0.0, 1.0, 0.0, 0.0, WallLaw{62e9, 2.5, 0.5}});
   sim.set_wall_motion(top, 0.0, -2.0);
   for (std::size_t k = 0; k < steps; ++k) {
-    if (remove_at > 0 && k == remove_at) {
+    if (remove_at >= 0 && k == static_cast<std::size_t>(remove_at)) {
       std::vector<std::uint8_t> mask(sim.size(), 0);
       for (std::size_t i = 0; i < far; ++i) mask[far_first ? i : s.size() + i] = 1;
       const auto map = sim.remove_particles(mask);
@@ -66,11 +66,12 @@ TEST_CASE("removing particles that touch nothing leaves the system bitwise uncha
     ContactModel m = cutting_rock_model();
     if (!tergeist) m.rolling.model = RollingParams::Model::None;
     const Specimen s = small_block(5, m);
-    // Tergeist draws α_f per pair from the particle ids: ids equal indices only when the far
-    // disks come last; with rolling off the far disks go first, so every index is renumbered.
-    const bool first = !tergeist;
-    const Simulation a = squeezed(s, m, 7, first, 1500, 4000);
-    const Simulation b = squeezed(s, m, 0, first, 0, 4000);
+    // The far disks come first, so every survivor is renumbered. Without rolling resistance
+    // the reference never had them; with Tergeist rolling (α_f drawn per pair from the particle
+    // ids) the reference removes them before its first step, so both runs' survivors carry the
+    // same ids while their indices change: an α_f keyed on indices would differ.
+    const Simulation a = squeezed(s, m, 7, true, 1500, 4000);
+    const Simulation b = tergeist ? squeezed(s, m, 7, true, 0, 4000) : squeezed(s, m, 0, true, -1, 4000);
     INFO("rolling " << (tergeist ? "tergeist" : "none"));
     REQUIRE(a.size() == b.size());
     REQUIRE(a.breaks().size() == b.breaks().size());
@@ -282,6 +283,7 @@ CuttingParams conveyor_params(double cut_m) {
   p.conveyor.enabled = true;
   p.conveyor.tile_length_m = 3e-3;
   p.conveyor.ribbon_length_m = 12e-3;
+  p.conveyor.behind_m = 4e-3;  // ahead = 10 - 4 = 6 mm: a 3 mm tile + the 2.6 mm margin
   p.conveyor.tile.width_m = 10e-3;
   p.conveyor.tile.height_m = 4e-3;
   p.conveyor.tile.seed = 42;
@@ -317,9 +319,9 @@ TEST_CASE("conveyor cut: bounded grain count, exact mass balance, cuttings and s
   CHECK(d.particles_start + d.added_particles == d.particles_end + d.removed_particles + d.deleted_particles);
   // The travel (11 mm) is longer than the block (10 mm) and the grain count stays near its start.
   CHECK(s.travel_m > 10e-3);
-  // Between a tile placed ahead and the next slab deleted behind, the domain holds one tile
-  // more (the frozen tile ahead is there from the first placement on: two at most).
-  CHECK(d.particles_max <= (10e-3 + 2 * 3e-3) / 10e-3 * 1.1 * d.particles_start);
+  // Between a tile placed ahead and the next slab deleted behind, the domain holds at most two
+  // tiles more than the 10 mm block it started with (one released, one held ahead).
+  CHECK(d.particles_max <= (10e-3 + 2 * 3e-3) / 10e-3 * 1.05 * d.particles_start);
   CHECK(d.particles_end >= 0.7 * d.particles_start);
   // The block moved with the cutter: nothing is left far behind it, the right wall is ahead.
   const Particles& q = run.simulation().particles();
@@ -353,4 +355,34 @@ TEST_CASE("conveyor and cuttings zones that do not fit are refused naming the fi
   p = conveyor_params(5e-3);
   p.cuttings.height_above_surface_m = -1e-3;
   CHECK(field_of([&] { CuttingRun r(quick_rock(), p); }) == "cuttings.height_above_surface_m");
+}
+
+TEST_CASE("join crossings: a weak join shows, a clean one does not", "[steady][stationarity]") {
+  // AR(1) forces on a face moving 10 um per sample past joins every 4 mm; near a join
+  // (within 1 mm) the forces are lowered by 30 % in one series and not at all in the other.
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> e(0.0, 30e3);
+  const std::size_t n = 20000;
+  std::vector<double> x(n), clean(n), weak(n), joins, none;
+  for (double j = 4e-3; j < n * 1e-5; j += 4e-3) joins.push_back(j);
+  double a = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    a = 0.8 * a + e(rng);
+    x[k] = 1e-5 * k;
+    clean[k] = 500e3 + a;
+    bool near = false;
+    for (double j : joins) near = near || std::abs(x[k] - j) <= 1e-3;
+    weak[k] = clean[k] * (near ? 0.7 : 1.0);
+  }
+  const JoinCrossing c = join_crossing(x, clean, clean, joins, none, 1e-3);
+  const JoinCrossing w = join_crossing(x, weak, weak, joins, none, 1e-3);
+  REQUIRE(c.evaluated);
+  REQUIRE(w.evaluated);
+  CHECK(c.joins == joins.size());
+  CHECK(std::abs(c.z_fn) < 3.0);
+  CHECK(w.z_fn < -10.0);
+  CHECK(w.fn_near.mean / w.fn_away.mean == Approx(0.7).epsilon(0.02));
+  // Two crossings are not enough to judge.
+  const std::vector<double> two(joins.begin(), joins.begin() + 2);
+  CHECK_FALSE(join_crossing(x, weak, weak, two, none, 1e-3).evaluated);
 }

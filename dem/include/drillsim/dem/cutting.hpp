@@ -88,12 +88,13 @@ struct ConveyorParams {
   /// block at the start (a free tile face against the rock leaves wider gaps than the bulk, so
   /// the bulk's gap rule alone gives about half of them): the pairs across it with the smallest
   /// gaps, up to join_max_gap_ratio·min(R) (within the neighbour skin).
-  double join_max_gap_ratio = 0.25;
+  double join_max_gap_ratio = 0.25;  ///< (0, 0.25]
   /// Generator of the tiles: width_m is replaced by tile_length_m and the seed of tile k by a
   /// hash of (seed, k); height, grains, porosity and confining pressure as the block's.
   SpecimenParams tile;
-  /// The run stops (DomainError) when the grain count exceeds this × the count at the start.
-  double max_growth = 1.5;
+  /// The run stops (DomainError) when the grain count exceeds this × (the count at the start
+  /// plus two tiles' worth, what the domain holds between a placement and a deletion).
+  double max_growth = 1.25;
   void validate(const std::string& prefix = "conveyor.") const;
 };
 
@@ -306,6 +307,7 @@ class CuttingRun {
   void push_sample();
   void setup_domain(double margin);
   void manage_domain();       ///< cuttings removal and recycling, every check interval
+  void manage_domain_step();
   void remove_cuttings();
   void add_tile();
   void make_ribbon();
@@ -351,7 +353,8 @@ class CuttingRun {
   std::vector<RemovalEvent> removals_;
   std::size_t since_check_ = 0, check_every_ = 0;
   double cut_up_m_ = 0, cut_behind_m_ = 0, behind_m_ = 0, ahead_m_ = 0, x_delete_ = 0;
-  std::size_t tiles_made_ = 0, bond_wait_ = 0, generated_joins_ = 0;
+  std::size_t tiles_made_ = 0, bond_wait_ = 0, generated_joins_ = 0, bonded_joins_ = 0;
+  double x_right_start_ = 0;
   Specimen ribbon_;                      ///< current ribbon, world coordinates
   std::vector<std::uint8_t> ribbon_used_;
   std::vector<std::uint64_t> ribbon_uid_;  ///< engine ids of the inserted ribbon grains

@@ -89,13 +89,17 @@ struct DriftEstimate {
   double z = 0.0;
   double relative_change = 0.0; ///< slope × window length / mean
   std::size_t batches = 0;
+  /// Two-sided 95 % quantile of Student's t with batches − 2 degrees of freedom: the z beyond
+  /// which the drift is significant (2.0 … 2.45 for 100 … 8 batches, 1.96 in the limit).
+  double z_critical = 0.0;
 };
 DriftEstimate estimate_drift(std::span<const double> travel_m, std::span<const double> x, std::size_t batch);
 
 /// Stationarity of a steady window: drift of Fn and Ft, the force correlation length (travel
 /// between effectively independent samples, 2 τ_int × sample spacing, the larger of Ft and Fn),
 /// the means over `stretches` consecutive equal stretches, and the verdict: stationary unless
-/// |z| > z_limit (2) for Fn or Ft.
+/// |z| exceeds the drift's t quantile (95 %, two-sided) for Fn or Ft. When the batch means did
+/// not decorrelate (the series is short for its correlation), the verdict carries a note.
 struct Stationarity {
   DriftEstimate fn, ft;
   double correlation_length_m = 0.0;
@@ -106,19 +110,23 @@ struct Stationarity {
   std::string note;
 };
 Stationarity assess_stationarity(std::span<const double> travel_m, std::span<const double> ft,
-                                 std::span<const double> fn, std::size_t stretches = 4, double z_limit = 2.0);
+                                 std::span<const double> fn, std::size_t stretches = 4);
 
 /// Forces while the cutter face is within half_width_m of a join (of recycled rock) against
-/// the forces elsewhere: the join must not show. z = (near − away)/√(se_near² + se_away²).
+/// the forces away from every join: the join must not show. One mean per crossing (so the
+/// spread between joins is in the error), against the mean away from all joins (other_x_m: the
+/// joins of another kind, left out of "away"): z = (mean of crossings − away)/√(s²/n + se²).
+/// Evaluated with ≥ 3 crossings of ≥ 4 samples each and ≥ 16 samples away.
 struct JoinCrossing {
-  std::size_t joins = 0;
+  std::size_t joins = 0;           ///< crossings used
   double half_width_m = 0.0;
-  MeanEstimate fn_near, ft_near, fn_away, ft_away;
+  MeanEstimate fn_near, ft_near;   ///< mean and SE over the crossings' means
+  MeanEstimate fn_away, ft_away;
   double z_fn = 0.0, z_ft = 0.0;
-  bool evaluated = false;  ///< ≥ 16 samples on each side
+  bool evaluated = false;
 };
 JoinCrossing join_crossing(std::span<const double> face_x_m, std::span<const double> ft, std::span<const double> fn,
-                           std::span<const double> joins_x_m, double half_width_m);
+                           std::span<const double> joins_x_m, std::span<const double> other_x_m, double half_width_m);
 
 /// Specific energy SE = Ft/(d·t) and drilling strength DS = Fn/(d·t) (seed §2.2 after [25],
 /// t = 1 m): ratios of means with the delta-method error (d may vary at constant force).
