@@ -251,6 +251,8 @@ CvodeIntegrator::CvodeIntegrator(const OdeSystem& sys, const IntegratorOptions& 
     check(CVodeSetInitStep(mem_.get(), opt.initial_step), "CVodeSetInitStep");
   }
   if (opt.max_order > 0) check(CVodeSetMaxOrd(mem_.get(), opt.max_order), "CVodeSetMaxOrd");
+  if (method_ == Method::BDF && opt.stability_limit_detection)
+    check(CVodeSetStabLimDet(mem_.get(), SUNTRUE), "CVodeSetStabLimDet");
 
   init_roots();
   accum_.method = method_text_;

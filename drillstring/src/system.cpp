@@ -1,6 +1,8 @@
 #include "drillsim/drillstring/system.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace drillsim::ds {
@@ -100,15 +102,36 @@ double qs_omega(double w, double wmin, double* dw) {
 }
 }  // namespace
 
+double DrillStringSystem::regen_gap_for_removal(double h) const {
+  // Inverse of r(x) = ½(x + √(x² + w²)) (smooth_ramp): x = h − w²/(4h) for h > 0. Without
+  // removal (h ≤ 0) no gap gives r(x) = h exactly; keep x = h (off bottom).
+  const double w = opt_.doc_smoothing_m;
+  return h > 0 && w > 0 ? h - w * w / (4 * h) : h;
+}
+
+void DrillStringSystem::steady_surface(double U, double* y) const {
+  // Steady profile of the transport: linear in θ with slope −V/Ω, so the second-order upwind
+  // differences are exact; s_M = U − x (the gap x = r⁻¹(h)) and s_0 = s_M + h.
+  const int M = opt_.delay_cells;
+  const double h = omega_ref_ > 0 ? 2.0 * M_PI * v_ref_ / (p_.bit.blades * omega_ref_) : 0.0;
+  const double sM = U - regen_gap_for_removal(h);
+  for (int j = 1; j <= M; ++j) y[delay_index(j - 1)] = sM + h * (M - j) / M;
+}
+
 void DrillStringSystem::compute_operating_point() {
   OperatingPoint& op = op_;
   const double W = omega_ref_;
   op.omega_rad_s = W;
   const double nl = 2.0 * M_PI;
+  const bool regen = opt_.doc == DocModel::Regenerative;
+  const double nb = p_.bit.blades;
   if (p_.axial.mode == AxialMode::TopVelocity) {
     op.rop_m_s = p_.axial.top_velocity_m_s;
     const double ws = opt_.doc == DocModel::QuasiStatic ? qs_omega(W, opt_.omega_min_rad_s, nullptr) : W;
     op.doc_m = nl * op.rop_m_s / ws;
+    // Regenerative: each blade removes h = 2πV/(NΩ); the smoothed surface update removes
+    // r(U − s_M) (smooth_ramp), so the gap that loads the bit is r⁻¹(h), slightly below h.
+    if (regen) op.doc_m = nb * regen_gap_for_removal(op.doc_m / nb);
     const BitLoad L = law_->evaluate(W, op.doc_m);
     op.wob_N = L.wob_N;
     op.tob_N_m = L.tob_N_m;
@@ -119,7 +142,9 @@ void DrillStringSystem::compute_operating_point() {
     op.tob_N_m = a.tob_N_m;
     const double ws = (has_axial() && opt_.doc == DocModel::QuasiStatic)
                           ? qs_omega(W, opt_.omega_min_rad_s, nullptr) : W;
-    op.rop_m_s = std::max(0.0, op.doc_m) * ws / nl;
+    // Regenerative: the bit advances by what each blade removes, r(d/N) per blade.
+    const double removed = regen ? nb * smooth_ramp(op.doc_m / nb, opt_.doc_smoothing_m) : op.doc_m;
+    op.rop_m_s = std::max(0.0, removed) * ws / nl;
   }
   op.dT_domega_at_wob = law_->at_wob(W, op.wob_N).dT_domega;
   v_ref_ = has_axial() ? op.rop_m_s : 0.0;
@@ -135,7 +160,9 @@ double DrillStringSystem::node_axial_velocity(const double* y, int node) const {
   return (aidx_[node] < 0 ? 0.0 : y[aidx_[node] + 1]) + v_ref_;
 }
 
-double DrillStringSystem::doc(const double* y) const {
+double DrillStringSystem::doc(const double* y) const { return std::max(0.0, doc_signed(y)); }
+
+double DrillStringSystem::doc_signed(const double* y) const {
   const int b = nodes() - 1;
   const double w = node_omega(y, b);
   switch (p_.axial.mode == AxialMode::ConstantWob ? -1 : static_cast<int>(opt_.doc)) {
@@ -158,7 +185,7 @@ BitLoad DrillStringSystem::bit_load(const double* y) const {
     L.dT_domega = a.dT_domega;
     return L;
   }
-  return law_->evaluate_sliding(w, doc(y), law_direction());
+  return law_->evaluate_sliding(w, doc_signed(y), law_direction());
 }
 
 double DrillStringSystem::string_torque_on_bit(const double* y) const {
@@ -271,7 +298,7 @@ std::vector<DrillStringSystem::BitSensitivity> DrillStringSystem::bit_sensitivit
   const double w = node_omega(y, b);
   if (!has_axial())
     return {{tidx_[b] + 1, law_->at_wob_sliding(w, p_.axial.wob_N, law_direction()).dT_domega, 0.0}};
-  const BitLoad L = law_->evaluate_sliding(w, doc(y), law_direction());
+  const BitLoad L = law_->evaluate_sliding(w, doc_signed(y), law_direction());
   if (opt_.doc == DocModel::QuasiStatic) {
     double dws = 0;
     const double ws = qs_omega(w, opt_.omega_min_rad_s, &dws);
@@ -320,11 +347,7 @@ void DrillStringSystem::set_operating_point(double rpm, double wob_N, double top
 
 Eigen::VectorXd DrillStringSystem::linearisation_state() const {
   Eigen::VectorXd y = Eigen::VectorXd::Zero(n_);
-  if (delay_cells() > 0) {
-    const int M = opt_.delay_cells;
-    const double dth = 2.0 * M_PI / p_.bit.blades / M;
-    for (int j = 1; j <= M; ++j) y[delay_index(j - 1)] = -v_ref_ * j * dth / omega_ref_;
-  }
+  if (delay_cells() > 0) steady_surface(0.0, y.data());
   return y;
 }
 
@@ -479,12 +502,7 @@ Eigen::VectorXd DrillStringSystem::steady_state() const {
     fa[na - 1] -= op_.wob_N;
     const Eigen::VectorXd u = fe_.axial.K.block(first, first, na, na).ldlt().solve(fa);
     for (int i = 0; i < na; ++i) y[aidx_[first + i]] = u[i];
-    if (delay_cells() > 0) {
-      const int M = opt_.delay_cells;
-      const double dth = 2.0 * M_PI / p_.bit.blades / M;
-      const double ub = y[aidx_[N - 1]];
-      for (int j = 1; j <= M; ++j) y[delay_index(j - 1)] = ub - v_ref_ * j * dth / omega_ref_;
-    }
+    if (delay_cells() > 0) steady_surface(y[aidx_[N - 1]], y.data());
   }
   return y;
 }
@@ -515,6 +533,35 @@ Eigen::MatrixXd DrillStringSystem::torsion_K_free() const {
 Eigen::MatrixXd DrillStringSystem::torsion_M_free() const {
   const int nt = nodes() - t0_;
   return fe_.torsion.M.block(t0_, t0_, nt, nt);
+}
+
+double blade_delay_s(int blades, double omega_rad_s) {
+  return omega_rad_s > 0 && blades > 0 ? 2.0 * M_PI / (blades * omega_rad_s)
+                                       : std::numeric_limits<double>::infinity();
+}
+
+int delay_cells_needed(double delay_s, double frequency_Hz, double cells_per_wavelength) {
+  const double m = std::ceil(cells_per_wavelength * frequency_Hz * delay_s);
+  if (!(m < 1e9)) return std::numeric_limits<int>::max();
+  return std::max(4, static_cast<int>(m));
+}
+
+double torsional_mode_frequency_Hz(const DrillStringSystem& sys, int modes) {
+  const Modes m = modal_analysis(sys.torsion_K_free(), sys.torsion_M_free(), 0);
+  const Eigen::Index k = std::clamp<Eigen::Index>(modes, 1, m.omega_rad_s.size()) - 1;
+  return m.omega_rad_s[k] / (2.0 * M_PI);
+}
+
+DelayResolution delay_resolution(int blades, double rpm_min, double frequency_Hz, int cells,
+                                 double cells_per_wavelength) {
+  DelayResolution r;
+  r.delay_s = blade_delay_s(blades, rpm_min * 2.0 * M_PI / 60.0);
+  r.frequency_Hz = frequency_Hz;
+  r.cells = cells;
+  r.cells_needed = delay_cells_needed(r.delay_s, frequency_Hz, cells_per_wavelength);
+  r.cells_per_wavelength = cells / (frequency_Hz * r.delay_s);
+  r.resolved = cells >= r.cells_needed;
+  return r;
 }
 
 }  // namespace drillsim::ds

@@ -1,5 +1,6 @@
 #include "drillsim/drillstring/time_domain.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace drillsim::ds {
@@ -11,7 +12,81 @@ std::vector<double> state_tolerances(const DrillStringSystem& sys, double angle,
     if (sys.theta_index(i) >= 0) { a[sys.theta_index(i)] = angle; a[sys.theta_index(i) + 1] = rate; }
     if (sys.axial_index(i) >= 0) { a[sys.axial_index(i)] = disp; a[sys.axial_index(i) + 1] = vel; }
   }
+  if (sys.delay_cells() > 0) {
+    // The bit displacement and the surface cells differ by the per-blade depth h = d/N
+    // (~1e-5..1e-4 m): keep their absolute error a small fraction of it.
+    const double h = sys.operating_point().doc_m / sys.params().bit.blades;
+    if (h > 0) {
+      const double as = std::min(disp, 1e-4 * h);
+      a[sys.axial_index(sys.nodes() - 1)] = as;
+      for (int c = 0; c < sys.delay_cells(); ++c) a[sys.delay_index(c)] = as;
+    }
+  }
   return a;
+}
+
+namespace {
+// The system in deviations z = y − y_s from a fixed reference state y_s (steady drilling):
+// the integrator's error test weighs |z|, so the static twist and stretch (~0.5 m on a 1 km
+// string) do not inflate rtol·|y| beyond the vibrations and the per-blade depth of cut
+// (~1e-4 m). f and J are unchanged: z' = f(t, z + y_s), ∂f/∂z = ∂f/∂y.
+class ShiftedSystem : public OdeSystem {
+ public:
+  ShiftedSystem(const DrillStringSystem& sys, Eigen::VectorXd ref) : sys_(sys), ref_(std::move(ref)), y_(ref_.size()) {}
+  int size() const override { return sys_.size(); }
+  void rhs(double t, const double* z, double* zd) const override { sys_.rhs(t, shift(z), zd); }
+  bool jacobian(double t, const double* z, Eigen::MatrixXd& J) const override {
+    return sys_.jacobian(t, shift(z), J);
+  }
+  std::pair<int, int> bandwidth() const override { return sys_.bandwidth(); }
+  int num_events() const override { return sys_.num_events(); }
+  void events(double t, const double* z, double* g) const override { sys_.events(t, shift(z), g); }
+  const Eigen::VectorXd& reference() const { return ref_; }
+
+ private:
+  const double* shift(const double* z) const {
+    y_ = Eigen::Map<const Eigen::VectorXd>(z, ref_.size()) + ref_;
+    return y_.data();
+  }
+  const DrillStringSystem& sys_;
+  Eigen::VectorXd ref_;
+  mutable Eigen::VectorXd y_;  // one integrator calls one system from one thread
+};
+
+Eigen::VectorXd reference_state(const DrillStringSystem& sys, bool steady) {
+  const bool defined = sys.params().top.mode != TopMode::PI || sys.params().top.ki_N_m > 0;
+  return steady && defined ? sys.steady_state() : Eigen::VectorXd::Zero(sys.size());
+}
+}  // namespace
+
+StateTolerances default_state_tolerances(const DrillStringSystem& sys) {
+  StateTolerances t;
+  if (sys.delay_cells() > 0) {
+    // A bit-speed error δΩ integrates into a phase error δφ that shifts the surface the next
+    // blade meets by (V/Ω)δφ, a depth error d·Nδφ/(2π): with the quasi-static defaults that is
+    // ~0.2 % of d after 5 s at N = 20. Ten times tighter gives <= 0.01 % (docs/PERFORMANCE.md).
+    t.angle_rad = 1e-8;
+    t.rate_rad_s = 1e-6;
+  }
+  return t;
+}
+
+int default_max_order(const DrillStringSystem& sys, Method m) {
+  // The discretised delay has lightly damped eigenvalues (ζ ≈ 0.1, arg λ ≈ 96° from the
+  // positive real axis) far outside the step-size scale of the string's motion. BDF3-5 are
+  // only A(α)-stable (α = 86°, 73°, 52°; Hairer & Wanner, Solving ODEs II, §V.2, Table 2.3),
+  // so at large |λh| those eigenvalues grow spuriously; BDF1-2 are A-stable. CVODE's
+  // stability-limit detection does not catch it (measured: 1-2 % depth errors at 400 cells).
+  return m == Method::BDF && sys.delay_cells() > 0 ? 2 : 0;
+}
+
+IntegratorOptions default_integrator_options(const DrillStringSystem& sys, Method m) {
+  IntegratorOptions o;
+  o.method = m;
+  const StateTolerances t = default_state_tolerances(sys);
+  o.atol = state_tolerances(sys, t.angle_rad, t.rate_rad_s, t.disp_m, t.vel_m_s);
+  o.max_order = default_max_order(sys, m);
+  return o;
 }
 
 TimeRunResult run_time(const DrillStringSystem& sys, Eigen::VectorXd y, const TimeRunOptions& opt,
@@ -20,14 +95,18 @@ TimeRunResult run_time(const DrillStringSystem& sys, Eigen::VectorXd y, const Ti
   const int b = sys.nodes() - 1;
   const int ib = sys.theta_index(b);
   if (ib >= 0) sys.set_sliding_direction(y[ib + 1] + sys.params().top.omega_rad_s() >= 0 ? 1 : -1);
-  auto integ = make_integrator(sys, opt.integrator, 0.0, y);
+  const ShiftedSystem shifted(sys, reference_state(sys, opt.relative_to_steady));
+  const Eigen::VectorXd& ys = shifted.reference();
+  Eigen::VectorXd z = y - ys;
+  auto integ = make_integrator(shifted, opt.integrator, 0.0, z);
   const long n_samples = static_cast<long>(std::floor(opt.duration_s * opt.sample_rate_Hz + 1e-9));
   if (!sample(0.0, y)) { res.stopped = true; res.stats = integ->stats(); return res; }
   double t = 0.0;
   for (long k = 1; k <= n_samples; ++k) {
     const double t_out = static_cast<double>(k) / opt.sample_rate_Hz;
     while (t < t_out) {
-      const AdvanceResult r = integ->advance(t_out, y);
+      const AdvanceResult r = integ->advance(t_out, z);
+      y = z + ys;
       t = r.t;
       if (!r.root) break;
       // Event-driven stick: ω_bit reached 0 (stick, or a reversal when the string torque
@@ -48,7 +127,8 @@ TimeRunResult run_time(const DrillStringSystem& sys, Eigen::VectorXd y, const Ti
         sys.set_sliding_direction(Tstr > 0 ? 1 : -1);
         ++res.slip_events;
       }
-      integ->reset(t, y);
+      z = y - ys;
+      integ->reset(t, z);
     }
     if (!sample(t_out, y)) { res.stopped = true; t = t_out; break; }
   }

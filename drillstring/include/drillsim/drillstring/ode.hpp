@@ -58,6 +58,10 @@ struct IntegratorOptions {
   long max_steps = 10'000'000;
   /// 0 = method default (BDF 5, Adams 12); at most 5 for BDF, 12 for Adams; ignored by DoPri5.
   int max_order = 0;
+  /// CVODE BDF: stability-limit detection (CVodeSetStabLimDet; Hindmarsh et al., ACM TOMS 31,
+  /// 2005, §2.1): lowers the order when BDF3-5 would be unstable for lightly damped modes with
+  /// large |λh| (the discretised delay of the regenerative model). Ignored by other methods.
+  bool stability_limit_detection = false;
 };
 
 /// Solver statistics, cumulative since construction (across resets).

@@ -16,8 +16,13 @@
 //  - quasi-static: d = 2π V_bit / Ω_s with Ω_s = max(Ω_bit, Ω_min) smoothed;
 //  - regenerative (Richard, Germay & Detournay 2007, J. Sound Vib. 305): d = N[U(t) − U(t − t_N)]
 //    written as the transport of the rock-surface height s(θ, t) behind a blade,
-//    ∂s/∂t + Ω⁺ ∂s/∂θ = 0 on θ ∈ [0, 2π/N], s(0, t) = max(U, s(2π/N, t)), d_n = max(U − s(2π/N), 0),
-//    discretised by second-order upwind differences (method of lines).
+//    ∂s/∂t + Ω⁺ ∂s/∂θ = 0 on θ ∈ [0, 2π/N], s(0, t) = s_M + r(U − s_M) ≈ max(U, s_M) with
+//    s_M = s(2π/N, t) and r = smooth_ramp of width doc_smoothing_m, discretised by second-order
+//    upwind differences (method of lines). The bit law receives the signed d = N(U − s_M) (it
+//    carries no load for d ≤ 0, see BitRockLaw::evaluate); doc() is the clipped max(d, 0),
+//    doc_signed() the signed value (negative: the bit is off the surface the last blade left).
+//    Steady drilling: each blade removes h = 2πV/(NΩ) = r(U − s_M), so d = N r⁻¹(h), which is
+//    2πV/Ω less N w²/(4h) (w the smoothing width).
 #include "drillsim/drillstring/bit_rock.hpp"
 #include "drillsim/drillstring/ode.hpp"
 #include "drillsim/drillstring/string_model.hpp"
@@ -72,7 +77,11 @@ class DrillStringSystem : public OdeSystem {
   // Physical quantities from a state
   double node_omega(const double* y, int node) const;  ///< φ̇ [rad/s]
   double node_axial_velocity(const double* y, int node) const;  ///< ẋ [m/s]
-  double doc(const double* y) const;                 ///< depth of cut per revolution [m]
+  /// Depth of cut per revolution that loads the bit [m], clipped at 0 (off bottom).
+  double doc(const double* y) const;
+  /// The signed depth the bit law receives [m]: regenerative N(U − s_M), negative while the bit
+  /// is above the surface left by the previous blade; quasi-static 2πV/Ω_s.
+  double doc_signed(const double* y) const;
   BitLoad bit_load(const double* y) const;           ///< TOB, WOB (ConstantWob: WOB_set)
   /// Torque the string exerts on the bit (elastic + damping), excluding the bit law.
   double string_torque_on_bit(const double* y) const;
@@ -122,6 +131,8 @@ class DrillStringSystem : public OdeSystem {
 
  private:
   void compute_operating_point();
+  double regen_gap_for_removal(double h) const;  ///< r⁻¹(h): the gap U − s_M removing h
+  void steady_surface(double U, double* y) const;  ///< steady surface cells behind bit at U
   void jacobian_impl(const double* y, Eigen::MatrixXd& J, bool with_bit) const;
   void build_layout();
   void build_damping();
@@ -141,5 +152,29 @@ class DrillStringSystem : public OdeSystem {
   mutable int slide_dir_ = 1;
   int law_direction() const { return opt_.event_stick ? slide_dir_ : 0; }
 };
+
+/// Resolution of the regenerative delay by the method of lines. A disturbance of frequency f
+/// spans f·τ periods of the blade interval, τ = 2π/(NΩ) the delay between blades, so M cells
+/// give M/(f·τ) cells per wavelength. The upwind scheme's phase and amplitude errors fall as
+/// the square of the cell size: at 40 cells per wavelength the growth rate of a mode is within
+/// a few per cent of the converged one (measured: docs/PERFORMANCE.md, tests).
+struct DelayResolution {
+  double delay_s = 0;               ///< τ at the slowest speed considered
+  double frequency_Hz = 0;          ///< highest frequency of interest f
+  double cells_per_wavelength = 0;  ///< M/(f·τ) with the cells in use
+  int cells = 0;                    ///< cells in use
+  int cells_needed = 0;             ///< ⌈c f τ⌉ for the requested c
+  bool resolved = true;             ///< cells >= cells_needed
+};
+/// Delay between successive blades τ = 2π/(N Ω) [s]; +∞ when Ω ≤ 0.
+double blade_delay_s(int blades, double omega_rad_s);
+/// Cells that give cells_per_wavelength cells over a wavelength of frequency_Hz, at least 4.
+int delay_cells_needed(double delay_s, double frequency_Hz, double cells_per_wavelength);
+/// Frequency of the highest of the lowest `modes` torsional modes of the free string (incl.
+/// the PI spring) [Hz]: the fastest mode string_stability reports.
+double torsional_mode_frequency_Hz(const DrillStringSystem& sys, int modes);
+/// Resolution with `cells` cells at the slowest speed rpm_min for frequency_Hz.
+DelayResolution delay_resolution(int blades, double rpm_min, double frequency_Hz, int cells,
+                                 double cells_per_wavelength);
 
 }  // namespace drillsim::ds

@@ -12,6 +12,10 @@ struct TimeRunOptions {
   double duration_s = 1.0;
   double sample_rate_Hz = 2000.0;
   IntegratorOptions integrator;
+  /// Integrate the deviation from steady drilling (DrillStringSystem::steady_state()) rather
+  /// than the state itself, so that rtol acts on the vibrations, not on the static twist and
+  /// stretch. The states passed to the sample callback are the same either way.
+  bool relative_to_steady = true;
 };
 
 struct TimeRunResult {
@@ -26,9 +30,25 @@ struct TimeRunResult {
 using SampleFn = std::function<bool(double t, const Eigen::VectorXd& y)>;
 
 /// Absolute tolerances per state entry: angles, angular rates, displacements, velocities and
-/// surface heights get their own scale.
+/// surface heights get their own scale. Regenerative model: the bit displacement and the
+/// surface cells get min(disp_m, 1e-4 h), h the steady per-blade depth of cut.
 std::vector<double> state_tolerances(const DrillStringSystem& sys, double angle_rad, double rate_rad_s,
                                      double disp_m, double vel_m_s);
+
+/// Absolute tolerances per kind of state (on deviations from steady drilling).
+struct StateTolerances {
+  double angle_rad = 1e-7, rate_rad_s = 1e-5, disp_m = 1e-8, vel_m_s = 1e-6;
+};
+/// The defaults that go with rtol = 1e-6: as above, but angle 1e-8 rad and rate 1e-6 rad/s
+/// with the regenerative delay (the bit's phase sets where the next blade meets the surface).
+StateTolerances default_state_tolerances(const DrillStringSystem& sys);
+/// Default order limit (IntegratorOptions::max_order): 2 for BDF with the regenerative delay,
+/// else 0 (the method's own).
+int default_max_order(const DrillStringSystem& sys, Method m);
+/// rtol 1e-6 with the two defaults above. Measured against a tight Dormand–Prince reference on
+/// a 1.2 km string (5 and 20 blades, 100 and 400 cells, 120 rpm, 5 s): depth of cut within
+/// 0.01 %, WOB within 6 % of its peak-to-peak (tests/drillstring/test_regenerative.cpp).
+IntegratorOptions default_integrator_options(const DrillStringSystem& sys, Method m = Method::BDF);
 
 TimeRunResult run_time(const DrillStringSystem& sys, Eigen::VectorXd y0, const TimeRunOptions& opt,
                        const SampleFn& sample);
