@@ -6,11 +6,17 @@
 //     tightened by decades until the limit-cycle amplitude and frequency are within 1 % of a
 //     tight BDF reference and the linear growth phase within 1 % pointwise; the table gives
 //     the errors, steps and wall time.
-// Usage: drillstring_bench [map|time|all] [--quick]   (--quick: 20 × 20 map, 2 s run)
+//  3. the regenerative depth-of-cut model on a 1.2 km string (120 rpm, a 0.05 rad/s kick, 5 s):
+//     depth-of-cut and WOB errors against a tight Dormand–Prince reference and the cost, at
+//     the default solver settings and at the settings that were the default before (absolute
+//     states, BDF up to order 5, angle/rate tolerances 1e-7 rad, 1e-5 rad/s); and the cost of
+//     the linear stability at 5 rpm with the cell count of the resolution rule.
+// Usage: drillstring_bench [map|time|regen|all] [--quick]   (--quick: 20 × 20 map, 2 s run)
 #include "drillsim/drillstring/metrics.hpp"
 #include "drillsim/drillstring/stability.hpp"
 #include "drillsim/drillstring/time_domain.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -210,6 +216,105 @@ void bench_time(bool quick) {
 
 }  // namespace
 
+// The string of tests/drillstring/test_regenerative.cpp: 1100 m of 5-in pipe on 100 m of
+// collars, prescribed top speed and block velocity (1.5 mm/rev), soft rock, 10 % axial damping.
+ds::StringParams regen_string(int blades, double rpm) {
+  ds::StringParams p;
+  p.sections = {{"drill pipe", 1100.0, 0.127, 0.1086, 210e9, 80.8e9, 7850.0, 100.0},
+                {"collars", 100.0, 0.1715, 0.0714, 210e9, 80.8e9, 7850.0, 10.0}};
+  p.top.mode = ds::TopMode::Prescribed;
+  p.top.rpm = rpm;
+  p.axial.mode = ds::AxialMode::TopVelocity;
+  p.axial.top_velocity_m_s = 3e-3 * rpm / 120.0;
+  p.bit.radius_m = 0.108;
+  p.bit.inertia_kg_m2 = 1.0;
+  p.bit.blades = blades;
+  p.damping.torsional_ratios = {0.01};
+  p.damping.axial_ratios = {0.1};
+  return p;
+}
+
+void bench_regen(bool quick) {
+  ds::CuttingFrictionParams b;
+  b.radius_m = 0.108;
+  b.specific_energy_Pa = 30e6;
+  b.rate_sensitivity = 0.0;
+  auto law = std::make_shared<ds::CuttingFrictionLaw>(b);
+  const double T = quick ? 2.0 : 5.0;
+  std::printf("## Regenerative depth of cut: default settings vs the old ones (%.0f s, 120 rpm, 0.05 rad/s kick)\n\n", T);
+  std::printf("| blades | cells | states | settings | depth error [%%] | WOB error [N] | WOB peak-to-peak [N] | steps | Jacobians | wall [s] |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  for (int blades : {5, 20})
+    for (int cells : {100, 400}) {
+      ds::ModelOptions mo;
+      mo.doc = ds::DocModel::Regenerative;
+      mo.delay_cells = cells;
+      const ds::DrillStringSystem sys(regen_string(blades, 120.0), law, mo);
+      struct Run { std::vector<double> doc, wob; ds::IntegratorStats st; double wall; };
+      auto run = [&](const ds::IntegratorOptions& io, bool relative) {
+        ds::TimeRunOptions o;
+        o.duration_s = T;
+        o.sample_rate_Hz = 2000.0;
+        o.integrator = io;
+        o.relative_to_steady = relative;
+        Eigen::VectorXd y0 = sys.steady_state();
+        y0[sys.theta_index(sys.nodes() - 1) + 1] += 0.05;
+        Run r;
+        const double t0 = now_s();
+        r.st = ds::run_time(sys, y0, o, [&](double, const Eigen::VectorXd& y) {
+                 r.doc.push_back(sys.doc(y.data()));
+                 r.wob.push_back(sys.bit_load(y.data()).wob_N);
+                 return true;
+               }).stats;
+        r.wall = now_s() - t0;
+        return r;
+      };
+      ds::IntegratorOptions ref;
+      ref.method = ds::Method::DoPri5;
+      ref.rtol = 1e-10;
+      ref.atol = ds::state_tolerances(sys, 1e-13, 1e-11, 1e-14, 1e-12);
+      const Run R = run(ref, true);
+      double lo = 1e300, hi = -1e300;
+      for (double w : R.wob) { lo = std::min(lo, w); hi = std::max(hi, w); }
+      ds::IntegratorOptions old;
+      old.atol = ds::state_tolerances(sys, 1e-7, 1e-5, 1e-8, 1e-6);
+      struct V { const char* name; ds::IntegratorOptions io; bool rel; };
+      const V vs[] = {{"reference: DoPri5, rtol 1e-10", ref, true},
+                      {"old default", old, false},
+                      {"default", ds::default_integrator_options(sys), true}};
+      const double d0 = sys.operating_point().doc_m;
+      for (const V& v : vs) {
+        const Run r = &v == &vs[0] ? R : run(v.io, v.rel);
+        double ed = 0, ew = 0;
+        for (std::size_t i = 0; i < R.doc.size() && i < r.doc.size(); ++i) {
+          ed = std::max(ed, std::abs(r.doc[i] - R.doc[i]) / d0);
+          ew = std::max(ew, std::abs(r.wob[i] - R.wob[i]));
+        }
+        std::printf("| %d | %d | %d | %s | %.3g | %.3g | %.3g | %ld | %ld | %.2f |\n", blades, cells, sys.size(),
+                    v.name, 100 * ed, ew, hi - lo, r.st.steps, r.st.jac_evals, r.wall);
+      }
+    }
+  std::printf("\n## Regenerative stability at low RPM: cell rule (40 cells per wavelength of the 5th torsional mode)\n\n");
+  std::printf("| rpm | cells | growth rate [1/s] | eigen-solve [s] |\n|---|---|---|---|\n");
+  for (double rpm : {5.0, 10.0}) {
+    ds::ModelOptions mo;
+    mo.doc = ds::DocModel::Regenerative;
+    mo.delay_cells = 4;
+    const ds::DrillStringSystem probe(regen_string(5, rpm), law, mo);
+    const double f = ds::torsional_mode_frequency_Hz(probe, 5);
+    const int rule = ds::delay_resolution(5, rpm, f, 4, 40.0).cells_needed;
+    for (int cells : {100, rule, 400, 800}) {
+      mo.delay_cells = cells;
+      const ds::DrillStringSystem sys(regen_string(5, rpm), law, mo);
+      const double t0 = now_s();
+      ds::StabilityAnalyzer an(sys, {}, 5);
+      const double g = an.at(rpm, 0.0).max_growth_rate;
+      std::printf("| %.0f | %d%s | %.4f | %.2f |\n", rpm, cells, cells == rule ? " (rule)" : "", g, now_s() - t0);
+    }
+  }
+  std::printf("\n");
+}
+
 int main(int argc, char** argv) {
   std::string what = "all";
   bool quick = false;
@@ -217,11 +322,12 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else what = argv[i];
   }
-  if (what != "all" && what != "map" && what != "time") {
-    std::fprintf(stderr, "usage: drillstring_bench [map|time|all] [--quick]\n");
+  if (what != "all" && what != "map" && what != "time" && what != "regen") {
+    std::fprintf(stderr, "usage: drillstring_bench [map|time|regen|all] [--quick]\n");
     return 2;
   }
   if (what == "all" || what == "map") bench_map(quick);
   if (what == "all" || what == "time") bench_time(quick);
+  if (what == "all" || what == "regen") bench_regen(quick);
   return 0;
 }

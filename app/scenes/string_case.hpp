@@ -1,6 +1,7 @@
 #pragma once
 // Case tables → drillstring/ parameter structs (the only place that knows both).
 #include "drillsim/app/case.hpp"
+#include "drillsim/app/output.hpp"
 #include "drillsim/drillstring/system.hpp"
 #include "drillsim/drillstring/time_domain.hpp"
 
@@ -10,13 +11,21 @@ namespace drillsim::app {
 void register_string_tables(SchemaRegistry& r);
 void register_string_scenes();
 ds::StringParams string_params(const Case& c);
-ds::ModelOptions model_options(const Case& c);
+/// rpm_min: the slowest speed the model will run at (< 0: top_drive.rpm); the regenerative
+/// delay's cell count is chosen (depth_of_cut.cells = 0) or checked for it.
+ds::ModelOptions model_options(const Case& c, double rpm_min = -1);
+/// The delay's resolution at rpm_min: the cells in use and what the rule asks for.
+ds::DelayResolution delay_resolution(const Case& c, double rpm_min = -1);
+/// Regenerative model: writes /<scene>/delay_resolution and summary entries; an under-resolved
+/// delay is a warning on stderr and in summary.json (<scene>.warnings) and marks the run
+/// (<scene>.delay_resolution.under_resolved = "yes").
+void report_delay_resolution(const Case& c, Output& out, const std::string& scene, double rpm_min = -1);
 /// [bit_rock] law: detournay / rate_dependent (drillstring) or map (coupling: force map + bit).
 std::shared_ptr<ds::BitRockLaw> bit_law(const Case& c);
 /// The analytical Detournay–Defourny parameters of [bit_rock] (rate-dependent unless law =
 /// "detournay"); the reference law next to a map-based one.
 ds::CuttingFrictionParams detournay_params(const Case& c);
 /// Builds the model; physics-level std::invalid_argument becomes an InputError.
-ds::DrillStringSystem make_system(const Case& c);
+ds::DrillStringSystem make_system(const Case& c, double rpm_min = -1);
 ds::IntegratorOptions integrator_options(const Case& c, const ds::DrillStringSystem& sys);
 }  // namespace drillsim::app

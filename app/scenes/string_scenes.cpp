@@ -82,8 +82,16 @@ void run_modes(const Case& c, Output& out, RunContext&) {
   out.summary("string_modes.length_m", fe.total_length_m());
 }
 
+// The slowest speed string_stability evaluates (the point, and the map's lowest speed).
+double stability_rpm_min(const Case& c) {
+  const CaseTable& st = c.table("stability");
+  const double rpm0 = c.table("top_drive").real("rpm");
+  return st.boolean("map") ? std::min(rpm0, st.real("rpm_min")) : rpm0;
+}
+
 void run_stability(const Case& c, Output& out, RunContext& ctx) {
-  const ds::DrillStringSystem sys = make_system(c);
+  const ds::DrillStringSystem sys = make_system(c, stability_rpm_min(c));
+  report_delay_resolution(c, out, "string_stability", stability_rpm_min(c));
   const CaseTable& st = c.table("stability");
   ds::StabilityAnalyzer an(sys, stability_options(c), static_cast<int>(st.integer("report_modes")));
   const double rpm0 = c.table("top_drive").real("rpm"), wob0 = c.table("axial").real("wob_N");
@@ -185,6 +193,7 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
 
 void run_time(const Case& c, Output& out, RunContext& ctx) {
   const ds::DrillStringSystem sys = make_system(c);
+  report_delay_resolution(c, out, "string_time");
   const CaseTable& tt = c.table("time");
   ds::TimeRunOptions o;
   o.duration_s = tt.real("duration_s");
@@ -201,6 +210,9 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
   std::vector<std::string> cols{"t_s", "omega_top_rad_s", "omega_bit_rad_s", "tob_N_m", "wob_N", "doc_m", "top_torque_N_m"};
   std::vector<std::string> units{"s", "rad/s", "rad/s", "N m", "N", "m", "N m"};
   if (sys.has_axial()) { cols.push_back("v_bit_m_s"); units.push_back("m/s"); }
+  const bool regen = sys.delay_cells() > 0;
+  // doc_m is the depth that loads the bit (≥ 0); the signed N(U − s_M) shows lift-off.
+  if (regen) { cols.push_back("doc_signed_m"); units.push_back("m"); }
   SeriesWriter ser = out.series("/string_time/series", cols, units, "sampled time series");
   std::vector<double> ts, wb;
   ctx.begin("string_time", o.duration_s, "s simulated");
@@ -215,6 +227,7 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
                               sys.has_axial() ? sys.doc(y.data()) : sys.law().doc_for_wob(wbit, sys.params().axial.wob_N),
                               sys.top_torque(y.data())};
       if (sys.has_axial()) row.push_back(sys.node_axial_velocity(y.data(), b));
+      if (regen) row.push_back(sys.doc_signed(y.data()));
       ser.append(row);
       ts.push_back(t);
       wb.push_back(wbit);
@@ -278,8 +291,8 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
 }
 
 void validate_string(const Case& c) {
-  (void)make_system(c);
   const CaseTable& st = c.table("stability");
+  (void)make_system(c, stability_rpm_min(c));
   if (st.real("rpm_max") < st.real("rpm_min")) st.fail("rpm_max", ">= rpm_min");
   if (st.real("wob_max_N") < st.real("wob_min_N")) st.fail("wob_max_N", ">= wob_min_N");
 }

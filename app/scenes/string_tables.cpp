@@ -2,7 +2,10 @@
 #include "string_case.hpp"
 #include "coupling_case.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <iostream>
+#include <sstream>
 #include <stdexcept>
 
 namespace drillsim::app {
@@ -79,7 +82,12 @@ void register_string_tables(SchemaRegistry& r) {
   r.add_table({"depth_of_cut", "Depth-of-cut model (axial modes).", false, 0, 1,
                {choice("model", "quasi_static", {"quasi_static", "regenerative"},
                        "quasi_static: d = 2 pi V / W; regenerative: Richard-Germay-Detournay delay"),
-                integer("cells", 100, 4, 5000, "regenerative: method-of-lines cells over 2 pi/N"),
+                integer("cells", 0, 0, 5000,
+                        "regenerative: method-of-lines cells over 2 pi/N; 0 = chosen by the resolution rule"),
+                real("cells_per_wavelength", "-", 40.0, 4.0, 1000.0,
+                     "regenerative: cells per wavelength of max_frequency_Hz over the delay 2 pi/(N W) at the slowest speed"),
+                real("max_frequency_Hz", "Hz", 0.0, 0.0, 1e5,
+                     "regenerative: highest frequency to resolve (0 = the fastest of stability.report_modes torsional modes)"),
                 real("smoothing_m", "m", 1e-6, 0, 1e-3, "smooth max() width in the surface update"),
                 real("omega_min_rad_s", "rad/s", 0.5, 0, 100.0, "quasi_static: floor of W in 2 pi V / W", true)}});
   r.add_table({"damping", "Structural and mud damping.", false, 0, 1,
@@ -97,10 +105,15 @@ void register_string_tables(SchemaRegistry& r) {
                        "CVODE BDF (stiff), CVODE Adams, or Boost.odeint Dormand-Prince"),
                 choice("linear_solver", "auto", {"auto", "dense", "band"}, "BDF Newton linear solver"),
                 real("rtol", "-", 1e-6, 1e-14, 1e-1, "relative tolerance"),
-                real("atol_angle_rad", "rad", 1e-7, 0, 1.0, "absolute tolerance on twist angles", true),
-                real("atol_rate_rad_s", "rad/s", 1e-5, 0, 10.0, "absolute tolerance on angular rates", true),
-                real("atol_disp_m", "m", 1e-8, 0, 1.0, "absolute tolerance on displacements", true),
-                real("atol_vel_m_s", "m/s", 1e-6, 0, 10.0, "absolute tolerance on velocities", true),
+                real("atol_angle_rad", "rad", 0.0, 0, 1.0,
+                     "absolute tolerance on twist angles (0 = 1e-7; 1e-8 with the regenerative delay)"),
+                real("atol_rate_rad_s", "rad/s", 0.0, 0, 10.0,
+                     "absolute tolerance on angular rates (0 = 1e-5; 1e-6 with the regenerative delay)"),
+                real("atol_disp_m", "m", 0.0, 0, 1.0,
+                     "absolute tolerance on displacements (0 = 1e-8; bit and surface cells at most 1e-4 of the per-blade depth)"),
+                real("atol_vel_m_s", "m/s", 0.0, 0, 10.0, "absolute tolerance on velocities (0 = 1e-6)"),
+                integer("max_order", 0, 0, 12,
+                        "largest order (0 = 2 for BDF with the regenerative delay, else BDF 5 / Adams 12)"),
                 integer("max_steps", 10000000, 10, 2000000000, "step limit per output interval"),
                 real("max_step_s", "s", 0.0, 0, 10.0, "largest step (0 = unlimited)")}});
   r.add_table({"modes", "Modal analysis output.", false, 0, 1,
@@ -168,11 +181,64 @@ ds::StringParams string_params(const Case& c) {
   return p;
 }
 
-ds::ModelOptions model_options(const Case& c) {
+namespace {
+constexpr int kMaxDelayCells = 5000;  // the schema's bound on depth_of_cut.cells
+}
+
+ds::DelayResolution delay_resolution(const Case& c, double rpm_min) {
+  const CaseTable& d = c.table("depth_of_cut");
+  const long cells = d.integer("cells");
+  if (cells > 0 && cells < 4) d.fail("cells", "0 (the resolution rule) or >= 4");
+  if (rpm_min < 0) rpm_min = c.table("top_drive").real("rpm");
+  double f = d.real("max_frequency_Hz");
+  if (!(f > 0)) {
+    const int modes = c.tables_.count("stability") ? static_cast<int>(c.table("stability").integer("report_modes")) : 20;
+    try {
+      f = ds::torsional_mode_frequency_Hz(string_params(c), modes);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(c.file() + ": " + e.what());
+    }
+  }
+  const double cpw = d.real("cells_per_wavelength");
+  const int blades = static_cast<int>(c.table("bit").integer("blades"));
+  const int needed = ds::delay_resolution(blades, rpm_min, f, 4, cpw).cells_needed;
+  const int use = cells > 0 ? static_cast<int>(cells) : std::min(needed, kMaxDelayCells);
+  return ds::delay_resolution(blades, rpm_min, f, use, cpw);
+}
+
+void report_delay_resolution(const Case& c, Output& out, const std::string& scene, double rpm_min) {
+  const CaseTable& d = c.table("depth_of_cut");
+  if (d.str("model") != "regenerative") return;
+  const ds::DelayResolution r = delay_resolution(c, rpm_min);
+  const std::string g = "/" + scene + "/delay_resolution/", k = scene + ".delay_resolution.";
+  out.write_int(g + "cells", r.cells, "method-of-lines cells over one blade interval");
+  out.write_int(g + "cells_needed", r.cells_needed, "cells the resolution rule asks for");
+  out.write_scalar(g + "delay_s", r.delay_s, "s", "delay between blades at the slowest speed");
+  out.write_scalar(g + "frequency_Hz", r.frequency_Hz, "Hz", "highest frequency resolved");
+  out.write_scalar(g + "cells_per_wavelength", r.cells_per_wavelength, "-", "cells per wavelength of it");
+  out.write_string(g + "under_resolved", r.resolved ? "no" : "yes");
+  out.summary(k + "cells", r.cells);
+  out.summary(k + "cells_needed", r.cells_needed);
+  out.summary(k + "cells_per_wavelength", r.cells_per_wavelength);
+  out.summary(k + "under_resolved", r.resolved ? "no" : "yes");
+  if (r.resolved) return;
+  std::ostringstream w;
+  w << scene << ": depth_of_cut.cells = " << r.cells << " gives " << r.cells_per_wavelength
+    << " cells per wavelength of " << r.frequency_Hz << " Hz over the " << r.delay_s << " s delay at "
+    << (rpm_min < 0 ? c.table("top_drive").real("rpm") : rpm_min) << " rev/min; the rule (cells_per_wavelength = "
+    << d.real("cells_per_wavelength") << ") needs " << r.cells_needed
+    << (r.cells_needed > kMaxDelayCells ? " (more than the 5000 allowed)" : "")
+    << ": the run is under-resolved (growth rates and verdicts may be wrong)";
+  std::cerr << "drillsim: warning: " << w.str() << "\n";
+  out.summary(scene + ".warnings", w.str());
+  out.write_string("/" + scene + "/delay_resolution/warning", w.str());
+}
+
+ds::ModelOptions model_options(const Case& c, double rpm_min) {
   ds::ModelOptions o;
   const CaseTable& d = c.table("depth_of_cut");
   o.doc = d.str("model") == "regenerative" ? ds::DocModel::Regenerative : ds::DocModel::QuasiStatic;
-  o.delay_cells = static_cast<int>(d.integer("cells"));
+  if (o.doc == ds::DocModel::Regenerative) o.delay_cells = delay_resolution(c, rpm_min).cells;
   o.doc_smoothing_m = d.real("smoothing_m");
   o.omega_min_rad_s = d.real("omega_min_rad_s");
   const CaseTable& dm = c.table("damping");
@@ -213,9 +279,9 @@ ds::CuttingFrictionParams detournay_params(const Case& c) {
   return b;
 }
 
-ds::DrillStringSystem make_system(const Case& c) {
+ds::DrillStringSystem make_system(const Case& c, double rpm_min) {
   try {
-    return ds::DrillStringSystem(string_params(c), bit_law(c), model_options(c));
+    return ds::DrillStringSystem(string_params(c), bit_law(c), model_options(c, rpm_min));
   } catch (const std::invalid_argument& e) {
     throw InputError(c.file() + ": " + e.what());
   }
@@ -232,8 +298,13 @@ ds::IntegratorOptions integrator_options(const Case& c, const ds::DrillStringSys
     s.fail("linear_solver", "auto or dense for this model",
            "consistent mass and the regenerative delay give a dense Jacobian");
   o.rtol = s.real("rtol");
-  o.atol = ds::state_tolerances(sys, s.real("atol_angle_rad"), s.real("atol_rate_rad_s"),
-                                s.real("atol_disp_m"), s.real("atol_vel_m_s"));
+  const ds::StateTolerances t = ds::default_state_tolerances(sys);
+  auto pick = [&](const char* name, double def) { return s.real(name) > 0 ? s.real(name) : def; };
+  o.atol = ds::state_tolerances(sys, pick("atol_angle_rad", t.angle_rad), pick("atol_rate_rad_s", t.rate_rad_s),
+                                pick("atol_disp_m", t.disp_m), pick("atol_vel_m_s", t.vel_m_s));
+  o.max_order = static_cast<int>(s.integer("max_order"));
+  if (o.max_order == 0) o.max_order = ds::default_max_order(sys, o.method);
+  if (o.method == ds::Method::BDF && o.max_order > 5) s.fail("max_order", "0..5 for method = bdf");
   o.max_steps = s.integer("max_steps");
   o.max_step = s.real("max_step_s");
   return o;

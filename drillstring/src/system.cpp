@@ -552,6 +552,16 @@ double torsional_mode_frequency_Hz(const DrillStringSystem& sys, int modes) {
   return m.omega_rad_s[k] / (2.0 * M_PI);
 }
 
+double torsional_mode_frequency_Hz(const StringParams& p, int modes) {
+  const StringFE fe = discretise(p);
+  const int t0 = p.top.mode == TopMode::Prescribed ? 1 : 0, nt = fe.nodes() - t0;
+  Eigen::MatrixXd K = fe.torsion.K.block(t0, t0, nt, nt);
+  if (p.top.mode == TopMode::PI) K(0, 0) += p.top.ki_N_m;
+  const Modes m = modal_analysis(K, fe.torsion.M.block(t0, t0, nt, nt), 0);
+  const Eigen::Index k = std::clamp<Eigen::Index>(modes, 1, m.omega_rad_s.size()) - 1;
+  return m.omega_rad_s[k] / (2.0 * M_PI);
+}
+
 DelayResolution delay_resolution(int blades, double rpm_min, double frequency_Hz, int cells,
                                  double cells_per_wavelength) {
   DelayResolution r;

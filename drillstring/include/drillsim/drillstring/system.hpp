@@ -173,6 +173,8 @@ int delay_cells_needed(double delay_s, double frequency_Hz, double cells_per_wav
 /// Frequency of the highest of the lowest `modes` torsional modes of the free string (incl.
 /// the PI spring) [Hz]: the fastest mode string_stability reports.
 double torsional_mode_frequency_Hz(const DrillStringSystem& sys, int modes);
+/// The same from the string parameters alone (no bit law needed).
+double torsional_mode_frequency_Hz(const StringParams& p, int modes);
 /// Resolution with `cells` cells at the slowest speed rpm_min for frequency_Hz.
 DelayResolution delay_resolution(int blades, double rpm_min, double frequency_Hz, int cells,
                                  double cells_per_wavelength);
