@@ -198,3 +198,51 @@ TEST_CASE("regenerative: delay resolution arithmetic", "[regenerative]") {
   CHECK_FALSE(r.resolved);
   CHECK(ds::delay_resolution(5, 120.0, 30.0, 120, 40.0).resolved);
 }
+
+TEST_CASE("regenerative: lift-off keeps the surface memory, doc_m is the clipped depth", "[time][regenerative]") {
+  // The whole string is kicked upward at 0.02 m/s: the bit leaves the rock for a while (the
+  // signed depth N(U − s_M) < 0), the surface behind the blades is carried unchanged, and on
+  // landing the bit meets the rock it left: the WOB overshoots its steady value. The default
+  // settings follow the tight reference through lift-off and landing.
+  // (Measured: 0.16 s off bottom, WOB <= 4 N there, landing peak 2.9× the steady 3.9 kN.)
+  const ds::StringParams p = regen_string(5, 120.0);
+  const ds::DrillStringSystem sys(p, soft_rock(), regen(100));
+  const double d0 = sys.operating_point().doc_m, W0 = sys.operating_point().wob_N;
+  auto kicked = [&](const ds::IntegratorOptions& io) {
+    ds::TimeRunOptions o;
+    o.duration_s = 2.0;
+    o.sample_rate_Hz = 2000.0;
+    o.integrator = io;
+    Eigen::VectorXd y0 = sys.steady_state();
+    for (int i = 1; i < sys.nodes(); ++i) y0[sys.axial_index(i) + 1] -= 0.02;
+    Series s;
+    ds::run_time(sys, y0, o, [&](double, const Eigen::VectorXd& y) {
+      s.doc.push_back(sys.doc(y.data()));
+      s.doc_signed.push_back(sys.doc_signed(y.data()));
+      s.wob.push_back(sys.bit_load(y.data()).wob_N);
+      return true;
+    });
+    return s;
+  };
+  const Series ref = kicked(tight(sys));
+  const Series def = kicked(ds::default_integrator_options(sys));
+  long off = 0;
+  double wob_off = 0, wob_max = 0, dmin = 0;
+  for (std::size_t i = 0; i < ref.doc.size(); ++i) {
+    CHECK(ref.doc[i] == std::max(0.0, ref.doc_signed[i]));
+    dmin = std::min(dmin, ref.doc_signed[i]);
+    if (ref.doc_signed[i] < -d0) { ++off; wob_off = std::max(wob_off, ref.wob[i]); }
+    wob_max = std::max(wob_max, ref.wob[i]);
+  }
+  const Errors e = compare(def, ref, d0);
+  INFO("off bottom " << off / 2000.0 << " s, deepest gap " << dmin << " m (d0 " << d0 << "), WOB off bottom <= "
+       << wob_off << " N, peak " << wob_max << " N (steady " << W0 << "); default vs reference: depth "
+       << 100 * e.doc_rel << " %, WOB " << e.wob_N << " N");
+  REQUIRE(off > 100);                // off bottom for more than 50 ms, by more than d0
+  CHECK(wob_off < 0.02 * W0);        // no load while the bit is off the rock
+  CHECK(wob_max > 1.5 * W0);         // landing on the remembered surface
+  // Lift-off and landing are sharp (smooth max of width 1 µm): measured 0.9 % of d0 in depth
+  // and 0.3 % of the peak in WOB at the default settings.
+  CHECK(e.doc_rel <= 0.02);
+  CHECK(e.wob_N <= 0.01 * wob_max);
+}
