@@ -278,6 +278,8 @@ void bench_regen(bool quick) {
       for (double w : R.wob) { lo = std::min(lo, w); hi = std::max(hi, w); }
       ds::IntegratorOptions old;
       old.atol = ds::state_tolerances(sys, 1e-7, 1e-5, 1e-8, 1e-6);
+      old.atol[sys.axial_index(sys.nodes() - 1)] = 1e-8;  // no cap on the bit and the cells then
+      for (int c = 0; c < sys.delay_cells(); ++c) old.atol[sys.delay_index(c)] = 1e-8;
       struct V { const char* name; ds::IntegratorOptions io; bool rel; };
       const V vs[] = {{"reference: DoPri5, rtol 1e-10", ref, true},
                       {"old default", old, false},

@@ -547,9 +547,7 @@ int delay_cells_needed(double delay_s, double frequency_Hz, double cells_per_wav
 }
 
 double torsional_mode_frequency_Hz(const DrillStringSystem& sys, int modes) {
-  const Modes m = modal_analysis(sys.torsion_K_free(), sys.torsion_M_free(), 0);
-  const Eigen::Index k = std::clamp<Eigen::Index>(modes, 1, m.omega_rad_s.size()) - 1;
-  return m.omega_rad_s[k] / (2.0 * M_PI);
+  return torsional_mode_frequency_Hz(sys.params(), modes);
 }
 
 double torsional_mode_frequency_Hz(const StringParams& p, int modes) {

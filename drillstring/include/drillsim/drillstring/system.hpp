@@ -39,7 +39,9 @@ struct ModelOptions {
   DampingModel damping = DampingModel::Modal;
   /// Rayleigh: ratios given at these two frequencies [Hz] (first ratio of each list is used).
   double rayleigh_f1_Hz = 1.0, rayleigh_f2_Hz = 200.0;
-  int delay_cells = 100;           ///< regenerative: cells over one blade interval 2π/N
+  /// Regenerative: cells over one blade interval 2π/N (>= 4); delay_resolution() gives the
+  /// count that resolves a frequency at a speed (docs/STRING_NUMERICS.md).
+  int delay_cells = 100;
   double doc_smoothing_m = 1e-6;   ///< smooth max() in the regenerative surface update
   double omega_min_rad_s = 0.5;    ///< quasi-static d: floor of Ω in 2πV/Ω
   bool event_stick = false;        ///< event-driven stick (constant WOB only)
