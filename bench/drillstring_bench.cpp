@@ -256,7 +256,7 @@ void bench_regen(bool quick) {
         o.duration_s = T;
         o.sample_rate_Hz = 2000.0;
         o.integrator = io;
-        o.relative_to_steady = relative;
+        o.origin = relative ? ds::StateOrigin::SteadyState : ds::StateOrigin::Absolute;
         Eigen::VectorXd y0 = sys.steady_state();
         y0[sys.theta_index(sys.nodes() - 1) + 1] += 0.05;
         Run r;

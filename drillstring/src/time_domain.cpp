@@ -53,7 +53,10 @@ class ShiftedSystem : public OdeSystem {
   mutable Eigen::VectorXd y_;  // one integrator calls one system from one thread
 };
 
-Eigen::VectorXd reference_state(const DrillStringSystem& sys, bool steady) {
+Eigen::VectorXd reference_state(const DrillStringSystem& sys, StateOrigin origin) {
+  const bool steady = origin == StateOrigin::SteadyState ||
+                      (origin == StateOrigin::Auto && sys.delay_cells() > 0);
+  // A PI top drive without integral gain has no steady twist (the angle is free).
   const bool defined = sys.params().top.mode != TopMode::PI || sys.params().top.ki_N_m > 0;
   return steady && defined ? sys.steady_state() : Eigen::VectorXd::Zero(sys.size());
 }
@@ -63,8 +66,9 @@ StateTolerances default_state_tolerances(const DrillStringSystem& sys) {
   StateTolerances t;
   if (sys.delay_cells() > 0) {
     // A bit-speed error δΩ integrates into a phase error δφ that shifts the surface the next
-    // blade meets by (V/Ω)δφ, a depth error d·Nδφ/(2π): with the quasi-static defaults that is
-    // ~0.2 % of d after 5 s at N = 20. Ten times tighter gives <= 0.01 % (docs/PERFORMANCE.md).
+    // blade meets by (V/Ω)δφ, a depth error d·Nδφ/(2π): with the quasi-static defaults
+    // ~0.02 % of d after 5 s at N = 20 (measured 0.017 %; WOB 15 % of its peak-to-peak). Ten
+    // times tighter: 0.006 % and 5.5 % (docs/STRING_NUMERICS.md).
     t.angle_rad = 1e-8;
     t.rate_rad_s = 1e-6;
   }
@@ -72,11 +76,11 @@ StateTolerances default_state_tolerances(const DrillStringSystem& sys) {
 }
 
 int default_max_order(const DrillStringSystem& sys, Method m) {
-  // The discretised delay has lightly damped eigenvalues (ζ ≈ 0.1, arg λ ≈ 96° from the
-  // positive real axis) far outside the step-size scale of the string's motion. BDF3-5 are
-  // only A(α)-stable (α = 86°, 73°, 52°; Hairer & Wanner, Solving ODEs II, §V.2, Table 2.3),
-  // so at large |λh| those eigenvalues grow spuriously; BDF1-2 are A-stable. CVODE's
-  // stability-limit detection does not catch it (measured: 1-2 % depth errors at 400 cells).
+  // The discretised delay has lightly damped eigenvalues close to the imaginary axis, far
+  // faster than the motion the step follows. BDF3-5 are only A(α)-stable (α = 86°, 73°, 52°;
+  // Hairer & Wanner, Solving ODEs II, §V.2), so at large |λh| those eigenvalues grow
+  // spuriously; BDF1-2 are A-stable. Measured at 400 cells: BDF ≤ 3 and CVODE's
+  // stability-limit detection still give 0.3-1.2 % depth errors, BDF ≤ 2 0.006 %.
   return m == Method::BDF && sys.delay_cells() > 0 ? 2 : 0;
 }
 
@@ -95,7 +99,7 @@ TimeRunResult run_time(const DrillStringSystem& sys, Eigen::VectorXd y, const Ti
   const int b = sys.nodes() - 1;
   const int ib = sys.theta_index(b);
   if (ib >= 0) sys.set_sliding_direction(y[ib + 1] + sys.params().top.omega_rad_s() >= 0 ? 1 : -1);
-  const ShiftedSystem shifted(sys, reference_state(sys, opt.relative_to_steady));
+  const ShiftedSystem shifted(sys, reference_state(sys, opt.origin));
   const Eigen::VectorXd& ys = shifted.reference();
   Eigen::VectorXd z = y - ys;
   auto integ = make_integrator(shifted, opt.integrator, 0.0, z);

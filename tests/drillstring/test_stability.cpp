@@ -106,9 +106,7 @@ TEST_CASE("time-domain growth rate matches Re(lambda) within 2 %", "[stability][
   // Long enough for the unstable mode to dominate; short enough to stay linear.
   o.duration_s = std::min(6.0, 12.0 / P.max_growth_rate);
   o.integrator.rtol = 1e-9;
-  // run_time integrates the deviation from steady drilling (1e-9 here), so the absolute
-  // tolerances must lie well below it: 1e-5 of the perturbation.
-  o.integrator.atol = ds::state_tolerances(sys, 1e-16, 1e-14, 1e-16, 1e-14);
+  o.integrator.atol = ds::state_tolerances(sys, 1e-14, 1e-12, 1e-14, 1e-12);
   std::vector<double> t, w;
   ds::run_time(sys, y0, o, [&](double tt, const Eigen::VectorXd& y) {
     t.push_back(tt);

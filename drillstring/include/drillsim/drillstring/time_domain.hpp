@@ -8,14 +8,20 @@
 
 namespace drillsim::ds {
 
+/// What the integrator's state is measured from (the sample callback always gets the state).
+///  - SteadyState: the deviation from steady drilling (DrillStringSystem::steady_state()), so
+///    that rtol acts on the vibrations, not on the static twist and stretch;
+///  - Absolute: the state itself;
+///  - Auto: SteadyState with the regenerative delay (there the ~0.5 m static stretch let
+///    rtol·|U| swamp the per-blade depth), Absolute otherwise (measured on the HFTO run of
+///    docs/PERFORMANCE.md, the deviations needed rtol 1e-7 where the state met 1 % at 1e-6).
+enum class StateOrigin { Auto, SteadyState, Absolute };
+
 struct TimeRunOptions {
   double duration_s = 1.0;
   double sample_rate_Hz = 2000.0;
   IntegratorOptions integrator;
-  /// Integrate the deviation from steady drilling (DrillStringSystem::steady_state()) rather
-  /// than the state itself, so that rtol acts on the vibrations, not on the static twist and
-  /// stretch. The states passed to the sample callback are the same either way.
-  bool relative_to_steady = true;
+  StateOrigin origin = StateOrigin::Auto;
 };
 
 struct TimeRunResult {
