@@ -16,9 +16,12 @@
 #include "drillsim/drillstring/stability.hpp"
 #include "drillsim/drillstring/time_domain.hpp"
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <cstring>
 #include <memory>
@@ -295,6 +298,30 @@ void bench_regen(bool quick) {
         std::printf("| %d | %d | %d | %s | %.3g | %.3g | %.3g | %ld | %ld | %.2f |\n", blades, cells, sys.size(),
                     v.name, 100 * ed, ew, hi - lo, r.st.steps, r.st.jac_evals, r.wall);
       }
+    }
+  // The eigenvalues that limit BDF3-5: lightly damped ones of the discretised delay, fast.
+  std::printf("\n## Lightly damped eigenvalues at 120 rpm (state matrix at steady drilling)\n\n");
+  std::printf("| blades | cells | eigenvalues above 50 Hz with zeta < 0.2 | lowest zeta | at [Hz] | fastest such [Hz] |\n|---|---|---|---|---|---|\n");
+  for (int blades : {5, 20})
+    for (int cells : {100, 400}) {
+      ds::ModelOptions mo;
+      mo.doc = ds::DocModel::Regenerative;
+      mo.delay_cells = cells;
+      const ds::DrillStringSystem sys(regen_string(blades, 120.0), law, mo);
+      ds::StabilityAnalyzer an(sys, {}, 5);
+      an.at(120.0, 0.0);
+      Eigen::EigenSolver<Eigen::MatrixXd> es(an.state_matrix(), false);
+      int count = 0;
+      double zmin = 1.0, fz = 0.0, fmax = 0.0;
+      for (int k = 0; k < es.eigenvalues().size(); ++k) {
+        const std::complex<double> l = es.eigenvalues()[k];
+        const double f = std::abs(l) / (2 * M_PI), z = -l.real() / std::abs(l);
+        if (l.imag() <= 0 || f < 50.0 || z >= 0.2) continue;
+        ++count;
+        if (z < zmin) { zmin = z; fz = f; }
+        fmax = std::max(fmax, f);
+      }
+      std::printf("| %d | %d | %d | %.3f | %.0f | %.0f |\n", blades, cells, count, zmin, fz, fmax);
     }
   std::printf("\n## Regenerative stability at low RPM: cell rule (40 cells per wavelength of the 5th torsional mode)\n\n");
   std::printf("| rpm | cells | growth rate [1/s] | eigen-solve [s] |\n|---|---|---|---|\n");
