@@ -66,6 +66,13 @@ def one(run_dir):
                 else:
                     ch = "%+.0f %% ± %.0f %%" % (100 * rc, 100 * rse)
                 print("| %s | %s | %s | %+.1f | %s |" % (label(tg), name, ch, z, s(tg[q]["verdict"][()])))
+        p = cols(g["points"])
+        if "stationary" in p:
+            ok = np.isfinite(p["stationary"])
+            if ok.any():
+                zmax = np.nanmax(np.abs(np.concatenate([p["drift_fn_z"], p["drift_ft_z"]])))
+                print("\nStationarity of the cuts: %d of %d stationary by their own drift test (largest |drift z| %.1f)"
+                      % (int(np.sum(p["stationary"][ok])), int(ok.sum()), zmax))
         print()
     return 0
 
