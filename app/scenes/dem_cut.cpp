@@ -85,6 +85,8 @@ void register_dem_cut_table(SchemaRegistry& r) {
         real("conveyor_behind_m", "m", 0.0, 0, 1, "conveyor: rock kept behind the tip (0 = max(3 DOC, 8 grain diameters))"),
         real("conveyor_ahead_m", "m", 0.0, 0, 1,
              "conveyor: rock kept ahead of the cutter face (0 = specimen width - conveyor_behind_m)"),
+        real("conveyor_max_growth", "-", d.conveyor.max_growth, 1.05, 10,
+             "conveyor: the run stops (failed, results kept) when the grains exceed this x (start + two tiles)"),
         integer("conveyor_bond_delay_steps", static_cast<long>(d.conveyor.bond_delay_steps), 1, 100000000,
                 "conveyor: steps between placing a tile and bonding it to the block (the pressure closes the join first)"),
         boolean("allow_shallow_cut", false,
@@ -164,6 +166,7 @@ const std::map<std::string, std::string>& cut_field_map() {
       {"conveyor.ahead_m", "conveyor_ahead_m"},
       {"conveyor.bond_delay_steps", "conveyor_bond_delay_steps"},
       {"conveyor.ribbon_length_m", "conveyor_ribbon_m"},
+      {"conveyor.max_growth", "conveyor_max_growth"},
   };
   return m;
 }
@@ -283,6 +286,7 @@ CutSetup cut_setup(const Case& c) {
     t.fail("cuttings_removal", "true with domain = \"conveyor\"",
            "without it the crushed rock piles up ahead of the cutter and the grain count grows without bound");
   p.conveyor.ribbon_length_m = t.real("conveyor_ribbon_m");
+  p.conveyor.max_growth = t.real("conveyor_max_growth");
   const double tile_min = 8.0 * cs.dem.specimen.radius_m.mean;
   if (p.conveyor.enabled && !(p.conveyor.tile_length_m >= tile_min))
     t.fail("conveyor_tile_m", ">= 4 mean grain diameters = " + format_number(tile_min) + " [m]",

@@ -151,3 +151,22 @@ TEST_CASE("dem_cut steady domain: bad zones and tiles exit 2 naming the field", 
   CHECK_THAT(neg.err, Contains("cut.cuttings_height_m"));
   CHECK_FALSE(fs::exists(t.path / "run" / "summary.json"));  // refused before any output
 }
+
+TEST_CASE("dem_cut steady domain: a grain count out of bounds stops the run, failed, results kept", "[app][dem_cut][steady]") {
+  // The guard at its lowest: the second tile placed exceeds 1.05 x (start + two tiles) only if
+  // nothing leaves, so switch the deletion behind off by a long conveyor_behind_m and keep the
+  // cuttings: the count grows until the guard fires.
+  drillsim::test::TempDir t;
+  const auto r = run_steady(t.path, {"cut.conveyor_max_growth=1.05", "cut.cut_length_m=0.02", "cut.conveyor_behind_m=0.0055",
+                                     "cut.cuttings_height_m=0.05"});
+  INFO(r.err);
+  CHECK(r.code == 1);
+  CHECK_THAT(r.err, Contains("cannot keep its grain count bounded"));
+  const auto s = nlohmann::json::parse(drillsim::test::slurp(t.path / "run" / "summary.json"));
+  CHECK(s["status"] == "failed");
+  const auto& u = s["dem_cut"];
+  CHECK(static_cast<double>(u["travel_m"]) > 0.0);
+  CHECK(static_cast<double>(u["travel_m"]) < 0.02);
+  CHECK(static_cast<double>(u["rows"]) > 0);
+  CHECK_THAT(std::string(u["warnings"]), Contains("failed: steady domain"));
+}
