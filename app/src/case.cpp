@@ -159,11 +159,154 @@ struct Layout {
   }
 };
 
+/// Deepest nesting a case file may have (tables from headers and dotted keys, arrays, inline
+/// tables). Case tables are a few levels deep; the limit is there because toml++ and the code
+/// walking the parsed tree recurse once per level, so tens of thousands of levels would
+/// overflow the stack instead of being reported.
+constexpr int kMaxTomlDepth = 100;
+
+/// Throws InputError when text nests deeper than kMaxTomlDepth. A lexer just good enough to
+/// count levels (strings and comments skipped, dots counted in keys only); syntax errors are
+/// left to the parser.
+void check_toml_depth(const std::string& text, const std::string& source) {
+  const std::size_t n = text.size();
+  std::size_t i = 0;
+  int line = 1;
+  int header_depth = 0;  // levels opened by the current [table] header
+  int key_depth = 0;     // header_depth + segments of the top-level key being read
+  struct Open {
+    char c;
+    int key_segments;  // '{' only: segments of the key being read inside it
+  };
+  std::vector<Open> stack;
+  auto fail = [&](int depth) {
+    std::size_t b = text.rfind('\n', i == 0 ? 0 : i - 1);
+    b = b == std::string::npos ? 0 : b + 1;
+    std::string snippet = text.substr(b, std::min<std::size_t>(40, n - b));
+    snippet = snippet.substr(0, snippet.find('\n'));
+    throw InputError(source + ":" + std::to_string(line) + ": TOML nesting is " +
+                     std::to_string(depth) + "+ levels deep (tables, dotted keys, arrays and "
+                     "inline tables) at '" + snippet + "...': allowed at most " +
+                     std::to_string(kMaxTomlDepth) + " levels");
+  };
+  auto depth_now = [&] {
+    int d = key_depth;
+    for (const Open& o : stack) d += 1 + o.key_segments;
+    return d;
+  };
+  auto check = [&] {
+    const int d = depth_now();
+    if (d > kMaxTomlDepth) fail(d);
+  };
+  auto starts = [&](const char* s) { return text.compare(i, std::strlen(s), s) == 0; };
+  // Skip a string starting at i (basic, literal, or their multi-line forms).
+  auto skip_string = [&] {
+    const char q = text[i];
+    const std::string triple(3, q);
+    const bool multi = starts(triple.c_str());
+    i += multi ? 3 : 1;
+    while (i < n) {
+      const char c = text[i];
+      if (c == '\n') {
+        ++line;
+        if (!multi) return;  // unterminated: the parser reports it
+      }
+      if (q == '"' && c == '\\') {
+        if (i + 1 < n && text[i + 1] == '\n') ++line;
+        i += 2;
+        continue;
+      }
+      if (multi ? starts(triple.c_str()) : c == q) {
+        i += multi ? 3 : 1;
+        while (multi && i < n && text[i] == q) ++i;  // """a"""" ends with a quote inside
+        return;
+      }
+      ++i;
+    }
+  };
+  auto skip_comment = [&] {
+    while (i < n && text[i] != '\n') ++i;
+  };
+  // Read a (dotted) key up to '=' or stop; returns its segment count.
+  auto read_key = [&](const char* stop) {
+    int segments = 1;
+    while (i < n && text[i] != '=' && !std::strchr(stop, text[i])) {
+      if (text[i] == '\n') return segments;  // malformed: the parser reports it
+      if (text[i] == '"' || text[i] == '\'') {
+        skip_string();
+        continue;
+      }
+      if (text[i] == '.') ++segments;
+      ++i;
+    }
+    return segments;
+  };
+
+  bool line_start = true;
+  while (i < n) {
+    const char c = text[i];
+    if (c == '\n') {
+      ++line;
+      ++i;
+      if (stack.empty()) line_start = true;
+      continue;
+    }
+    if (c == ' ' || c == '\t' || c == '\r') {
+      ++i;
+      continue;
+    }
+    if (c == '#') {
+      skip_comment();
+      continue;
+    }
+    if (line_start) {
+      line_start = false;
+      if (c == '[') {  // [table] or [[array.of.tables]]
+        const bool aot = starts("[[");
+        i += aot ? 2 : 1;
+        header_depth = read_key("]") + (aot ? 1 : 0);
+        key_depth = header_depth;
+        check();
+        while (i < n && text[i] != '\n') ++i;
+        continue;
+      }
+      key_depth = header_depth + read_key("");
+      check();
+      if (i < n && text[i] == '=') ++i;
+      continue;
+    }
+    // Inside a value.
+    if (c == '"' || c == '\'') {
+      skip_string();
+    } else if (c == '[') {
+      stack.push_back({'[', 0});
+      check();
+      ++i;
+    } else if (c == '{' || (c == ',' && !stack.empty() && stack.back().c == '{')) {
+      if (c == '{') stack.push_back({'{', 0});
+      ++i;
+      while (i < n && (text[i] == ' ' || text[i] == '\t')) ++i;
+      if (i < n && text[i] != '}') {
+        stack.back().key_segments = read_key("}");
+        check();
+        if (i < n && text[i] == '=') ++i;
+      }
+      check();
+    } else if (c == ']' || c == '}') {
+      if (!stack.empty()) stack.pop_back();
+      ++i;
+    } else {
+      ++i;
+    }
+  }
+}
+
 class Loader {
  public:
   Loader(const SchemaRegistry& reg, std::string file) : reg_(reg), file_(std::move(file)) {}
 
   Case load(const std::string& text, const std::vector<std::string>& overrides) {
+    check_toml_depth(text, file_);
     toml::table root;
     try {
       root = toml::parse(text, file_);
@@ -273,6 +416,7 @@ class Loader {
     // Parse the value as TOML; anything that is not a single TOML value is a string.
     toml::table parsed;
     bool is_toml = false;
+    check_toml_depth("v = " + val, kSetSource + " '" + key + "'");
     try {
       parsed = toml::parse("v = " + val, kSetSource);
       is_toml = parsed.size() == 1 && parsed.contains("v");

@@ -9,6 +9,7 @@
 #include "drillsim/app/schema.hpp"
 #include "drillsim/drillstring/ode.hpp"
 
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -188,6 +189,15 @@ int run_or_check(const Options& opt, std::ostream& out, std::ostream& err) {
       dir = (std::filesystem::path(dir) / ("rank" + std::string(r))).string();
       break;
     }
+  // The lock comes before anything in DIR is created or truncated: a second run into DIR
+  // stops here and leaves the first run's files alone. Held until this function returns.
+  std::optional<OutputDirLock> lock;
+  try {
+    lock.emplace(dir);
+  } catch (const OutputDirError& e) {
+    err << "drillsim: error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
   std::optional<Output> o;
   try {
     o.emplace(dir, stem);
@@ -248,9 +258,10 @@ int run_or_check(const Options& opt, std::ostream& out, std::ostream& err) {
   char wall[32];
   std::snprintf(wall, sizeof wall, "%.3g", ctx.elapsed_s());
   if (interrupt_requested()) {
-    err << "drillsim: interrupted: kept the partial results (status \"interrupted\") in "
-        << o->h5_path() << "\n";
-    return kExitInterrupted;
+    const bool term = interrupt_signal() == SIGTERM;
+    err << "drillsim: " << (term ? "terminated (SIGTERM)" : "interrupted")
+        << ": kept the partial results (status \"interrupted\") in " << o->h5_path() << "\n";
+    return term ? kExitTerminated : kExitInterrupted;
   }
   if (!opt.quiet)
     out << "drillsim: wrote " << o->h5_path() << " and " << o->summary_path() << " (" << wall
@@ -289,8 +300,12 @@ std::string usage_text() {
          "  --help, -h       this help\n"
          "  --version        print the version\n"
          "\n"
-         "exit codes: 0 success, 1 run failed, 2 bad input, 130 interrupted (Ctrl-C; the\n"
-         "partial results are kept, marked \"interrupted\"). The reason is printed on stderr.\n";
+         "exit codes: 0 success; 1 run failed (also when an output file could not be\n"
+         "written: nothing that failed replaces an earlier file); 2 bad input (command\n"
+         "line, case file, or an output directory that is a file, lies under a file, is\n"
+         "not writable or is in use by another run); 130 interrupted by Ctrl-C (SIGINT),\n"
+         "143 by SIGTERM: the partial results are kept, marked \"interrupted\". The\n"
+         "reason is printed on stderr.\n";
 }
 
 int cli_main(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {

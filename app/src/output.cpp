@@ -9,7 +9,13 @@
 #include <hdf5.h>
 #include <nlohmann/json.hpp>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -162,11 +168,80 @@ void write_numeric_attr(hid_t obj, const std::string& name, hid_t file_type, hid
 
 const std::vector<std::string>& reserved_summary_keys() {
   static const std::vector<std::string> keys{"status", "wall_time_s", "drillsim_version",
-                                             "h5_file"};
+                                             "h5_file", "output_error"};
   return keys;
 }
 
 }  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// OutputDirLock
+
+namespace {
+/// The first existing component of p (from the root down) that is not a directory, or "".
+std::string first_non_directory(const fs::path& p) {
+  fs::path cur;
+  for (const fs::path& part : p) {
+    cur /= part;
+    std::error_code ec;
+    const fs::file_status st = fs::status(cur, ec);
+    if (ec || !fs::exists(st)) return {};
+    if (!fs::is_directory(st)) return cur.string();
+  }
+  return {};
+}
+}  // namespace
+
+OutputDirLock::OutputDirLock(const std::string& dir) : dir_(dir.empty() ? "." : dir) {
+  const std::string shown = "output directory '" + dir_ + "'";
+  const fs::path abs = fs::absolute(dir_);
+  if (const std::string f = first_non_directory(abs); !f.empty())
+    throw OutputDirError(shown + (fs::path(f) == abs ? std::string(" is a file, not a directory")
+                                                     : " lies under '" + f + "', which is a file") +
+                         " (choose another --out)");
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec)
+    throw OutputDirError("cannot create " + shown + ": " + ec.message() + " (choose another --out)");
+  const std::string lock_path = (fs::path(dir_) / ".lock").string();
+  // O_CREAT without O_TRUNC: opening never changes a file another run may be using.
+  fd_ = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0 || ::access(dir_.c_str(), W_OK | X_OK) != 0) {
+    const int e = errno;
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
+    throw OutputDirError(shown + " is not writable: cannot create " + lock_path + ": " +
+                         std::strerror(e) + " (choose another --out)");
+  }
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int e = errno;
+    char buf[32] = {};
+    const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
+    std::string owner;
+    if (n > 0) {
+      std::string pid(buf, static_cast<std::size_t>(n));
+      while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
+      if (!pid.empty() && pid.find_first_not_of("0123456789") == std::string::npos)
+        owner = " (pid " + pid + ")";
+    }
+    ::close(fd_);
+    fd_ = -1;
+    if (e == EWOULDBLOCK)
+      throw OutputDirError(shown + " is in use by another drillsim run" + owner +
+                           "; wait for it to finish or choose another --out");
+    throw OutputDirError("cannot lock " + lock_path + ": " + std::strerror(e));
+  }
+  // Ours now: record the pid for the message a second run prints (best effort).
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd_, 0) == 0) {
+    const ssize_t ignored = ::pwrite(fd_, pid.data(), pid.size(), 0);
+    (void)ignored;
+  }
+}
+
+OutputDirLock::~OutputDirLock() {
+  if (fd_ >= 0) ::close(fd_);  // releases the flock
+}
 
 // ---------------------------------------------------------------------------------------------
 // SeriesWriter
@@ -598,46 +673,90 @@ void Output::summary(const std::string& key, const std::string& value) {
   summary_slot(impl_->summary, key) = value;
 }
 
-void Output::close(const std::string& status, double wall_time_s) {
+namespace {
+/// fsync a closed file by name: "" or the error.
+std::string sync_file(const fs::path& p) {
+  const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return "cannot open " + p.string() + " to sync it: " + std::strerror(errno);
+  std::string err;
+  if (::fsync(fd) != 0) err = "cannot sync " + p.string() + ": " + std::strerror(errno);
+  ::close(fd);
+  return err;
+}
+
+/// Write text to p (truncating), checking every step up to fsync: "" or the error.
+std::string write_file_checked(const fs::path& p, const std::string& text) {
+  const int fd = ::open(p.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return "cannot create " + p.string() + ": " + std::strerror(errno);
+  std::size_t done = 0;
+  std::string err;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      err = "cannot write " + p.string() + ": " + std::strerror(n < 0 ? errno : ENOSPC);
+      break;
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (err.empty() && ::fsync(fd) != 0)
+    err = "cannot sync " + p.string() + ": " + std::strerror(errno);
+  if (::close(fd) != 0 && err.empty())
+    err = "cannot close " + p.string() + ": " + std::strerror(errno);
+  return err;
+}
+}  // namespace
+
+void Output::close(const std::string& status0, double wall_time_s) {
   if (impl_->closed) throw std::logic_error("output " + impl_->name + ".h5: closed twice");
-  if (status != "complete" && status != "interrupted" && status != "failed")
+  if (status0 != "complete" && status0 != "interrupted" && status0 != "failed")
     throw std::invalid_argument("output: status must be complete, interrupted or failed, not '" +
-                                status + "'");
-  std::string error;
+                                status0 + "'");
+  std::string status = status0;
+  std::string h5_error;  // the HDF5 file is not sound: it must not get its final name
   try {
     impl_->finish_series();
     attr("/", "status", status);
     attr("/", "wall_time_s", wall_time_s);
   } catch (const std::exception& e) {
-    error = e.what();
+    h5_error = e.what();
   }
   impl_->closed = true;
   impl_->file_state->file = -1;
-  if (impl_->file.reset() < 0 && error.empty()) error = "HDF5: close failed" + h5_error_detail();
-  std::error_code ec;
-  fs::rename(impl_->tmp_path(), impl_->final_path(), ec);
-  if (ec && error.empty())
-    error = "cannot rename " + impl_->tmp_path() + " to " + impl_->final_path() + ": " +
-            ec.message();
+  if (impl_->file.reset() < 0 && h5_error.empty())
+    h5_error = "HDF5: closing " + impl_->tmp_path() + " failed" + h5_error_detail();
+  if (h5_error.empty()) h5_error = sync_file(impl_->tmp_path());
 
   nlohmann::ordered_json j = nlohmann::ordered_json::object();
-  j["status"] = status;
+  j["status"] = h5_error.empty() ? status : "failed";
   j["wall_time_s"] = wall_time_s;
   j["drillsim_version"] = version_string();
-  j["h5_file"] = impl_->name + ".h5";
+  j["h5_file"] = impl_->name + (h5_error.empty() ? ".h5" : ".h5.tmp");
   for (auto it = impl_->summary.begin(); it != impl_->summary.end(); ++it) j[it.key()] = it.value();
+  if (!h5_error.empty()) j["output_error"] = h5_error;
   const fs::path sum = fs::path(impl_->dir) / "summary.json";
   const fs::path sum_tmp = fs::path(impl_->dir) / "summary.json.tmp";
-  {
-    std::ofstream out(sum_tmp, std::ios::binary | std::ios::trunc);
-    out << j.dump(2) << "\n";
-    out.close();
-    if (!out && error.empty()) error = "cannot write " + sum_tmp.string();
+  std::string json_error = write_file_checked(sum_tmp, j.dump(2) + "\n");
+  std::error_code ec;
+  if (json_error.empty()) {
+    fs::rename(sum_tmp, sum, ec);
+    if (ec)
+      json_error = "cannot rename " + sum_tmp.string() + " to " + sum.string() + ": " +
+                   ec.message();
   }
-  fs::rename(sum_tmp, sum, ec);
-  if (ec && error.empty())
-    error = "cannot rename " + sum_tmp.string() + " to " + sum.string() + ": " + ec.message();
-  if (!error.empty()) throw std::runtime_error(error);
+  if (!json_error.empty()) fs::remove(sum_tmp, ec);  // never leave a partial summary
+
+  std::string error = h5_error;
+  if (error.empty() && json_error.empty()) {
+    fs::rename(impl_->tmp_path(), impl_->final_path(), ec);
+    if (ec)
+      error = "cannot rename " + impl_->tmp_path() + " to " + impl_->final_path() + ": " +
+              ec.message();
+  }
+  if (!json_error.empty()) error += (error.empty() ? "" : "; ") + json_error;
+  if (!error.empty())
+    throw std::runtime_error(error + " (kept the data written so far in " + impl_->tmp_path() +
+                             "; an earlier " + impl_->name + ".h5 or summary.json was not replaced)");
 }
 
 }  // namespace drillsim::app

@@ -18,21 +18,27 @@ namespace drillsim::app {
 
 namespace {
 
-std::atomic<bool> g_interrupt{false};
-static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
+// 0 = no interrupt, else the signal number that asked to stop (SIGINT or SIGTERM).
+std::atomic<int> g_interrupt{0};
+static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs a lock-free flag");
 
 extern "C" void on_signal(int sig) {
-  if (sig == SIGINT && g_interrupt.load()) {
-    // Second Ctrl-C: give up at once with the default action.
-    std::signal(SIGINT, SIG_DFL);
-    std::raise(SIGINT);
+  if (g_interrupt.load() != 0) {
+    // A second SIGINT or SIGTERM: give up at once with the default action.
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
     return;
   }
-  g_interrupt.store(true);
-  static const char msg[] =
+  g_interrupt.store(sig);
+  static const char int_msg[] =
       "\ndrillsim: interrupt requested: stopping and saving what was computed "
       "(Ctrl-C again to abort)\n";
-  const ssize_t ignored = ::write(2, msg, sizeof msg - 1);  // async-signal-safe
+  static const char term_msg[] =
+      "\ndrillsim: SIGTERM received: stopping and saving what was computed "
+      "(a second SIGTERM aborts)\n";
+  const char* msg = sig == SIGTERM ? term_msg : int_msg;
+  const std::size_t len = sig == SIGTERM ? sizeof term_msg - 1 : sizeof int_msg - 1;
+  const ssize_t ignored = ::write(2, msg, len);  // async-signal-safe
   (void)ignored;
 }
 
@@ -45,11 +51,15 @@ void install_interrupt_handler() {
   sa.sa_flags = SA_RESTART;
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  // Past a file-size limit, write() should fail with EFBIG (reported as a failed write and a
+  // failed run) instead of SIGXFSZ killing the process with the outputs half written.
+  std::signal(SIGXFSZ, SIG_IGN);
 }
 
-bool interrupt_requested() { return g_interrupt.load(); }
-void request_interrupt() { g_interrupt.store(true); }
-void clear_interrupt() { g_interrupt.store(false); }
+bool interrupt_requested() { return g_interrupt.load() != 0; }
+int interrupt_signal() { return g_interrupt.load(); }
+void request_interrupt() { g_interrupt.store(SIGINT); }
+void clear_interrupt() { g_interrupt.store(0); }
 
 // ---------------------------------------------------------------------------------------------
 // RunContext

@@ -9,8 +9,9 @@ namespace drillsim::app {
 /// Process exit codes of drillsim.
 inline constexpr int kExitOk = 0;           ///< success
 inline constexpr int kExitRunFailed = 1;    ///< the run failed (integrator gave up, I/O, ...)
-inline constexpr int kExitBadInput = 2;     ///< bad command line or case file
-inline constexpr int kExitInterrupted = 130;  ///< Ctrl-C: partial results kept, marked so
+inline constexpr int kExitBadInput = 2;     ///< bad command line, case file or output directory
+inline constexpr int kExitInterrupted = 130;  ///< SIGINT (Ctrl-C): partial results kept, marked so
+inline constexpr int kExitTerminated = 143;   ///< SIGTERM (128 + 15): handled like SIGINT
 
 /// What main() calls: argv[0] is the program name. Returns the exit code.
 int cli_main(int argc, char** argv);

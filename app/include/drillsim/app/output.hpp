@@ -6,10 +6,36 @@
 
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace drillsim::app {
+
+/// The output directory cannot be used: it is a file, lies under a file, is not writable, or
+/// another run holds its lock. The command line reports it as bad input (exit 2).
+class OutputDirError : public std::runtime_error {
+ public:
+  explicit OutputDirError(const std::string& msg) : std::runtime_error(msg) {}
+};
+
+/// Exclusive use of an output directory while the object lives. Creates DIR (and its parents)
+/// and DIR/.lock without truncating anything, then holds flock(LOCK_EX) on DIR/.lock, so a
+/// second run into DIR fails here, before it creates or truncates any file. The lock file
+/// (holding the owner's pid) stays behind; the lock goes with the process, even on SIGKILL.
+/// Throws OutputDirError naming the path.
+class OutputDirLock {
+ public:
+  explicit OutputDirLock(const std::string& dir);
+  ~OutputDirLock();
+  OutputDirLock(const OutputDirLock&) = delete;
+  OutputDirLock& operator=(const OutputDirLock&) = delete;
+  const std::string& dir() const { return dir_; }
+
+ private:
+  std::string dir_;
+  int fd_ = -1;
+};
 
 /// Appendable 2D table (rows × columns) in one chunked dataset plus per-column unit attributes.
 /// Rows are buffered (up to one chunk) and written by append() when the buffer is full, by
@@ -80,16 +106,24 @@ class Output {
 
   /// Summary entries (summary.json): "scene.key" -> number / string, nested by the dots
   /// ({"scene": {"key": ...}}), in insertion order. The keys written by close() (status,
-  /// wall_time_s, drillsim_version, h5_file) are reserved; a key that would turn an existing
+  /// wall_time_s, drillsim_version, h5_file, output_error) are reserved; a key that would turn an existing
   /// entry into an object (or the reverse) is a logic_error.
   void summary(const std::string& key, double value);
   void summary(const std::string& key, const std::string& value);
   void summary_bool(const std::string& key, bool value);  ///< a JSON true/false
 
   /// Close the file and write summary.json. status: "complete", "interrupted" or "failed".
-  /// Root attributes written here: status, wall_time_s. The file is renamed to NAME.h5 in every
-  /// case so that an interrupted or failed run keeps what it had (marked by its status).
-  /// summary.json is written as summary.json.tmp and renamed. Closing twice is a logic_error.
+  /// Root attributes written here: status, wall_time_s. A file that closed cleanly is renamed
+  /// to NAME.h5 whatever the status, so an interrupted or failed run keeps what it had (marked
+  /// by its status). Every write is checked, and nothing that failed is renamed into place:
+  ///  - the HDF5 file failed (a write, the close or its fsync): it stays NAME.h5.tmp, an
+  ///    earlier NAME.h5 is left alone, and summary.json records status "failed", the error
+  ///    and h5_file = "NAME.h5.tmp";
+  ///  - summary.json.tmp failed (write, close or fsync): it is removed, an earlier summary.json
+  ///    is left alone, and the HDF5 file also stays NAME.h5.tmp (the two final files always
+  ///    belong to the same run).
+  /// Either failure throws std::runtime_error after the rest was done. Closing twice is a
+  /// logic_error.
   void close(const std::string& status, double wall_time_s);
 
   struct Impl;

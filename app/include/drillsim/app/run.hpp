@@ -43,9 +43,13 @@ class RunContext {
   bool printed_ = false;
 };
 
-/// Install the SIGINT/SIGTERM handler that sets the interrupt flag (second Ctrl-C: default).
+/// Install the SIGINT/SIGTERM handler that sets the interrupt flag (a second signal: default
+/// action) and ignore SIGXFSZ so that a file-size limit is a failed write, not a kill.
 void install_interrupt_handler();
 bool interrupt_requested();
+/// The signal that set the flag (SIGINT or SIGTERM; request_interrupt() counts as SIGINT), 0
+/// when none did.
+int interrupt_signal();
 /// Set / clear the interrupt flag by hand (tests; a scene that wants the run to stop early).
 void request_interrupt();
 void clear_interrupt();
