@@ -184,9 +184,9 @@ void check_toml_depth(const std::string& text, const std::string& source) {
     b = b == std::string::npos ? 0 : b + 1;
     std::string snippet = text.substr(b, std::min<std::size_t>(40, n - b));
     snippet = snippet.substr(0, snippet.find('\n'));
-    throw InputError(source + ":" + std::to_string(line) + ": TOML nesting is " +
-                     std::to_string(depth) + "+ levels deep (tables, dotted keys, arrays and "
-                     "inline tables) at '" + snippet + "...': allowed at most " +
+    throw InputError(source + ":" + std::to_string(line) + ": TOML nesting too deep: at least " +
+                     std::to_string(depth) + " levels (tables, dotted keys, arrays and inline "
+                     "tables) at '" + snippet + "...'; allowed at most " +
                      std::to_string(kMaxTomlDepth) + " levels");
   };
   auto depth_now = [&] {

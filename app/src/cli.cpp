@@ -11,6 +11,7 @@
 
 #include <csignal>
 #include <cstdio>
+#include <unistd.h>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -333,6 +334,10 @@ int cli_main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) args.emplace_back(argv[i]);
   const int code = cli_main(args, std::cout, std::cerr);
   std::cout.flush();
+  std::cerr.flush();
+  // After a failed H5Fclose, HDF5's exit handler segfaults on the half-closed file: skip the
+  // exit handlers so the exit code stays the one reported (every file was closed or given up).
+  if (hdf5_close_failed()) ::_exit(code);
   return code;
 }
 

@@ -13,6 +13,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -68,11 +69,13 @@ herr_t collect_error(unsigned /*n*/, const H5E_error2_t* err, void* data) {
   return 0;
 }
 
-/// Text of the innermost entry of the HDF5 error stack (then cleared).
+/// Text of the innermost entry of the HDF5 error stack (then cleared), on one line.
 std::string h5_error_detail() {
   std::string detail;
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, collect_error, &detail);
   H5Eclear2(H5E_DEFAULT);
+  for (char& c : detail)
+    if (c == '\n') c = ' ';
   return detail.empty() ? std::string() : " (" + detail + ")";
 }
 
@@ -166,6 +169,8 @@ void write_numeric_attr(hid_t obj, const std::string& name, hid_t file_type, hid
   check(H5Awrite(a.get(), mem_type, &value), "write attribute " + name);
 }
 
+std::atomic<bool> g_hdf5_close_failed{false};
+
 const std::vector<std::string>& reserved_summary_keys() {
   static const std::vector<std::string> keys{"status", "wall_time_s", "drillsim_version",
                                              "h5_file", "output_error"};
@@ -173,6 +178,8 @@ const std::vector<std::string>& reserved_summary_keys() {
 }
 
 }  // namespace
+
+bool hdf5_close_failed() { return g_hdf5_close_failed.load(); }
 
 // ---------------------------------------------------------------------------------------------
 // OutputDirLock
@@ -194,10 +201,12 @@ std::string first_non_directory(const fs::path& p) {
 
 OutputDirLock::OutputDirLock(const std::string& dir) : dir_(dir.empty() ? "." : dir) {
   const std::string shown = "output directory '" + dir_ + "'";
-  const fs::path abs = fs::absolute(dir_);
-  if (const std::string f = first_non_directory(abs); !f.empty())
-    throw OutputDirError(shown + (fs::path(f) == abs ? std::string(" is a file, not a directory")
-                                                     : " lies under '" + f + "', which is a file") +
+  std::string bare = dir_;
+  while (bare.size() > 1 && bare.back() == '/') bare.pop_back();
+  if (const std::string f = first_non_directory(bare); !f.empty())
+    throw OutputDirError(shown + (f == bare
+                                      ? std::string(" is a file, not a directory")
+                                      : " lies under '" + f + "', which is a file") +
                          " (choose another --out)");
   std::error_code ec;
   fs::create_directories(dir_, ec);
@@ -723,8 +732,11 @@ void Output::close(const std::string& status0, double wall_time_s) {
   }
   impl_->closed = true;
   impl_->file_state->file = -1;
-  if (impl_->file.reset() < 0 && h5_error.empty())
-    h5_error = "HDF5: closing " + impl_->tmp_path() + " failed" + h5_error_detail();
+  if (impl_->file.reset() < 0) {
+    g_hdf5_close_failed.store(true);
+    if (h5_error.empty())
+      h5_error = "HDF5: closing " + impl_->tmp_path() + " failed" + h5_error_detail();
+  }
   if (h5_error.empty()) h5_error = sync_file(impl_->tmp_path());
 
   nlohmann::ordered_json j = nlohmann::ordered_json::object();

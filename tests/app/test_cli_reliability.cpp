@@ -13,12 +13,14 @@
 #include <nlohmann/json.hpp>
 #include <sys/mount.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -130,20 +132,20 @@ std::string long_string_case(const fs::path& dir, double duration_s) {
 
 /// Start drillsim in the background; its pid goes to DIR/pid and its exit code to DIR/rc.
 void start_background(const fs::path& dir, const std::vector<std::string>& args) {
-  std::string cmd = quoted(DRILLSIM_EXE);
+  std::string cmd = drillsim::test::quoted(DRILLSIM_EXE);
   for (const std::string& a : args) {
     cmd += ' ';
-    cmd += quoted(a);
+    cmd += drillsim::test::quoted(a);
   }
-  const std::string script = cmd + " >" + quoted((dir / "log_out").string()) + " 2>" +
-                             quoted((dir / "log_err").string()) + " & echo $! >" +
-                             quoted((dir / "pid.tmp").string()) + "; mv " +
-                             quoted((dir / "pid.tmp").string()) + " " +
-                             quoted((dir / "pid").string()) + "; wait $!; echo $? >" +
-                             quoted((dir / "rc.tmp").string()) + "; mv " +
-                             quoted((dir / "rc.tmp").string()) + " " +
-                             quoted((dir / "rc").string());
-  REQUIRE(std::system(("sh -c " + quoted(script) + " &").c_str()) == 0);
+  const std::string script = cmd + " >" + drillsim::test::quoted((dir / "log_out").string()) + " 2>" +
+                             drillsim::test::quoted((dir / "log_err").string()) + " & echo $! >" +
+                             drillsim::test::quoted((dir / "pid.tmp").string()) + "; mv " +
+                             drillsim::test::quoted((dir / "pid.tmp").string()) + " " +
+                             drillsim::test::quoted((dir / "pid").string()) + "; wait $!; echo $? >" +
+                             drillsim::test::quoted((dir / "rc.tmp").string()) + "; mv " +
+                             drillsim::test::quoted((dir / "rc.tmp").string()) + " " +
+                             drillsim::test::quoted((dir / "rc").string());
+  REQUIRE(std::system(("sh -c " + drillsim::test::quoted(script) + " &").c_str()) == 0);
 }
 
 bool wait_for(const fs::path& p, double timeout_s) {
@@ -262,16 +264,32 @@ TEST_CASE("an HDF5 file that cannot be written keeps its .tmp name and fails the
           0);
   REQUIRE(root_status(o / "f.h5") == "complete");
 
-  Result r;
-  {
-    FileSizeLimit limit(512 * 1024);  // the series below needs ~32 MB
-    r = cli({"run", file, "--out", o.string(), "--quiet", "--set", "rel_test.rows=2000000"});
+  // In a child process: HDF5 keeps a file whose close failed half open for the rest of the
+  // process (and crashes on it at exit), which must not leak into the other tests.
+  const fs::path err_file = tmp.path / "err";
+  std::cout.flush();
+  const pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    int code = 99;
+    {
+      FileSizeLimit limit(512 * 1024);  // the series below needs ~32 MB
+      std::ostringstream out, err;
+      code = cli_main({"run", file, "--out", o.string(), "--quiet", "--set",
+                       "rel_test.rows=2000000"},
+                      out, err);
+      std::ofstream(err_file) << err.str();  // small: fits under the limit
+    }
+    ::_exit(code);
   }
-  clear_interrupt();
-  INFO(r.err);
-  CHECK(r.code == kExitRunFailed);
-  CHECK_THAT(r.err, Contains("HDF5"));
-  CHECK_THAT(r.err, Contains("an earlier f.h5 or summary.json was not replaced"));
+  int status = 0;
+  REQUIRE(::waitpid(pid, &status, 0) == pid);
+  const std::string err = slurp(err_file);
+  INFO(err);
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == kExitRunFailed);
+  CHECK_THAT(err, Contains("HDF5"));
+  CHECK_THAT(err, Contains("an earlier f.h5 or summary.json was not replaced"));
   // The earlier result is intact; the failed file is still the .tmp.
   CHECK(root_status(o / "f.h5") == "complete");
   CHECK(dataset_rows(o / "f.h5", "/rel_test/series") == 5);
@@ -280,6 +298,24 @@ TEST_CASE("an HDF5 file that cannot be written keeps its .tmp name and fails the
   CHECK(j["status"] == "failed");
   CHECK(j["h5_file"] == "f.h5.tmp");
   CHECK(j.contains("output_error"));
+}
+
+TEST_CASE("drillsim under a file-size limit: exit 1, no crash, nothing failed renamed",
+          "[app][reliability]") {
+  TempDir tmp;
+  const std::string file = long_string_case(tmp.path, 0.3);
+  const fs::path o = tmp.path / "o";
+  std::string cmd = "ulimit -f 300; exec " + drillsim::test::quoted(DRILLSIM_EXE) + " run " + drillsim::test::quoted(file) +
+                    " --quiet --out " + drillsim::test::quoted(o.string());
+  const Result r = shell("sh -c " + drillsim::test::quoted(cmd));
+  INFO(r.err);
+  CHECK(r.code == kExitRunFailed);  // not 139 (HDF5's exit handler) or 153 (SIGXFSZ)
+  CHECK_THAT(r.err, Contains("File too large"));
+  CHECK_FALSE(fs::exists(o / "long.h5"));
+  CHECK(fs::exists(o / "long.h5.tmp"));
+  const nlohmann::json j = nlohmann::json::parse(slurp(o / "summary.json"));
+  CHECK(j["status"] == "failed");
+  CHECK(j["h5_file"] == "long.h5.tmp");
 }
 
 TEST_CASE("a summary.json that cannot be written never replaces the earlier one",

@@ -37,6 +37,11 @@ class OutputDirLock {
   int fd_ = -1;
 };
 
+/// True once an H5Fclose failed (disk full, file-size limit). HDF5 keeps such a file half
+/// closed and crashes on it in its exit handler, so the program should leave with _exit()
+/// after flushing its own streams (cli_main(argc, argv) does).
+bool hdf5_close_failed();
+
 /// Appendable 2D table (rows × columns) in one chunked dataset plus per-column unit attributes.
 /// Rows are buffered (up to one chunk) and written by append() when the buffer is full, by
 /// flush() (which also calls H5Fflush so that the file on disk holds every row so far), by the
