@@ -119,12 +119,13 @@ std::string write_file(const fs::path& p, const std::string& body) {
   return p.string();
 }
 
-/// hfto_quick's string as a string_time-only case simulating duration_s (a few s of wall time
-/// per simulated second here, so the run lasts long enough to be interfered with).
-std::string long_string_case(const fs::path& dir, double duration_s) {
+/// hfto_quick's string as a case of the given scenes simulating duration_s (about 1 s of wall
+/// time per simulated second, so the run lasts long enough to be interfered with).
+std::string long_string_case(const fs::path& dir, double duration_s,
+                             const std::string& scenes = "\"string_time\"") {
   std::string text = slurp(kCases / "hfto_quick.toml");
   text = std::regex_replace(text, std::regex("^scene = .*$", std::regex::multiline),
-                            "scene = \"string_time\"");
+                            "scene = " + scenes);
   text = std::regex_replace(text, std::regex("^duration_s = .*$", std::regex::multiline),
                             "duration_s = " + std::to_string(duration_s));
   return write_file(dir / "long.toml", text);
@@ -206,12 +207,14 @@ TEST_CASE("a second run into a locked --out exits 2 and touches nothing", "[app]
 TEST_CASE("two concurrent runs of one case into one --out: the second refuses, the first "
           "completes", "[app][reliability][slow]") {
   TempDir tmp;
-  const std::string file = long_string_case(tmp.path, 1.5);
+  // The modes go into the file before the time run: truncating it then loses them.
+  const std::string file = long_string_case(tmp.path, 3.0, "[\"string_modes\", \"string_time\"]");
   const fs::path o = tmp.path / "o";
   const fs::path bg = tmp.path / "bg";
   fs::create_directories(bg);
   start_background(bg, {"run", file, "--out", o.string(), "--quiet"});
   REQUIRE(wait_for(o / "long.h5.tmp", 10.0));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const auto tmp_size = fs::file_size(o / "long.h5.tmp");
   const Result second = exe({"run", file, "--out", o.string(), "--quiet"});
   INFO(second.err);
@@ -225,6 +228,7 @@ TEST_CASE("two concurrent runs of one case into one --out: the second refuses, t
   CHECK(root_status(o / "long.h5") == "complete");
   CHECK(dataset_rows(o / "long.h5", "/string_time/series") > 0);
   CHECK(nlohmann::json::parse(slurp(o / "summary.json"))["status"] == "complete");
+  CHECK(fs::exists(o / ".lock"));  // stays: removing it would let a third run lock another file
 }
 
 // ---------------------------------------------------------------------------------------------
