@@ -45,6 +45,12 @@ class Id {
   Id& operator=(Id&&) = delete;
   hid_t get() const { return id_; }
   bool ok() const { return id_ >= 0; }
+  /// Close now; the closer's status (negative on failure).
+  herr_t close() {
+    const herr_t r = id_ >= 0 ? c_(id_) : 0;
+    id_ = -1;
+    return r;
+  }
 
  private:
   hid_t id_;
@@ -196,6 +202,15 @@ void write_map_file(const std::string& path, const cp::ForceMapData& m) {
     attr_number(pg.get(), "chamfer_m", p.chamfer_m);
     attr_number(pg.get(), "wear_flat_m", wear ? std::nan("") : (m.wear_m.empty() ? p.wear_flat_m : m.wear_m[0]));
     attr_number(pg.get(), "cost_s", p.cost_s);
+    // Groups first, so that the file's close is the real one and its status can be checked:
+    // a map that did not reach the disk (disk full) must not get its final name.
+    pg.close();
+    axes.close();
+    if (f.close() < 0) {
+      note_hdf5_close_failed();
+      throw std::runtime_error("HDF5: closing the force-map file " + tmp + " failed (disk full?); " +
+                               path + " was not replaced");
+    }
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);

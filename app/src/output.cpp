@@ -180,6 +180,7 @@ const std::vector<std::string>& reserved_summary_keys() {
 }  // namespace
 
 bool hdf5_close_failed() { return g_hdf5_close_failed.load(); }
+void note_hdf5_close_failed() { g_hdf5_close_failed.store(true); }
 
 // ---------------------------------------------------------------------------------------------
 // OutputDirLock
@@ -733,7 +734,7 @@ void Output::close(const std::string& status0, double wall_time_s) {
   impl_->closed = true;
   impl_->file_state->file = -1;
   if (impl_->file.reset() < 0) {
-    g_hdf5_close_failed.store(true);
+    note_hdf5_close_failed();
     if (h5_error.empty())
       h5_error = "HDF5: closing " + impl_->tmp_path() + " failed" + h5_error_detail();
   }

@@ -437,3 +437,27 @@ TEST_CASE("deeply nested TOML exits 2 naming the file, without a stack overflow"
   CHECK(shallow.code == 2);
   CHECK_THAT(shallow.err, !Contains("levels"));
 }
+
+TEST_CASE("a force map that does not fit on the disk is not renamed into place",
+          "[app][reliability]") {
+  TempDir tmp;
+  // A 64 kB tmpfs holds the sweep's points file (~48 kB) but not the map next to it (~21 kB).
+  const fs::path small = tmp.path / "small";
+  fs::create_directories(small);
+  if (::mount("tmpfs", small.c_str(), "tmpfs", 0, "size=64k") != 0) {
+    WARN("cannot mount a small tmpfs (needs root): full-disk force map not tested");
+    return;
+  }
+  const fs::path map = small / "map.h5";
+  const Result r = exe({"run", (kCases / "coupling_synthetic_map.toml").string(), "--quiet",
+                        "--out", (tmp.path / "o").string(), "--set",
+                        "force_map.map_file=" + map.string()});
+  const bool map_exists = fs::exists(map), tmp_exists = fs::exists(small / "map.h5.tmp");
+  ::umount(small.c_str());
+  INFO(r.err);
+  CHECK(r.code == kExitRunFailed);  // not 139 from HDF5's exit handler
+  CHECK_THAT(r.err, Contains("closing the force-map file " + map.string() + ".tmp failed"));
+  CHECK_FALSE(map_exists);
+  CHECK(tmp_exists);
+  CHECK(nlohmann::json::parse(slurp(tmp.path / "o" / "summary.json"))["status"] == "failed");
+}

@@ -41,6 +41,7 @@ class OutputDirLock {
 /// closed and crashes on it in its exit handler, so the program should leave with _exit()
 /// after flushing its own streams (cli_main(argc, argv) does).
 bool hdf5_close_failed();
+void note_hdf5_close_failed();  ///< for HDF5 files written outside Output
 
 /// Appendable 2D table (rows × columns) in one chunked dataset plus per-column unit attributes.
 /// Rows are buffered (up to one chunk) and written by append() when the buffer is full, by
