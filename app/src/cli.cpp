@@ -1,6 +1,7 @@
 // The drillsim command line. Flow of `run`: parse arguments → register the scenes → load and
-// validate the case (schema + each scene's validate) → only then open the output → write the
-// provenance → run the scenes → close as complete / interrupted / failed.
+// validate the case (schema + each scene's validate) → lock the output directory → only then
+// open the output → write the provenance → run the scenes → close as complete / interrupted /
+// failed.
 #include "drillsim/app/cli.hpp"
 
 #include "drillsim/app/case.hpp"
@@ -9,9 +10,10 @@
 #include "drillsim/app/schema.hpp"
 #include "drillsim/drillstring/ode.hpp"
 
+#include <unistd.h>
+
 #include <csignal>
 #include <cstdio>
-#include <unistd.h>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
