@@ -295,7 +295,7 @@ TEST_CASE("dem snapshots: the XDMF file references datasets that exist with the 
   const double snaps = s["dem_biaxial"]["snapshots"];
   CHECK(static_cast<double>(times) == snaps);
   CHECK(snaps >= 3);
-  CHECK(items == static_cast<std::size_t>(times) * 11u);  // 9 particle + 2 bond items per step
+  CHECK(items == static_cast<std::size_t>(times) * 12u);  // 10 particle (kinematic incl.) + 2 bond items per step
 }
 
 TEST_CASE("dem evaluation: moduli of a known curve and the Mohr-Coulomb fit", "[app][dem]") {

@@ -147,7 +147,7 @@ TEST_CASE("bonds across a join are drawn from the bulk strength distributions", 
   // Bulk: intact bonds of the left block crossing its middle line, per metre.
   double xm = 0, ymin = 1e9, ymax = -1e9;
   for (std::size_t i = 0; i < left.size(); ++i) {
-    xm += left.x[i] / left.size();
+    xm += left.x[i] / static_cast<double>(left.size());
     ymin = std::min(ymin, left.y[i] - left.radius[i]);
     ymax = std::max(ymax, left.y[i] + left.radius[i]);
   }
@@ -164,7 +164,7 @@ TEST_CASE("bonds across a join are drawn from the bulk strength distributions", 
   INFO("bulk crossings " << cross << ", bulk gap rule " << sparse << ", matched " << across);
   // The target is the bulk's count; two flat faces have fewer pairs within 0.25 R than that,
   // so the rule gives more than the gap rule alone, never more than the bulk.
-  CHECK(sparse < 0.8 * cross);
+  CHECK(static_cast<double>(sparse) < 0.8 * static_cast<double>(cross));
   CHECK(across > sparse);
   CHECK(across <= cross);
   REQUIRE(across >= 15);
@@ -183,12 +183,14 @@ TEST_CASE("bonds across a join are drawn from the bulk strength distributions", 
   }
   // Table 1: 125 ± 25 MPa (normal, cut at ±3 sd). Mean within 3 standard errors, sd within the
   // 99 % chi-square band for this count, no value beyond the cut.
-  auto mean = [](const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0) / v.size(); };
+  auto mean = [](const std::vector<double>& v) {
+    return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  };
   auto sd = [&](const std::vector<double>& v) {
     const double mu = mean(v);
     double s = 0;
     for (double x : v) s += (x - mu) * (x - mu);
-    return std::sqrt(s / (v.size() - 1));
+    return std::sqrt(s / static_cast<double>(v.size() - 1));
   };
   const double n = static_cast<double>(sj.size());
   CHECK(std::abs(mean(sj) - 125e6) < 3.0 * 25e6 / std::sqrt(n));
@@ -201,11 +203,12 @@ TEST_CASE("bonds across a join are drawn from the bulk strength distributions", 
   std::sort(sb.begin(), sb.end());
   double dmax = 0;
   for (double x : sj) {
-    const double fj = static_cast<double>(std::upper_bound(sj.begin(), sj.end(), x) - sj.begin()) / sj.size();
-    const double fb = static_cast<double>(std::upper_bound(sb.begin(), sb.end(), x) - sb.begin()) / sb.size();
+    const double fj = static_cast<double>(std::upper_bound(sj.begin(), sj.end(), x) - sj.begin()) / static_cast<double>(sj.size());
+    const double fb = static_cast<double>(std::upper_bound(sb.begin(), sb.end(), x) - sb.begin()) / static_cast<double>(sb.size());
     dmax = std::max(dmax, std::abs(fj - fb));
   }
-  const double ne = n * sb.size() / (n + sb.size());
+  const double nb_ = static_cast<double>(sb.size());
+  const double ne = n * nb_ / (n + nb_);
   CHECK(dmax < 1.63 / std::sqrt(ne));
 }
 
@@ -223,7 +226,7 @@ TEST_CASE("drift and correlation length of synthetic force series", "[steady][st
     double a = 0;
     for (std::size_t k = 0; k < n; ++k) {
       a = phi * a + e(rng);
-      t[k] = ds * k;
+      t[k] = ds * static_cast<double>(k);
       x[k] = mean + slope * t[k] + a;
     }
   };
@@ -245,7 +248,7 @@ TEST_CASE("drift and correlation length of synthetic force series", "[steady][st
   const double tau = (1 + phi) / (2 * (1 - phi));
   CHECK(corr_sum / reps == Approx(2 * tau * ds).epsilon(0.15));
   // A drift of +20 % over the window (the AR(1) noise's SE of the mean is ~2 %).
-  const double slope = 0.2 * mean / (ds * n);
+  const double slope = 0.2 * mean / (ds * static_cast<double>(n));
   series(slope, t, x);
   series(0.0, t, y);
   const Stationarity s = assess_stationarity(t, x, y);
@@ -364,11 +367,11 @@ TEST_CASE("join crossings: a weak join shows, a clean one does not", "[steady][s
   std::normal_distribution<double> e(0.0, 30e3);
   const std::size_t n = 20000;
   std::vector<double> x(n), clean(n), weak(n), joins, none;
-  for (double j = 4e-3; j < n * 1e-5; j += 4e-3) joins.push_back(j);
+  for (double j = 4e-3; j < static_cast<double>(n) * 1e-5; j += 4e-3) joins.push_back(j);
   double a = 0;
   for (std::size_t k = 0; k < n; ++k) {
     a = 0.8 * a + e(rng);
-    x[k] = 1e-5 * k;
+    x[k] = 1e-5 * static_cast<double>(k);
     clean[k] = 500e3 + a;
     bool near = false;
     for (double j : joins) near = near || std::abs(x[k] - j) <= 1e-3;
