@@ -118,10 +118,10 @@ TEST_CASE("dem_cut steady quick case: recycled tiles, removed cuttings, prescrib
   // Block and first ribbon are one specimen: every tile so far came with the ribbon's own
   // bonds, none through a generated join.
   auto read = [&](const char* p) {
-    const hid_t d = H5Dopen2(f, p, H5P_DEFAULT);
+    const hid_t ds = H5Dopen2(f, p, H5P_DEFAULT);
     double v = -1;
-    H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &v);
-    H5Dclose(d);
+    H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &v);
+    H5Dclose(ds);
     return v;
   };
   CHECK(read("/dem_cut/domain/ribbon_bonds") > 0);

@@ -324,8 +324,9 @@ TEST_CASE("conveyor cut: bounded grain count, exact mass balance, cuttings and s
   CHECK(s.travel_m > 10e-3);
   // Between a tile placed ahead and the next slab deleted behind, the domain holds at most two
   // tiles more than the 10 mm block it started with (one released, one held ahead).
-  CHECK(d.particles_max <= (10e-3 + 2 * 3e-3) / 10e-3 * 1.05 * d.particles_start);
-  CHECK(d.particles_end >= 0.7 * d.particles_start);
+  const double n0 = static_cast<double>(d.particles_start);
+  CHECK(static_cast<double>(d.particles_max) <= (10e-3 + 2 * 3e-3) / 10e-3 * 1.05 * n0);
+  CHECK(static_cast<double>(d.particles_end) >= 0.7 * n0);
   // The block moved with the cutter: nothing is left far behind it, the right wall is ahead.
   const Particles& q = run.simulation().particles();
   double xmin = 1e9;
