@@ -1,4 +1,4 @@
-// Scene map_resolution: the speed-vs-accuracy study of force maps (issue 5). Maps of the
+// Scene map_resolution: the speed-vs-accuracy study of force maps (docs/COUPLING.md). Maps of the
 // analytic point runner's law at several resolutions (speed × depth nodes) go through the bit
 // of [bit_rock].bit_file and the string of the case; each is compared with the exact law
 // (the same bit summation with the runner's closed-form forces, i.e. the infinitely fine map):

@@ -39,17 +39,6 @@ double CuttingRun::domain_mass_kg() const {
 
 double CuttingRun::surface_rear_x() const { return tip_x_ + profile_.rear_x_below(std::max(0.0, depth_of_cut_m())); }
 
-void CuttingRun::set_pressure_geometry() {
-  if (!(p_.pressure_Pa > 0.0)) return;
-  PressureBoundaryParams pb;
-  pb.pressure_Pa = p_.pressure_Pa;
-  pb.redetect_every = p_.pressure_redetect_every;
-  pb.dry_walls = {right_, bottom_, cutter_};
-  constexpr double far = 1e3;
-  pb.excluded_regions = {Box{x_right_ - r_max_, far, -far, far}, Box{-far, far, -far, y_bottom_ + r_max_}};
-  sim_.set_pressure_boundary(pb);
-}
-
 void CuttingRun::clamp_edges(std::size_t first) {
   const Particles& q = sim_.particles();
   const double tol = 0.1 * d_mean_;
@@ -120,42 +109,39 @@ void CuttingRun::remove_cuttings() {
   }
   if (ev.clusters == 0) return;
   std::vector<std::uint8_t> mask(n, 0);
-  for (std::size_t i = 0; i < n; ++i)
-    if (leave_label[label[i]]) {
-      mask[i] = 1;
-      ++ev.particles;
-      ev.mass_kg += q.mass[i];
-    }
-  ev.time_s = time_s();
-  ev.travel_m = travel_m();
+  for (std::size_t i = 0; i < n; ++i) mask[i] = leave_label[label[i]];
+  take_out(mask, ev);
   domain_.removed_particles += ev.particles;
   domain_.removed_clusters += ev.clusters;
   domain_.removed_mass_kg += ev.mass_kg;
-  removals_.push_back(ev);
-  erase(mask);
 }
 
 void CuttingRun::delete_slab(double x_cut) {
   const Particles& q = sim_.particles();
-  const std::size_t n = q.size();
-  std::vector<std::uint8_t> mask(n, 0);
+  std::vector<std::uint8_t> mask(q.size(), 0);
+  for (std::size_t i = 0; i < q.size(); ++i) mask[i] = q.x[i] < x_cut ? 1 : 0;
   RemovalEvent ev;
   ev.recycled = true;
-  for (std::size_t i = 0; i < n; ++i)
-    if (q.x[i] < x_cut) {
-      mask[i] = 1;
+  ev.clusters = 1;
+  if (!take_out(mask, ev)) return;
+  ++domain_.deleted_slabs;
+  domain_.deleted_particles += ev.particles;
+  domain_.deleted_mass_kg += ev.mass_kg;
+}
+
+bool CuttingRun::take_out(const std::vector<std::uint8_t>& mask, RemovalEvent& ev) {
+  const Particles& q = sim_.particles();
+  for (std::size_t i = 0; i < mask.size(); ++i)
+    if (mask[i]) {
       ++ev.particles;
       ev.mass_kg += q.mass[i];
     }
-  if (ev.particles == 0) return;
-  ++domain_.deleted_slabs;
+  if (ev.particles == 0) return false;
   ev.time_s = time_s();
   ev.travel_m = travel_m();
-  ev.clusters = 1;
-  domain_.deleted_particles += ev.particles;
-  domain_.deleted_mass_kg += ev.mass_kg;
   removals_.push_back(ev);
   erase(mask);
+  return true;
 }
 
 void CuttingRun::make_ribbon() {
@@ -180,9 +166,6 @@ void CuttingRun::make_ribbon() {
     t.x[i] += dx;
     t.y[i] += dy;
   }
-  std::fill(t.vx.begin(), t.vx.end(), 0.0);
-  std::fill(t.vy.begin(), t.vy.end(), 0.0);
-  std::fill(t.omega.begin(), t.omega.end(), 0.0);
   if (!sim_.particles().group.empty()) std::fill(t.group.begin(), t.group.end(), sim_.particles().group.front());
   const Particles& q = sim_.particles();
   std::vector<std::size_t> face;

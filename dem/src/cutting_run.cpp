@@ -251,8 +251,7 @@ CuttingRun::CuttingRun(const Specimen& rock, const CuttingParams& p)
   cutter_ = sim_.add_wall(cutter_mesh(profile_, x0_, y0_, p_.cutter_law));
   tip_x_ = x0_;
   tip_y_ = y0_;
-  if (p_.pressure_Pa > 0.0)
-    sim_.set_pressure_boundary(pressure_params(p_, {right_, bottom_, cutter_}, x_right_, y_bottom_, r_max_));
+  set_pressure_geometry();
 
   // Kinematics and the rate model at the start speed.
   v_ = p_.speed.value();
@@ -335,6 +334,12 @@ void CuttingRun::setup_domain(double margin) {
       if (b.intact && (q.x[b.i] < x) != (q.x[b.j] < x)) crossings += 1.0;
   }
   domain_.bulk_bonds_per_m = crossings / lines / (y_top_ - y_bottom_);
+}
+
+void CuttingRun::set_pressure_geometry() {
+  // The cutting boundary at the walls' present place (the conveyor moves the right wall).
+  if (p_.pressure_Pa > 0.0)
+    sim_.set_pressure_boundary(pressure_params(p_, {right_, bottom_, cutter_}, x_right_, y_bottom_, r_max_));
 }
 
 double CuttingRun::time_s() const { return sim_.time() - t0_; }

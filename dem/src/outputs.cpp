@@ -150,25 +150,41 @@ std::size_t Simulation::add_bond(std::size_t i, std::size_t j, double sigma_c, d
 }
 
 namespace {
-// Bonds between the neighbour pairs accepted by `take` whose gap is below the install ratio and
-// that are not yet bonded; strengths drawn in pair order from a stream seeded by (seed, number of
-// bonds so far).
+std::uint64_t pair_key(std::uint32_t i, std::uint32_t j) { return (std::uint64_t(i) << 32) | j; }
+
+// The bonded pairs (intact or broken), sorted by key.
+std::vector<std::uint64_t> bonded_pairs(const Simulation::Impl& m) {
+  std::vector<std::uint64_t> have;
+  have.reserve(m.b.size());
+  for (std::size_t k = 0; k < m.b.size(); ++k) have.push_back(pair_key(m.b.i[k], m.b.j[k]));
+  std::sort(have.begin(), have.end());
+  return have;
+}
+
+// Gap between the surfaces of pair (i, j) [m].
+double surface_gap(const Simulation::Impl& m, std::uint32_t i, std::uint32_t j) {
+  return std::hypot(m.p.x[j] - m.p.x[i], m.p.y[j] - m.p.y[i]) - m.p.radius[i] - m.p.radius[j];
+}
+double min_radius(const Simulation::Impl& m, std::uint32_t i, std::uint32_t j) {
+  return std::min(m.p.radius[i], m.p.radius[j]);
+}
+
+// Bonds between the neighbour pairs accepted by `take` whose gap is below gap_ratio·min(R_A, R_B)
+// and that are not yet bonded; strengths drawn in pair order from a stream seeded by (seed,
+// number of bonds ever made).
 template <class Take>
-std::size_t install_bonds_if(Simulation& sim, Simulation::Impl& m, Take take, double gap_ratio = -1.0) {
+std::size_t install_bonds_if(Simulation& sim, Simulation::Impl& m, double gap_ratio, Take take) {
   const BondParams& bp = m.prm.contact.bond;
   if (!bp.enabled) throw ParameterError("bond.enabled", 0.0, "true", "install_bonds needs bonds enabled");
   if (m.need_rebuild || m.c.size() == 0) m.rebuild();
-  std::vector<std::uint64_t> have;
-  for (std::size_t k = 0; k < m.b.size(); ++k) have.push_back((std::uint64_t(m.b.i[k]) << 32) | m.b.j[k]);
-  std::sort(have.begin(), have.end());
+  const std::vector<std::uint64_t> have = bonded_pairs(m);
   Rng rng(hash_pair(m.prm.seed, 0xB0D5ULL, m.b.size() + m.bonds_dropped));
   std::size_t added = 0;
   for (std::size_t k = 0; k < m.c.size(); ++k) {
     const std::uint32_t i = m.c.i[k], j = m.c.j[k];
     if (!take(i, j)) continue;
-    const double gap = std::hypot(m.p.x[j] - m.p.x[i], m.p.y[j] - m.p.y[i]) - m.p.radius[i] - m.p.radius[j];
-    if (gap_ratio < 0.0 && gap >= bp.install_gap_ratio * std::min(m.p.radius[i], m.p.radius[j])) continue;
-    if (std::binary_search(have.begin(), have.end(), (std::uint64_t(i) << 32) | j)) continue;
+    if (surface_gap(m, i, j) >= gap_ratio * min_radius(m, i, j)) continue;
+    if (std::binary_search(have.begin(), have.end(), pair_key(i, j))) continue;
     const double sc = bp.tensile_strength_Pa.sample(rng);
     const double tc = bp.shear_strength_Pa.sample(rng);
     sim.add_bond(i, j, sc, tc);
@@ -185,30 +201,29 @@ std::size_t Simulation::add_bond(std::size_t i, std::size_t j, double sigma_c, d
 }
 
 std::size_t Simulation::install_bonds() {
-  return install_bonds_if(*this, *impl_, [](std::uint32_t, std::uint32_t) { return true; });
+  return install_bonds_if(*this, *impl_, impl_->prm.contact.bond.install_gap_ratio,
+                          [](std::uint32_t, std::uint32_t) { return true; });
 }
 
 std::size_t Simulation::install_bonds_across(std::size_t first) {
-  return install_bonds_if(*this, *impl_, [first](std::uint32_t i, std::uint32_t j) { return i < first && j >= first; });
+  return install_bonds_if(*this, *impl_, impl_->prm.contact.bond.install_gap_ratio,
+                          [first](std::uint32_t i, std::uint32_t j) { return i < first && j >= first; });
 }
 
 std::size_t Simulation::install_bonds_across(std::size_t first, double max_gap_ratio, std::size_t max_count) {
   require_positive("join max_gap_ratio", max_gap_ratio);
   auto& m = *impl_;
   if (m.need_rebuild || m.c.size() == 0) m.rebuild();
-  std::vector<std::uint64_t> have;
-  for (std::size_t k = 0; k < m.b.size(); ++k) have.push_back((std::uint64_t(m.b.i[k]) << 32) | m.b.j[k]);
-  std::sort(have.begin(), have.end());
+  const std::vector<std::uint64_t> have = bonded_pairs(m);
   // Candidates: not yet bonded pairs across the join within the gap limit; the max_count with
   // the smallest gaps (ties in pair order) are bonded, in pair order.
   std::vector<std::pair<double, std::uint64_t>> cand;
   for (std::size_t k = 0; k < m.c.size(); ++k) {
     const std::uint32_t i = m.c.i[k], j = m.c.j[k];
     if (!(i < first && j >= first)) continue;
-    const std::uint64_t key = (std::uint64_t(i) << 32) | j;
+    const std::uint64_t key = pair_key(i, j);
     if (std::binary_search(have.begin(), have.end(), key)) continue;
-    const double r = std::min(m.p.radius[i], m.p.radius[j]);
-    const double g = std::hypot(m.p.x[j] - m.p.x[i], m.p.y[j] - m.p.y[i]) - m.p.radius[i] - m.p.radius[j];
+    const double r = min_radius(m, i, j), g = surface_gap(m, i, j);
     if (g < max_gap_ratio * r) cand.emplace_back(g / r, key);
   }
   std::stable_sort(cand.begin(), cand.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -216,9 +231,9 @@ std::size_t Simulation::install_bonds_across(std::size_t first, double max_gap_r
   std::vector<std::uint64_t> take;
   for (const auto& c : cand) take.push_back(c.second);
   std::sort(take.begin(), take.end());
-  return install_bonds_if(*this, m, [&](std::uint32_t i, std::uint32_t j) {
-    return std::binary_search(take.begin(), take.end(), (std::uint64_t(i) << 32) | j);
-  }, max_gap_ratio);
+  return install_bonds_if(*this, m, max_gap_ratio, [&](std::uint32_t i, std::uint32_t j) {
+    return std::binary_search(take.begin(), take.end(), pair_key(i, j));
+  });
 }
 
 std::size_t Simulation::bond_count() const { return impl_->b.size(); }

@@ -1,5 +1,6 @@
 #pragma once
-// Single-PDC-cutter cutting scene (seed §3.1 Fig. 6, §3.4, §4.2; DESIGN §2; issue 4): the
+// Single-PDC-cutter cutting scene (seed §3.1 Fig. 6, §3.4, §4.2; docs/RESULTS.md,
+// docs/STEADY_CUTTING.md): the
 // physics core the app's `dem_cut` scene drives. No file parsing, no HDF5.
 //
 // Set-up (CuttingRun's constructor), from a generated/relaxed Specimen:
@@ -315,6 +316,9 @@ class CuttingRun {
   std::size_t index_of_id(std::uint64_t id) const;
   void delete_slab(double x_cut);
   void erase(const std::vector<std::uint8_t>& mask);  ///< remove + keep per-particle state aligned
+  /// Count, record and erase the particles of mask into ev (time, travel, grains, mass); false
+  /// (nothing recorded) when the mask is empty.
+  bool take_out(const std::vector<std::uint8_t>& mask, RemovalEvent& ev);
   void set_pressure_geometry();
   void clamp_edges(std::size_t first);
   double surface_rear_x() const;  ///< rearmost cutter x at the top-surface level (world)
