@@ -48,16 +48,12 @@ struct Series {
   std::vector<double> doc, doc_signed, wob;
 };
 
-Series run(const ds::DrillStringSystem& sys, const ds::IntegratorOptions& io, double T,
-           double kick_rad_s, double axial_kick_m_s = 0.0) {
+// Depth of cut (clipped and signed) and WOB sampled at 2 kHz over T from the start y0.
+Series sampled(const ds::DrillStringSystem& sys, const ds::IntegratorOptions& io, double T, const Eigen::VectorXd& y0) {
   ds::TimeRunOptions o;
   o.duration_s = T;
   o.sample_rate_Hz = 2000.0;
   o.integrator = io;
-  Eigen::VectorXd y0 = sys.steady_state();
-  const int b = sys.nodes() - 1;
-  y0[sys.theta_index(b) + 1] += kick_rad_s;
-  y0[sys.axial_index(b) + 1] += axial_kick_m_s;
   Series s;
   ds::run_time(sys, y0, o, [&](double, const Eigen::VectorXd& y) {
     s.doc.push_back(sys.doc(y.data()));
@@ -66,6 +62,15 @@ Series run(const ds::DrillStringSystem& sys, const ds::IntegratorOptions& io, do
     return true;
   });
   return s;
+}
+
+Series run(const ds::DrillStringSystem& sys, const ds::IntegratorOptions& io, double T,
+           double kick_rad_s, double axial_kick_m_s = 0.0) {
+  Eigen::VectorXd y0 = sys.steady_state();
+  const int b = sys.nodes() - 1;
+  y0[sys.theta_index(b) + 1] += kick_rad_s;
+  y0[sys.axial_index(b) + 1] += axial_kick_m_s;
+  return sampled(sys, io, T, y0);
 }
 
 // Dormand–Prince 5(4) at rtol 1e-10: agrees with itself at 1e-12 to 3e-8 % of the depth and
@@ -209,20 +214,9 @@ TEST_CASE("regenerative: lift-off keeps the surface memory, doc_m is the clipped
   const ds::DrillStringSystem sys(p, soft_rock(), regen(100));
   const double d0 = sys.operating_point().doc_m, W0 = sys.operating_point().wob_N;
   auto kicked = [&](const ds::IntegratorOptions& io) {
-    ds::TimeRunOptions o;
-    o.duration_s = 2.0;
-    o.sample_rate_Hz = 2000.0;
-    o.integrator = io;
     Eigen::VectorXd y0 = sys.steady_state();
     for (int i = 1; i < sys.nodes(); ++i) y0[sys.axial_index(i) + 1] -= 0.02;
-    Series s;
-    ds::run_time(sys, y0, o, [&](double, const Eigen::VectorXd& y) {
-      s.doc.push_back(sys.doc(y.data()));
-      s.doc_signed.push_back(sys.doc_signed(y.data()));
-      s.wob.push_back(sys.bit_load(y.data()).wob_N);
-      return true;
-    });
-    return s;
+    return sampled(sys, io, 2.0, y0);
   };
   const Series ref = kicked(tight(sys));
   const Series def = kicked(ds::default_integrator_options(sys));
@@ -235,7 +229,7 @@ TEST_CASE("regenerative: lift-off keeps the surface memory, doc_m is the clipped
     wob_max = std::max(wob_max, ref.wob[i]);
   }
   const Errors e = compare(def, ref, d0);
-  INFO("off bottom " << off / 2000.0 << " s, deepest gap " << dmin << " m (d0 " << d0 << "), WOB off bottom <= "
+  INFO("off bottom " << static_cast<double>(off) / 2000.0 << " s, deepest gap " << dmin << " m (d0 " << d0 << "), WOB off bottom <= "
        << wob_off << " N, peak " << wob_max << " N (steady " << W0 << "); default vs reference: depth "
        << 100 * e.doc_rel << " %, WOB " << e.wob_N << " N");
   REQUIRE(off > 100);                // off bottom for more than 50 ms, by more than d0
