@@ -220,6 +220,36 @@ std::string fingerprint(const Case& c, const PointRunnerFactory& f) {
   return cp::hex64(cp::fnv1a64(s));
 }
 
+/// The force-map file the sweep writes (docs/FILE_SAFETY.md): map_file "" = OUT/force_map.h5,
+/// a relative path inside OUT, an absolute path as given (the user named it).
+std::string map_output_path(const Case& c) {
+  const std::string mf = c.table("force_map").str("map_file");
+  return c.output_path(mf.empty() ? std::string("force_map.h5") : mf);
+}
+
+/// What would make writing the map or its points fail or destroy something, before any work:
+/// a directory (or a path under a file) where the map goes, a map that is an input of the
+/// run, a points directory that is a file or holds another sweep's points.
+void check_map_output(const Case& c, const PointRunnerFactory& f) {
+  const CaseTable& t = c.table("force_map");
+  const std::string map = map_output_path(c), pts_dir = map + ".points";
+  std::error_code ec;
+  if (fs::is_directory(map, ec))
+    t.fail("map_file", "a file path, not a directory", "the map would be written to " + map);
+  for (fs::path q = fs::absolute(map).parent_path(); !q.empty(); q = q.parent_path()) {
+    if (fs::exists(q, ec)) {
+      if (!fs::is_directory(q, ec)) t.fail("map_file", "a path that lies under no file", q.string() + " is a file");
+      break;
+    }
+    if (q == q.parent_path()) break;
+  }
+  if (fs::exists(pts_dir, ec) && !fs::is_directory(pts_dir, ec))
+    t.fail("map_file", "a path whose .points is not a file", pts_dir + " is a file");
+  c.check_not_input(map, "force_map.map_file");
+  if (t.str("restart") != "fresh")
+    (void)read_results(pts_dir, fingerprint(c, f), cp::sweep_points(sweep_axes(c)), c.file());
+}
+
 void validate_force_map(const Case& c) {
   const CaseTable& t = c.table("force_map");
   const PointRunnerFactory* f = find_runner(t.str("runner"));
@@ -230,6 +260,7 @@ void validate_force_map(const Case& c) {
     throw InputError(c.file() + ": [force_map]: " + e.what());
   }
   (void)f->make(c, nullptr);
+  check_map_output(c, *f);
 }
 
 void write_slices(Output& out, const std::string& g, const cp::SweepAxes& a, const std::vector<double>& v,
@@ -259,8 +290,8 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
   std::vector<double> todo_idx;
   if (w.rank == 0) {
     try {
-      map_path = t.str("map_file").empty() ? (fs::path(out.dir()) / "force_map.h5").string()
-                                           : case_relative(c, t.str("map_file"));
+      map_path = map_output_path(c);
+      check_map_output(c, f);  // again: the directory may have changed since the validation
       const std::string dir = map_path + ".points";
       if (t.str("restart") == "fresh") fs::remove_all(dir);
       fs::create_directories(dir);
@@ -448,7 +479,9 @@ void register_force_map(SchemaRegistry& r) {
                           "wear-flat lengths; one value: a map without wear axis made at that wear"),
                 text("rate_model", "none", "rock rate model the map is made with (recorded; DEM: none, C, D)"),
                 integer("seed", 1, 0, 2147483647, "sweep seed (each point's seed is a hash of it and its index)"),
-                text("map_file", "", "force-map file to write (\"\": OUT/force_map.h5); relative to the case file"),
+                text("map_file", "",
+                     "force-map file to write (\"\": OUT/force_map.h5); a relative path lies inside the output "
+                     "directory OUT, an absolute one is used as given; never one of the run's inputs"),
                 choice("restart", "resume", {"resume", "fresh"},
                        "resume: skip the points in MAP.points/ from earlier runs of this sweep; fresh: discard them"),
                 integer("max_new_points", 0, 0, 100000000,

@@ -38,6 +38,8 @@ std::shared_ptr<cp::MapBitLaw> map_bit_law(const Case& c, const std::string& map
   if (mf.empty()) t.fail("map_file", "the force-map file (HDF5) when law = \"map\"", "no map file given");
   if (bf.empty()) t.fail("bit_file", "the bit design file (TOML) when law = \"map\"", "no bit design given");
   const std::string map_path = case_relative(c, mf), bit_path = case_relative(c, bf);
+  c.add_input(map_path);  // a run never writes these (docs/FILE_SAFETY.md)
+  c.add_input(bit_path);
   const cp::ForceMapData data =
       read_map_file(map_path, "named by " + (map_file.empty() ? std::string("bit_rock.map_file in ") + c.file() : c.file()));
   const cp::BitDesign bit =

@@ -186,6 +186,7 @@ lt::Record load_test(const Case& c, const Setup& s, const CaseTable& t) {
   surf.first_sample = t.str("surface") == "first_sample";
   surf.displacement_m = t.real("surface_displacement_m");
   const std::string path = record_path(c, t);
+  c.add_input(path);
   lt::Record rec;
   try {
     rec = lt::read_record(path, s.cols, surf);

@@ -38,12 +38,16 @@ struct DemSetup {
   dem::RateDependency rate;
   double rate_speed_m_s = 0.0;    ///< speed the lab scenes evaluate the rate model at
   std::string specimen_file;      ///< "" = cache by hash
-  std::string cache_dir;
+  std::string cache_dir;           ///< specimen_cache_dir()
   bool reuse = true;
   long snapshot_every = 0;        ///< steps between snapshots; 0 = off
   bool snapshot_bonds = true;
   double critical_step_s = 0.0;   ///< of the smallest particle the radius distribution allows
 };
+
+/// Where cached specimens go (docs/FILE_SAFETY.md): specimen.cache_dir when given, else
+/// $DRILLSIM_SPECIMEN_CACHE when set, else OUT/specimens in the run's output directory.
+std::string specimen_cache_dir(const Case& c);
 
 /// Read and validate the shared DEM tables: schema-level ranges were checked by load_case; this
 /// adds the cross-field checks and the engine's own validation (incl. an explicit Δt against the

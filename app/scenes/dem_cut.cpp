@@ -182,17 +182,45 @@ const std::map<std::string, std::string>& cut_field_map() {
   throw_input_error(c, e);  // [rock]/[dem] fields, or the engine's message
 }
 
-dem::CuttingRateModel cutting_rate_model(const DemSetup& s) {
-  dem::CuttingRateModel m;
-  m.kind = s.rate_model == "C"   ? dem::CuttingRateModel::Kind::BondStrength
-           : s.rate_model == "D" ? dem::CuttingRateModel::Kind::YieldOverlap
-                                 : dem::CuttingRateModel::Kind::None;
-  m.reference_speed_m_s = s.rate.reference_speed_m_s;
-  m.bond_strength_slope_s_m = s.rate.tensile_strength_slope_s_m;
-  m.yield_overlap_ref_m = s.rate.yield_overlap_ref_m;
-  m.yield_overlap_slope_s = s.rate.yield_overlap_slope_s;
-  return m;
+}  // namespace
+
+std::string CutRateChoice::describe() const {
+  if (name == "C")
+    return "C: sigma_c(v) = sigma_c [1 + " + format_number(model.bond_strength_slope_s_m) + " s/m (v - " +
+           format_number(model.reference_speed_m_s) + " m/s)]";
+  if (name == "D")
+    return "D: delta_p(v) = " + format_number(model.yield_overlap_ref_m) + " m + " + format_number(model.yield_overlap_slope_s) +
+           " s (v - " + format_number(model.reference_speed_m_s) + " m/s), elastoplastic contact";
+  return "none (rate-independent)";
 }
+
+CutRateChoice dem_cut_rate_choice(const Case& c, const DemSetup& s, const std::string& requested, const std::string& who) {
+  const CaseTable& rk = c.table("rock");
+  CutRateChoice r;
+  r.name = requested.empty() ? s.rate_model : requested;
+  if (r.name != "none" && r.name != "C" && r.name != "D")
+    throw InputError(c.file() + ": " + who + " = \"" + r.name + "\" is not a rate model of the DEM cut: allowed none, C, D");
+  dem::CuttingRateModel& m = r.model;
+  m.reference_speed_m_s = rk.real("rate_reference_speed_m_s");
+  m.yield_overlap_ref_m = rk.real("yield_overlap_m");
+  if (r.name == "C") {
+    m.kind = dem::CuttingRateModel::Kind::BondStrength;
+    m.bond_strength_slope_s_m = rk.real("rate_tensile_strength_slope_s_m");
+    if (m.bond_strength_slope_s_m == 0.0)
+      throw InputError(c.file() + ": " + who + " = \"C\" with rock.rate_tensile_strength_slope_s_m = 0 would cut "
+                       "rate-independent under the name C: set the slope (allowed != 0 [s/m]) or ask for \"none\"");
+  } else if (r.name == "D") {
+    m.kind = dem::CuttingRateModel::Kind::YieldOverlap;
+    m.yield_overlap_slope_s = rk.real("rate_yield_overlap_slope_s");
+    r.elastoplastic = true;
+    if (m.yield_overlap_slope_s == 0.0)
+      throw InputError(c.file() + ": " + who + " = \"D\" with rock.rate_yield_overlap_slope_s = 0 would cut "
+                       "rate-independent under the name D: set the slope (allowed != 0 [s]) or ask for \"none\"");
+  }
+  return r;
+}
+
+namespace {
 
 dem::CutterGeometry geometry_of(const CaseTable& t, const std::string& variant) {
   dem::CutterGeometry g = variant == "sharp" ? dem::CutterGeometry::sharp()
@@ -236,7 +264,7 @@ CutSetup cut_setup(const Case& c) {
   p.servo.filter_time_s = t.real("servo_filter_time_s");
   p.servo.max_speed_m_s = t.real("servo_max_speed_m_s");
   p.servo.reference_speed_m_s = t.real("servo_reference_speed_m_s");
-  p.rate = cutting_rate_model(cs.dem);
+  p.rate = dem_cut_rate_choice(c, cs.dem, "", "rock.rate_model").model;
   p.pressure_Pa = t.real("pressure_Pa");
   p.pressure_redetect_every = static_cast<std::size_t>(t.integer("pressure_redetect_every_steps"));
   p.allow_shallow_cut = t.boolean("allow_shallow_cut");
@@ -582,7 +610,6 @@ CutSetup dem_cut_setup(const Case& c) { return cut_setup(c); }
 dem::CutterGeometry dem_cut_geometry(const Case& c, const std::string& variant) {
   return geometry_of(c.table("cut"), variant);
 }
-dem::CuttingRateModel dem_cut_rate_model(const DemSetup& s) { return cutting_rate_model(s); }
 std::unique_ptr<dem::CuttingRun> dem_cut_make_run(const Case& c, const dem::Specimen& rock, const dem::CuttingParams& p) {
   return make_cutting_run(c, rock, p);
 }
@@ -760,16 +787,22 @@ coupling::PointRunner make_dem_cut_point_runner(const Case& c, std::string* doc)
   struct Shared {
     Case c;
     CutSetup cs;
+    CutRateChoice rate;
     std::once_flag once;
     std::optional<ObtainedSpecimen> spec;
   };
   auto sh = std::make_shared<Shared>();
   sh->c = c;
   sh->cs = cut_setup(c);
+  // The map's rate model is force_map.rate_model, decided like every cut's (refused when it
+  // cannot run as named) and recorded as it ran.
+  sh->rate = dem_cut_rate_choice(c, sh->cs.dem, c.table("force_map").str("rate_model"), "force_map.rate_model");
+  if (sh->rate.elastoplastic) sh->cs.params.sim.contact.elastoplastic.enabled = true;
+  sh->cs.params.rate = sh->rate.model;
   if (doc)
     *doc = "DEM single cutter (dem_cut): constant-DOC cut of " + format_number(sh->cs.params.cut_length_m) +
            " m, variant " + sh->cs.variant + ", back rake " + format_number(sh->cs.params.cutter.back_rake_deg) +
-           " deg, pressure " + format_number(sh->cs.params.pressure_Pa) + " Pa";
+           " deg, pressure " + format_number(sh->cs.params.pressure_Pa) + " Pa; rate model " + sh->rate.describe();
   return [sh](const coupling::SweepPoint& pt) {
     std::call_once(sh->once, [&] { sh->spec.emplace(obtain_specimen(sh->c, sh->cs.dem)); });
     coupling::PointResult res;
@@ -791,9 +824,6 @@ coupling::PointRunner make_dem_cut_point_runner(const Case& c, std::string* doc)
       res.note = "not run: cutting speed must be > 0";
       return res;
     }
-    DemSetup ds = sh->cs.dem;
-    if (pt.rate_model == "none" || pt.rate_model == "C" || pt.rate_model == "D") ds.rate_model = pt.rate_model;
-    p.rate = cutting_rate_model(ds);
     if (pt.seed != 0) {
       p.sim.seed = pt.seed;
       p.conveyor.tile.seed = pt.seed;

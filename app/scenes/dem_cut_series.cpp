@@ -164,17 +164,22 @@ Trend fit_trend(const std::vector<double>& x, const std::vector<double>& y, cons
   return t;
 }
 
-void run_series(const Case& c, Output& out, RunContext& ctx) {
-  const CutSetup cs = dem_cut_setup(c);
+/// Every point of the series and its groups, built and checked before any work (the
+/// validation builds them too, so `drillsim check` refuses what the run would).
+struct Plan {
+  std::vector<Point> pts;
+  std::vector<Group> groups;
+  std::size_t ncell = 0, nrep = 1;
+};
+
+Plan plan_series(const Case& c, const CutSetup& cs) {
   const CaseTable& t = c.table("cut_series");
   const CaseTable& ct = c.table("cut");
-  const CaseTable& rk = c.table("rock");
   const SeriesLists lists = check_series(c, cs);
   std::vector<double> forces = t.list("force_N_m");
   const bool base_force = cs.params.control == dem::AxialControl::ConstantForce;
   if (forces.empty()) forces.push_back(base_force ? cs.params.target_force_N_m : 0.0);
   const std::vector<double>& rpms = t.list("rpm");
-  const double zmin = t.real("trend_sigma");
 
   // Points: rpm innermost; one group per (rate model, variant, force).
   const std::size_t nrep = static_cast<std::size_t>(t.integer("replicates"));
@@ -182,12 +187,9 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
   std::vector<Group> groups;
   std::size_t ncell = 0;
   for (const auto& rm : lists.rate_models) {
-    // dem_setup keeps only the slope of [rock].rate_model; a series may name others.
-    DemSetup ds = cs.dem;
-    ds.rate_model = rm;
-    ds.rate.tensile_strength_slope_s_m = rm == "C" ? rk.real("rate_tensile_strength_slope_s_m") : 0.0;
-    ds.rate.yield_overlap_slope_s = rm == "D" ? rk.real("rate_yield_overlap_slope_s") : 0.0;
-    const dem::CuttingRateModel rate = dem_cut_rate_model(ds);
+    // One decision for every cutting scene (dem_cut_rate_choice): slopes from [rock], D with
+    // the elastoplastic contact, a zero slope refused.
+    const CutRateChoice rate = dem_cut_rate_choice(c, cs.dem, rm, "cut_series.rate_models");
     for (const auto& v : lists.variants) {
       const dem::CutterGeometry geometry = dem_cut_geometry(c, v);
       for (double f : forces) {
@@ -209,10 +211,8 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
           } else {
             p.params.control = dem::AxialControl::ConstantDepth;
           }
-          p.params.rate = rate;
-          // Strategy D is the elastoplastic contact with δ_p(v) (seed §3.4.2); C and none keep
-          // the [rock] contact (linear unless rock.elastoplastic = true).
-          if (rm == "D") p.params.sim.contact.elastoplastic.enabled = true;
+          p.params.rate = rate.model;
+          if (rate.elastoplastic) p.params.sim.contact.elastoplastic.enabled = true;
           try {
             p.params.validate();
             (void)p.params.rate.factors(p.params.speed.value(), cs.dem.model.elastoplastic.yield_overlap_m);
@@ -231,6 +231,23 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
       }
     }
   }
+
+  Plan plan;
+  plan.pts = std::move(pts);
+  plan.groups = std::move(groups);
+  plan.ncell = ncell;
+  plan.nrep = nrep;
+  return plan;
+}
+
+void run_series(const Case& c, Output& out, RunContext& ctx) {
+  const CutSetup cs = dem_cut_setup(c);
+  const CaseTable& t = c.table("cut_series");
+  const double zmin = t.real("trend_sigma");
+  Plan plan = plan_series(c, cs);
+  std::vector<Point>& pts = plan.pts;
+  const std::vector<Group>& groups = plan.groups;
+  const std::size_t ncell = plan.ncell, nrep = plan.nrep;
 
   ctx.begin("dem_cut_series: specimens", static_cast<double>(nrep), "");
   std::vector<ObtainedSpecimen> specs;
@@ -483,7 +500,7 @@ void register_dem_cut_series() {
                "concurrently, with per-group trend fits (seed 4 figure set).",
                tables});
   add_scene({"dem_cut_series",
-             [](const Case& c) { (void)check_series(c, dem_cut_setup(c)); },
+             [](const Case& c) { (void)plan_series(c, dem_cut_setup(c)); },
              [](const Case& c, Output& out, RunContext& ctx) { run_series(c, out, ctx); }});
 }
 

@@ -25,8 +25,19 @@ struct CutSetup {
 CutSetup dem_cut_setup(const Case& c);
 /// The cutter geometry of a variant ("sharp", "chamfered", "dull") with the [cut] dimensions.
 dem::CutterGeometry dem_cut_geometry(const Case& c, const std::string& variant);
-/// The rate model of [rock] as the cutting scene's (evaluated at the cutting speed every step).
-dem::CuttingRateModel dem_cut_rate_model(const DemSetup& s);
+/// The rate model a cut runs with: the one decision dem_cut, dem_cut_series and the force_map
+/// point runner share. requested: "none", "C" or "D" ("" = [rock].rate_model); the slopes and
+/// the reference speed are [rock]'s whatever [rock].rate_model says; D runs the elastoplastic
+/// contact (seed 3.4.2, whose yield overlap it varies). A C or D whose slope is zero would run
+/// rate-independent under the name C or D: refused (InputError naming `who` and the slope).
+struct CutRateChoice {
+  std::string name;              ///< none, C, D
+  dem::CuttingRateModel model;   ///< evaluated at the cutting speed every step
+  bool elastoplastic = false;    ///< the cut turns the elastoplastic contact on (D)
+  std::string describe() const;  ///< e.g. "C: sigma_c [1 + 1 s/m (v - 0.6283 m/s)]"
+};
+CutRateChoice dem_cut_rate_choice(const Case& c, const DemSetup& s, const std::string& requested,
+                                  const std::string& who);
 /// Build the cut; an engine ParameterError becomes an InputError naming the [cut] field.
 std::unique_ptr<dem::CuttingRun> dem_cut_make_run(const Case& c, const dem::Specimen& rock, const dem::CuttingParams& p);
 /// Stationarity, cuttings and domain bookkeeping of a cut into G/{stationarity,cuttings,domain}.

@@ -206,6 +206,39 @@ dem::Specimen load_specimen(const std::string& path, SpecimenInfo* info) {
   return s;
 }
 
+void check_specimen_source(const Case& c, const DemSetup& s) {
+  const CaseTable& sp = c.table("specimen");
+  std::error_code ec;
+  auto under_file = [](const fs::path& p) {
+    for (fs::path q = fs::absolute(p).parent_path(); !q.empty(); q = q.parent_path()) {
+      std::error_code e;
+      if (fs::exists(q, e)) return !fs::is_directory(q, e);
+      if (q == q.parent_path()) break;
+    }
+    return false;
+  };
+  if (!s.specimen_file.empty()) {
+    const std::string& path = s.specimen_file;
+    if (fs::is_directory(path, ec)) sp.fail("file", "a specimen HDF5 file, not a directory");
+    if (fs::exists(path, ec)) {
+      try {
+        (void)load_specimen(path);
+      } catch (const std::exception& e) {
+        throw InputError(c.file() + ": field 'specimen.file' = \"" + path + "\": cannot load it: " + e.what());
+      }
+      c.add_input(path);
+    } else if (under_file(path)) {
+      sp.fail("file", "a path whose directory is not a file", "the generated specimen could not be saved there");
+    }
+    return;
+  }
+  if (fs::exists(s.cache_dir, ec) && !fs::is_directory(s.cache_dir, ec))
+    throw InputError(c.file() + ": the specimen cache '" + s.cache_dir +
+                     "' (specimen.cache_dir or $DRILLSIM_SPECIMEN_CACHE) is a file, not a directory");
+  if (under_file(fs::path(s.cache_dir) / "x"))
+    throw InputError(c.file() + ": the specimen cache '" + s.cache_dir + "' lies under a file");
+}
+
 ObtainedSpecimen obtain_specimen(const Case& c, const DemSetup& s) {
   ObtainedSpecimen o;
   const std::string text = specimen_parameters_text(s.specimen, s.model);

@@ -41,6 +41,11 @@ struct ObtainedSpecimen {
   bool matches_case = true;  ///< the file's parameters are the case's (false only for a named file)
 };
 
+/// What obtain_specimen would refuse, checked before any work (also by `drillsim check`): a
+/// specimen.file that is a directory, exists but does not load, or cannot be saved; a cache
+/// directory that is a file. A loadable specimen.file becomes an input of the run.
+void check_specimen_source(const Case& c, const DemSetup& s);
+
 /// The specimen the case asks for: a named file, a cache hit, or a fresh generation (saved).
 /// Engine errors during generation (e.g. an unreachable porosity target) become InputErrors.
 ObtainedSpecimen obtain_specimen(const Case& c, const DemSetup& s);

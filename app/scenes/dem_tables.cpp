@@ -3,8 +3,10 @@
 // half-width of a uniform radius distribution (seed §3.4.2: "a uniform distribution") and as
 // one standard deviation (cut at ±3 sd) for the bond strengths and α_f, as the engine does.
 #include "dem_case.hpp"
+#include "dem_specimen.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <map>
 #include <numbers>
@@ -100,7 +102,9 @@ void register_dem_tables(SchemaRegistry& r) {
         text("file", "",
              "specimen HDF5 file: empty = cache by parameter hash in cache_dir; a path = load it if it exists, "
              "else generate and save it there"),
-        text("cache_dir", "out/specimens", "directory of cached specimens (relative to the working directory)"),
+        text("cache_dir", "",
+             "directory of cached specimens: \"\" = $DRILLSIM_SPECIMEN_CACHE when set, else OUT/specimens inside "
+             "the run's output directory; a path given here is used as written (relative: to the working directory)"),
         boolean("reuse", true, "reuse a cached specimen with the same generating parameters (false: always generate)")}});
   r.add_table(
       {"dem", "DEM numerics and outputs.", false, 0, 1,
@@ -218,6 +222,13 @@ void throw_input_error(const Case& c, const dem::ParameterError& e) {
   throw InputError(c.file() + ": " + what);
 }
 
+std::string specimen_cache_dir(const Case& c) {
+  const std::string given = c.table("specimen").str("cache_dir");
+  if (!given.empty()) return given;
+  if (const char* env = std::getenv("DRILLSIM_SPECIMEN_CACHE"); env && *env) return env;
+  return c.output_path("specimens");
+}
+
 DemSetup dem_setup(const Case& c) {
   const CaseTable& rk = c.table("rock");
   const CaseTable& sp = c.table("specimen");
@@ -265,6 +276,12 @@ DemSetup dem_setup(const Case& c) {
   if (s.rate_model == "D" && !m.elastoplastic.enabled)
     rk.fail("rate_model", "none or C unless rock.elastoplastic = true",
             "strategy D varies the yield overlap of the elastoplastic contact");
+  if (s.rate_model == "C" && rk.real("rate_tensile_strength_slope_s_m") == 0.0)
+    rk.fail("rate_tensile_strength_slope_s_m", "!= 0 [s/m] with rate_model = \"C\"",
+            "a zero slope is rate-independent under the name C (or set rate_model = \"none\")");
+  if (s.rate_model == "D" && rk.real("rate_yield_overlap_slope_s") == 0.0)
+    rk.fail("rate_yield_overlap_slope_s", "!= 0 [s] with rate_model = \"D\"",
+            "a zero slope is rate-independent under the name D (or set rate_model = \"none\")");
   s.rate.reference_speed_m_s = rk.real("rate_reference_speed_m_s");
   s.rate.tensile_strength_slope_s_m = s.rate_model == "C" ? rk.real("rate_tensile_strength_slope_s_m") : 0.0;
   s.rate.yield_overlap_ref_m = rk.real("yield_overlap_m");
@@ -285,7 +302,7 @@ DemSetup dem_setup(const Case& c) {
   g.confining_pressure_Pa = sp.real("confining_pressure_Pa");
   g.threads = static_cast<int>(dm.integer("threads"));
   s.specimen_file = sp.str("file");
-  s.cache_dir = sp.str("cache_dir");
+  s.cache_dir = specimen_cache_dir(c);
   s.reuse = sp.boolean("reuse");
 
   // Numerics.
@@ -328,6 +345,7 @@ DemSetup dem_setup(const Case& c) {
   } catch (const dem::ParameterError& e) {
     throw_input_error(c, e);
   }
+  check_specimen_source(c, s);
   return s;
 }
 

@@ -16,10 +16,30 @@ ds::StringParams string_params(const Case& c);
 ds::ModelOptions model_options(const Case& c, double rpm_min = -1);
 /// The delay's resolution at rpm_min: the cells in use and what the rule asks for.
 ds::DelayResolution delay_resolution(const Case& c, double rpm_min = -1);
+/// Warnings of a scene about its numbers (resolution, tolerances, fitted vs predicted growth,
+/// stiffness, torsional yield): each printed on stderr when found; write() marks the run with
+/// them: /<scene>/warnings (strings), the attribute "warnings" (count) on /<scene> and
+/// summary.json <scene>.warnings (joined by "; ", "none" without).
+class SceneWarnings {
+ public:
+  explicit SceneWarnings(std::string scene) : scene_(std::move(scene)) {}
+  void add(const std::string& text);
+  void write(Output& out) const;
+  const std::vector<std::string>& items() const { return items_; }
+
+ private:
+  std::string scene_;
+  std::vector<std::string> items_;
+};
+
 /// Regenerative model: writes /<scene>/delay_resolution and summary entries; an under-resolved
-/// delay is a warning on stderr and in summary.json (<scene>.warnings) and marks the run
-/// (<scene>.delay_resolution.under_resolved = "yes").
-void report_delay_resolution(const Case& c, Output& out, const std::string& scene, double rpm_min = -1);
+/// delay is a warning and marks the run (<scene>.delay_resolution.under_resolved = "yes").
+void report_delay_resolution(const Case& c, Output& out, SceneWarnings& warn, const std::string& scene,
+                             double rpm_min = -1);
+/// Torsional yield (docs/STRING_NUMERICS.md): the steady torque at the top of each section
+/// (TOB plus the viscous torque of the string below) against the section's yield torque
+/// 0.577 sigma_y J / (OD / 2). Returns the largest ratio and names its section in *where.
+double steady_yield_ratio(const ds::DrillStringSystem& sys, double tob_N_m, std::string* where = nullptr);
 /// [bit_rock] law: detournay / rate_dependent (drillstring) or map (coupling: force map + bit).
 std::shared_ptr<ds::BitRockLaw> bit_law(const Case& c);
 /// The analytical Detournay–Defourny parameters of [bit_rock] (rate-dependent unless law =

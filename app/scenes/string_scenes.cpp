@@ -24,6 +24,7 @@ std::vector<std::string> with(std::vector<std::string> extra) {
   return t;
 }
 constexpr double kRpmToRad = 2.0 * M_PI / 60.0;
+constexpr double kMinTimeSamples = 16;  // samples after t = 0 a time run needs (metrics, spectrum)
 
 Eigen::VectorXd linspace(double a, double b, long n) {
   if (n == 1) return Eigen::VectorXd::Constant(1, a);
@@ -90,13 +91,25 @@ double stability_rpm_min(const Case& c) {
 }
 
 void run_stability(const Case& c, Output& out, RunContext& ctx) {
+  // Interrupts are checked between the dense solves (one solve itself runs to its end; the
+  // resource check bounds its size before the run).
   const ds::DrillStringSystem sys = make_system(c, stability_rpm_min(c));
-  report_delay_resolution(c, out, "string_stability", stability_rpm_min(c));
+  SceneWarnings warn("string_stability");
+  report_delay_resolution(c, out, warn, "string_stability", stability_rpm_min(c));
+  if (ctx.interrupted()) return warn.write(out);
   const CaseTable& st = c.table("stability");
   ds::StabilityAnalyzer an(sys, stability_options(c), static_cast<int>(st.integer("report_modes")));
+  if (ctx.interrupted()) return warn.write(out);
   const double rpm0 = c.table("top_drive").real("rpm"), wob0 = c.table("axial").real("wob_N");
   const ds::StabilityPoint P = an.at(rpm0, wob0);
   write_point(out, "/string_stability/point", P);
+  std::string yield_at;
+  const double yr = steady_yield_ratio(sys, P.tob_N_m, &yield_at);
+  out.attr("/string_stability/point", "yield_ratio", yr);
+  out.summary("string_stability.point.yield_ratio", yr);
+  if (yr > 1.0)
+    warn.add("at the operating point the steady torque is " + format_number(100 * yr) +
+             " % of the torsional yield torque of " + yield_at);
   out.summary("string_stability.point.rpm", rpm0);
   out.summary("string_stability.point.wob_N", P.wob_N);
   out.summary("string_stability.point.tob_N_m", P.tob_N_m);
@@ -104,6 +117,9 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   out.summary("string_stability.point.max_growth_rate_1_s", P.max_growth_rate);
   out.summary("string_stability.point.frequency_Hz", P.max_growth_frequency_Hz);
   out.summary("string_stability.point.stable", P.stable ? "yes" : "no");
+  out.summary("string_stability.point.hohl_stable", P.hohl_stable ? "yes" : "no");
+  out.summary("string_stability.point.reported_modes", static_cast<double>(P.modes.size()));
+  if (ctx.interrupted()) return warn.write(out);
 
   const Eigen::VectorXd rpm = linspace(st.real("rpm_min"), st.real("rpm_max"), st.integer("rpm_count"));
   const Eigen::VectorXd wob = st.boolean("map")
@@ -122,10 +138,10 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   out.write("/string_stability/torque_curve/tob_N_m", T, "N m", "torque on bit at constant WOB (wob x rpm)");
   out.write("/string_stability/torque_curve/slope_N_m_s_rad", S, "N m s/rad", "dTOB/dOmega at constant WOB");
   out.write("/string_stability/torque_curve/doc_m", D, "m", "depth of cut per revolution");
-  if (!st.boolean("map")) return;
+  if (!st.boolean("map") || ctx.interrupted()) return warn.write(out);
 
-  Eigen::MatrixXd G(wob.size(), rpm.size()), F(G.rows(), G.cols()), H(G.rows(), G.cols());
-  G.setConstant(std::nan("")); F = G; H = G;
+  Eigen::MatrixXd G(wob.size(), rpm.size()), F(G.rows(), G.cols()), H(G.rows(), G.cols()), Y(G.rows(), G.cols());
+  G.setConstant(std::nan("")); F = G; H = G; Y = G;
   const long total = static_cast<long>(wob.size() * rpm.size());
   ctx.begin("string_stability map", static_cast<double>(total), "points");
   const auto map_start = std::chrono::steady_clock::now();
@@ -149,9 +165,8 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
         const ds::StabilityPoint Q = a->at(rpm[j], wob[i]);
         G(i, j) = Q.max_growth_rate;
         F(i, j) = Q.max_growth_frequency_Hz;
-        double h = -std::numeric_limits<double>::infinity();
-        for (const auto& m : Q.modes) h = std::max(h, m.hohl_growth_rate);
-        H(i, j) = h;
+        H(i, j) = Q.hohl_max_growth_rate;  // every torsional mode, not only those reported
+        Y(i, j) = steady_yield_ratio(a->system(), Q.tob_N_m);
         ++done;
       }
       fallbacks += a->dense_fallbacks() - f0;
@@ -174,39 +189,121 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   if (failure) std::rethrow_exception(failure);
   ctx.update(static_cast<double>(done.load()));
   const double map_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - map_start).count();
-  long unstable = 0;
+  long unstable = 0, yielded = 0;
   for (Eigen::Index i = 0; i < G.rows(); ++i)
-    for (Eigen::Index j = 0; j < G.cols(); ++j) unstable += G(i, j) >= 0 ? 1 : 0;
+    for (Eigen::Index j = 0; j < G.cols(); ++j) {
+      unstable += G(i, j) >= 0 ? 1 : 0;
+      yielded += Y(i, j) > 1.0 ? 1 : 0;
+    }
   ctx.end();
   out.write("/string_stability/map/rpm", rpm, "rev/min", "map speeds");
   out.write("/string_stability/map/wob_N", wob, "N", "map WOB values");
   out.write("/string_stability/map/max_growth_rate_1_s", G, "1/s", "max Re(lambda) (wob x rpm); NaN = not computed");
   out.write("/string_stability/map/frequency_Hz", F, "Hz", "frequency of the most unstable eigenvalue");
-  out.write("/string_stability/map/hohl_max_growth_1_s", H, "1/s", "max first-order Hohl growth over reported modes");
+  out.write("/string_stability/map/hohl_max_growth_1_s", H, "1/s", "max first-order Hohl growth over every torsional mode");
+  out.write("/string_stability/map/yield_ratio", Y, "-",
+            "steady string torque over the torsional yield torque, worst section (> 1: above yield)");
   const long n_done = done.load();
   out.summary("string_stability.map.points", static_cast<double>(n_done));
   out.summary("string_stability.map.unstable_fraction", n_done ? static_cast<double>(unstable) / static_cast<double>(n_done) : 0.0);
   out.summary("string_stability.map.seconds_per_point", n_done ? map_wall_s / static_cast<double>(n_done) : 0.0);
   out.summary("string_stability.map.dense_fallbacks", static_cast<double>(fallbacks.load()));
   out.summary("string_stability.map.threads", static_cast<double>(nthreads));
+  out.summary("string_stability.map.points_above_yield", static_cast<double>(yielded));
+  if (yielded > 0)
+    warn.add(std::to_string(yielded) + " of " + std::to_string(n_done) +
+             " map points drill with a steady torque above the torsional yield torque of a section (map/yield_ratio > 1)");
+  warn.write(out);
+}
+
+// Numerical-honesty thresholds of string_time (docs/STRING_NUMERICS.md).
+// Bit-speed tolerance (atol + rtol |kick|) as a fraction of the kick above which a predicted
+// instability may be damped numerically: on hfto_quick (3.1 1/s at 62 Hz, kick 0.01 rad/s) rate
+// tolerances of 0.1 % and 1 % of the kick fit the growth within 0.4 %, 3 % of it shows no
+// growth at all (docs/STRING_NUMERICS.md).
+constexpr double kLooseRateTolerance = 1e-2;
+constexpr double kGrowthMismatch = 0.10;      // |fit − predicted| / predicted that is flagged
+constexpr double kStiffSteps = 1e6;           // explicit steps the stability limit forces
+constexpr double kDopriStabilityLimit = 3.3;  // |λ h| on the imaginary axis, Dormand–Prince 5(4)
+
+/// Spectral radius of the string's state matrix, from its fastest torsional and axial modes and
+/// (regenerative) the upwind transport over the delay cells [1/s].
+double spectral_radius(const ds::DrillStringSystem& sys, const ds::StabilityAnalyzer& an) {
+  double r = an.torsional_omega().size() ? an.torsional_omega().maxCoeff() : 0.0;
+  if (sys.has_axial()) {
+    const int a0 = sys.params().axial.mode == ds::AxialMode::TopVelocity ? 1 : 0;
+    const int na = sys.nodes() - a0;
+    const ds::Modes ma = ds::modal_analysis(sys.fe().axial.K.block(a0, a0, na, na),
+                                            sys.fe().axial.M.block(a0, a0, na, na), 0);
+    r = std::max(r, ma.omega_rad_s.maxCoeff());
+  }
+  if (sys.delay_cells() > 0)  // second-order upwind: |λ| ≤ 4 Ω / Δθ, Δθ = 2π/(N M)
+    r = std::max(r, 4.0 * sys.operating_point().omega_rad_s * sys.delay_cells() * sys.params().bit.blades / (2 * M_PI));
+  return r;
 }
 
 void run_time(const Case& c, Output& out, RunContext& ctx) {
   const ds::DrillStringSystem sys = make_system(c);
-  report_delay_resolution(c, out, "string_time");
+  SceneWarnings warn("string_time");
+  report_delay_resolution(c, out, warn, "string_time");
   const CaseTable& tt = c.table("time");
   ds::TimeRunOptions o;
   o.duration_s = tt.real("duration_s");
   o.sample_rate_Hz = tt.real("sample_rate_Hz");
   o.integrator = integrator_options(c, sys);
+  if (ctx.interrupted()) return;
   // Predicted growth rate at this operating point (for the fitted-vs-predicted check).
   ds::StabilityAnalyzer an(sys, stability_options(c), 5);
+  if (ctx.interrupted()) return;
   const double rpm0 = c.table("top_drive").real("rpm");
+  const double w_ref = rpm0 * kRpmToRad;
   const ds::StabilityPoint P = an.at(rpm0, c.table("axial").real("wob_N"));
+  const bool unstable = P.max_growth_rate > 0;
 
   const int b = sys.nodes() - 1;
+  const double kick = tt.real("perturbation_rad_s");
+  // Before the run: can the integrator and the sampling see what is predicted?
+  if (unstable) {
+    const double tol = o.integrator.atol[static_cast<std::size_t>(sys.theta_index(b) + 1)] + o.integrator.rtol * std::abs(kick);
+    if (kick == 0.0)
+      warn.add("the operating point is predicted unstable (Re lambda = " + format_number(P.max_growth_rate) +
+               " 1/s) but time.perturbation_rad_s = 0: the oscillation grows from round-off only");
+    else if (tol > kLooseRateTolerance * std::abs(kick))
+      warn.add("tolerances loose relative to the predicted instability (Re lambda = " + format_number(P.max_growth_rate) +
+               " 1/s at " + format_number(P.max_growth_frequency_Hz) + " Hz): the bit-speed tolerance atol + rtol |kick| = " +
+               format_number(tol) + " rad/s is " + format_number(100 * tol / std::abs(kick)) +
+               " % of the kick time.perturbation_rad_s (flagged above " + format_number(100 * kLooseRateTolerance) +
+               " %): the integrator may damp the growth numerically; tighten solver.atol_rate_rad_s / rtol");
+    if (o.sample_rate_Hz < 2.0 * P.max_growth_frequency_Hz)
+      warn.add("time.sample_rate_Hz = " + format_number(o.sample_rate_Hz) + " is below twice the predicted frequency " +
+               format_number(P.max_growth_frequency_Hz) + " Hz: the series and its spectrum are aliased");
+  }
+  std::string yield_at;
+  if (const double yr = steady_yield_ratio(sys, P.tob_N_m, &yield_at); yr > 1.0)
+    warn.add("steady drilling torque is " + format_number(100 * yr) + " % of the torsional yield torque of " + yield_at +
+             " (0.577 yield_strength_Pa J / (od_m / 2))");
+  double stab_steps = 0;
+  if (o.integrator.method == ds::Method::DoPri5) {
+    const double rho = spectral_radius(sys, an);
+    stab_steps = o.duration_s * rho / kDopriStabilityLimit;
+    if (stab_steps > kStiffSteps)
+      warn.add("stiff for an explicit method: the fastest mode of the model (|lambda| = " + format_number(rho) +
+               " 1/s) limits dopri5 to steps <= " + format_number(kDopriStabilityLimit / rho) + " s, at least " +
+               format_number(std::ceil(stab_steps)) + " steps for this run; solver.method = \"bdf\" is not limited so");
+  }
+  // Torsional yield during the run: the largest element torque k_e |theta_i+1 − theta_i| over
+  // its section's yield torque, per sample.
+  const ds::StringFE& fe = sys.fe();
+  std::vector<double> elem_k, elem_ty;
+  for (int e = 0; e + 1 < sys.nodes(); ++e) {
+    elem_k.push_back(-fe.torsion.K(e, e + 1));
+    elem_ty.push_back(sys.params().sections[static_cast<std::size_t>(fe.section_of_element[static_cast<std::size_t>(e)])].torsional_yield_torque_N_m());
+  }
+  double peak_yield = 0;
+  int peak_elem = -1;
+
   Eigen::VectorXd y0 = sys.steady_state();
-  y0[sys.theta_index(b) + 1] += tt.real("perturbation_rad_s");
+  y0[sys.theta_index(b) + 1] += kick;
   std::vector<std::string> cols{"t_s", "omega_top_rad_s", "omega_bit_rad_s", "tob_N_m", "wob_N", "doc_m", "top_torque_N_m"};
   std::vector<std::string> units{"s", "rad/s", "rad/s", "N m", "N", "m", "N m"};
   if (sys.has_axial()) { cols.push_back("v_bit_m_s"); units.push_back("m/s"); }
@@ -231,6 +328,12 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
       ser.append(row);
       ts.push_back(t);
       wb.push_back(wbit);
+      for (std::size_t e = 0; e < elem_k.size(); ++e) {
+        const int i0 = sys.theta_index(static_cast<int>(e)), i1 = sys.theta_index(static_cast<int>(e) + 1);
+        const double twist = (i1 >= 0 ? y[i1] : 0.0) - (i0 >= 0 ? y[i0] : 0.0);
+        const double ratio = elem_k[e] * std::abs(twist) / elem_ty[e];
+        if (ratio > peak_yield) { peak_yield = ratio; peak_elem = static_cast<int>(e); }
+      }
       if (++k % 2000 == 0) ser.flush();
       return ctx.update(t);
     });
@@ -240,8 +343,8 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
   ctx.end();
   ser.flush();
   // Metrics over what was simulated (also after a failure or Ctrl-C).
-  const Eigen::VectorXd T = Eigen::Map<Eigen::VectorXd>(ts.data(), ts.size());
-  const Eigen::VectorXd W = Eigen::Map<Eigen::VectorXd>(wb.data(), wb.size());
+  const Eigen::VectorXd T = Eigen::Map<Eigen::VectorXd>(ts.data(), static_cast<Eigen::Index>(ts.size()));
+  const Eigen::VectorXd W = Eigen::Map<Eigen::VectorXd>(wb.data(), static_cast<Eigen::Index>(wb.size()));
   const double t_end = ts.empty() ? 0.0 : ts.back();
   const double m0 = tt.real("metrics_start_s") >= 0 ? tt.real("metrics_start_s") : 0.5 * t_end;
   int i0 = 0;
@@ -250,25 +353,56 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
   const ds::Spectrum sp = ds::amplitude_spectrum(Wm, o.sample_rate_Hz);
   const double f_dom = ds::dominant_frequency(sp, 0.0);
   const double amp = ds::oscillation_amplitude(W, i0);
-  const double stick = ds::stick_fraction(W, 0.01 * std::max(1e-9, rpm0 * kRpmToRad), i0);
-  // Growth: from the start until the oscillation reaches 30 % of its final amplitude (still
-  // linear), from the half peak-to-peak in windows of three periods of the predicted mode.
-  double t_g = tt.real("growth_window_s");
-  if (t_g < 0) {
-    t_g = t_end;
-    for (int i = 0; i < W.size(); ++i)
-      if (std::abs(W[i] - rpm0 * kRpmToRad) > 0.3 * std::max(amp, 1e-12)) { t_g = T[i]; break; }
+  const double stick = ds::stick_fraction(W, 0.01 * std::max(1e-9, w_ref), i0);
+  // Growth (docs/STRING_NUMERICS.md): the envelope at the predicted frequency by complex
+  // demodulation over a whole number of periods (2..10, fewer for fast growth so the window
+  // stays within ~1/sigma), fitted from one window after the kick (its transient: the stable
+  // modes it excites) until the oscillation leaves the linear regime (30 % of the peak
+  // envelope or 5 % of the bit speed).
+  const double f_fit = P.max_growth_frequency_Hz > 0 ? P.max_growth_frequency_Hz : f_dom;
+  double sigma = std::nan(""), g0 = std::nan(""), g1 = std::nan("");
+  int periods = 0;
+  if (f_fit > 0 && std::isfinite(f_fit)) {
+    const double sp_rate = std::abs(P.max_growth_rate) > 0 ? std::abs(P.max_growth_rate) : 1e-9;
+    periods = static_cast<int>(std::clamp(std::floor(f_fit / sp_rate), 2.0, 10.0));
+    const int window = static_cast<int>(std::lround(periods * o.sample_rate_Hz / f_fit));
+    if (window >= 2 && 2 * window <= W.size()) {
+      const Eigen::VectorXd env = ds::demodulated_envelope(W, o.sample_rate_Hz, f_fit, w_ref, window);
+      g0 = tt.real("growth_start_s") >= 0 ? tt.real("growth_start_s") : window / o.sample_rate_Hz;
+      g1 = t_end;
+      if (tt.real("growth_window_s") >= 0) {
+        g1 = tt.real("growth_window_s");
+      } else if (unstable) {
+        // The limit-cycle amplitude is known only when the envelope peaked before the end.
+        double emax = 0;
+        Eigen::Index imax = 0, ilast = 0;
+        for (Eigen::Index i = 0; i < env.size(); ++i)
+          if (std::isfinite(env[i])) {
+            ilast = i;
+            if (env[i] > emax) { emax = env[i]; imax = i; }
+          }
+        const double level = imax < ilast - window ? std::min(0.3 * emax, 0.05 * w_ref) : 0.05 * w_ref;
+        for (Eigen::Index i = 0; i < env.size(); ++i)
+          if (T[i] > g0 && std::isfinite(env[i]) && env[i] >= level) { g1 = T[i]; break; }
+      }
+      sigma = ds::log_slope(T, env, g0, g1);
+    }
   }
-  const double f_pred = P.max_growth_frequency_Hz > 0 ? P.max_growth_frequency_Hz : f_dom;
-  const double sigma = ds::envelope_growth_rate(T, W, 0.0, t_g, rpm0 * kRpmToRad, f_pred > 0 ? 3.0 / f_pred : 0.0);
   out.write("/string_time/spectrum/frequency_Hz", sp.frequency_Hz, "Hz", "spectrum frequencies");
   out.write("/string_time/spectrum/amplitude_rad_s", sp.amplitude, "rad/s", "bit speed amplitude spectrum (metrics window)");
   out.write_scalar("/string_time/metrics/dominant_frequency_Hz", f_dom, "Hz", "largest spectral peak of the bit speed");
   out.write_scalar("/string_time/metrics/amplitude_rad_s", amp, "rad/s", "half peak-to-peak of the bit speed");
   out.write_scalar("/string_time/metrics/stick_fraction", stick, "-", "fraction of time with |omega_bit| < 1 % of set speed");
-  out.write_scalar("/string_time/metrics/growth_rate_fit_1_s", sigma, "1/s", "envelope growth fitted over the linear regime");
+  out.write_scalar("/string_time/metrics/growth_rate_fit_1_s", sigma, "1/s",
+                   "slope of the log envelope (demodulated at growth_frequency_Hz) over the growth window");
   out.write_scalar("/string_time/metrics/growth_rate_predicted_1_s", P.max_growth_rate, "1/s", "max Re(lambda) at this point");
+  out.write_scalar("/string_time/metrics/growth_frequency_Hz", f_fit, "Hz", "frequency the envelope is demodulated at");
+  out.write_int("/string_time/metrics/growth_window_periods", periods, "periods of the demodulation window");
+  out.write_scalar("/string_time/metrics/growth_start_s", g0, "s", "start of the growth-fit window");
+  out.write_scalar("/string_time/metrics/growth_end_s", g1, "s", "end of the growth-fit window");
   out.write_scalar("/string_time/metrics/metrics_start_s", m0, "s", "start of the metrics window");
+  out.write_scalar("/string_time/metrics/peak_yield_ratio", peak_yield, "-",
+                   "largest element torque over its section's torsional yield torque during the run");
   const auto& s = r.stats;
   out.write_string("/string_time/solver/method", s.method);
   for (auto [name, v] : std::vector<std::pair<const char*, long>>{
@@ -277,17 +411,138 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
            {"nonlinear_conv_fails", s.nonlinear_conv_fails}, {"error_test_fails", s.error_test_fails},
            {"roots_found", s.roots_found}, {"stick_events", r.stick_events}})
     out.write_int(std::string("/string_time/solver/") + name, v, "integrator statistic");
+  // After the run: does what happened match what was predicted?
+  if (unstable && t_end > 0 && (!std::isfinite(sigma) || std::abs(sigma - P.max_growth_rate) > kGrowthMismatch * P.max_growth_rate))
+    warn.add("fitted and predicted growth disagree: fitted " + format_number(sigma) + " 1/s over [" + format_number(g0) + ", " +
+             format_number(g1) + "] s, predicted Re lambda = " + format_number(P.max_growth_rate) + " 1/s at " +
+             format_number(P.max_growth_frequency_Hz) + " Hz (flagged beyond " + format_number(100 * kGrowthMismatch) +
+             " %): check the solver tolerances, the run length and the growth window");
+  if (peak_yield > 1.0 && peak_elem >= 0) {
+    const int sec = fe.section_of_element[static_cast<std::size_t>(peak_elem)];
+    warn.add("the torque in string.section[" + std::to_string(sec) + "] (" + sys.params().sections[static_cast<std::size_t>(sec)].name +
+             ") reaches " + format_number(100 * peak_yield) + " % of its torsional yield torque at " +
+             format_number(fe.torsion.z_m[peak_elem]) + " m depth");
+  }
+  if (o.integrator.method == ds::Method::DoPri5 && s.steps > 100000 && static_cast<double>(s.steps) >= 0.5 * stab_steps * (t_end / o.duration_s))
+    warn.add("dopri5 took " + std::to_string(s.steps) + " steps over " + format_number(t_end) +
+             " s, at its stability limit: the step was set by the fastest mode, not by accuracy (stiff); use solver.method = \"bdf\"");
   out.summary("string_time.dominant_frequency_Hz", f_dom);
   out.summary("string_time.amplitude_rpm", amp / kRpmToRad);
   out.summary("string_time.stick_fraction", stick);
   out.summary("string_time.growth_rate_fit_1_s", sigma);
   out.summary("string_time.growth_rate_predicted_1_s", P.max_growth_rate);
+  out.summary("string_time.growth_window_s", g1 - g0);
+  out.summary("string_time.peak_yield_ratio", peak_yield);
   out.summary("string_time.simulated_s", t_end);
   out.summary("string_time.steps", static_cast<double>(s.steps));
   out.summary("string_time.rhs_evals", static_cast<double>(s.rhs_evals));
   out.summary("string_time.method", s.method);
   out.summary("string_time.dofs", static_cast<double>(sys.size()));
+  warn.write(out);
   if (!failure.empty()) throw RunError("string_time: integrator gave up: " + failure);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Resource estimates, checked before any matrix is built (docs/FILE_SAFETY.md). The string's
+// matrices are dense: K, M of both bars, the modal damping and the modal analyses grow as the
+// square of the node count N, the state matrix and its eigenvalue solve (with eigenvectors for
+// the rank-one update) as the square of the state size n, their work as n³. Coefficients
+// measured with /usr/bin/time on this code (peak resident memory of string_modes,
+// string_stability and string_time runs at N = 500 and 1000, docs/FILE_SAFETY.md).
+constexpr double kSystemBytesPerNode2 = 110.0;   // system construction and modal analysis
+constexpr double kFullBytesPerState2 = 140.0;    // stability.method = full: J and its eigen solve
+constexpr double kModalBytesPerState2 = 24.0;    // stability.method = modal: J and projections
+constexpr double kSampleBytes = 64.0;            // string_time: per sample kept in memory
+
+struct StringSize {
+  double nodes = 0, states = 0;
+};
+
+StringSize string_size(const Case& c, double cells) {
+  StringSize z;
+  z.nodes = 1;
+  for (const CaseTable& t : c.array("string.section")) {
+    ds::Section s;
+    s.length_m = t.real("length_m");
+    s.max_element_m = t.real("max_element_m");
+    z.nodes += ds::element_count(s);
+  }
+  const bool prescribed_top = c.table("top_drive").str("mode") == "prescribed";
+  const std::string am = c.table("axial").str("mode");
+  const double nt = z.nodes - (prescribed_top ? 1 : 0);
+  const double na = am == "constant_wob" ? 0.0 : z.nodes - (am == "top_velocity" ? 1 : 0);
+  z.states = 2 * nt + 2 * na + cells;
+  return z;
+}
+
+/// Refuses (InputError) a string scene whose estimated peak memory or output exceeds the
+/// limits; cells: delay cells of the regenerative model (0: none, or not yet known).
+void check_string_resources(const Case& c, const std::string& scene, double cells) {
+  const StringSize z = string_size(c, cells);
+  const double N2 = z.nodes * z.nodes, n2 = z.states * z.states;
+  double mem = kSystemBytesPerNode2 * N2;
+  std::string how = "dense string matrices: N = " + format_number(z.nodes) + " nodes, ~" +
+                    format_number(kSystemBytesPerNode2) + " N^2 bytes";
+  if (scene != "string_modes") {
+    const bool full = c.table("stability").str("method") == "full";
+    double copies = 1;
+    if (scene == "string_stability" && c.table("stability").boolean("map"))
+      copies = std::max(1, resource_limits().threads);  // one analyzer per map worker
+    mem += copies * (full ? kFullBytesPerState2 : kModalBytesPerState2) * n2;
+    char w[64];
+    std::snprintf(w, sizeof w, "%.1e", 25.0 * z.states * n2);
+    how += "; state matrix of n = " + format_number(z.states) + " states and its eigenvalue solve, ~" +
+           format_number(full ? kFullBytesPerState2 : kModalBytesPerState2) + " n^2 bytes" +
+           (copies > 1 ? " per map thread (" + format_number(copies) + " threads)" : std::string()) +
+           (full ? ", ~" + std::string(w) + " floating-point operations (25 n^3)" : std::string());
+  }
+  if (scene == "string_time") {
+    const CaseTable& tt = c.table("time");
+    const double samples = std::floor(tt.real("duration_s") * tt.real("sample_rate_Hz") + 1e-9) + 1;
+    const double cols = 7.0 + (c.table("axial").str("mode") != "constant_wob" ? 1 : 0) + (cells > 0 ? 1 : 0);
+    mem += 16.0 * n2 + kSampleBytes * samples;  // a dense Jacobian and its LU; samples in memory
+    how += "; " + format_number(samples) + " samples in memory";
+    check_output_estimate(c, samples * cols * 8.0, "string_time",
+                          format_number(samples) + " samples (time.duration_s x time.sample_rate_Hz) x " +
+                              format_number(cols) + " channels x 8 bytes");
+  }
+  check_memory_estimate(c, mem, scene, how);
+}
+
+/// check_string_resources without, then (regenerative model) with the delay cells the run
+/// will use (finding them needs the torsional modes, an N^3 solve the first check bounds).
+void check_string_resources(const Case& c, const std::string& scene) {
+  check_string_resources(c, scene, 0.0);
+  if (c.table("depth_of_cut").str("model") != "regenerative") return;
+  const double rpm_min = scene == "string_stability" ? stability_rpm_min(c) : -1;
+  check_string_resources(c, scene, delay_resolution(c, rpm_min).cells);
+}
+
+/// The time run's windows against the run itself: enough samples, metrics and growth windows
+/// inside [0, duration_s].
+void validate_time(const Case& c) {
+  const CaseTable& tt = c.table("time");
+  const double T = tt.real("duration_s"), fs = tt.real("sample_rate_Hz");
+  const double samples = std::floor(T * fs + 1e-9);
+  if (samples < kMinTimeSamples)
+    tt.fail("sample_rate_Hz", ">= " + format_number(kMinTimeSamples) + " / duration_s = " +
+                                  format_number(kMinTimeSamples / T) + " [Hz]",
+            "the run would have " + format_number(samples) + " samples after t = 0; the metrics need at least " +
+                format_number(kMinTimeSamples));
+  const double m0 = tt.real("metrics_start_s");
+  if (m0 >= 0 && !(m0 + kMinTimeSamples / fs <= T))
+    tt.fail("metrics_start_s", "-1 or <= duration_s - " + format_number(kMinTimeSamples) + " samples = " +
+                                   format_number(T - kMinTimeSamples / fs) + " [s]",
+            "the metrics window would start after the run ends (or hold too few samples)");
+  const double g1 = tt.real("growth_window_s");
+  if (g1 >= 0 && !(g1 > 0 && g1 <= T))
+    tt.fail("growth_window_s", "-1 or in (0, duration_s = " + format_number(T) + "] [s]",
+            "end of the growth-fit window");
+  const double g0 = tt.real("growth_start_s");
+  if (g0 >= 0 && !(g0 < (g1 >= 0 ? g1 : T)))
+    tt.fail("growth_start_s", "-1 or < " + std::string(g1 >= 0 ? "growth_window_s" : "duration_s") + " = " +
+                                  format_number(g1 >= 0 ? g1 : T) + " [s]",
+            "start of the growth-fit window");
 }
 
 void validate_string(const Case& c) {
@@ -307,10 +562,18 @@ void register_string_scenes() {
                with({"stability"})});
   r.add_scene({"string_time", "Time-domain run (HFTO onset, limit cycle, stick-slip) with its metrics.",
                with({"solver", "time", "stability"})});
-  auto val_modes = [](const Case& c) { (void)make_system(c); };
+  auto val_modes = [](const Case& c) {
+    check_string_resources(c, "string_modes");
+    (void)make_system(c);
+  };
   add_scene({"string_modes", val_modes, run_modes});
-  add_scene({"string_stability", validate_string, run_stability});
+  add_scene({"string_stability", [](const Case& c) {
+               check_string_resources(c, "string_stability");
+               validate_string(c);
+             }, run_stability});
   add_scene({"string_time", [](const Case& c) {
+               check_string_resources(c, "string_time");
+               validate_time(c);
                validate_string(c);
                (void)integrator_options(c, make_system(c));
              }, run_time});

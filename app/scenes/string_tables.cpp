@@ -1,6 +1,7 @@
 // Case-file tables of the drill-string scenes and their conversion to drillstring/ structs.
 #include "string_case.hpp"
 #include "coupling_case.hpp"
+#include "drillsim/drillstring/stability.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -27,7 +28,10 @@ void register_string_tables(SchemaRegistry& r) {
                 real("shear_modulus_Pa", "Pa", 80.8e9, 1e9, 1e12, "shear modulus G"),
                 real("density_kg_m3", "kg/m3", 7850.0, 0, 3e4, "material density", true),
                 real("max_element_m", "m", 10.0, 0, 1e3,
-                     "largest element length (HFTO: keep BHA elements <= 1 m)", true)}});
+                     "largest element length (HFTO: keep BHA elements <= 1 m)", true),
+                real("yield_strength_Pa", "Pa", 517e6, 1e6, 1e10,
+                     "minimum yield strength for the torsional yield check (default: API 5DP grade E-75, 517 MPa; "
+                     "S-135: 931 MPa)")}});
   r.add_table({"top_drive", "Top drive: PI speed controller or prescribed speed.", false, 0, 1,
                {choice("mode", "pi", {"pi", "prescribed"}, "speed control at the top"),
                 real("rpm", "rev/min", 120.0, 0, 1000.0, "reference (set-point) speed", true),
@@ -87,7 +91,8 @@ void register_string_tables(SchemaRegistry& r) {
                 real("cells_per_wavelength", "-", 40.0, 4.0, 1000.0,
                      "regenerative: cells per wavelength of max_frequency_Hz over the delay 2 pi/(N W) at the slowest speed"),
                 real("max_frequency_Hz", "Hz", 0.0, 0.0, 1e5,
-                     "regenerative: highest frequency to resolve (0 = the fastest of stability.report_modes torsional modes)"),
+                     "regenerative: highest frequency to resolve (0 = the fastest of the lowest stability.report_modes "
+                     "torsional modes, 20 when report_modes = 0)"),
                 real("smoothing_m", "m", 1e-6, 0, 1e-3, "smooth max() width in the surface update"),
                 real("omega_min_rad_s", "rad/s", 0.5, 0, 100.0, "quasi_static: floor of W in 2 pi V / W", true)}});
   r.add_table({"damping", "Structural and mud damping.", false, 0, 1,
@@ -124,7 +129,9 @@ void register_string_tables(SchemaRegistry& r) {
                 integer("modes", 60, 2, 10000, "modes per bar kept by the modal method"),
                 boolean("low_rank_update", true,
                         "solve each point as a rank-1/2 update of the bit-free string (checked; dense if the check fails)"),
-                integer("report_modes", 20, 1, 1000, "torsional modes reported with the Hohl criterion"),
+                integer("report_modes", 0, 0, 10000,
+                        "torsional modes reported with the Hohl criterion (0: every mode up to and including the highest "
+                        "unstable one, by eigenvalue or Hohl, at least 20); the map's Hohl line uses every mode"),
                 boolean("map", true, "compute a stability map over rpm x wob"),
                 real("rpm_min", "rev/min", 20.0, 0, 1000.0, "map: lowest speed", true),
                 real("rpm_max", "rev/min", 200.0, 0, 2000.0, "map: highest speed", true),
@@ -138,8 +145,10 @@ void register_string_tables(SchemaRegistry& r) {
                 real("perturbation_rad_s", "rad/s", 0.01, -100, 100, "initial bit speed kick on steady drilling"),
                 real("metrics_start_s", "s", -1.0, -1, 1e5,
                      "start of the metrics window (-1: last half of the run)"),
+                real("growth_start_s", "s", -1.0, -1, 1e5,
+                     "start of the growth-fit window (-1: one demodulation window after t = 0, past the kick transient)"),
                 real("growth_window_s", "s", -1.0, -1, 1e5,
-                     "window for the fitted growth rate from t = 0 (-1: until 30 % of the peak)")}});
+                     "end of the growth-fit window (-1: where the envelope reaches 30 % of its peak or 5 % of the bit speed)")}});
 }
 
 ds::StringParams string_params(const Case& c) {
@@ -147,8 +156,12 @@ ds::StringParams string_params(const Case& c) {
   for (const CaseTable& t : c.array("string.section")) {
     ds::Section s{t.str("name"), t.real("length_m"), t.real("od_m"), t.real("id_m"),
                   t.real("youngs_modulus_Pa"), t.real("shear_modulus_Pa"), t.real("density_kg_m3"),
-                  t.real("max_element_m")};
+                  t.real("max_element_m"), t.real("yield_strength_Pa")};
     if (!(s.id_m < s.od_m)) t.fail("id_m", "< od_m (" + std::to_string(s.od_m) + " m)", "ID >= OD leaves no wall");
+    if (const double ne = ds::element_count(s); !(ne <= ds::kMaxNodes))
+      t.fail("max_element_m", ">= length_m / " + format_number(ds::kMaxNodes) + " = " +
+                                  format_number(s.length_m / ds::kMaxNodes) + " [m]",
+             "the section would have " + format_number(ne) + " elements, more than a model can index");
     p.sections.push_back(s);
   }
   p.mass = c.table("string").str("mass") == "consistent" ? ds::MassModel::Consistent : ds::MassModel::Lumped;
@@ -192,7 +205,8 @@ ds::DelayResolution delay_resolution(const Case& c, double rpm_min) {
   if (rpm_min < 0) rpm_min = c.table("top_drive").real("rpm");
   double f = d.real("max_frequency_Hz");
   if (!(f > 0)) {
-    const int modes = c.tables_.count("stability") ? static_cast<int>(c.table("stability").integer("report_modes")) : 20;
+    const long rm = c.tables_.count("stability") ? c.table("stability").integer("report_modes") : 0;
+    const int modes = rm > 0 ? static_cast<int>(rm) : ds::kAutoReportModes;
     try {
       f = ds::torsional_mode_frequency_Hz(string_params(c), modes);
     } catch (const std::invalid_argument& e) {
@@ -206,7 +220,40 @@ ds::DelayResolution delay_resolution(const Case& c, double rpm_min) {
   return ds::delay_resolution(blades, rpm_min, f, use, cpw);
 }
 
-void report_delay_resolution(const Case& c, Output& out, const std::string& scene, double rpm_min) {
+void SceneWarnings::add(const std::string& text) {
+  std::cerr << "drillsim: warning: " << scene_ << ": " << text << "\n";
+  items_.push_back(text);
+}
+
+void SceneWarnings::write(Output& out) const {
+  std::string joined;
+  for (const std::string& w : items_) joined += (joined.empty() ? "" : "; ") + w;
+  out.write_strings("/" + scene_ + "/warnings", items_,
+                    "warnings about the numbers of this scene (resolution, tolerances, growth fit, stiffness, yield)");
+  out.attr_int("/" + scene_, "warnings", static_cast<long>(items_.size()));
+  out.summary(scene_ + ".warnings", joined.empty() ? std::string("none") : joined);
+}
+
+double steady_yield_ratio(const ds::DrillStringSystem& sys, double tob_N_m, std::string* where) {
+  const ds::StringParams& p = sys.params();
+  const double omega = sys.operating_point().omega_rad_s;
+  double below = 0, worst = 0;  // string length below the current section's top
+  for (const ds::Section& s : p.sections) below += s.length_m;
+  for (std::size_t i = 0; i < p.sections.size(); ++i) {
+    const ds::Section& s = p.sections[i];
+    const double T = std::abs(tob_N_m) + p.damping.torsional_viscous_N_m_s * std::abs(omega) * below;
+    const double r = T / s.torsional_yield_torque_N_m();
+    if (r > worst) {
+      worst = r;
+      if (where) *where = "string.section[" + std::to_string(i) + "] (" + s.name + ")";
+    }
+    below -= s.length_m;
+  }
+  return worst;
+}
+
+void report_delay_resolution(const Case& c, Output& out, SceneWarnings& warn, const std::string& scene,
+                             double rpm_min) {
   const CaseTable& d = c.table("depth_of_cut");
   if (d.str("model") != "regenerative") return;
   const ds::DelayResolution r = delay_resolution(c, rpm_min);
@@ -223,14 +270,13 @@ void report_delay_resolution(const Case& c, Output& out, const std::string& scen
   out.summary(k + "under_resolved", r.resolved ? "no" : "yes");
   if (r.resolved) return;
   std::ostringstream w;
-  w << scene << ": depth_of_cut.cells = " << r.cells << " gives " << r.cells_per_wavelength
+  w << "depth_of_cut.cells = " << r.cells << " gives " << r.cells_per_wavelength
     << " cells per wavelength of " << r.frequency_Hz << " Hz over the " << r.delay_s << " s delay at "
     << (rpm_min < 0 ? c.table("top_drive").real("rpm") : rpm_min) << " rev/min; the rule (cells_per_wavelength = "
     << d.real("cells_per_wavelength") << ") needs " << r.cells_needed
     << (r.cells_needed > kMaxDelayCells ? " (more than the 5000 allowed)" : "")
     << ": the run is under-resolved (growth rates and verdicts may be wrong)";
-  std::cerr << "drillsim: warning: " << w.str() << "\n";
-  out.summary(scene + ".warnings", w.str());
+  warn.add(w.str());
   out.write_string("/" + scene + "/delay_resolution/warning", w.str());
 }
 

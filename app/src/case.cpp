@@ -90,15 +90,33 @@ std::string line_note(const toml::source_region& r) {
   return " (line " + std::to_string(r.begin.line) + ")";
 }
 
-/// "string \"abc\"", "integer 3", "float 2.5", "boolean true", "array [ 1, 2 ]", "table".
+/// A node as short text for messages: long strings and arrays are cut (format_value_brief),
+/// nested arrays beyond three levels shown as [...], tables as {...}.
+std::string brief(const toml::node& n, int level = 0) {
+  if (const toml::array* a = n.as_array()) {
+    if (level >= 3) return "[...]";
+    std::string out = "[";
+    const std::size_t shown = std::min(a->size(), kBriefItems);
+    for (std::size_t i = 0; i < shown; ++i) out += (i ? ", " : "") + brief(*a->get(i), level + 1);
+    if (a->size() > shown) out += ", ... (" + std::to_string(a->size()) + " items)";
+    return out + "]";
+  }
+  if (n.is_table()) return "{...}";
+  if (n.is_string()) return format_value_brief(*n.value<std::string>());
+  std::ostringstream os;
+  n.visit([&](const auto& v) { os << v; });
+  return os.str();
+}
+
+/// "string \"abc\"", "integer 3", "float 2.5", "boolean true", "array [1, 2]", "table".
 std::string describe(const toml::node& n) {
   std::ostringstream os;
   switch (n.type()) {
-    case toml::node_type::string: os << "string " << format_value(*n.value<std::string>()); break;
+    case toml::node_type::string: os << "string " << format_value_brief(*n.value<std::string>()); break;
     case toml::node_type::integer: os << "integer " << *n.value<int64_t>(); break;
     case toml::node_type::floating_point: os << "float " << format_number(*n.value<double>()); break;
     case toml::node_type::boolean: os << "boolean " << (*n.value<bool>() ? "true" : "false"); break;
-    case toml::node_type::array: os << "array " << *n.as_array(); break;
+    case toml::node_type::array: os << "array " << brief(n); break;
     case toml::node_type::table: os << "a table"; break;
     case toml::node_type::date: os << "date " << *n.as_date(); break;
     case toml::node_type::time: os << "time " << *n.as_time(); break;
@@ -706,7 +724,7 @@ class Loader {
         if (!n.is_string()) throw wrong_type();
         std::string s = *n.value<std::string>();
         if (!f.choices.empty() && std::find(f.choices.begin(), f.choices.end(), s) == f.choices.end())
-          throw InputError(with_doc(src + ": field '" + shown + "' = " + format_value(s) +
+          throw InputError(with_doc(src + ": field '" + shown + "' = " + format_value_brief(s) +
                                         " is not a valid choice: allowed " + f.range_text(),
                                     f.doc));
         return s;
@@ -726,9 +744,11 @@ class Loader {
           out.push_back(*x);
         }
         if (out.size() < f.min_len || out.size() > f.max_len)
-          throw InputError(input_message(src, shown, format_value(out) + " (" +
-                                                         std::to_string(out.size()) + " items)",
-                                         allowed, f.doc));
+          throw InputError(input_message(
+              src, shown,
+              out.size() > kBriefItems ? format_value_brief(out)
+                                       : format_value(out) + " (" + std::to_string(out.size()) + " items)",
+              allowed, f.doc));
         return out;
       }
     }
@@ -790,7 +810,7 @@ void CaseTable::fail(const std::string& name, const std::string& allowed,
   const bool from_set =
       std::find(overridden_.begin(), overridden_.end(), name) != overridden_.end();
   throw InputError(input_message(from_set ? kSetSource : file_, path_ + "." + name,
-                                 format_value(it->second), allowed, detail));
+                                 format_value_brief(it->second), allowed, detail));
 }
 
 const CaseTable& Case::table(const std::string& path) const {
@@ -807,6 +827,36 @@ const std::vector<CaseTable>& Case::array(const std::string& path) const {
     throw std::logic_error("case has no array of tables '" + path + "' (not read by scene(s) " +
                            join(scenes_, ", ") + ", or not an array)");
   return it->second;
+}
+
+std::string Case::output_path(const std::string& p) const {
+  const std::filesystem::path q(p);
+  if (q.is_absolute() || out_dir_.empty()) return p;
+  return (std::filesystem::path(out_dir_) / q).string();
+}
+
+namespace {
+std::string canonical_path(const std::string& p) {
+  std::error_code ec;
+  const std::filesystem::path w = std::filesystem::weakly_canonical(std::filesystem::absolute(p, ec), ec);
+  return ec ? std::filesystem::absolute(p).lexically_normal().string() : w.string();
+}
+}  // namespace
+
+void Case::add_input(const std::string& path) const {
+  if (path.empty()) return;
+  const std::string c = canonical_path(path);
+  if (std::find(inputs_.begin(), inputs_.end(), c) == inputs_.end()) inputs_.push_back(c);
+}
+
+void Case::check_not_input(const std::string& path, const std::string& who) const {
+  const std::string c = canonical_path(path);
+  std::vector<std::string> all = inputs_;
+  if (!file_.empty()) all.push_back(canonical_path(file_));
+  for (const std::string& in : all)
+    if (in == c)
+      throw InputError(file_ + ": " + who + " = \"" + path + "\" is an input of this run (" + in +
+                       "): a run never overwrites its inputs; write it elsewhere");
 }
 
 Case load_case_text(const std::string& text, const std::string& name,

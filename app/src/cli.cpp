@@ -32,6 +32,7 @@ struct Options {
   std::vector<std::string> sets;
   bool quiet = false;
   int threads = 0;  ///< --threads; 0 = hardware threads
+  ResourceLimits limits;  ///< --max-memory, --max-output
   std::string command_line;  ///< for provenance
 };
 
@@ -107,7 +108,7 @@ std::optional<Options> parse(const std::vector<std::string>& args, std::ostream&
     if (is("--set")) {
       o.sets.push_back(value("--set"));
     } else if (is("--out")) {
-      if (cmd != "run") throw UsageError{"--out is only used by 'run'"};
+      if (cmd != "run" && cmd != "check") throw UsageError{"--out is only used by 'run' and 'check'"};
       o.out_dir = value("--out");
       if (o.out_dir.empty()) throw UsageError{"--out needs a directory"};
     } else if (a == "--quiet" || a == "-q") {
@@ -119,6 +120,15 @@ std::optional<Options> parse(const std::vector<std::string>& args, std::ostream&
       if (v.empty() || *end != '\0' || n < 1 || n > 1024)
         throw UsageError{"--threads needs a whole number in [1, 1024], got '" + v + "'"};
       o.threads = static_cast<int>(n);
+    } else if (is("--max-memory") || is("--max-output")) {
+      const bool mem = is("--max-memory");
+      const std::string opt = mem ? "--max-memory" : "--max-output";
+      const std::string v = value(opt);
+      char* end = nullptr;
+      const double gb = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end != '\0' || !(gb > 0) || !(gb <= 1e6))
+        throw UsageError{opt + " needs a size in GB in (0, 1e6], got '" + v + "'"};
+      (mem ? o.limits.memory_bytes : o.limits.output_bytes) = gb * 1e9;
     } else if (a.size() > 1 && a[0] == '-') {
       throw UsageError{"unknown option '" + a + "' for '" + cmd + "' (see 'drillsim --help')"};
     } else if (o.case_path.empty()) {
@@ -143,7 +153,7 @@ void close_failed(Output& o, const std::string& msg, double wall_s, std::ostream
   try {
     o.close("failed", wall_s);
   } catch (const std::exception& e) {
-    err << "drillsim: warning: closing " << o.h5_path() << ": " << e.what() << "\n";
+    err << "drillsim: warning: closing " << o.h5_path() << ": " << truncate_message(e.what()) << "\n";
   }
 }
 
@@ -153,6 +163,14 @@ int run_or_check(const Options& opt, std::ostream& out, std::ostream& err) {
     install_interrupt_handler();
   }
   RunContext ctx(opt.quiet, opt.threads);
+  ResourceLimits limits = opt.limits;
+  limits.threads = ctx.threads();
+  set_resource_limits(limits);
+
+  std::string stem = std::filesystem::path(opt.case_path).stem().string();
+  if (stem.empty()) stem = "drillsim";
+  const std::string base_dir =
+      opt.out_dir.empty() ? (std::filesystem::path("out") / stem).string() : opt.out_dir;
 
   // 1. Everything that can be wrong with the input is found here, before any output exists.
   Case c;
@@ -160,6 +178,7 @@ int run_or_check(const Options& opt, std::ostream& out, std::ostream& err) {
   try {
     ensure_registered();
     c = load_case(opt.case_path, opt.sets);
+    c.out_dir_ = base_dir;  // scenes resolve their outputs (maps, caches) inside it
     for (const std::string& name : c.scenes()) {
       const Scene* s = find_scene(name);
       if (!s) {
@@ -172,19 +191,22 @@ int run_or_check(const Options& opt, std::ostream& out, std::ostream& err) {
       scenes.push_back(s);
     }
   } catch (const InputError& e) {
-    err << "drillsim: error: " << e.what() << "\n";
+    err << "drillsim: error: " << truncate_message(e.what()) << "\n";
     return kExitBadInput;
   }
   if (opt.command == "check") {
+    try {
+      check_output_dir(base_dir);  // what the run's lock would refuse, without creating anything
+    } catch (const OutputDirError& e) {
+      err << "drillsim: error: " << truncate_message(e.what()) << "\n";
+      return kExitBadInput;
+    }
     out << opt.case_path << ": ok (scenes: " << join(c.scenes(), ", ") << ")\n";
     return kExitOk;
   }
 
   // 2. Output and provenance.
-  std::string stem = std::filesystem::path(opt.case_path).stem().string();
-  if (stem.empty()) stem = "drillsim";
-  std::string dir =
-      opt.out_dir.empty() ? (std::filesystem::path("out") / stem).string() : opt.out_dir;
+  std::string dir = base_dir;
   // Under mpirun every rank runs this; ranks > 0 keep their run record in DIR/rankN so that
   // no two processes write one file (rank 0 writes DIR and merges what the scene shares).
   for (const char* var : {"OMPI_COMM_WORLD_RANK", "PMI_RANK"})
@@ -198,7 +220,7 @@ int run_or_check(const Options& opt, std::ostream& out, std::ostream& err) {
   try {
     lock.emplace(dir);
   } catch (const OutputDirError& e) {
-    err << "drillsim: error: " << e.what() << "\n";
+    err << "drillsim: error: " << truncate_message(e.what()) << "\n";
     return kExitBadInput;
   }
   std::optional<Output> o;
@@ -219,8 +241,8 @@ int run_or_check(const Options& opt, std::ostream& out, std::ostream& err) {
       o->attr("/" + name, "doc", sc ? sc->doc : std::string());
     }
   } catch (const std::exception& e) {
-    if (o) close_failed(*o, e.what(), ctx.elapsed_s(), err);
-    err << "drillsim: run failed: cannot write the output in " << dir << ": " << e.what()
+    if (o) close_failed(*o, truncate_message(e.what()), ctx.elapsed_s(), err);
+    err << "drillsim: run failed: cannot write the output in " << dir << ": " << truncate_message(e.what())
         << "\n";
     return kExitRunFailed;
   }
@@ -236,20 +258,20 @@ int run_or_check(const Options& opt, std::ostream& out, std::ostream& err) {
     o->close(interrupt_requested() ? "interrupted" : "complete", ctx.elapsed_s());
   } catch (const InputError& e) {
     ctx.end();
-    close_failed(*o, e.what(), ctx.elapsed_s(), err);
-    err << "drillsim: error: " << e.what() << "\n";
+    close_failed(*o, truncate_message(e.what()), ctx.elapsed_s(), err);
+    err << "drillsim: error: " << truncate_message(e.what()) << "\n";
     return kExitBadInput;
   } catch (const ds::IntegrationError& e) {
     ctx.end();
-    const std::string msg = std::string(e.what()) + " (integrator gave up at t = " +
+    const std::string msg = std::string(truncate_message(e.what())) + " (integrator gave up at t = " +
                             format_number(e.time()) + " s)";
     close_failed(*o, msg, ctx.elapsed_s(), err);
     err << "drillsim: run failed: " << msg << "\n";
     return kExitRunFailed;
   } catch (const std::exception& e) {
     ctx.end();
-    close_failed(*o, e.what(), ctx.elapsed_s(), err);
-    err << "drillsim: run failed: " << e.what() << "\n";
+    close_failed(*o, truncate_message(e.what()), ctx.elapsed_s(), err);
+    err << "drillsim: run failed: " << truncate_message(e.what()) << "\n";
     return kExitRunFailed;
   } catch (...) {
     ctx.end();
@@ -280,24 +302,34 @@ std::string usage_text() {
          "\n"
          "usage:\n"
          "  drillsim run CASE.toml [--out DIR] [--set key=value ...] [--threads N] [--quiet]\n"
-         "  drillsim check CASE.toml [--set key=value ...]\n"
+         "               [--max-memory GB] [--max-output GB]\n"
+         "  drillsim check CASE.toml [--out DIR] [--set key=value ...] [--max-memory GB]\n"
+         "                 [--max-output GB]\n"
          "  drillsim schema\n"
          "  drillsim --help | --version\n"
          "\n"
          "commands:\n"
          "  run     validate the case, run its scene(s), write DIR/<case>.h5 and\n"
          "          DIR/summary.json (default DIR: out/<case file name without .toml>)\n"
-         "  check   validate the case (and the --set overrides) without running it\n"
+         "  check   every validation 'run' does (the case, the --set overrides, the files it\n"
+         "          reads, the resource limits, DIR), without running or writing anything\n"
          "  schema  print the case-file reference (docs/CASES.md) as markdown\n"
          "\n"
          "options:\n"
-         "  --out DIR        output directory (run)\n"
+         "  --out DIR        output directory (run; check validates it); relative output\n"
+         "                   paths of a case (force_map.map_file, the specimen cache)\n"
+         "                   resolve inside it\n"
          "  --set key=value  override a case field, repeatable; the value is TOML, a bare\n"
          "                   word is a string: --set bit.radius_m=0.1,\n"
          "                   --set solver.method=adams, --set string.section.0.length_m=300\n"
          "                   (items of an array of tables by 0-based index)\n"
          "  --threads N      worker threads (default: all hardware threads); results do\n"
          "                   not depend on it\n"
+         "  --max-memory GB  refuse (exit 2, before any work) a case whose estimated peak\n"
+         "                   memory exceeds this (default 8 GB): dense matrices and\n"
+         "                   eigenvalue solves of the string, time series held in memory\n"
+         "  --max-output GB  the same for the estimated size of the files written\n"
+         "                   (default 20 GB): sample count x channels, snapshots\n"
          "  --quiet, -q      no progress or summary lines (progress is only shown on a\n"
          "                   terminal, for runs longer than a few seconds)\n"
          "  --help, -h       this help\n"
@@ -322,11 +354,11 @@ int cli_main(const std::vector<std::string>& args, std::ostream& out, std::ostre
     }
     return run_or_check(*opt, out, err);
   } catch (const UsageError& e) {
-    err << "drillsim: error: " << e.msg << "\n";
+    err << "drillsim: error: " << truncate_message(e.msg) << "\n";
     return kExitBadInput;
   } catch (const std::exception& e) {
     // Programming errors (a broken schema, ...), not the user's fault.
-    err << "drillsim: internal error: " << e.what() << "\n";
+    err << "drillsim: internal error: " << truncate_message(e.what()) << "\n";
     return kExitRunFailed;
   }
 }

@@ -173,7 +173,7 @@ std::atomic<bool> g_hdf5_close_failed{false};
 
 const std::vector<std::string>& reserved_summary_keys() {
   static const std::vector<std::string> keys{"status", "wall_time_s", "drillsim_version",
-                                             "h5_file", "output_error"};
+                                             "h5_file", "output_error", "valid_rows"};
   return keys;
 }
 
@@ -199,6 +199,23 @@ std::string first_non_directory(const fs::path& p) {
   return {};
 }
 }  // namespace
+
+void check_output_dir(const std::string& dir0) {
+  const std::string dir = dir0.empty() ? "." : dir0;
+  const std::string shown = "output directory '" + dir + "'";
+  std::string bare = dir;
+  while (bare.size() > 1 && bare.back() == '/') bare.pop_back();
+  if (const std::string f = first_non_directory(bare); !f.empty())
+    throw OutputDirError(shown + (f == bare ? std::string(" is a file, not a directory")
+                                            : " lies under '" + f + "', which is a file") +
+                         " (choose another --out)");
+  fs::path p = fs::absolute(fs::path(bare)).lexically_normal();
+  std::error_code ec;
+  while (!fs::exists(p, ec) && p.has_parent_path() && p != p.parent_path()) p = p.parent_path();
+  if (::access(p.c_str(), W_OK | X_OK) != 0)
+    throw OutputDirError(shown + " is not writable: " + p.string() + ": " + std::strerror(errno) +
+                         " (choose another --out)");
+}
 
 OutputDirLock::OutputDirLock(const std::string& dir) : dir_(dir.empty() ? "." : dir) {
   const std::string shown = "output directory '" + dir_ + "'";
@@ -262,14 +279,14 @@ using Clock = std::chrono::steady_clock;
 /// a long run keeps its data on disk even if the scene never calls flush().
 constexpr double kAutoFlush_s = 10.0;
 
+struct SeriesState;
+
 /// The open file as seen by its series writers.
 struct FileState {
   hid_t file = -1;  ///< not owned (Output::Impl owns it)
   Clock::time_point last_flush = Clock::now();
-  void flush() {
-    check(H5Fflush(file, H5F_SCOPE_LOCAL), "flush");
-    last_flush = Clock::now();
-  }
+  std::vector<std::weak_ptr<SeriesState>> series;  ///< to mark their valid rows after a flush
+  void flush();
 };
 
 /// Shared between the SeriesWriter and the Output that created it (so close() can finish it).
@@ -304,14 +321,40 @@ struct SeriesState {
     buffer.clear();
   }
 
-  /// Write what is buffered and release the dataset (idempotent).
+  /// Attribute valid_rows = rows: the rows of the dataset that hold data. Rows beyond it (a
+  /// write that failed after the extent grew, or a kill before the data reached the disk)
+  /// read as zeros and are not data.
+  void mark_valid(hsize_t rows) {
+    const long long v = static_cast<long long>(rows);
+    if (check(H5Aexists(dset.get(), "valid_rows"), "check attribute valid_rows of " + path) > 0) {
+      H5Handle a = make(H5Aopen(dset.get(), "valid_rows", H5P_DEFAULT), H5Aclose, "open valid_rows of " + path);
+      check(H5Awrite(a.get(), H5T_NATIVE_LLONG, &v), "write valid_rows of " + path);
+    } else {
+      write_numeric_attr(dset.get(), "valid_rows", H5T_STD_I64LE, H5T_NATIVE_LLONG, v);
+    }
+    valid_rows = rows;
+  }
+  hsize_t valid_rows = 0;
+
+  /// Write what is buffered, mark every row valid and release the dataset (idempotent). A
+  /// failed write leaves valid_rows at the rows written before it.
   void finish() {
     if (!open) return;
     open = false;
     write_buffer();
+    mark_valid(rows_written);
     dset.reset();
   }
 };
+
+void FileState::flush() {
+  check(H5Fflush(file, H5F_SCOPE_LOCAL), "flush");
+  last_flush = Clock::now();
+  // Rows written before this flush are on disk now. The new count lands with the next flush
+  // (or the close), so the count in the file never exceeds the rows that reached the disk.
+  for (auto& w : series)
+    if (auto st = w.lock(); st && st->open) st->mark_valid(st->rows_written);
+}
 }  // namespace
 
 struct SeriesWriter::Impl {
@@ -469,10 +512,22 @@ struct Output::Impl {
     set_unit_doc(d.get(), unit, doc);
   }
 
+  /// Finish every series (the first failure is rethrown after all were tried) and note the
+  /// rows each holds for summary.json.
   void finish_series() {
-    for (auto& s : series) s->finish();
+    std::exception_ptr first;
+    for (auto& st : series) {
+      try {
+        st->finish();
+      } catch (...) {
+        if (!first) first = std::current_exception();
+      }
+      valid_rows[st->path] = static_cast<long long>(st->valid_rows);
+    }
     series.clear();
+    if (first) std::rethrow_exception(first);
   }
+  nlohmann::ordered_json valid_rows = nlohmann::ordered_json::object();
 };
 
 Output::Output(const std::string& dir, const std::string& name) : impl_(std::make_unique<Impl>()) {
@@ -621,7 +676,9 @@ SeriesWriter Output::series(const std::string& path0, const std::vector<std::str
   impl_->set_unit_doc(state->dset.get(), same ? units.front() : "per column: see 'units'", doc);
   write_strings_attr(state->dset.get(), "columns", columns);
   write_strings_attr(state->dset.get(), "units", units);
+  state->mark_valid(0);
   impl_->series.push_back(state);
+  impl_->file_state->series.push_back(state);
   SeriesWriter w;
   w.impl_ = std::make_unique<SeriesWriter::Impl>();
   w.impl_->state = std::move(state);
@@ -747,6 +804,7 @@ void Output::close(const std::string& status0, double wall_time_s) {
   j["h5_file"] = impl_->name + (h5_error.empty() ? ".h5" : ".h5.tmp");
   for (auto it = impl_->summary.begin(); it != impl_->summary.end(); ++it) j[it.key()] = it.value();
   if (!h5_error.empty()) j["output_error"] = h5_error;
+  if (!impl_->valid_rows.empty()) j["valid_rows"] = impl_->valid_rows;
   const fs::path sum = fs::path(impl_->dir) / "summary.json";
   const fs::path sum_tmp = fs::path(impl_->dir) / "summary.json.tmp";
   std::string json_error = write_file_checked(sum_tmp, j.dump(2) + "\n");

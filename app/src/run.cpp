@@ -62,6 +62,47 @@ void request_interrupt() { g_interrupt.store(SIGINT); }
 void clear_interrupt() { g_interrupt.store(0); }
 
 // ---------------------------------------------------------------------------------------------
+// Resource limits
+
+namespace {
+ResourceLimits g_limits;
+}
+
+const ResourceLimits& resource_limits() { return g_limits; }
+void set_resource_limits(const ResourceLimits& l) { g_limits = l; }
+
+std::string bytes_text(double b) {
+  char buf[64];
+  const char* unit = "B";
+  double v = b;
+  for (const char* u : {"kB", "MB", "GB", "TB", "PB"}) {
+    if (v < 1000.0) break;
+    v /= 1000.0;
+    unit = u;
+  }
+  std::snprintf(buf, sizeof buf, v < 10 && unit[0] != 'B' ? "%.1f %s" : "%.0f %s", v, unit);
+  return buf;
+}
+
+namespace {
+void check_estimate(const Case& c, double bytes, double limit, const std::string& what,
+                    const std::string& how, const char* kind, const char* option) {
+  if (!(bytes > limit)) return;
+  throw InputError(c.file() + ": " + what + " needs an estimated " + bytes_text(bytes) + " of " + kind +
+                   " (" + how + "), more than the limit of " + bytes_text(limit) +
+                   " (raise it with drillsim run --" + option + " GB, or make the case smaller)");
+}
+}  // namespace
+
+void check_memory_estimate(const Case& c, double bytes, const std::string& what, const std::string& how) {
+  check_estimate(c, bytes, g_limits.memory_bytes, what, how, "memory", "max-memory");
+}
+
+void check_output_estimate(const Case& c, double bytes, const std::string& what, const std::string& how) {
+  check_estimate(c, bytes, g_limits.output_bytes, what, how, "output", "max-output");
+}
+
+// ---------------------------------------------------------------------------------------------
 // RunContext
 
 namespace {

@@ -86,6 +86,25 @@ std::string format_value(const Value& v) {
   return std::visit(Visitor{}, v);
 }
 
+std::string format_value_brief(const Value& v) {
+  if (const auto* x = std::get_if<std::vector<double>>(&v); x && x->size() > kBriefItems) {
+    std::vector<std::string> items;
+    for (std::size_t i = 0; i < kBriefItems; ++i) items.push_back(format_number((*x)[i]));
+    std::string out = "[";
+    out += join(items, ", ");
+    out += ", ... (" + std::to_string(x->size()) + " items)]";
+    return out;
+  }
+  if (const auto* s = std::get_if<std::string>(&v); s && s->size() > kBriefChars)
+    return quote(s->substr(0, kBriefChars)) + "... (" + std::to_string(s->size()) + " characters)";
+  return format_value(v);
+}
+
+std::string truncate_message(const std::string& msg, std::size_t max_chars) {
+  if (msg.size() <= max_chars) return msg;
+  return msg.substr(0, max_chars) + " ... (message cut: " + std::to_string(msg.size()) + " characters)";
+}
+
 std::string kind_name(Kind k) {
   switch (k) {
     case Kind::Real: return "real";

@@ -82,17 +82,29 @@ ForceMap::ForceMap(ForceMapData data, MapOptions opt) : data_(std::move(data)), 
   doc_nodes_ = data_.doc_m;
   if (add0) doc_nodes_.insert(doc_nodes_.begin(), 0.0);
   const std::size_t nd2 = doc_nodes_.size();
-  auto grid = [&](const std::vector<double>& v) {
+  // The origin node: a sharp cutter carries no force without a cut (F = 0 at d = 0); a worn one
+  // still presses its wear flat on the rock, F(0) = σℓ (and μσℓ tangentially) in the
+  // cutting–friction split of Detournay & Defourny (1992), docs/COUPLING.md: there F(0) is
+  // the intercept of the line through the two shallowest nodes (the friction part does not
+  // depend on d, the cutting part is proportional to it), not below 0, with the shallowest
+  // node's standard error.
+  auto wear_of = [&](std::size_t k) { return wear_axis_ ? data_.wear_m[k] : data_.provenance.wear_flat_m; };
+  auto grid = [&](const std::vector<double>& v, bool se) {
     std::vector<double> g(nv * nd2 * nw, 0.0);
     for (std::size_t i = 0; i < nv; ++i)
-      for (std::size_t j = 0; j < nd; ++j)
-        for (std::size_t k = 0; k < nw; ++k) g[(i * nd2 + j + (add0 ? 1 : 0)) * nw + k] = v[data_.index(i, j, k)];
+      for (std::size_t k = 0; k < nw; ++k) {
+        for (std::size_t j = 0; j < nd; ++j) g[(i * nd2 + j + (add0 ? 1 : 0)) * nw + k] = v[data_.index(i, j, k)];
+        if (!add0 || !(wear_of(k) > 0)) continue;
+        const double f1 = v[data_.index(i, 0, k)], f2 = v[data_.index(i, 1, k)];
+        const double d1 = data_.doc_m[0], d2 = data_.doc_m[1];
+        g[(i * nd2) * nw + k] = se ? f1 : std::max(0.0, f1 - d1 * (f2 - f1) / (d2 - d1));
+      }
     return g;
   };
   std::vector<std::vector<double>> axes{data_.speed_m_s, doc_nodes_};
   if (wear_axis_) axes.push_back(data_.wear_m);
-  forces_ = TensorHermite(axes, {grid(data_.ft_N_m), grid(data_.fn_N_m)}, opt_.slopes);
-  se_ = TensorHermite(axes, {grid(data_.ft_se_N_m), grid(data_.fn_se_N_m)}, SlopeRule::FiniteDifference);
+  forces_ = TensorHermite(axes, {grid(data_.ft_N_m, false), grid(data_.fn_N_m, false)}, opt_.slopes);
+  se_ = TensorHermite(axes, {grid(data_.ft_se_N_m, true), grid(data_.fn_se_N_m, true)}, SlopeRule::FiniteDifference);
 }
 
 CutterForces ForceMap::at(double v, double d, double w, bool with_se) const {

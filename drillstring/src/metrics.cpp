@@ -101,4 +101,42 @@ double envelope_growth_rate(const Eigen::VectorXd& t, const Eigen::VectorXd& x, 
   return (n * stl - st * sl) / (n * stt - st * st);
 }
 
+Eigen::VectorXd demodulated_envelope(const Eigen::VectorXd& x, double fs, double f, double mean, int window) {
+  const Eigen::Index n = x.size();
+  Eigen::VectorXd a = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN());
+  if (window < 1 || window > n) return a;
+  // z_k = (x_k − mean) e^{−iωt_k}; running sums in long double keep the moving average exact
+  // enough over 10^6 samples.
+  std::vector<std::complex<long double>> cum(static_cast<std::size_t>(n) + 1, 0.0L);
+  const double w = 2 * M_PI * f / fs;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double ph = std::fmod(w * static_cast<double>(k), 2 * M_PI);
+    const std::complex<long double> z(static_cast<long double>((x[k] - mean) * std::cos(ph)),
+                                      static_cast<long double>(-(x[k] - mean) * std::sin(ph)));
+    cum[static_cast<std::size_t>(k) + 1] = cum[static_cast<std::size_t>(k)] + z;
+  }
+  const Eigen::Index h = window / 2;
+  for (Eigen::Index k = h; k + (window - h) <= n; ++k) {
+    const std::complex<long double> s =
+        cum[static_cast<std::size_t>(k - h + window)] - cum[static_cast<std::size_t>(k - h)];
+    a[k] = 2.0 * static_cast<double>(std::abs(s)) / window;
+  }
+  return a;
+}
+
+double log_slope(const Eigen::VectorXd& t, const Eigen::VectorXd& a, double t0, double t1) {
+  double st = 0, sl = 0, stt = 0, stl = 0;
+  long n = 0;
+  for (Eigen::Index i = 0; i < t.size() && i < a.size(); ++i) {
+    if (t[i] < t0 || t[i] > t1 || !(a[i] > 0) || !std::isfinite(a[i])) continue;
+    const double u = t[i] - t0, l = std::log(a[i]);  // shifted time: better conditioning
+    st += u; sl += l; stt += u * u; stl += u * l;
+    ++n;
+  }
+  if (n < 4) return std::numeric_limits<double>::quiet_NaN();
+  const double dn = static_cast<double>(n);
+  const double den = dn * stt - st * st;
+  return den > 0 ? (dn * stl - st * sl) / den : std::numeric_limits<double>::quiet_NaN();
+}
+
 }  // namespace drillsim::ds

@@ -23,6 +23,7 @@ StabilityAnalyzer::StabilityAnalyzer(const DrillStringSystem& sys, const Stabili
     C_t_total_(i, i) += sys_.params().damping.torsional_viscous_N_m_s *
                         sys_.fe().torsion.node_length_m[t0 + i];
   if (sys_.params().top.mode == TopMode::PI) C_t_total_(0, 0) += sys_.params().top.kp_N_m_s;
+  hohl_damping_ = (phi_t_.transpose() * C_t_total_ * phi_t_).diagonal();
 
   if (opt_.method == StabilityMethod::Modal) {
     const int n = sys_.size(), N = sys_.nodes();
@@ -314,15 +315,37 @@ StabilityPoint StabilityAnalyzer::at(double rpm, double wob_N) {
     }
   P.stable = P.max_growth_rate < 0;
 
-  // Per torsional mode: Hohl criterion and the eigenvalue nearest to −Dω + iω√(1−D²).
-  const int nm = std::min<int>(report_modes_, static_cast<int>(w_t_.size()));
+  // Hohl criterion over every torsional mode (O(n): the modal damping is precomputed).
+  const int nmodes = static_cast<int>(w_t_.size());
   const int last = static_cast<int>(phi_t_.rows()) - 1;
+  int highest_unstable = -1;
+  P.hohl_max_growth_rate = -std::numeric_limits<double>::infinity();
+  for (int k = 0; k < nmodes; ++k) {
+    const double b = phi_t_(last, k);
+    const double g = 0.5 * (-P.torque_slope * b * b - hohl_damping_[k]);
+    P.hohl_max_growth_rate = std::max(P.hohl_max_growth_rate, g);
+    if (g > 0) highest_unstable = k;
+  }
+  P.hohl_stable = highest_unstable < 0;
+  // Unstable eigenvalues: the mode nearest in frequency.
+  for (const auto& l : up) {
+    if (l.real() < 0) continue;
+    const double* w0 = w_t_.data();
+    const double* it = std::lower_bound(w0, w0 + nmodes, l.imag());
+    int k = static_cast<int>(it - w0);
+    if (k >= nmodes || (k > 0 && l.imag() - w0[k - 1] < w0[k] - l.imag())) --k;
+    highest_unstable = std::max(highest_unstable, std::max(k, 0));
+  }
+  const int nm = report_modes_ > 0 ? std::min(report_modes_, nmodes)
+                                   : std::min(nmodes, std::max(kAutoReportModes, highest_unstable + 1));
+
+  // Per reported torsional mode: Hohl criterion and the eigenvalue nearest to −Dω + iω√(1−D²).
   for (int k = 0; k < nm; ++k) {
     ModeStability m;
     const double w = w_t_[k];
     m.frequency_Hz = w / (2 * M_PI);
     m.bit_amplitude = phi_t_(last, k);
-    const double c = phi_t_.col(k).dot(C_t_total_ * phi_t_.col(k));
+    const double c = hohl_damping_[k];
     m.damping_ratio = w > 0 ? c / (2 * w) : 0.0;
     m.hohl_excitation = -P.torque_slope * m.bit_amplitude * m.bit_amplitude;
     m.hohl_damping = c;

@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -12,6 +13,9 @@ double Section::polar_moment_m4() const {
   return M_PI * (std::pow(od_m, 4) - std::pow(id_m, 4)) / 32.0;
 }
 double Section::area_m2() const { return M_PI * (od_m * od_m - id_m * id_m) / 4.0; }
+double Section::torsional_yield_torque_N_m() const {
+  return yield_strength_Pa / std::sqrt(3.0) * polar_moment_m4() / (0.5 * od_m);
+}
 double TopDrive::omega_rad_s() const { return rpm * 2.0 * M_PI / 60.0; }
 
 namespace {
@@ -32,8 +36,20 @@ void validate(const StringParams& p) {
       bad(who.str() + ": E, G and density must be > 0");
     if (!(s.max_element_m > 0)) bad(who.str() + ": max_element_m must be > 0");
   }
+  double nodes = 1;
+  for (const Section& s : p.sections) nodes += element_count(s);
+  if (!(nodes <= kMaxNodes)) {
+    std::ostringstream m;
+    m << "string: " << nodes << " nodes (length_m / max_element_m summed over the sections); at most "
+      << kMaxNodes << " are allowed";
+    bad(m.str());
+  }
   if (!(p.bit.radius_m > 0)) bad("bit.radius_m must be > 0");
   if (p.bit.blades < 1) bad("bit.blades must be >= 1");
+}
+
+double element_count(const Section& s) {
+  return std::max(1.0, std::ceil(s.length_m / s.max_element_m - 1e-9));
 }
 
 StringFE discretise(const StringParams& p) {
@@ -43,7 +59,7 @@ StringFE discretise(const StringParams& p) {
   std::vector<int> sec;
   for (std::size_t s = 0; s < p.sections.size(); ++s) {
     const Section& S = p.sections[s];
-    const int ne = std::max(1, static_cast<int>(std::ceil(S.length_m / S.max_element_m - 1e-9)));
+    const int ne = static_cast<int>(element_count(S));  // validate() bounded the total
     for (int e = 0; e < ne; ++e) {
       z.push_back(z.back() + S.length_m / ne);
       sec.push_back(static_cast<int>(s));

@@ -336,7 +336,13 @@ TEST_CASE("cli check validates with the scene's own checks", "[app]") {
   const Result noimpl = cli({"check", write_case(tmp.path, "n.toml", "scene = \"cli_test_no_impl\"\n")});
   CHECK(noimpl.code == 2);
   CHECK_THAT(noimpl.err, Contains("scene 'cli_test_no_impl' has a schema but no implementation"));
-  CHECK(cli({"check", file, "--out", "x"}).code == 2);
+  // check validates --out as run would (a file is refused), and creates nothing.
+  const std::string not_dir = write_case(tmp.path, "f.txt", "x");
+  const Result od = cli({"check", file, "--out", not_dir});
+  CHECK(od.code == 2);
+  CHECK_THAT(od.err, Contains("is a file, not a directory"));
+  CHECK(cli({"check", file, "--out", (tmp.path / "new").string()}).code == 0);
+  CHECK_FALSE(fs::exists(tmp.path / "new"));
 }
 
 TEST_CASE("cli run: bad input found by validate() leaves no output", "[app]") {

@@ -131,17 +131,21 @@ TEST_CASE("bad bit designs: overlapping or negative radii, zero width -> exit 2"
 
 TEST_CASE("force_map: threads give the serial map, a stopped sweep resumes to the same map", "[coupling][cli]") {
   TempDir t;
+  // A relative map_file lies inside --out; the resumed sweep below names an absolute path
+  // (its own, shared by runs into different --out directories).
   const std::string c = t.file("m.toml", map_case("serial.h5"));
   REQUIRE(exe({"run", c, "--out", t / "o1", "--threads", "1", "--quiet"}).code == 0);
+  CHECK_FALSE(fs::exists(t / "serial.h5"));
   REQUIRE(exe({"run", c, "--out", t / "o2", "--threads", "2", "--quiet", "--set", "force_map.map_file=threads.h5"}).code == 0);
-  const auto serial = app::read_map_file(t / "serial.h5", "test"), threads = app::read_map_file(t / "threads.h5", "test");
+  const auto serial = app::read_map_file(t / "o1/serial.h5", "test"), threads = app::read_map_file(t / "o2/threads.h5", "test");
   same_map(serial, threads);
   CHECK(serial.provenance.runner == "analytic");
   CHECK(serial.provenance.case_hash.size() == 16);
   CHECK(summary(t / "o2")["force_map"]["threads"] == 2.0);
 
   // Stop after 7 of 24 points (as if killed), then restart.
-  const std::vector<std::string> part{"run", c, "--out", t / "o3", "--quiet", "--set", "force_map.map_file=resumed.h5",
+  const std::string resumed = "force_map.map_file=" + (t / "resumed.h5");
+  const std::vector<std::string> part{"run", c, "--out", t / "o3", "--quiet", "--set", resumed,
                                       "--set", "force_map.max_new_points=7"};
   Result r = exe(part);
   CHECK(r.code == 130);  // unfinished: interrupted, partial results kept
@@ -150,7 +154,7 @@ TEST_CASE("force_map: threads give the serial map, a stopped sweep resumes to th
   CHECK(!fs::exists(t / "resumed.h5"));
   // A line torn by a kill is ignored.
   std::ofstream(t / "resumed.h5.points/rank0.txt", std::ios::app) << "P 3 0x1p-1 0x1";
-  r = exe({"run", c, "--out", t / "o4", "--quiet", "--set", "force_map.map_file=resumed.h5"});
+  r = exe({"run", c, "--out", t / "o4", "--quiet", "--set", resumed});
   CHECK(r.code == 0);
   const auto s = summary(t / "o4")["force_map"];
   CHECK(s["points_from_file"] == 7.0);
@@ -159,10 +163,15 @@ TEST_CASE("force_map: threads give the serial map, a stopped sweep resumes to th
   same_map(serial, app::read_map_file(t / "resumed.h5", "test"));
 
   // Results of a different sweep are refused; restart = "fresh" discards them.
-  r = exe({"run", c, "--out", t / "o5", "--quiet", "--set", "force_map.map_file=resumed.h5", "--set", "force_map.seed=8"});
+  r = exe({"run", c, "--out", t / "o5", "--quiet", "--set", resumed, "--set", "force_map.seed=8"});
   CHECK(r.code == 2);
   CHECK_THAT(r.err, Contains("holds the points of a different sweep") && Contains("force_map.restart = \"fresh\""));
-  r = exe({"run", c, "--out", t / "o6", "--quiet", "--set", "force_map.map_file=resumed.h5", "--set", "force_map.seed=8",
+  CHECK_FALSE(fs::exists(t / "o5"));  // refused before any work
+  // check refuses it as well.
+  r = exe({"check", c, "--set", resumed, "--set", "force_map.seed=8"});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("holds the points of a different sweep"));
+  r = exe({"run", c, "--out", t / "o6", "--quiet", "--set", resumed, "--set", "force_map.seed=8",
            "--set", "force_map.restart=fresh"});
   CHECK(r.code == 0);
   CHECK(summary(t / "o6")["force_map"]["points_run_now"] == 24.0);
@@ -191,7 +200,7 @@ TEST_CASE("force_map on 2 MPI ranks gives the map of one process", "[coupling][c
   CHECK(s0["points_this_rank"] == 12.0);
   CHECK(s1["points_this_rank"] == 12.0);
   CHECK(s0["complete"] == "yes");
-  same_map(app::read_map_file(t / "one.h5", "test"), app::read_map_file(t / "two.h5", "test"));
+  same_map(app::read_map_file(t / "one/one.h5", "test"), app::read_map_file(t / "two/two.h5", "test"));
 }
 
 TEST_CASE("torque_curve with the shipped map and bit: falling curve, slope = finite differences", "[coupling][cli]") {

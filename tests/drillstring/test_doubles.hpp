@@ -66,8 +66,8 @@ namespace drillsim::test {
 /// rate-dependent bit law at constant WOB (small enough for unit tests).
 inline ds::StringParams short_string() {
   ds::StringParams p;
-  ds::Section dp{"drill pipe", 600.0, 0.127, 0.1086, 210e9, 80.8e9, 7850.0, 20.0};
-  ds::Section dc{"collars", 100.0, 0.1715, 0.0714, 210e9, 80.8e9, 7850.0, 2.0};
+  ds::Section dp{"drill pipe", 600.0, 0.127, 0.1086, 210e9, 80.8e9, 7850.0, 20.0, 517e6};
+  ds::Section dc{"collars", 100.0, 0.1715, 0.0714, 210e9, 80.8e9, 7850.0, 2.0, 517e6};
   p.sections = {dp, dc};
   p.top.mode = ds::TopMode::PI;
   p.top.rpm = 100.0;
@@ -95,7 +95,7 @@ namespace drillsim::test {
 /// One element of negligible mass, fixed top, bit inertia J: J θ̈ + c θ̇ + k θ = −s θ̇.
 inline ds::StringParams one_dof(double zeta, double wob_N) {
   ds::StringParams p;
-  ds::Section s{"spring", 100.0, 0.127, 0.1086, 210e9, 80.8e9, 1e-3, 200.0};
+  ds::Section s{"spring", 100.0, 0.127, 0.1086, 210e9, 80.8e9, 1e-3, 200.0, 517e6};
   p.sections = {s};
   p.top.mode = ds::TopMode::Prescribed;
   p.top.rpm = 60.0;

@@ -16,6 +16,33 @@ double required_revolutions(const AnalysisOptions& o) {
          std::ceil(static_cast<double>(min_blocks(o)) / std::max(1, o.blocks_per_revolution));
 }
 
+Eigen::Index first_contact(const Eigen::VectorXd& t, const Eigen::VectorXd& raw, const Eigen::VectorXd& smooth) {
+  const Eigen::Index n = smooth.size();
+  if (n == 0 || raw.size() != n || t.size() != n) return -1;
+  const double top = smooth.maxCoeff();
+  if (!(top > 0)) return -1;
+  // Noise of the raw depth: 1.4826 × the median absolute deviation from the smoothed depth.
+  std::vector<double> dev(static_cast<std::size_t>(n));
+  for (Eigen::Index i = 0; i < n; ++i) dev[static_cast<std::size_t>(i)] = std::abs(raw[i] - smooth[i]);
+  std::nth_element(dev.begin(), dev.begin() + n / 2, dev.end());
+  const double sigma = 1.4826 * dev[static_cast<std::size_t>(n / 2)];
+  const double h = std::max(6.0 * sigma, 0.02 * top);
+  Eigen::Index i1 = -1, i2 = -1;
+  for (Eigen::Index i = 0; i < n && i2 < 0; ++i) {
+    if (i1 < 0 && smooth[i] >= h) i1 = i;
+    if (i1 >= 0 && smooth[i] >= 2 * h) i2 = i;
+  }
+  if (i1 < 0) return -1;
+  if (i1 == 0) return 0;
+  if (i2 <= i1) return std::max<Eigen::Index>(0, i1 - 1);
+  // The contact time: where the line through (t1, d1) and (t2, d2) reaches depth 0.
+  const double d1 = smooth[i1], d2 = smooth[i2];
+  const double t0 = d2 > d1 ? t[i1] - d1 * (t[i2] - t[i1]) / (d2 - d1) : t[i1];
+  Eigen::Index k = i1;
+  while (k > 0 && t[k] > t0) --k;
+  return k;
+}
+
 namespace {
 
 struct Smoothed {
@@ -30,12 +57,7 @@ Smoothed smooth_depth(const Record& r, const AnalysisOptions& o) {
   s.sos = butterworth_lowpass(o.filter_order, o.cutoff_Hz, r.sample_rate_Hz);
   s.settle = settle_samples(o.filter_order, o.cutoff_Hz, r.sample_rate_Hz);
   s.depth = filtfilt(s.sos, r.depth_m, s.settle);
-  // First contact: the last sample at or above the surface before the cutter enters it.
-  for (Eigen::Index i = 0; i < s.depth.size(); ++i)
-    if (s.depth[i] > 0) {
-      s.start = std::max<Eigen::Index>(0, i - 1);
-      break;
-    }
+  s.start = first_contact(r.time_s, r.depth_m, s.depth);
   return s;
 }
 

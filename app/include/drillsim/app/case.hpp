@@ -61,9 +61,22 @@ class Case {
   const std::string& title() const { return title_; }
   const CaseTable& table(const std::string& path) const;  ///< non-array table
   const std::vector<CaseTable>& array(const std::string& path) const;  ///< array of tables
+  /// The run's output directory (--out, or the default out/<case name>), set by the command
+  /// line before the scenes validate the case: outputs a scene names relative to it (maps,
+  /// caches) resolve inside it. "" when the case was loaded outside the command line.
+  const std::string& out_dir() const { return out_dir_; }
+  /// Resolve p against out_dir() unless absolute (docs/FILE_SAFETY.md).
+  std::string output_path(const std::string& p) const;
+  /// Absolute, normalised paths of the files the run reads (the case file and what scenes
+  /// register); a run refuses to write any of them.
+  const std::vector<std::string>& inputs() const { return inputs_; }
+  void add_input(const std::string& path) const;
+  /// InputError when path (to be written) is one of inputs(); who names the field.
+  void check_not_input(const std::string& path, const std::string& who) const;
 
   // Filled by load_case.
-  std::string file_, text_, overrides_, title_;
+  std::string file_, text_, overrides_, title_, out_dir_;
+  mutable std::vector<std::string> inputs_;
   std::vector<std::string> scenes_;
   std::map<std::string, CaseTable> tables_;
   std::map<std::string, std::vector<CaseTable>> arrays_;

@@ -37,6 +37,11 @@ class OutputDirLock {
   int fd_ = -1;
 };
 
+/// The checks of OutputDirLock that need no change on disk (for `drillsim check`): DIR is not
+/// a file, lies under no file, and it (or its nearest existing parent) is writable. Throws
+/// OutputDirError.
+void check_output_dir(const std::string& dir);
+
 /// True once an H5Fclose failed (disk full, file-size limit). HDF5 keeps such a file half
 /// closed and crashes on it in its exit handler, so the program should leave with _exit()
 /// after flushing its own streams (cli_main(argc, argv) does).
@@ -44,6 +49,11 @@ bool hdf5_close_failed();
 void note_hdf5_close_failed();  ///< for HDF5 files written outside Output
 
 /// Appendable 2D table (rows × columns) in one chunked dataset plus per-column unit attributes.
+/// The dataset's int64 attribute valid_rows counts the rows that hold data: updated after each
+/// file flush to the rows written before it (so after a kill it never exceeds what reached the
+/// disk) and to every row by the close; rows beyond it (a write that failed after the extent
+/// grew, or data still in memory at a kill) read as zeros and are not data. Output::close()
+/// also lists it per series in summary.json ("valid_rows": {path: rows}).
 /// Rows are buffered (up to one chunk) and written by append() when the buffer is full, by
 /// flush() (which also calls H5Fflush so that the file on disk holds every row so far), by the
 /// destructor, and by Output::close(); a buffer write also flushes the file when the last flush

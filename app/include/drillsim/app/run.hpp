@@ -54,6 +54,26 @@ int interrupt_signal();
 void request_interrupt();
 void clear_interrupt();
 
+/// Resource limits a case is checked against before any work (docs/FILE_SAFETY.md): the
+/// estimated peak memory of the run and the size of what it writes. Set from the command line
+/// (--max-memory GB, --max-output GB); the defaults are kDefaultMaxMemory_GB and
+/// kDefaultMaxOutput_GB.
+inline constexpr double kDefaultMaxMemory_GB = 8.0;
+inline constexpr double kDefaultMaxOutput_GB = 20.0;
+struct ResourceLimits {
+  double memory_bytes = kDefaultMaxMemory_GB * 1e9;
+  double output_bytes = kDefaultMaxOutput_GB * 1e9;
+  int threads = 1;  ///< worker threads of the run (memory of parallel points scales with it)
+};
+const ResourceLimits& resource_limits();
+void set_resource_limits(const ResourceLimits& l);
+/// "3.2 GB", "850 MB", "12 kB".
+std::string bytes_text(double bytes);
+/// InputError (exit 2) when an estimate exceeds its limit: "FILE: <what> needs an estimated
+/// <bytes> of memory (<how>), more than the limit of <limit> (drillsim --max-memory GB)".
+void check_memory_estimate(const Case& c, double bytes, const std::string& what, const std::string& how);
+void check_output_estimate(const Case& c, double bytes, const std::string& what, const std::string& how);
+
 struct Scene {
   std::string name;
   /// Scene-level checks beyond the schema (cross-field, geometry); throws InputError.

@@ -84,6 +84,14 @@ SchemaRegistry& registry();
 std::string format_number(double v);
 /// A value as it would be written in TOML: 0.1, 3, true, "bdf", [1, 2].
 std::string format_value(const Value& v);
+/// The same for messages: lists show their first kBriefItems items and the count, strings
+/// their first kBriefChars characters (a pasted array of millions of items must not become a
+/// 50 MB error line). Exact text (fingerprints, the reference) uses format_value.
+inline constexpr std::size_t kBriefItems = 8, kBriefChars = 200;
+std::string format_value_brief(const Value& v);
+/// A message cut to max_chars with a note of how long it was (the last line of defence
+/// against echoing huge input: cli_main applies it to every error it prints).
+std::string truncate_message(const std::string& msg, std::size_t max_chars = 4000);
 /// "real", "integer", "boolean", "string", "real list".
 std::string kind_name(Kind k);
 /// True when x lies in the field's numeric range (Real, Int and RealList items; NaN never).

@@ -71,8 +71,10 @@ class MapRangeError : public std::invalid_argument {
 ///  Error:  refuse (MapRangeError naming the point and the range) — the default.
 ///  Clamp:  the edge value; derivative zero outside (C⁰ at the edge).
 ///  Linear: edge value + edge slope × distance (C¹ at the edge).
-///  Origin: depth-of-cut axis, low end only: the grid gets the node d = 0 with F = 0 (no cut,
-///          no force), so 0 < d < d_min is interpolated C¹ towards the origin; d ≤ 0 refused.
+///  Origin: depth-of-cut axis, low end only: the grid gets the node d = 0, so 0 < d < d_min is
+///          interpolated C¹ towards it; d ≤ 0 refused. At d = 0 a sharp cutter (wear flat 0)
+///          has F = 0 (no cut, no force); a worn one keeps its wear-flat contact force: F(0)
+///          is the intercept of the line through the two shallowest nodes (≥ 0).
 enum class Extrapolation { Error, Clamp, Linear, Origin };
 std::string to_string(Extrapolation e);
 /// Parse "error", "clamp", "linear", "origin"; throws std::invalid_argument otherwise.

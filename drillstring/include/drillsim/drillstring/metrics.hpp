@@ -33,4 +33,15 @@ double stick_fraction(const Eigen::VectorXd& omega, double threshold_rad_s, int 
 double envelope_growth_rate(const Eigen::VectorXd& t, const Eigen::VectorXd& x, double t0,
                             double t1, double mean = 0.0, double window_s = 0.0);
 
+/// Amplitude envelope of the oscillation of x at frequency f_Hz by complex demodulation:
+/// a(t) = 2 |⟨(x − mean) e^{−i2πft}⟩| with ⟨⟩ a centred moving average over `window` samples
+/// (a whole number of periods rejects the image at 2f and averages out other frequencies).
+/// Uniform sampling; NaN within half a window of either end.
+Eigen::VectorXd demodulated_envelope(const Eigen::VectorXd& x, double sample_rate_Hz, double f_Hz,
+                                     double mean, int window);
+
+/// Least-squares slope of log a(t) over t in [t0, t1] (finite, positive a only); NaN with fewer
+/// than 4 such samples.
+double log_slope(const Eigen::VectorXd& t, const Eigen::VectorXd& a, double t0, double t1);
+
 }  // namespace drillsim::ds

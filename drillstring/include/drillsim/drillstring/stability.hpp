@@ -50,13 +50,24 @@ struct StabilityPoint {
   double max_growth_frequency_Hz = 0;
   bool stable = true;
   Eigen::VectorXcd eigenvalues;   ///< upper half plane (Im ≥ 0), sorted by frequency
-  std::vector<ModeStability> modes;  ///< lowest torsional modes (count = requested)
+  /// Lowest torsional modes: the count requested, or (report_modes <= 0) every mode up to and
+  /// including the highest one that is unstable by its eigenvalue or by the Hohl criterion,
+  /// at least kAutoReportModes.
+  std::vector<ModeStability> modes;
+  bool hohl_stable = true;        ///< no torsional mode Hohl-unstable (all modes, not only those reported)
+  double hohl_max_growth_rate = 0;  ///< max first-order Hohl growth over all torsional modes [1/s]
 };
+
+/// Modes reported at least when StabilityAnalyzer's report_modes <= 0.
+inline constexpr int kAutoReportModes = 20;
 
 class StabilityAnalyzer {
  public:
-  /// sys is copied; its operating point is moved per query.
+  /// sys is copied; its operating point is moved per query. report_modes <= 0: every mode up
+  /// to the highest unstable one (see StabilityPoint::modes).
   StabilityAnalyzer(const DrillStringSystem& sys, const StabilityOptions& opt, int report_modes);
+  /// Frequencies of the free string's torsional modes [rad/s], ascending.
+  const Eigen::VectorXd& torsional_omega() const { return w_t_; }
   /// Linearise at (rpm, wob) (TopVelocity mode: wob is ignored, the top velocity of the
   /// system is kept) and analyse.
   StabilityPoint at(double rpm, double wob_N);
@@ -78,6 +89,7 @@ class StabilityAnalyzer {
   Eigen::VectorXd w_t_;
   Eigen::MatrixXd phi_t_;  ///< on free torsional DOFs
   Eigen::MatrixXd C_t_total_;
+  Eigen::VectorXd hohl_damping_;  ///< φ_kᵀ C φ_k = 2 D_k ω_k per mode
   // Modal projection (method Modal): y ≈ R z, z = L y, A_r = L A R.
   Eigen::MatrixXd R_, L_, Alin_r_;
   Eigen::VectorXd uT_r_, uW_r_;

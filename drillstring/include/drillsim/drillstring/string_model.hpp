@@ -22,9 +22,13 @@ struct Section {
   double shear_modulus_Pa = 80.8e9;
   double density_kg_m3 = 7850.0;
   double max_element_m = 10.0;  ///< largest element length in this section
+  double yield_strength_Pa = 517e6;  ///< minimum yield strength (API 5DP grade E-75)
 
   double polar_moment_m4() const;  ///< J = π(OD⁴ − ID⁴)/32
   double area_m2() const;          ///< A = π(OD² − ID²)/4
+  /// Torque at which the outer fibre yields in pure torsion: τ_y J / (OD/2) with the von Mises
+  /// shear yield τ_y = σ_y/√3 (API RP 7G: Q = 0.096167 J Y_m / D in in-lb units, the same).
+  double torsional_yield_torque_N_m() const;
   double torsional_wave_speed_m_s() const { return std::sqrt(shear_modulus_Pa / density_kg_m3); }
   double axial_wave_speed_m_s() const { return std::sqrt(youngs_modulus_Pa / density_kg_m3); }
 };
@@ -75,7 +79,15 @@ struct StringParams {
   Damping damping;
 };
 
-/// Validate geometry and physical ranges; throws std::invalid_argument naming the item.
+/// Elements of a section: ⌈length / max_element⌉ (at least 1), as a double so that a count
+/// beyond the integer range is reported instead of overflowing.
+double element_count(const Section& s);
+/// Most nodes a model may have: its state (2 torsional + 2 axial entries per node) is indexed
+/// by int.
+inline constexpr double kMaxNodes = 2.0e8;
+
+/// Validate geometry and physical ranges (and the node count against kMaxNodes); throws
+/// std::invalid_argument naming the item.
 void validate(const StringParams& p);
 
 /// One bar (torsional or axial) discretised: full node set 0..N (N = bit).

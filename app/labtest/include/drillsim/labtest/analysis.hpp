@@ -39,8 +39,16 @@ inline constexpr double kRevTolerance = 1e-6;
 int min_blocks(const AnalysisOptions& o);
 double required_revolutions(const AnalysisOptions& o);
 
-/// Revolutions of the rock from the first contact (the last sample before the smoothed
-/// penetration turns positive) to the end.
+/// The first contact (docs/CUTTER_TEST.md): index of the last sample at or before the time
+/// the cutter enters the rock, or -1 when it never does. The zero-phase filter rings ahead of
+/// a kink in the depth (the feed starting), so the smoothed depth turns positive up to a
+/// filter length early; the contact is instead found where the smoothed depth rises through
+/// h = max(6 sigma, 2 % of its largest value) (sigma: the raw depth's noise about it, from the
+/// median absolute deviation) and 2h, and the line through those two points reaches 0.
+Eigen::Index first_contact(const Eigen::VectorXd& time_s, const Eigen::VectorXd& raw_depth_m,
+                           const Eigen::VectorXd& smoothed_depth_m);
+
+/// Revolutions of the rock from the first contact (first_contact) to the end.
 /// Needs the cutoff below the Nyquist frequency of the record (std::invalid_argument).
 double revolutions_cut(const Record& r, const AnalysisOptions& o);
 
