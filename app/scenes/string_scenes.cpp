@@ -478,6 +478,7 @@ StringSize string_size(const Case& c, double cells) {
 /// Refuses (InputError) a string scene whose estimated peak memory or output exceeds the
 /// limits; cells: delay cells of the regenerative model (0: none, or not yet known).
 void check_string_resources(const Case& c, const std::string& scene, double cells) {
+  (void)string_params(c);  // element counts per section first: they name the field
   const StringSize z = string_size(c, cells);
   const double N2 = z.nodes * z.nodes, n2 = z.states * z.states;
   double mem = kSystemBytesPerNode2 * N2;

@@ -88,6 +88,41 @@ long dataset_rows(const fs::path& h5, const std::string& path) {
   return rows;
 }
 
+/// The int64 attribute valid_rows of a series, or -1.
+long valid_rows(const fs::path& h5, const std::string& path) {
+  hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return -1;
+  long long v = -1;
+  hid_t a = H5Aopen_by_name(f, path.c_str(), "valid_rows", H5P_DEFAULT, H5P_DEFAULT);
+  if (a >= 0) {
+    H5Aread(a, H5T_NATIVE_LLONG, &v);
+    H5Aclose(a);
+  }
+  H5Fclose(f);
+  return static_cast<long>(v);
+}
+
+/// Column col of rows [0, n) of a 2D dataset (empty when it cannot be read).
+std::vector<double> column(const fs::path& h5, const std::string& path, long n, int col) {
+  std::vector<double> out;
+  hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return out;
+  hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
+  if (d >= 0) {
+    hid_t s = H5Dget_space(d);
+    hsize_t dims[2] = {0, 0};
+    H5Sget_simple_extent_dims(s, dims, nullptr);
+    std::vector<double> all(static_cast<std::size_t>(dims[0] * dims[1]));
+    if (!all.empty() && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, all.data()) >= 0)
+      for (long i = 0; i < n && static_cast<hsize_t>(i) < dims[0]; ++i)
+        out.push_back(all[static_cast<std::size_t>(i) * dims[1] + static_cast<std::size_t>(col)]);
+    H5Sclose(s);
+    H5Dclose(d);
+  }
+  H5Fclose(f);
+  return out;
+}
+
 /// Scenes of this file: "rel_test" appends `rows` rows and writes `summary_keys` summary entries.
 void register_scenes() {
   static bool done = false;
@@ -255,6 +290,83 @@ TEST_CASE("SIGTERM stops a run like Ctrl-C: partial results kept, exit 143",
   CHECK(nlohmann::json::parse(slurp(o / "summary.json"))["status"] == "interrupted");
 }
 
+TEST_CASE("SIGINT stops a run: partial results kept and marked, exit 130", "[app][reliability][slow]") {
+  TempDir tmp;
+  const std::string file = long_string_case(tmp.path, 60.0);
+  const fs::path o = tmp.path / "o";
+  const fs::path bg = tmp.path / "bg";
+  fs::create_directories(bg);
+  start_background(bg, {"run", file, "--out", o.string(), "--quiet"});
+  REQUIRE(wait_for(bg / "pid", 10.0));
+  REQUIRE(wait_for(o / "long.h5.tmp", 10.0));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  REQUIRE(::kill(read_int(bg / "pid"), SIGINT) == 0);
+  REQUIRE(wait_for(bg / "rc", 20.0));
+  INFO(slurp(bg / "log_err"));
+  CHECK(read_int(bg / "rc") == kExitInterrupted);
+  CHECK(root_status(o / "long.h5") == "interrupted");
+  const long rows = dataset_rows(o / "long.h5", "/string_time/series");
+  CHECK(rows > 0);
+  CHECK(valid_rows(o / "long.h5", "/string_time/series") == rows);
+  const nlohmann::json j = nlohmann::json::parse(slurp(o / "summary.json"));
+  CHECK(j["status"] == "interrupted");
+  CHECK(j["valid_rows"]["/string_time/series"] == rows);
+  // The metrics cover what was simulated: (rows - 1) samples at 4 kHz.
+  CHECK(j["string_time"]["simulated_s"].get<double>() == Approx(static_cast<double>(rows - 1) / 4000.0).epsilon(1e-9));
+}
+
+TEST_CASE("SIGKILL mid run: the valid rows in the file are data", "[app][reliability][slow]") {
+  TempDir tmp;
+  const std::string file = long_string_case(tmp.path, 60.0);
+  const fs::path o = tmp.path / "o";
+  const fs::path bg = tmp.path / "bg";
+  fs::create_directories(bg);
+  start_background(bg, {"run", file, "--out", o.string(), "--quiet"});
+  REQUIRE(wait_for(bg / "pid", 10.0));
+  REQUIRE(wait_for(o / "long.h5.tmp", 10.0));
+  std::this_thread::sleep_for(std::chrono::milliseconds(3000));  // past the first flushes (every 2000 samples)
+  REQUIRE(::kill(read_int(bg / "pid"), SIGKILL) == 0);
+  REQUIRE(wait_for(bg / "rc", 20.0));
+  CHECK_FALSE(fs::exists(o / "summary.json"));
+  const long valid = valid_rows(o / "long.h5.tmp", "/string_time/series");
+  const long extent = dataset_rows(o / "long.h5.tmp", "/string_time/series");
+  INFO("valid " << valid << " of " << extent << " rows");
+  REQUIRE(valid > 0);
+  CHECK(valid <= extent);
+  // Rows [0, valid) hold the samples t = i / 4 kHz; rows beyond it (zeros where the data did
+  // not reach the disk) are not counted.
+  const auto t = column(o / "long.h5.tmp", "/string_time/series", valid, 0);
+  REQUIRE(static_cast<long>(t.size()) == valid);
+  for (long i = 0; i < valid; ++i) REQUIRE(t[static_cast<std::size_t>(i)] == Approx(static_cast<double>(i) / 4000.0).margin(1e-12));
+  // The lock went with the process: the next run goes ahead.
+  CHECK(exe({"run", file, "--out", o.string(), "--quiet", "--set", "time.duration_s=0.05"}).code == 0);
+}
+
+TEST_CASE("SIGTERM between the dense solves of a stability map stops it promptly", "[app][reliability][slow]") {
+  // A map of 20000 points (~0.01 s each): SIGTERM after 2 s stops it at the next point; the
+  // points not computed stay NaN.
+  TempDir tmp;
+  std::string text = slurp(long_string_case(tmp.path, 1.0, "\"string_stability\""));
+  const std::string file = write_file(tmp.path / "long.toml", text.substr(0, text.find("\n[time]")));
+  const fs::path o = tmp.path / "o";
+  const fs::path bg = tmp.path / "bg";
+  fs::create_directories(bg);
+  start_background(bg, {"run", file, "--out", o.string(), "--quiet", "--threads", "1", "--set", "stability.rpm_count=200",
+                        "--set", "stability.wob_count=100"});
+  REQUIRE(wait_for(bg / "pid", 10.0));
+  REQUIRE(wait_for(o / "long.h5.tmp", 10.0));
+  std::this_thread::sleep_for(std::chrono::milliseconds(2000));
+  const auto t0 = std::chrono::steady_clock::now();
+  REQUIRE(::kill(read_int(bg / "pid"), SIGTERM) == 0);
+  REQUIRE(wait_for(bg / "rc", 30.0));
+  INFO(slurp(bg / "log_err"));
+  CHECK(read_int(bg / "rc") == kExitTerminated);
+  CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 20.0);
+  const nlohmann::json j = nlohmann::json::parse(slurp(o / "summary.json"));
+  CHECK(j["status"] == "interrupted");
+  CHECK(j["string_stability"]["map"]["points"].get<double>() < 20000.0);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Failed writes are never renamed into place
 
@@ -302,6 +414,27 @@ TEST_CASE("an HDF5 file that cannot be written keeps its .tmp name and fails the
   CHECK(j["status"] == "failed");
   CHECK(j["h5_file"] == "f.h5.tmp");
   CHECK(j.contains("output_error"));
+  // The partial series says how many of its rows hold data: fewer than asked for, and (where
+  // the half-written file still opens) rows [0, valid) are the rows appended, in order.
+  const long valid = j["valid_rows"]["/rel_test/series"].get<long>();
+  CHECK(valid > 0);
+  CHECK(valid < 2000000);
+  if (valid_rows(o / "f.h5.tmp", "/rel_test/series") >= 0) {
+    CHECK(valid_rows(o / "f.h5.tmp", "/rel_test/series") <= valid);
+    const auto i = column(o / "f.h5.tmp", "/rel_test/series", valid_rows(o / "f.h5.tmp", "/rel_test/series"), 0);
+    for (std::size_t k = 0; k < i.size(); ++k) REQUIRE(i[k] == static_cast<double>(k));
+  }
+}
+
+TEST_CASE("every series records its valid rows: attribute and summary.json", "[app][reliability]") {
+  register_scenes();
+  TempDir tmp;
+  const std::string file = write_file(tmp.path / "f.toml", "scene = \"rel_test\"\n");
+  const fs::path o = tmp.path / "o";
+  REQUIRE(cli({"run", file, "--out", o.string(), "--quiet", "--set", "rel_test.rows=12345"}).code == 0);
+  CHECK(valid_rows(o / "f.h5", "/rel_test/series") == 12345);
+  CHECK(dataset_rows(o / "f.h5", "/rel_test/series") == 12345);
+  CHECK(nlohmann::json::parse(slurp(o / "summary.json"))["valid_rows"]["/rel_test/series"] == 12345);
 }
 
 TEST_CASE("drillsim under a file-size limit: exit 1, no crash, nothing failed renamed",

@@ -378,6 +378,50 @@ TEST_CASE("cutter_test records: given surface, speed column, units, sign", "[lab
   CHECK(r.rpm_measured == Approx(s.rpm).epsilon(1e-9));
 }
 
+TEST_CASE("cutter_test first contact: a rest on the surface before the feed does not fool it", "[labtest]") {
+  // The cutter rests on the surface (depth 0, sensor noise only) for 1.5 s, then feeds at
+  // doc per revolution. Noise and the zero-phase filter's ringing ahead of that kink make the
+  // smoothed depth positive long before the contact (here from the first sample), so the old
+  // rule "first smoothed sample above 0" started the count of revolutions early and the first
+  // analysed block held the entry transient. The contact is found within two samples, the
+  // mean depth of cut and DS, SE within 1 %.
+  Synth s;
+  s.revs = 8;
+  const Columns c = synth(s);
+  const double rest_s = 1.5, depth_noise_m = 2e-6;
+  const Eigen::Index shift = static_cast<Eigen::Index>(std::llround(rest_s * s.fs));
+  const Eigen::Index n = c.t.size();
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> N01(0.0, 1.0);
+  Eigen::VectorXd t(n + shift), disp(n + shift), ang(n + shift), fn(n + shift), ft(n + shift);
+  for (Eigen::Index i = 0; i < n + shift; ++i) {
+    const Eigen::Index j = std::max<Eigen::Index>(0, i - shift);
+    t[i] = static_cast<double>(i) / s.fs;
+    const double depth = i < shift ? 0.0 : 1e-3 * c.disp_mm[j];
+    disp[i] = 1e3 * (depth + depth_noise_m * N01(rng));  // [mm], down positive
+    ang[i] = std::fmod(360.0 * t[i] * s.rpm / 60.0, 360.0);
+    fn[i] = i < shift ? s.noise * N01(rng) : c.fn[j];
+    ft[i] = i < shift ? s.noise * N01(rng) : c.ft[j];
+  }
+  lt::SurfaceSpec surf;
+  surf.first_sample = false;  // the surface reading is known: 0
+  const lt::Record rec = lt::make_record("rest", lt::ColumnSpec{}, surf, t, disp, ang, fn, ft, nullptr);
+  lt::AnalysisOptions o;  // 5 Hz cutoff
+  const lt::TestResult r = lt::analyse_test(rec, default_profile(), o);
+  INFO("contact found at " << r.cut_start_s << " s, true " << rest_s << " s");
+  CHECK(r.cut_start_s == Approx(rest_s).margin(2.0 / s.fs));
+  CHECK(r.mean_doc_m == Approx(s.doc).epsilon(0.01));
+  CHECK(r.drilling_strength_Pa == Approx(s.ds).epsilon(0.01));
+  CHECK(r.specific_energy_Pa == Approx(s.se).epsilon(0.01));
+  // The old rule on this record.
+  const Eigen::VectorXd sm = lt::filtfilt(lt::butterworth_lowpass(o.filter_order, o.cutoff_Hz, rec.sample_rate_Hz),
+                                          rec.depth_m, lt::settle_samples(o.filter_order, o.cutoff_Hz, rec.sample_rate_Hz));
+  Eigen::Index first_positive = 0;
+  while (first_positive < sm.size() && !(sm[first_positive] > 0)) ++first_positive;
+  INFO("first smoothed sample above 0 at " << rec.time_s[first_positive] << " s");
+  CHECK(rec.time_s[first_positive] < rest_s - 0.2);
+}
+
 TEST_CASE("cutter_test regression: affine model and the rate fit", "[labtest]") {
   // Affine fit of exact data F = F0 + k A recovers both; the rate fit of exact linear data
   // recovers the slope, its relative value beta and the log-RPM slope of exact log data.

@@ -49,6 +49,37 @@ TEST_CASE("one-cutter bit: TOB and WOB are the per-length forces times the width
   CHECK(bit.evaluate(5.0, -1e-3).tob_N_m == 0.0);
 }
 
+TEST_CASE("map_doc_low = origin keeps the wear-flat force of worn layers below the map's depths", "[coupling][bit]") {
+  // Linear synthetic law: Ft = eps d + mu sigma l, Fn = zeta eps d + sigma l. Below the
+  // smallest depth of the map (0.5 mm) the origin extrapolation must reproduce it in every
+  // wear layer: 0 at d = 0 only without wear, the wear-flat contact force with it.
+  const SyntheticRateLaw law(SyntheticRateParams{});
+  const std::vector<double> wear{0.0, 0.5e-3, 1e-3};
+  MapOptions o;
+  o.speed = {Extrapolation::Linear, Extrapolation::Linear};
+  o.doc = {Extrapolation::Origin, Extrapolation::Linear};
+  const auto map = std::make_shared<ForceMap>(
+      test::sample_map(law, test::linspace(0, 3, 7), test::linspace(0.5e-3, 4e-3, 8), wear), o);
+  for (double l : wear)
+    for (double d : {0.0, 0.05e-3, 0.2e-3, 0.45e-3}) {
+      if (d == 0.0 && l == 0.0) continue;
+      const CutterForces m = map->at(0.8, d, l), x = law.at(0.8, d, l);
+      INFO("wear " << l << " m, depth " << d << " m");
+      CHECK(m.ft_N_m == Approx(x.ft_N_m).epsilon(1e-9).margin(1e-9));
+      CHECK(m.fn_N_m == Approx(x.fn_N_m).epsilon(1e-9).margin(1e-9));
+      if (d > 0) CHECK(m.dfn_dd == Approx(x.dfn_dd).epsilon(1e-9));
+    }
+  CHECK(map->at(0.8, 0.0, 0.0).fn_N_m == Approx(0.0).margin(1e-9));
+  CHECK(map->at(0.8, 0.0, 1e-3).fn_N_m == Approx(60e6 * 1e-3).epsilon(1e-9));  // sigma l
+  // A one-cutter worn bit drilling 0.2 mm per revolution (below the map): torque of the law.
+  BitDesign b = test::one_cutter_bit(0.07, 0.013);
+  b.cutters[0].wear_flat_m = 1e-3;
+  const MapBitLaw bit(map, b, {0.0});
+  const double W = 60 * 2 * M_PI / 60, d = 0.2e-3;
+  const CutterForces x = law.at(W * 0.07, d, 1e-3);
+  CHECK(bit.evaluate(W, d).tob_N_m == Approx(0.07 * 0.013 * x.ft_N_m).epsilon(1e-9));
+}
+
 TEST_CASE("map bit law: analytic derivatives match central differences, sign symmetry", "[coupling][bit]") {
   const SyntheticRateLaw law(saturating());
   const auto map = std::make_shared<ForceMap>(

@@ -177,6 +177,26 @@ TEST_CASE("force_map: threads give the serial map, a stopped sweep resumes to th
   CHECK(summary(t / "o6")["force_map"]["points_run_now"] == 24.0);
 }
 
+TEST_CASE("SIGKILL mid force_map sweep: the rerun resumes and gives the uninterrupted map", "[coupling][cli][slow]") {
+  // 24 points of 0.1 s each on one thread, killed (SIGKILL) after 1.5 s: the finished points
+  // are in the fsync'd points file, a torn last line is ignored, the rerun computes the rest.
+  TempDir t;
+  const std::string c = t.file("k.toml", map_case((t / "killed.h5")) + "point_cost_s = 0.1\n");
+  const Result killed = shell("timeout -s KILL 1.5 " + quoted(DRILLSIM_EXE) + " run " + quoted(c) + " --quiet --threads 1 --out " +
+                              quoted(t / "o1"));
+  CHECK(killed.code == 137);  // 128 + SIGKILL: killed mid sweep
+  CHECK_FALSE(fs::exists(t / "killed.h5"));
+  CHECK_FALSE(fs::exists(t / "o1/summary.json"));
+  const Result r = exe({"run", c, "--out", t / "o2", "--quiet", "--threads", "2"});
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const auto s = summary(t / "o2")["force_map"];
+  CHECK(s["points_from_file"].get<double>() > 0);
+  CHECK(s["points_from_file"].get<double>() + s["points_run_now"].get<double>() == 24.0);
+  REQUIRE(exe({"run", c, "--out", t / "o3", "--quiet", "--set", "force_map.map_file=" + (t / "ref.h5")}).code == 0);
+  same_map(app::read_map_file(t / "ref.h5", "test"), app::read_map_file(t / "killed.h5", "test"));
+}
+
 TEST_CASE("force_map on 2 MPI ranks gives the map of one process", "[coupling][cli][mpi]") {
   const std::string mpiexec = DRILLSIM_MPIEXEC;
   if (mpiexec.empty() || !fs::exists(mpiexec)) {
