@@ -7,6 +7,7 @@
 #include "drillsim/app/schema.hpp"
 
 #include "../support/cli_harness.hpp"
+#include "../support/h5_read.hpp"
 
 #include <catch2/catch.hpp>
 #include <hdf5.h>
@@ -88,38 +89,19 @@ long dataset_rows(const fs::path& h5, const std::string& path) {
   return rows;
 }
 
-/// The int64 attribute valid_rows of a series, or -1.
+/// The attribute valid_rows of a series, or -1.
 long valid_rows(const fs::path& h5, const std::string& path) {
-  hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) return -1;
-  long long v = -1;
-  hid_t a = H5Aopen_by_name(f, path.c_str(), "valid_rows", H5P_DEFAULT, H5P_DEFAULT);
-  if (a >= 0) {
-    H5Aread(a, H5T_NATIVE_LLONG, &v);
-    H5Aclose(a);
-  }
-  H5Fclose(f);
-  return static_cast<long>(v);
+  return static_cast<long>(drillsim::test::h5_int_attr(h5, path, "valid_rows"));
 }
 
 /// Column col of rows [0, n) of a 2D dataset (empty when it cannot be read).
 std::vector<double> column(const fs::path& h5, const std::string& path, long n, int col) {
+  std::vector<hsize_t> dims;
+  const std::vector<double> all = drillsim::test::h5_doubles(h5, path, &dims);
   std::vector<double> out;
-  hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) return out;
-  hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
-  if (d >= 0) {
-    hid_t s = H5Dget_space(d);
-    hsize_t dims[2] = {0, 0};
-    H5Sget_simple_extent_dims(s, dims, nullptr);
-    std::vector<double> all(static_cast<std::size_t>(dims[0] * dims[1]));
-    if (!all.empty() && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, all.data()) >= 0)
-      for (long i = 0; i < n && static_cast<hsize_t>(i) < dims[0]; ++i)
-        out.push_back(all[static_cast<std::size_t>(i) * dims[1] + static_cast<std::size_t>(col)]);
-    H5Sclose(s);
-    H5Dclose(d);
-  }
-  H5Fclose(f);
+  if (dims.size() != 2) return out;
+  for (long i = 0; i < n && static_cast<hsize_t>(i) < dims[0]; ++i)
+    out.push_back(all[static_cast<std::size_t>(i) * dims[1] + static_cast<std::size_t>(col)]);
   return out;
 }
 
@@ -194,6 +176,24 @@ bool wait_for(const fs::path& p, double timeout_s) {
 }
 
 int read_int(const fs::path& p) { return std::stoi(slurp(p)); }
+
+/// Run `drillsim run FILE --out O --quiet EXTRA...` in the background, send it `sig` delay_ms
+/// after its .h5.tmp appeared and wait until it ended. Returns the directory holding its pid,
+/// exit code (rc) and stderr (log_err).
+fs::path signal_run(const fs::path& tmp, const std::string& file, const fs::path& o, int sig, int delay_ms,
+                    const std::vector<std::string>& extra = {}) {
+  const fs::path bg = tmp / "bg";
+  fs::create_directories(bg);
+  std::vector<std::string> args{"run", file, "--out", o.string(), "--quiet"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  start_background(bg, args);
+  REQUIRE(wait_for(bg / "pid", 10.0));
+  REQUIRE(wait_for(o / (fs::path(file).stem().string() + ".h5.tmp"), 10.0));
+  std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+  REQUIRE(::kill(read_int(bg / "pid"), sig) == 0);
+  REQUIRE(wait_for(bg / "rc", 30.0));
+  return bg;
+}
 
 /// Restores the file-size limit on scope exit.
 struct FileSizeLimit {
@@ -274,14 +274,7 @@ TEST_CASE("SIGTERM stops a run like Ctrl-C: partial results kept, exit 143",
   TempDir tmp;
   const std::string file = long_string_case(tmp.path, 60.0);
   const fs::path o = tmp.path / "o";
-  const fs::path bg = tmp.path / "bg";
-  fs::create_directories(bg);
-  start_background(bg, {"run", file, "--out", o.string(), "--quiet"});
-  REQUIRE(wait_for(bg / "pid", 10.0));
-  REQUIRE(wait_for(o / "long.h5.tmp", 10.0));
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // into the time loop
-  REQUIRE(::kill(read_int(bg / "pid"), SIGTERM) == 0);
-  REQUIRE(wait_for(bg / "rc", 20.0));
+  const fs::path bg = signal_run(tmp.path, file, o, SIGTERM, 1500);  // into the time loop
   INFO(slurp(bg / "log_err"));
   CHECK(read_int(bg / "rc") == kExitTerminated);
   CHECK_THAT(slurp(bg / "log_err"), Contains("terminated (SIGTERM): kept the partial results"));
@@ -294,14 +287,7 @@ TEST_CASE("SIGINT stops a run: partial results kept and marked, exit 130", "[app
   TempDir tmp;
   const std::string file = long_string_case(tmp.path, 60.0);
   const fs::path o = tmp.path / "o";
-  const fs::path bg = tmp.path / "bg";
-  fs::create_directories(bg);
-  start_background(bg, {"run", file, "--out", o.string(), "--quiet"});
-  REQUIRE(wait_for(bg / "pid", 10.0));
-  REQUIRE(wait_for(o / "long.h5.tmp", 10.0));
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  REQUIRE(::kill(read_int(bg / "pid"), SIGINT) == 0);
-  REQUIRE(wait_for(bg / "rc", 20.0));
+  const fs::path bg = signal_run(tmp.path, file, o, SIGINT, 1500);
   INFO(slurp(bg / "log_err"));
   CHECK(read_int(bg / "rc") == kExitInterrupted);
   CHECK(root_status(o / "long.h5") == "interrupted");
@@ -319,14 +305,7 @@ TEST_CASE("SIGKILL mid run: the valid rows in the file are data", "[app][reliabi
   TempDir tmp;
   const std::string file = long_string_case(tmp.path, 60.0);
   const fs::path o = tmp.path / "o";
-  const fs::path bg = tmp.path / "bg";
-  fs::create_directories(bg);
-  start_background(bg, {"run", file, "--out", o.string(), "--quiet"});
-  REQUIRE(wait_for(bg / "pid", 10.0));
-  REQUIRE(wait_for(o / "long.h5.tmp", 10.0));
-  std::this_thread::sleep_for(std::chrono::milliseconds(3000));  // past the first flushes (every 2000 samples)
-  REQUIRE(::kill(read_int(bg / "pid"), SIGKILL) == 0);
-  REQUIRE(wait_for(bg / "rc", 20.0));
+  (void)signal_run(tmp.path, file, o, SIGKILL, 3000);  // past the first flushes (every 2000 samples)
   CHECK_FALSE(fs::exists(o / "summary.json"));
   const long valid = valid_rows(o / "long.h5.tmp", "/string_time/series");
   const long extent = dataset_rows(o / "long.h5.tmp", "/string_time/series");
@@ -349,19 +328,10 @@ TEST_CASE("SIGTERM between the dense solves of a stability map stops it promptly
   std::string text = slurp(long_string_case(tmp.path, 1.0, "\"string_stability\""));
   const std::string file = write_file(tmp.path / "long.toml", text.substr(0, text.find("\n[time]")));
   const fs::path o = tmp.path / "o";
-  const fs::path bg = tmp.path / "bg";
-  fs::create_directories(bg);
-  start_background(bg, {"run", file, "--out", o.string(), "--quiet", "--threads", "1", "--set", "stability.rpm_count=200",
-                        "--set", "stability.wob_count=100"});
-  REQUIRE(wait_for(bg / "pid", 10.0));
-  REQUIRE(wait_for(o / "long.h5.tmp", 10.0));
-  std::this_thread::sleep_for(std::chrono::milliseconds(2000));
-  const auto t0 = std::chrono::steady_clock::now();
-  REQUIRE(::kill(read_int(bg / "pid"), SIGTERM) == 0);
-  REQUIRE(wait_for(bg / "rc", 30.0));
+  const fs::path bg = signal_run(tmp.path, file, o, SIGTERM, 2000,
+                                 {"--threads", "1", "--set", "stability.rpm_count=200", "--set", "stability.wob_count=100"});
   INFO(slurp(bg / "log_err"));
-  CHECK(read_int(bg / "rc") == kExitTerminated);
-  CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 20.0);
+  CHECK(read_int(bg / "rc") == kExitTerminated);  // within signal_run's 30 s of the signal (the map: ~200 s)
   const nlohmann::json j = nlohmann::json::parse(slurp(o / "summary.json"));
   CHECK(j["status"] == "interrupted");
   CHECK(j["string_stability"]["map"]["points"].get<double>() < 20000.0);

@@ -6,9 +6,9 @@
 #include "drillsim/app/cli.hpp"
 
 #include "../support/cli_harness.hpp"
+#include "../support/h5_read.hpp"
 
 #include <catch2/catch.hpp>
-#include <hdf5.h>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -47,36 +47,8 @@ std::string hfto_case(const TempDir& t, const std::string& name, const std::stri
   return t.file(name, text);
 }
 
-/// A dataset of an HDF5 file as doubles (empty when missing).
-std::vector<double> read_doubles(const fs::path& h5, const std::string& path) {
-  std::vector<double> v;
-  hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) return v;
-  hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
-  if (d >= 0) {
-    hid_t s = H5Dget_space(d);
-    v.resize(static_cast<std::size_t>(H5Sget_simple_extent_npoints(s)));
-    if (!v.empty()) H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-    H5Sclose(s);
-    H5Dclose(d);
-  }
-  H5Fclose(f);
-  return v;
-}
-
-/// An int64 attribute of an object, or -1.
-long long int_attr(const fs::path& h5, const std::string& obj, const std::string& name) {
-  long long v = -1;
-  hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) return v;
-  hid_t a = H5Aopen_by_name(f, obj.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
-  if (a >= 0) {
-    H5Aread(a, H5T_NATIVE_LLONG, &v);
-    H5Aclose(a);
-  }
-  H5Fclose(f);
-  return v;
-}
+using drillsim::test::h5_doubles;
+using drillsim::test::h5_int_attr;
 
 }  // namespace
 
@@ -103,7 +75,7 @@ TEST_CASE("string_time: the fitted growth is within 2 % of Re lambda at three un
     CHECK(pred > 1.0);
     CHECK(fit == Approx(pred).epsilon(0.02));
     CHECK(s["warnings"] == "none");
-    CHECK(int_attr(o / "g.h5", "/string_time", "warnings") == 0);
+    CHECK(h5_int_attr(o / "g.h5", "/string_time", "warnings") == 0);
   }
 }
 
@@ -124,7 +96,7 @@ TEST_CASE("string_time: tolerances loose against a predicted instability are war
   CHECK_THAT(w, Contains("tolerances loose relative to the predicted instability"));
   CHECK_THAT(w, Contains("fitted and predicted growth disagree"));
   CHECK_THAT(r.err, Contains("drillsim: warning: string_time: tolerances loose"));
-  CHECK(int_attr(o / "l.h5", "/string_time", "warnings") == 2);
+  CHECK(h5_int_attr(o / "l.h5", "/string_time", "warnings") == 2);
 }
 
 TEST_CASE("string_stability reports every mode up to the unstable HFTO mode; the Hohl line sees it",
@@ -137,16 +109,16 @@ TEST_CASE("string_stability reports every mode up to the unstable HFTO mode; the
   REQUIRE(exe({"run", c, "--quiet", "--out", o.string(), "--set", "stability.rpm_count=6", "--set",
                "stability.wob_count=3"}).code == 0);
   const fs::path h5 = o / "h.h5";
-  const auto f = read_doubles(h5, "/string_stability/point/modes/frequency_Hz");
-  const auto g = read_doubles(h5, "/string_stability/point/modes/hohl_growth_rate_1_s");
+  const auto f = h5_doubles(h5, "/string_stability/point/modes/frequency_Hz");
+  const auto g = h5_doubles(h5, "/string_stability/point/modes/hohl_growth_rate_1_s");
   REQUIRE(f.size() == g.size());
   CHECK(f.size() > 20);
   bool hfto_reported = false;
   for (std::size_t k = 0; k < f.size(); ++k) hfto_reported = hfto_reported || (std::abs(f[k] - 62.0) < 0.5 && g[k] > 0);
   CHECK(hfto_reported);
   CHECK(summary(o)["string_stability"]["point"]["hohl_stable"] == "no");
-  const auto G = read_doubles(h5, "/string_stability/map/max_growth_rate_1_s");
-  const auto H = read_doubles(h5, "/string_stability/map/hohl_max_growth_1_s");
+  const auto G = h5_doubles(h5, "/string_stability/map/max_growth_rate_1_s");
+  const auto H = h5_doubles(h5, "/string_stability/map/hohl_max_growth_1_s");
   REQUIRE(G.size() == H.size());
   int clear_unstable = 0;
   for (std::size_t k = 0; k < G.size(); ++k)
