@@ -56,6 +56,8 @@ case "$study" in
 esac
 shift
 bin="${DRILLSIM:-$here/build/bin/drillsim}"
+# The variants reuse the specimens of the reference: one cache for the study (docs/FILE_SAFETY.md).
+export DRILLSIM_SPECIMEN_CACHE="${DRILLSIM_SPECIMEN_CACHE:-$here/out/specimens}"
 [ -x "$bin" ] || "$here/scripts/setup.sh" "$here/build" Release
 out="$here/out/studies/$study"
 want=("$@")

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Run one or more dem_cut_series figure cases (cases/figures/*.toml) and draw their plots:
 #   scripts/figure.sh cases/figures/fig09_doc_C.toml [more cases...]
-# Outputs: out/figures/<case>/{<case>.h5, summary.json, plots/*.png}. Builds Release first if
+# Outputs: out/figures/<case>/{<case>.h5, summary.json, plots/*.png}; specimens cached in
+# out/specimens ($DRILLSIM_SPECIMEN_CACHE overrides). Builds Release first if
 # build/bin/drillsim is missing (scripts/setup.sh). All cores: the cuts of a case run concurrently.
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
@@ -10,6 +11,8 @@ if [ $# -eq 0 ]; then
   exit 2
 fi
 [ -x "$here/build/bin/drillsim" ] || "$here/scripts/setup.sh" "$here/build" Release
+# Figure cases share their specimens: one cache for all of them (docs/FILE_SAFETY.md).
+export DRILLSIM_SPECIMEN_CACHE="${DRILLSIM_SPECIMEN_CACHE:-$here/out/specimens}"
 for case in "$@"; do
   name="$(basename "$case" .toml)"
   out="$here/out/figures/$name"
