@@ -21,7 +21,7 @@ enum : unsigned {
   kFeatRollLinear = 4,
   kFeatViscous = 8,
   kFeatEnergy = 16,
-  kFeatNoTension = 32,
+  kFeatRollSub = 32,  // Tergeist moments advanced in sub-steps (rolling_update), not here
   kFeatScatter = 64,  // serial: add into the particle sums directly (see compute_forces)
   kFeatCount = 128,
 };
@@ -41,7 +41,9 @@ template <unsigned F>
 void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
   constexpr bool kScatter = (F & kFeatScatter) != 0, kEnergy = (F & kFeatEnergy) != 0;
   constexpr bool kRoll = (F & (kFeatRollTergeist | kFeatRollLinear)) != 0;
+  constexpr bool kRollSub = (F & kFeatRollSub) != 0;  // Tergeist, moments owned by the sub-steps
   const ContactModel& cm = prm.contact;
+  const bool no_tension = cm.damping.no_tension;
   const double E = cm.linear.modulus_Pa, kappa = cm.linear.stiffness_ratio, mu = cm.linear.friction;
   const double inv_kappa = 1.0 / kappa, inv_sqrt_kappa = std::sqrt(inv_kappa);
   const double hr = cm.elastoplastic.hardening_ratio, dp = yield_overlap;
@@ -53,7 +55,7 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
   const double* R = p.radius.data();
   const double* VX = p.vx.data();
   const double* VY = p.vy.data();
-  const double* W = p.omega.data();
+  const double* W = wkin;
   const double* IM = invm.data();
   const double* MS = p.mass.data();
   const std::uint32_t* CI = c.i.data();
@@ -112,7 +114,7 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
           double lost = 0.0;
           if (FS[k] != 0.0) lost += 0.5 * FS[k] * FS[k] * kappa / contact_normal_stiffness(E, R[i], R[j]);
           double lostr = 0.0;
-          if constexpr ((F & kFeatRollTergeist) != 0)
+          if constexpr ((F & kFeatRollTergeist) != 0 || kRollSub)
             if (MR[k] != 0.0) lostr = 0.5 * MR[k] * MR[k] / c.kr[k];
           if constexpr ((F & kFeatRollLinear) != 0)
             if (MR[k] != 0.0) {
@@ -176,7 +178,7 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
       cs = 2.0 * zs * sq * inv_sqrt_kappa;
     }
     double fn = fnp + fnd;
-    if constexpr ((F & kFeatNoTension) != 0) fn = std::max(fn, 0.0);
+    if (no_tension) fn = std::max(fn, 0.0);
     const TangentialResult tr = coulomb_tangential(ks, mu, fnp, FS[k], vt * h, cs, vt);
     FS[k] = tr.spring;
     const double ft = tr.spring + tr.damping;
@@ -245,11 +247,10 @@ void Simulation::Impl::contacts_forces(bool scatter) {
   const ContactModel& cm = prm.contact;
   unsigned f = 0;
   if (cm.elastoplastic.enabled) f |= kFeatElastoplastic;
-  if (cm.rolling.model == RollingParams::Model::Tergeist) f |= kFeatRollTergeist;
+  if (cm.rolling.model == RollingParams::Model::Tergeist) f |= sub > 1 ? kFeatRollSub : kFeatRollTergeist;
   if (cm.rolling.model == RollingParams::Model::Linear) f |= kFeatRollLinear;
   if (cm.damping.normal_ratio > 0.0 || cm.damping.shear_ratio > 0.0) f |= kFeatViscous;
   if (prm.track_energy) f |= kFeatEnergy;
-  if (cm.damping.no_tension) f |= kFeatNoTension;
   if (scatter) f |= kFeatScatter;
   const Kernel kern = table[f];
   parallel_chunks(threads, c.size(), [&](std::size_t a, std::size_t e) { (this->*kern)(a, e); });
@@ -280,9 +281,9 @@ void Simulation::Impl::bonds_forces(bool scatter) {
       const double aA = p.radius[i] - 0.5 * delta, aB = p.radius[j] - 0.5 * delta;
       const double dvx = p.vx[j] - p.vx[i], dvy = p.vy[j] - p.vy[i];
       const double vn = dvx * nx + dvy * ny;
-      const double vt = dvx * tx + dvy * ty - (p.omega[j] * aB + p.omega[i] * aA);
+      const double vt = dvx * tx + dvy * ty - (wkin[j] * aB + wkin[i] * aA);
       const BondGeometry& g = b.geo[k];
-      b.st[k] = bond_update(g, b.st[k], -vn * h, vt * h, (p.omega[j] - p.omega[i]) * h);
+      b.st[k] = bond_update(g, b.st[k], -vn * h, vt * h, (wkin[j] - wkin[i]) * h);
       const BondStress st = bond_stress(g, b.st[k]);
       b.sigma[k] = st.sigma_Pa;
       b.tau[k] = st.tau_Pa;
@@ -410,7 +411,7 @@ void Simulation::Impl::walls_forces() {
       const double a = p.radius[pi] - 0.5 * delta;
       const double rvx = p.vx[pi] - vwx, rvy = p.vy[pi] - vwy;
       const double vn = rvx * nx + rvy * ny;
-      const double vt = rvx * tx + rvy * ty - a * p.omega[pi];
+      const double vt = rvx * tx + rvy * ty - a * wkin[pi];
       double fnp;
       if (L.elastoplastic) {
         const NormalResult r = elastoplastic_normal(W.kn, L.hardening_ratio * W.kn, L.yield_overlap_m, delta, wc.dmax[k]);
@@ -618,7 +619,8 @@ void Simulation::Impl::reduce_forces(bool gather) {
           // Local non-viscous damping per component: F_d = −α|F| sign(v).
           const double dfx = local_damping_force(alpha, fx, p.vx[i]);
           const double dfy = local_damping_force(alpha, fy, p.vy[i]);
-          const double dtq = local_damping_force(alpha, tq, p.omega[i]);
+          // With rolling sub-steps the rotation is damped at every sub-step (step_multirate).
+          const double dtq = sub > 1 ? 0.0 : local_damping_force(alpha, tq, p.omega[i]);
           if (!e_local.empty())
             e_local[i] = -((invm[i] > 0.0 ? dfx * p.vx[i] + dfy * p.vy[i] : 0.0) + (invI[i] > 0.0 ? dtq * p.omega[i] : 0.0)) * h;
           fx += dfx;
@@ -656,6 +658,55 @@ void Simulation::Impl::reduce_forces(bool gather) {
   }
 }
 
+// Rolling sub-step: Mᵖ of every touching pair advanced by (ω_B − ω_A)h with the plastic cap
+// (the Tergeist law of laws.hpp), then the torques −Mᵖ on A and +Mᵖ on B summed per particle in
+// contact order: serially in one pass, in parallel per particle over its contacts (the same
+// terms in the same order, so the result does not depend on the thread count). A pair that is
+// not touching (δ = 0 at the last force evaluation) holds no moment.
+void Simulation::Impl::rolling_update(double h) {
+  const std::size_t n = p.size(), m = c.size();
+  troll.assign(n, 0.0);
+  const double mlim = prm.contact.rolling.plastic_moment_N_m;
+  const bool energy = prm.track_energy && h > 0.0;
+  if (energy && e_roll.size() != m) e_roll.assign(m, 0.0);
+  const double* W = p.omega.data();
+  const double* DEL = c.delta.data();
+  const double* KR = c.kr.data();
+  const std::uint32_t* CI = c.i.data();
+  const std::uint32_t* CJ = c.j.data();
+  double* MR = c.mr.data();
+  double* ER = e_roll.data();
+  double* TR = troll.data();
+  auto advance = [&](std::size_t k) {
+    if (!(h > 0.0) || !(DEL[k] > 0.0)) return;
+    const RollingResult r = elastoplastic_rolling(KR[k], mlim, MR[k], (W[CJ[k]] - W[CI[k]]) * h);
+    MR[k] = r.moment;
+    if (energy) ER[k] += r.plastic_work;
+  };
+  if (threads <= 1) {
+    for (std::size_t k = 0; k < m; ++k) {
+      advance(k);
+      TR[CI[k]] -= MR[k];
+      TR[CJ[k]] += MR[k];
+    }
+    return;
+  }
+  parallel_chunks(threads, m, [&](std::size_t k0, std::size_t k1) {
+    for (std::size_t k = k0; k < k1; ++k) advance(k);
+  });
+  parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
+    for (std::size_t i = i0; i < i1; ++i) {
+      double t = 0.0;
+      for (std::uint32_t e = c_off[i]; e < c_off[i + 1]; ++e) {
+        const std::uint32_t k = c_ent[e] >> 1;
+        if (c_ent[e] & 1u) t += MR[k];
+        else t -= MR[k];
+      }
+      TR[i] = t;
+    }
+  });
+}
+
 // Walls and pressure first (the pressure's dry mask needs the wall contacts; neither depends on
 // the pair forces). With one thread the pair kernels add into the particle sums directly; with
 // more, each writes its own slot and the sums are gathered per particle. Both add the same
@@ -663,6 +714,8 @@ void Simulation::Impl::reduce_forces(bool gather) {
 // result is bitwise the same for any thread count.
 void Simulation::Impl::compute_forces() {
   const bool scatter = threads <= 1;
+  // Increments over a sub-stepped step use the mean angular velocity of its sub-steps.
+  wkin = (sub > 1 && hinc > 0.0 && wbar.size() == p.size()) ? wbar.data() : p.omega.data();
   walls_forces();
   pressure_forces();
   if (scatter) init_forces();

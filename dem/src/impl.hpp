@@ -81,7 +81,17 @@ struct Simulation::Impl {
   bool need_rebuild = true;
   bool forces_valid = false;
   bool crit_dirty = true;
-  double crit = 0.0;
+  double crit = 0.0;       ///< critical step (without the rolling springs when sub-stepped)
+  double crit_roll = 0.0;  ///< critical step with every spring (the single-rate limit)
+  int sub = 1;             ///< rolling sub-steps per step (1: single rate)
+  // Rolling sub-steps (sub > 1): rolling torque and local-damping torque of each particle at
+  // the last sub-step, the mean angular velocity over the step the other forces see, and the
+  // rolling plastic work per contact over the step.
+  std::vector<double> troll, tdamp, wbar, e_roll;
+  bool troll_dirty = true;
+  /// Angular velocities the pair and wall kernels use for increments over the step: p.omega
+  /// (single rate: the mid-step value) or wbar (the mean over the sub-steps).
+  const double* wkin = nullptr;
   double dt = 0.0;
   double hinc = 0.0;  ///< increment interval of this force evaluation: dt in a step, 0 at set-up
   double time = 0.0;
@@ -115,6 +125,10 @@ struct Simulation::Impl {
   void build_bond_csr();
   void compute_forces();
   void contacts_forces(bool scatter);
+  /// Rolling sub-steps: advance every touching contact's rolling moment by the relative
+  /// rotation over h (h = 0: no advance) and sum the rolling torques into troll.
+  void rolling_update(double h);
+  void step_multirate();
   void bonds_forces(bool scatter);
   void walls_forces();
   void pressure_forces();

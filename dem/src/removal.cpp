@@ -125,6 +125,8 @@ std::vector<std::uint32_t> Simulation::remove_particles(const std::vector<std::u
   for (auto* v : {&m.pfx, &m.pfy, &m.psxx, &m.psxy, &m.psyx, &m.psyy})
     if (v->size() == n) compact(*v, keep);
   if (m.dry.size() == n) compact(m.dry, keep);
+  if (m.tdamp.size() == n) compact(m.tdamp, keep);
+  m.troll_dirty = true;  // rolling torques summed again over the surviving pairs
   m.need_rebuild = true;
   m.bonds_csr_dirty = true;
   m.forces_valid = keep_forces;

@@ -21,6 +21,7 @@ void SimulationParams::validate() const {
     throw ParameterError("time_step_factor", time_step_factor, "(0, 1]");
   require_range("skin_ratio", skin_ratio, 1e-3, 2.0);
   if (threads < 1 || threads > 256) throw ParameterError("threads", threads, "[1, 256]");
+  if (rolling_substeps < 0 || rolling_substeps > 64) throw ParameterError("rolling_substeps", rolling_substeps, "[0, 64]");
 }
 
 Simulation::Impl::Impl(const SimulationParams& s) : prm(s) {
@@ -145,7 +146,8 @@ void Simulation::Impl::recompute_critical() {
   double kroll = 0.0;
   if (cm.rolling.model == RollingParams::Model::Tergeist)
     kroll = cm.rolling.plastic_moment_N_m / cm.rolling.free_rolling_angle_rad.min_value();
-  double best = std::numeric_limits<double>::infinity();
+  // best: every spring (the single-rate limit); slow: all but the rolling springs.
+  double best = std::numeric_limits<double>::infinity(), slow = best;
   bool any_free = false;
   for (std::size_t i = 0; i < p.size(); ++i) any_free = any_free || !(p.flags[i] & kFixed);
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -153,14 +155,19 @@ void Simulation::Impl::recompute_critical() {
     if (any_free && (p.flags[i] & kFixed)) continue;
     const double R = p.radius[i];
     const double k = std::max(kt, kw);
-    best = std::min(best, std::sqrt(p.mass[i] / k));
+    const double tr = std::sqrt(p.mass[i] / k);
+    best = std::min(best, tr);
+    slow = std::min(slow, tr);
     if (!(p.flags[i] & kFixRotation)) {
-      double kr = kroll + kb_bend_coef * R * R + std::max(ks, kws) * R * R;
+      double kr = kb_bend_coef * R * R + std::max(ks, kws) * R * R;
       if (cm.rolling.model == RollingParams::Model::Linear) kr += ks * R * R;
-      best = std::min(best, std::sqrt(p.inertia[i] / kr));
+      slow = std::min(slow, std::sqrt(p.inertia[i] / kr));
+      best = std::min(best, std::sqrt(p.inertia[i] / (kr + kroll)));
     }
   }
-  crit = best;
+  crit_roll = best;
+  const bool multirate = kroll > 0.0 && prm.rolling_substeps != 1 && std::isfinite(slow) && slow > best;
+  crit = multirate ? slow : best;
   crit_dirty = false;
   if (prm.time_step_s > 0.0) {
     if (prm.time_step_s > crit)
@@ -170,6 +177,18 @@ void Simulation::Impl::recompute_critical() {
   } else {
     dt = std::isfinite(crit) ? prm.time_step_factor * crit : 0.0;
   }
+  sub = 1;
+  if (multirate && dt > 0.0) {
+    // Each sub-step as stable as the single-rate step: Δt/n ≤ f × the critical step with the
+    // rolling springs (a hair of tolerance so that f·slow/(f·best) = 2 exactly stays 2).
+    const double auto_n = std::ceil(dt / (prm.time_step_factor * best) * (1.0 - 1e-12));
+    sub = prm.rolling_substeps >= 2 ? prm.rolling_substeps : static_cast<int>(std::max(1.0, auto_n));
+    if (dt / sub > best)
+      throw ParameterError("rolling_substeps", prm.rolling_substeps,
+                           ">= " + std::to_string(static_cast<int>(std::ceil(dt / best))) + " for this time step",
+                           "the sub-step Δt/n = " + std::to_string(dt / sub) +
+                               " s exceeds the critical step of the rolling springs " + std::to_string(best) + " s");
+  }
 }
 
 double Simulation::critical_time_step() const {
@@ -178,7 +197,13 @@ double Simulation::critical_time_step() const {
     // Evaluate without touching dt validation state.
     const double keep = m.prm.time_step_s;
     m.prm.time_step_s = 0.0;
-    m.recompute_critical();
+    try {
+      m.recompute_critical();
+    } catch (...) {
+      m.prm.time_step_s = keep;
+      m.crit_dirty = true;
+      throw;
+    }
     m.prm.time_step_s = keep;
     m.crit_dirty = true;  // dt is settled at the next step
   }
@@ -194,6 +219,16 @@ void Simulation::set_time_step(double dt) {
   }
   impl_->prm.time_step_s = dt;
   impl_->crit_dirty = true;
+}
+
+double Simulation::rolling_critical_time_step() const {
+  critical_time_step();
+  return impl_->crit_roll;
+}
+
+int Simulation::rolling_substeps() const {
+  if (impl_->crit_dirty) impl_->recompute_critical();
+  return impl_->sub;
 }
 
 double Simulation::time_step() const {
@@ -431,6 +466,12 @@ void Simulation::Impl::ensure_ready() {
     hinc = 0.0;
     compute_forces();
     forces_valid = true;
+    troll_dirty = true;
+  }
+  if (sub > 1 && (troll_dirty || troll.size() != p.size())) {
+    rolling_update(0.0);
+    if (tdamp.size() != p.size()) tdamp.assign(p.size(), 0.0);
+    troll_dirty = false;
   }
 }
 
@@ -454,6 +495,104 @@ void Simulation::Impl::move_walls(double h) {
   }
 }
 
+// Multiple time stepping (r-RESPA, Tuckerman, Berne & Martyna 1992) for the rolling springs:
+//   ω += ½Δt T_s/Θ;  n × [ω += ½h (T_r + T_d)/Θ; θ += h ω; advance Mᵖ; ω += ½h (T_r + T_d)/Θ];
+//   slow forces at t + Δt;  ω += ½Δt T_s/Θ,   h = Δt/n,
+// with T_s every moment but the rolling ones (contacts, bonds, walls, loads), T_r the rolling
+// moments and T_d local damping of the total moment (when α > 0). Translations take one
+// velocity-Verlet step of Δt. The slow forces see the rotation over the step through the mean
+// of ω over the sub-steps (θ(t+Δt) − θ(t) = Δt · ω̄), which is the mid-step ω when n = 1.
+void Simulation::Impl::step_multirate() {
+  const double H = dt;
+  const int ns = sub;
+  const double h = H / ns;
+  const std::size_t n = p.size();
+  const double alpha = prm.contact.damping.local_alpha;
+  const bool energy = prm.track_energy;
+  if (energy) e_roll.assign(c.size(), 0.0);
+  std::vector<double> elr(energy && alpha > 0.0 ? n : 0, 0.0);
+  wbar.resize(n);
+  double* VX = p.vx.data();
+  double* VY = p.vy.data();
+  double* W = p.omega.data();
+  double* X = p.x.data();
+  double* Y = p.y.data();
+  double* TH = p.theta.data();
+  double* WB = wbar.data();
+  const double* FX = p.fx.data();
+  const double* FY = p.fy.data();
+  const double* TQ = p.torque.data();
+  const double* TR = troll.data();
+  double* TD = tdamp.data();
+  const double* IM = invm.data();
+  const double* II = invI.data();
+  const double* XR = xref.data();
+  const double* YR = yref.data();
+  const double lim = 0.5 * skin - growth;
+  const double lim2 = lim > 0.0 ? lim * lim : -1.0;
+  std::vector<int> over(static_cast<std::size_t>(threads), 0);
+  detail::parallel_chunks_indexed(threads, n, [&](std::size_t chunk, std::size_t i0, std::size_t i1) {
+    int o = 0;
+    for (std::size_t i = i0; i < i1; ++i) {
+      VX[i] += 0.5 * H * FX[i] * IM[i];
+      VY[i] += 0.5 * H * FY[i] * IM[i];
+      X[i] += H * VX[i];
+      Y[i] += H * VY[i];
+      W[i] += 0.5 * H * TQ[i] * II[i];
+      W[i] += 0.5 * h * (TR[i] + TD[i]) * II[i];
+      TH[i] += h * W[i];
+      WB[i] = W[i];
+      const double dx = X[i] - XR[i], dy = Y[i] - YR[i];
+      o |= dx * dx + dy * dy > lim2;
+    }
+    over[chunk] = o;
+  });
+  for (int s = 0; s < ns; ++s) {
+    rolling_update(h);
+    TR = troll.data();
+    const bool last = s + 1 == ns;
+    parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
+      for (std::size_t i = i0; i < i1; ++i) {
+        if (alpha > 0.0) {
+          TD[i] = local_damping_force(alpha, TQ[i] + TR[i], W[i]);
+          if (!elr.empty() && II[i] > 0.0) elr[i] -= TD[i] * W[i] * h;
+        }
+        if (last) {
+          W[i] += 0.5 * h * (TR[i] + TD[i]) * II[i];
+          WB[i] *= 1.0 / ns;
+        } else {
+          W[i] += h * (TR[i] + TD[i]) * II[i];
+          TH[i] += h * W[i];
+          WB[i] += W[i];
+        }
+      }
+    });
+  }
+  if (energy) {
+    acc.dissipated_plastic += detail::ordered_sum(e_roll, threads);
+    if (!elr.empty()) acc.dissipated_local += detail::ordered_sum(elr, threads);
+  }
+  bool moved_far = false;
+  for (int o : over) moved_far = moved_far || o != 0;
+  move_walls(H);
+  time += H;
+  double wmax = 0.0;
+  for (const auto& w : walls) wmax = std::max(wmax, w.moved);
+  if (moved_far || wmax > 0.5 * skin || need_rebuild) rebuild();
+  hinc = H;
+  compute_forces();
+  // Pairs that separated hold no moment any more; the next step starts from these torques.
+  rolling_update(0.0);
+  TR = troll.data();
+  parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
+    for (std::size_t i = i0; i < i1; ++i) {
+      VX[i] += 0.5 * H * FX[i] * IM[i];
+      VY[i] += 0.5 * H * FY[i] * IM[i];
+      W[i] += 0.5 * H * TQ[i] * II[i];
+    }
+  });
+}
+
 void Simulation::step(std::size_t nsteps) {
   auto& m = *impl_;
   auto& p = m.p;
@@ -463,6 +602,13 @@ void Simulation::step(std::size_t nsteps) {
     const double h = m.dt;
     if (!(h > 0.0)) throw ParameterError("time_step_s", h, "> 0", "no free particle to derive a time step from");
     const std::size_t n = p.size();
+    if (m.sub > 1) {
+      m.step_multirate();
+      ++m.counters.steps;
+      m.counters.particle_steps += n;
+      m.counters.contact_updates += m.c.size() + m.b.size() + m.wc.size();
+      continue;
+    }
     // First half kick and drift: v(t+½h) = v(t) + ½h a(t), x(t+h) = x(t) + h v(t+½h).
     // Rebuild when some particle's displacement since the last rebuild plus the largest radius
     // growth exceeds half the skin: compared squared, so no square root per particle.

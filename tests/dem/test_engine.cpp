@@ -87,7 +87,7 @@ TEST_CASE("mesh wall: vertex normal at a convex corner, two segment contacts in 
 namespace {
 // parallel_min_particles = 0 forces the parallel (gather) path on this small specimen; the
 // serial path scatters into the particle sums, so the comparison covers both.
-std::vector<double> run_threads(int threads, bool energy) {
+std::vector<double> run_threads(int threads, bool energy, int rolling_substeps) {
   SpecimenParams sp;
   sp.width_m = 0.01;
   sp.height_m = 0.01;
@@ -103,6 +103,7 @@ std::vector<double> run_threads(int threads, bool energy) {
   p.threads = threads;
   p.parallel_min_particles = 0;
   p.track_energy = energy;
+  p.rolling_substeps = rolling_substeps;
   Simulation sim(p);
   sim.add_specimen(g.specimen);
   // A cutter-like mesh pushed into the top-left corner breaks bonds; pressure elsewhere.
@@ -119,12 +120,13 @@ std::vector<double> run_threads(int threads, bool energy) {
   pb.dry_walls = {w};
   sim.set_pressure_boundary(pb);
   sim.step(3000);
-  std::vector<double> out = sim.particles().x;
+  // Scalars first (the tests below read them by position), then the per-particle and per-pair
+  // values.
+  std::vector<double> out{static_cast<double>(sim.breaks().size()), sim.wall_load(w).fx_N,
+                          energy ? sim.energy().dissipated_viscous : 0.0};
+  out.insert(out.end(), sim.particles().x.begin(), sim.particles().x.end());
   out.insert(out.end(), sim.particles().y.begin(), sim.particles().y.end());
   out.insert(out.end(), sim.particles().omega.begin(), sim.particles().omega.end());
-  out.push_back(static_cast<double>(sim.breaks().size()));
-  out.push_back(sim.wall_load(w).fx_N);
-  out.push_back(energy ? sim.energy().dissipated_viscous : 0.0);
   for (const auto& c : sim.contacts()) out.insert(out.end(), {c.fn_N, c.fs_N, c.fx_N, c.fy_N});
   return out;
 }
@@ -132,11 +134,12 @@ std::vector<double> run_threads(int threads, bool energy) {
 
 TEST_CASE("results are bitwise identical with 1 and 2 threads", "[threads]") {
   const bool energy = GENERATE(true, false);
-  INFO("energy account " << energy);
-  const auto a = run_threads(1, energy), b = run_threads(2, energy);
+  const int substeps = GENERATE(0, 1);  // rolling sub-steps (automatic: 3 here) and single rate
+  INFO("energy account " << energy << ", rolling_substeps " << substeps);
+  const auto a = run_threads(1, energy, substeps), b = run_threads(2, energy, substeps);
   REQUIRE(a.size() == b.size());
-  INFO("breaks " << a[a.size() - 3] << ", wall force " << a[a.size() - 2]);
-  CHECK(a[a.size() - 3] > 0);  // the run breaks bonds
+  INFO("breaks " << a[0] << ", wall force " << a[1]);
+  CHECK(a[0] > 0);  // the run breaks bonds
   bool same = true;
   for (std::size_t k = 0; k < a.size(); ++k) same = same && a[k] == b[k];  // exact, not approximate
   CHECK(same);

@@ -13,7 +13,9 @@ enum ParticleFlag : std::uint8_t {
 };
 
 /// Disk state. mass = ρπR²t, inertia = ½ m R² (solid disk about its axis).
-/// fx, fy, torque hold the total force and moment of the last force evaluation.
+/// fx, fy, torque hold the total force and moment of the last force evaluation; with rolling
+/// sub-steps (SimulationParams::rolling_substeps) torque leaves out the rolling moments, which
+/// change within a step.
 struct Particles {
   std::vector<double> x, y;          ///< centre [m]
   std::vector<double> vx, vy;        ///< velocity [m/s]

@@ -27,6 +27,15 @@ struct SimulationParams {
   /// refused (ParameterError).
   double time_step_s = 0.0;
   double time_step_factor = 0.2;  ///< f in (0, 1]
+  /// Sub-steps of the Tergeist rolling springs per step (multiple time stepping, r-RESPA:
+  /// Tuckerman, Berne & Martyna 1992). The rolling spring k_r = M̃/α_f is ~20× stiffer than any
+  /// other rotational spring and would set Δt alone; with sub-steps the rotations and rolling
+  /// moments advance at Δt/n between half kicks of the other forces at Δt, and Δt is f × the
+  /// critical step of everything but the rolling springs (docs/PERFORMANCE.md).
+  /// 0 = automatic (n = ⌈Δt/(f × critical step with the rolling springs)⌉, so every sub-step is
+  /// as stable as the single-rate step), 1 = single rate (Δt from the rolling springs too),
+  /// n ≥ 2 = n sub-steps. Only the Tergeist model is sub-stepped. 0..64.
+  int rolling_substeps = 0;
   double skin_ratio = 0.25;       ///< Verlet skin / max radius; > 0
   int threads = 1;                ///< ≥ 1
   /// Fewer particles than this run on one thread whatever `threads` says: below it the
@@ -196,7 +205,13 @@ class Simulation {
   // ── time ──
   /// min over particles of √(m/k) and √(Θ/k_θ) with the stiffest contact a particle can have
   /// (kₙ ≤ E_c t, bond k̄ₙĀ ≤ Ē λ t, walls, rolling and bending stiffness): Δt must not exceed it.
+  /// With rolling sub-steps the rolling springs are left out (they have their own step).
   double critical_time_step() const;
+  /// Critical step of the rotations under the rolling springs (with everything else acting on
+  /// a rotation): the single-rate limit; equal to critical_time_step() without sub-steps.
+  double rolling_critical_time_step() const;
+  /// Rolling sub-steps per step in use (1: single rate).
+  int rolling_substeps() const;
   /// Throws ParameterError naming the value and the critical limit when dt > critical.
   void set_time_step(double dt_s);
   double time_step() const;
