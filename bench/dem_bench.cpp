@@ -6,10 +6,15 @@
 //  - the same unbonded packing, stiffness, friction, damping and Δt in LAMMPS
 //    (pair_style gran/hooke/history, 2D, set density/disc, fix nve/sphere disc), and the ratio.
 // Packings come from the specimen generator (seeded), so both codes see the same disks.
+//  - the bonded rock with its rolling springs at a single rate (the step they set alone) against
+//    the default rolling sub-steps, and with each feature switched off against all on
+//    (--models features): what each costs, and that a feature a scene does not use costs nothing.
 // Usage: dem_bench [--sizes 1000,5000,20000,50000] [--steps-per-size S] [--threads 1,2]
-//                  [--lammps PATH|none] [--lammps-np 1,2] [--models unbonded,bonded]
-//                  [--workdir DIR]
+//                  [--lammps PATH|none] [--lammps-np 1,2]
+//                  [--models unbonded,bonded,single_rate,features] [--workdir DIR]
 // S is the particle-step budget per measurement (steps = S / N, best of 3 runs); default 2e7.
+// The last lines are one per size: "ratio N=<n> bonded/lammps=<x> unbonded/lammps=<y>"
+// (per particle-step, 1 thread against 1 rank; "lammps=missing" when LAMMPS is not there).
 #include "drillsim/dem/cutting.hpp"
 #include "drillsim/dem/generator.hpp"
 #include "drillsim/dem/simulation.hpp"
@@ -73,20 +78,28 @@ dem::SimulationParams bonded_params() {
 struct Result {
   double wall_s = 0, particle_steps_per_s = 0, contact_updates_per_s = 0, bytes_per_particle = 0;
   double dt = 0;
-  std::size_t steps = 0, contacts_per_particle = 0;
+  std::size_t steps = 0, contacts_per_particle = 0, sub = 1;
   double coord = 0;
 };
 
-Result run_ours(const dem::Specimen& spec, dem::SimulationParams prm, int threads, double budget, double dt) {
+Result run_ours(const dem::Specimen& spec, dem::SimulationParams prm, int threads, double budget, double dt,
+                bool pressure = false) {
   prm.threads = threads;
   if (dt > 0.0) prm.time_step_s = dt;
   const double rss0 = heap_bytes();
   dem::Simulation sim(prm);
   sim.add_specimen(spec);
+  if (pressure) {  // 3000 psi on the whole free surface, chains found every 100 steps
+    dem::PressureBoundaryParams pb;
+    pb.pressure_Pa = 20.68e6;
+    pb.redetect_every = 100;
+    sim.set_pressure_boundary(pb);
+  }
   sim.step(1);  // builds the lists and the first forces
   Result r;
   r.bytes_per_particle = (heap_bytes() - rss0) / static_cast<double>(spec.size());
   r.dt = sim.time_step();
+  r.sub = static_cast<std::size_t>(sim.rolling_substeps());
   r.steps = std::max<std::size_t>(20, static_cast<std::size_t>(budget / static_cast<double>(spec.size())));
   // Best of three equal runs (the machine is shared; the fastest is the least disturbed).
   auto c0 = sim.counters(), c1 = c0;
@@ -188,11 +201,43 @@ double lammps_best_loop(const fs::path& dir, const std::string& lammps, long np)
   return best;
 }
 
+// The bonded rock with every engine feature on (elastoplastic normal contact, energy account and
+// a pressure boundary added to the cutting rock), and that set with one feature removed.
+struct Variant {
+  const char* name;
+  dem::SimulationParams prm;
+  bool pressure;
+};
+
+std::vector<Variant> feature_variants() {
+  dem::SimulationParams all = bonded_params();
+  all.contact.elastoplastic.enabled = true;
+  all.track_energy = true;
+  std::vector<Variant> v{{"all_on", all, true}};
+  dem::SimulationParams x = all;
+  x.track_energy = false;
+  v.push_back({"-energy", x, true});
+  v.push_back({"-pressure", all, false});
+  x = all;
+  x.contact.elastoplastic.enabled = false;
+  v.push_back({"-elastopl", x, true});
+  x = all;
+  x.contact.rolling.model = dem::RollingParams::Model::None;
+  v.push_back({"-rolling", x, true});
+  x = all;
+  x.contact.damping.normal_ratio = x.contact.damping.shear_ratio = 0.0;
+  v.push_back({"-dashpots", x, true});
+  x = all;
+  x.contact.bond.enabled = false;
+  v.push_back({"-bonds", x, true});
+  return v;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::vector<long> sizes{1000, 5000, 20000, 50000}, threads{1, 2}, lnp{1, 2};
-  bool run_unbonded = true, run_bonded = true;
+  bool run_unbonded = true, run_bonded = true, run_single = true, run_features = false;
   double budget = 2e7;
   std::string lammps = "/usr/bin/lmp";
   fs::path work = fs::temp_directory_path() / "drillsim_dem_bench";
@@ -211,19 +256,38 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--lammps-np")) lnp = parse_list(next());
     else if (!std::strcmp(argv[a], "--workdir")) work = next();
     else if (!std::strcmp(argv[a], "--models")) {
-      const std::string m = next();
-      run_unbonded = m.find("unbonded") != std::string::npos;
-      run_bonded = m.find(",bonded") != std::string::npos || m.rfind("bonded", 0) == 0;
+      std::stringstream ss(next());
+      std::string item;
+      run_unbonded = run_bonded = run_single = run_features = false;
+      while (std::getline(ss, item, ',')) {
+        if (item == "unbonded") run_unbonded = true;
+        else if (item == "bonded") run_bonded = true;
+        else if (item == "single_rate") run_single = true;
+        else if (item == "features") run_features = true;
+        else {
+          std::fprintf(stderr, "dem_bench: unknown model %s (unbonded, bonded, single_rate, features)\n", item.c_str());
+          return 2;
+        }
+      }
     }
     else {
       std::fprintf(stderr, "dem_bench: unknown argument %s\n", argv[a]);
       return 2;
     }
   }
-  const bool with_lammps = lammps != "none" && fs::exists(lammps);
+  const bool want_lammps = lammps != "none";
+  const bool with_lammps = want_lammps && fs::exists(lammps);
+  if (want_lammps && !with_lammps)
+    std::printf("# LAMMPS not found at %s: its rows and ratios are missing (install the Debian package lammps)\n",
+                lammps.c_str());
   fs::create_directories(work);
-  std::printf("%8s %-9s %4s %9s %7s %9s %12s %12s %8s\n", "N", "model", "thr", "steps", "wall_s", "nbr/part",
-              "part-step/s", "contact/s", "B/part");
+  std::printf("%8s %-12s %4s %9s %7s %9s %12s %12s %8s %9s %4s %12s\n", "N", "model", "thr", "steps", "wall_s",
+              "nbr/part", "part-step/s", "contact/s", "B/part", "dt_ns", "sub", "part-us/s");
+  struct Ratio {
+    std::size_t n = 0;
+    double bonded = 0, unbonded = 0, lammps = 0;
+  };
+  std::vector<Ratio> ratios;
   for (long n : sizes) {
     // Square specimen with N disks: area per disk π R̄²(1 + s²/(3R̄²)) / (1 − 0.16).
     const double rbar = 300e-6, spread = 75e-6;
@@ -242,32 +306,68 @@ int main(int argc, char** argv) {
     loose.contacts.clear();
     std::printf("# N=%zu generated in %.1f s (porosity %.3f, %zu bonds)\n", g.specimen.size(), gen_s, g.porosity,
                 g.bonds);
+    Ratio ratio;
+    ratio.n = g.specimen.size();
+    auto row = [&](const char* name, long t, const Result& r, std::size_t sub) {
+      std::printf("%8zu %-12s %4ld %9zu %7.2f %9.2f %12.4g %12.4g %8.0f %9.3f %4zu %12.4g\n", g.specimen.size(), name, t,
+                  r.steps, r.wall_s, r.coord, r.particle_steps_per_s, r.contact_updates_per_s, r.bytes_per_particle,
+                  r.dt * 1e9, sub, r.particle_steps_per_s * r.dt * 1e6);
+      std::fflush(stdout);
+    };
     double dt_loose = 0;
-    for (int model = 0; model < 2; ++model) {
-      if ((model == 0 && !run_unbonded) || (model == 1 && !run_bonded)) continue;
+    if (run_unbonded)
       for (long t : threads) {
-        const Result r = model == 0 ? run_ours(loose, unbonded_params(), static_cast<int>(t), budget, 0.0)
-                                    : run_ours(bonded, bonded_params(), static_cast<int>(t), budget, 0.0);
-        if (model == 0) dt_loose = r.dt;
-        std::printf("%8zu %-9s %4ld %9zu %7.2f %9.2f %12.4g %12.4g %8.0f\n", g.specimen.size(),
-                    model == 0 ? "unbonded" : "bonded", t, r.steps, r.wall_s, r.coord, r.particle_steps_per_s,
-                    r.contact_updates_per_s, r.bytes_per_particle);
+        const Result r = run_ours(loose, unbonded_params(), static_cast<int>(t), budget, 0.0);
+        dt_loose = r.dt;
+        if (t == 1) ratio.unbonded = r.particle_steps_per_s;
+        row("unbonded", t, r, r.sub);
+      }
+    if (run_bonded)
+      for (long t : threads) {
+        const Result r = run_ours(bonded, bonded_params(), static_cast<int>(t), budget, 0.0);
+        if (t == 1) ratio.bonded = r.particle_steps_per_s;
+        row("bonded", t, r, r.sub);
+      }
+    if (run_single) {
+      dem::SimulationParams s1 = bonded_params();
+      s1.rolling_substeps = 1;
+      const Result r = run_ours(bonded, s1, 1, budget, 0.0);
+      row("bonded_1rate", 1, r, r.sub);
+    }
+    if (run_features)
+      for (const Variant& v : feature_variants()) {
+        const dem::Specimen& spec = v.prm.contact.bond.enabled ? bonded : loose;
+        const Result r = run_ours(spec, v.prm, 1, budget, 0.0, v.pressure);
+        row(v.name, 1, r, r.sub);
+      }
+    if (with_lammps && dt_loose > 0.0) {
+      const std::size_t steps = std::max<std::size_t>(20, static_cast<std::size_t>(budget / static_cast<double>(n)));
+      const fs::path dir = work / fs::path("n").concat(std::to_string(n));
+      fs::create_directories(dir);
+      write_lammps(dir, loose, unbonded_params(), dt_loose, steps);
+      for (long np : lnp) {
+        const double loop = lammps_best_loop(dir, lammps, np);
+        if (loop < 0) continue;
+        const double rate = static_cast<double>(g.specimen.size()) * static_cast<double>(steps) / loop;
+        if (np == 1) ratio.lammps = rate;
+        std::printf("%8zu %-12s %4ld %9zu %7.2f %9s %12.4g %12s %8s %9.3f %4s %12.4g\n", g.specimen.size(), "LAMMPS", np,
+                    steps, loop, "-", rate, "-", "-", dt_loose * 1e9, "-", rate * dt_loose * 1e6);
         std::fflush(stdout);
       }
     }
-    if (!with_lammps) continue;
-    const std::size_t steps = std::max<std::size_t>(20, static_cast<std::size_t>(budget / static_cast<double>(n)));
-    const fs::path dir = work / fs::path("n").concat(std::to_string(n));
-    fs::create_directories(dir);
-    write_lammps(dir, loose, unbonded_params(), dt_loose, steps);
-    for (long np : lnp) {
-      const double loop = lammps_best_loop(dir, lammps, np);
-      if (loop < 0) continue;
-      const double rate = static_cast<double>(n) * static_cast<double>(steps) / loop;
-      std::printf("%8zu %-9s %4ld %9zu %7.2f %9s %12.4g %12s %8s\n", g.specimen.size(), "LAMMPS", np, steps, loop, "-",
-                  rate, "-", "-");
-      std::fflush(stdout);
+    ratios.push_back(ratio);
+  }
+  // The prescribed summary: per particle-step, drillsim 1 thread against LAMMPS 1 rank (unbonded,
+  // same packing and Δt as drillsim's unbonded row).
+  for (const Ratio& r : ratios) {
+    std::printf("ratio N=%zu", r.n);
+    if (r.lammps > 0.0) {
+      if (r.bonded > 0.0) std::printf(" bonded/lammps=%.3g", r.bonded / r.lammps);
+      if (r.unbonded > 0.0) std::printf(" unbonded/lammps=%.3g", r.unbonded / r.lammps);
+    } else {
+      std::printf(" lammps=missing");
     }
+    std::printf("\n");
   }
   return 0;
 }

@@ -21,15 +21,11 @@ enum : unsigned {
   kFeatRollLinear = 4,
   kFeatViscous = 8,
   kFeatEnergy = 16,
-  kFeatRollSub = 32,  // Tergeist moments advanced in sub-steps (rolling_update), not here
+  kFeatRollSub = 32,  // Tergeist moments advanced in sub-steps (rolling_advance), not here
   kFeatScatter = 64,  // serial: add into the particle sums directly (see compute_forces)
   kFeatCount = 128,
 };
 
-inline double eff_mass(double invm_a, double invm_b, double ma, double mb) {
-  const double s = invm_a + invm_b;
-  return s > 0.0 ? 1.0 / s : std::min(ma, mb);
-}
 }  // namespace
 
 // Particle–particle contact: linear or elastoplastic normal, tangential spring with Coulomb
@@ -60,6 +56,8 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
   const double* MS = p.mass.data();
   const std::uint32_t* CI = c.i.data();
   const std::uint32_t* CJ = c.j.data();
+  const std::uint32_t* CB = c.bond.data();  // empty without bonds (never read then)
+  const bool bonded = !c.bond.empty();
   double* FS = c.fs.data();
   double* DMAX = c.dmax.data();
   double* MR = c.mr.data();
@@ -136,6 +134,26 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
         PFX[j] += 0.0;
         PFY[j] += 0.0;
         PTQ[j] += 0.0;
+      }
+      // A bond holds the pair together across a gap (tension).
+      if (bonded && CB[k] != kNoBond) {
+        const double dd = std::sqrt(d2), inv = 1.0 / dd;
+        const double bnx = dx * inv, bny = dy * inv, bdel = rs - dd;
+        const double baA = R[i] - 0.5 * bdel, baB = R[j] - 0.5 * bdel;
+        const double dvx = VX[j] - VX[i], dvy = VY[j] - VY[i];
+        const PairKin q{bnx, bny, baA, baB, dvx * bnx + dvy * bny, dvx * -bny + dvy * bnx - (W[j] * baB + W[i] * baA),
+                        W[j] - W[i]};
+        double bfx, bfy, bti, btj;
+        if (bond_pair(CB[k], q, bfx, bfy, bti, btj)) {
+          if constexpr (kScatter) {
+            sx -= bfx;
+            sy -= bfy;
+            st += bti;
+            PFX[j] += bfx;
+            PFY[j] += bfy;
+            PTQ[j] += btj;
+          }
+        }
       }
       continue;
     }
@@ -224,6 +242,21 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
       c.ti[k] = ti;
       c.tj[k] = tj;
     }
+    // The pair's bond, from the same geometry; added after the contact's terms (the gather in
+    // reduce_forces adds them in the same order).
+    if (bonded && CB[k] != kNoBond) {
+      double bfx, bfy, bti, btj;
+      if (bond_pair(CB[k], PairKin{nx, ny, aA, aB, vn, vt, W[j] - W[i]}, bfx, bfy, bti, btj)) {
+        if constexpr (kScatter) {
+          sx -= bfx;
+          sy -= bfy;
+          st += bti;
+          PFX[j] += bfx;
+          PFY[j] += bfy;
+          PTQ[j] += btj;
+        }
+      }
+    }
   }
   if constexpr (kScatter) {
     if (c0 < c1) {
@@ -256,56 +289,57 @@ void Simulation::Impl::contacts_forces(bool scatter) {
   parallel_chunks(threads, c.size(), [&](std::size_t a, std::size_t e) { (this->*kern)(a, e); });
 }
 
+// Parallel bond (laws.hpp: bond_update, bond_stress, bond_failure, P&C 2004) with the dashpots
+// −2ζ√(m_eff k̄ₙĀ) precomputed per bond (build_bond_map).
+bool Simulation::Impl::bond_pair(std::uint32_t k, const PairKin& q, double& fx, double& fy, double& ti, double& tj) {
+  b.broke[k] = 0;
+  fx = fy = ti = tj = 0.0;
+  if (b.intact[k]) {
+    const double h = hinc;
+    const BondGeometry& g = b.geo[k];
+    const BondState s = bond_update(g, b.st[k], -q.vn * h, q.vt * h, q.dw * h);
+    b.st[k] = s;
+    const BondStress sg = bond_stress(g, s);
+    if (auto mode = bond_failure(sg, tensile_scale * b.sigma_c[k], b.tau_c[k])) {
+      b.broke[k] = *mode == BreakMode::Tension ? 1 : 2;  // recorded by the serial break path
+    } else {
+      const double fnd = b.cn[k] * q.vn, fsd = b.cs[k] * q.vt;
+      b.e_visc[k] = (fnd * -q.vn + fsd * -q.vt) * h;
+      const double fn = s.fn_N + fnd, fs = s.fs_N + fsd;
+      fx = fn * q.nx - fs * q.ny;
+      fy = fn * q.ny + fs * q.nx;
+      ti = -q.aA * fs - s.m_Nm;
+      tj = -q.aB * fs + s.m_Nm;
+      b.fx[k] = fx;
+      b.fy[k] = fy;
+      b.ti[k] = ti;
+      b.tj[k] = tj;
+      return true;
+    }
+  }
+  b.fx[k] = b.fy[k] = b.ti[k] = b.tj[k] = b.e_visc[k] = 0.0;
+  return false;
+}
+
+// Bonds not evaluated with their contact (orphans: pairs outside the neighbour list), then the
+// break path.
 void Simulation::Impl::bonds_forces(bool scatter) {
   if (b.i.empty()) return;
-  const ContactModel& cm = prm.contact;
-  const double zn = cm.damping.normal_ratio, zs = cm.damping.shear_ratio;
-  const bool visc = zn > 0.0 || zs > 0.0;
-  const double inv_sqrt_kappa_b = std::sqrt(1.0 / cm.bond.stiffness_ratio);
-  const double h = hinc;
-  const double scale = tensile_scale;
-  parallel_chunks(threads, b.size(), [&](std::size_t b0, std::size_t b1) {
-    for (std::size_t k = b0; k < b1; ++k) {
-      b.broke[k] = 0;
-      b.fx[k] = b.fy[k] = b.ti[k] = b.tj[k] = b.e_visc[k] = 0.0;
-      if (!b.intact[k]) {
-        if (scatter) scatter_pair(b.i[k], b.j[k], 0.0, 0.0, 0.0, 0.0);
-        continue;
-      }
-      const std::uint32_t i = b.i[k], j = b.j[k];
+  const double* W = wkin;
+  parallel_chunks(threads, b.orphan.size(), [&](std::size_t o0, std::size_t o1) {
+    for (std::size_t o = o0; o < o1; ++o) {
+      const std::uint32_t k = b.orphan[o], i = b.i[k], j = b.j[k];
       const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
       const double d = std::sqrt(dx * dx + dy * dy);
       const double inv_d = 1.0 / d;
-      const double nx = dx * inv_d, ny = dy * inv_d, tx = -ny, ty = nx;
+      const double nx = dx * inv_d, ny = dy * inv_d;
       const double delta = p.radius[i] + p.radius[j] - d;
       const double aA = p.radius[i] - 0.5 * delta, aB = p.radius[j] - 0.5 * delta;
       const double dvx = p.vx[j] - p.vx[i], dvy = p.vy[j] - p.vy[i];
-      const double vn = dvx * nx + dvy * ny;
-      const double vt = dvx * tx + dvy * ty - (wkin[j] * aB + wkin[i] * aA);
-      const BondGeometry& g = b.geo[k];
-      b.st[k] = bond_update(g, b.st[k], -vn * h, vt * h, (wkin[j] - wkin[i]) * h);
-      const BondStress st = bond_stress(g, b.st[k]);
-      b.sigma[k] = st.sigma_Pa;
-      b.tau[k] = st.tau_Pa;
-      if (auto mode = bond_failure(st, scale * b.sigma_c[k], b.tau_c[k])) {
-        b.broke[k] = *mode == BreakMode::Tension ? 1 : 2;  // recorded by the serial break path
-        if (scatter) scatter_pair(i, j, 0.0, 0.0, 0.0, 0.0);
-        continue;
-      }
-      double fnd = 0.0, fsd = 0.0;
-      if (visc) {
-        // c = 2ζ√(m_eff k) for k̄ₙĀ and k̄ₛĀ = k̄ₙĀ/κ̄ from one square root.
-        const double sq = std::sqrt(eff_mass(invm[i], invm[j], p.mass[i], p.mass[j]) * g.kn_area_N_m);
-        fnd = -2.0 * zn * sq * vn;
-        fsd = -2.0 * zs * sq * inv_sqrt_kappa_b * vt;
-        b.e_visc[k] = (fnd * -vn + fsd * -vt) * h;
-      }
-      const double fn = b.st[k].fn_N + fnd, fs = b.st[k].fs_N + fsd;
-      b.fx[k] = fn * nx + fs * tx;
-      b.fy[k] = fn * ny + fs * ty;
-      b.ti[k] = -aA * fs - b.st[k].m_Nm;
-      b.tj[k] = -aB * fs + b.st[k].m_Nm;
-      if (scatter) scatter_pair(i, j, b.fx[k], b.fy[k], b.ti[k], b.tj[k]);
+      const PairKin q{nx, ny, aA, aB, dvx * nx + dvy * ny, dvx * -ny + dvy * nx - (W[j] * aB + W[i] * aA), W[j] - W[i]};
+      double fx, fy, ti, tj;
+      const bool on = bond_pair(k, q, fx, fy, ti, tj);
+      if (scatter && on) scatter_pair(i, j, fx, fy, ti, tj);
     }
   });
   // The one break path: in bond order, so the record does not depend on the thread count.
@@ -316,18 +350,20 @@ void Simulation::Impl::bonds_forces(bool scatter) {
     const double d = std::sqrt(dx * dx + dy * dy);
     const double delta = p.radius[i] + p.radius[j] - d;
     const double aA = p.radius[i] - 0.5 * delta;
+    const BondStress sg = bond_stress(b.geo[k], b.st[k]);
     BondBreak e{};
     e.time_s = time;
     e.x_m = p.x[i] + aA * dx / d;
     e.y_m = p.y[i] + aA * dy / d;
     e.mode = b.broke[k] == 1 ? BreakMode::Tension : BreakMode::Shear;
     e.bond = k;
-    e.sigma_Pa = b.sigma[k];
-    e.tau_Pa = b.tau[k];
+    e.sigma_Pa = b.sigma[k] = sg.sigma_Pa;
+    e.tau_Pa = b.tau[k] = sg.tau_Pa;
     e.energy_J = bond_energy(b.geo[k], b.st[k]);
     acc.dissipated_bonds += e.energy_J;
     breaks.push_back(e);
     b.intact[k] = 0;
+    b.broke[k] = 0;  // recorded: a bond no contact evaluates any more must not be seen again
     b.st[k] = BondState{};
   }
 }
@@ -573,6 +609,7 @@ void Simulation::Impl::reduce_forces(bool gather) {
   const double alpha = prm.contact.damping.local_alpha;
   const bool press = pressure_on;
   const bool energy = prm.track_energy;
+  const bool bonded = !c.bond.empty();
   std::vector<double> e_local(energy && alpha > 0.0 ? n : 0, 0.0);
   const double h = hinc;
   if (gather || alpha > 0.0) {  // else the scatter path left nothing to do per particle
@@ -583,19 +620,32 @@ void Simulation::Impl::reduce_forces(bool gather) {
           start_sum(i, fx, fy, tq);
           for (std::uint32_t e = c_off[i]; e < c_off[i + 1]; ++e) {
             const std::uint32_t k = c_ent[e] >> 1;
+            const std::uint32_t bk = bonded ? c.bond[k] : kNoBond;
+            const bool with_bond = bk != kNoBond && b.intact[bk];
             if (c_ent[e] & 1u) {
               fx += c.fx[k];
               fy += c.fy[k];
               tq += c.tj[k];
+              if (with_bond) {
+                fx += b.fx[bk];
+                fy += b.fy[bk];
+                tq += b.tj[bk];
+              }
             } else {
               fx -= c.fx[k];
               fy -= c.fy[k];
               tq += c.ti[k];
+              if (with_bond) {
+                fx -= b.fx[bk];
+                fy -= b.fy[bk];
+                tq += b.ti[bk];
+              }
             }
           }
-          for (std::uint32_t e = b_off[i]; e < b_off[i + 1]; ++e) {
-            const std::uint32_t k = b_ent[e] >> 1;
-            if (b_ent[e] & 1u) {
+          for (std::uint32_t e = o_off.empty() ? 0 : o_off[i]; e < (o_off.empty() ? 0 : o_off[i + 1]); ++e) {
+            const std::uint32_t k = b.orphan[o_ent[e] >> 1];
+            if (!b.intact[k]) continue;
+            if (o_ent[e] & 1u) {
               fx += b.fx[k];
               fy += b.fy[k];
               tq += b.tj[k];
@@ -658,52 +708,85 @@ void Simulation::Impl::reduce_forces(bool gather) {
   }
 }
 
-// Rolling sub-step: Mᵖ of every touching pair advanced by (ω_B − ω_A)h with the plastic cap
-// (the Tergeist law of laws.hpp), then the torques −Mᵖ on A and +Mᵖ on B summed per particle in
-// contact order: serially in one pass, in parallel per particle over its contacts (the same
-// terms in the same order, so the result does not depend on the thread count). A pair that is
-// not touching (δ = 0 at the last force evaluation) holds no moment.
-void Simulation::Impl::rolling_update(double h) {
-  const std::size_t n = p.size(), m = c.size();
+// Rolling sub-steps. The touching pairs (δ > 0 at the last force evaluation) do not change
+// within a step: their springs are packed once, advanced n times (Mᵖ by (ω_B − ω_A)h with the
+// plastic cap, the Tergeist law of laws.hpp) and written back. The torques −Mᵖ on A and +Mᵖ on
+// B are summed per particle in contact order: serially in one pass over the packed pairs, in
+// parallel per particle over its contacts (the same non-zero terms in the same order, so the
+// result does not depend on the thread count).
+void Simulation::Impl::rolling_pack() {
+  const std::size_t m = c.size();
+  rk.resize(m);
+  ri.resize(m);
+  rj.resize(m);
+  rkr.resize(m);
+  rmr.resize(m);
+  std::size_t t = 0;
+  for (std::size_t k = 0; k < m; ++k) {
+    rk[t] = static_cast<std::uint32_t>(k);
+    ri[t] = c.i[k];
+    rj[t] = c.j[k];
+    rkr[t] = c.kr[k];
+    rmr[t] = c.mr[k];
+    t += c.delta[k] > 0.0 ? 1 : 0;  // branch-free compaction: the slot is kept if touching
+  }
+  for (auto* v : {&rk, &ri, &rj}) v->resize(t);
+  rkr.resize(t);
+  rmr.resize(t);
+  rwork.assign(t, 0.0);
+  rolling_torques();
+}
+
+void Simulation::Impl::rolling_torques() {
+  const std::size_t n = p.size(), mt = rk.size();
   troll.assign(n, 0.0);
-  const double mlim = prm.contact.rolling.plastic_moment_N_m;
-  const bool energy = prm.track_energy && h > 0.0;
-  if (energy && e_roll.size() != m) e_roll.assign(m, 0.0);
-  const double* W = p.omega.data();
-  const double* DEL = c.delta.data();
-  const double* KR = c.kr.data();
-  const std::uint32_t* CI = c.i.data();
-  const std::uint32_t* CJ = c.j.data();
-  double* MR = c.mr.data();
-  double* ER = e_roll.data();
   double* TR = troll.data();
-  auto advance = [&](std::size_t k) {
-    if (!(h > 0.0) || !(DEL[k] > 0.0)) return;
-    const RollingResult r = elastoplastic_rolling(KR[k], mlim, MR[k], (W[CJ[k]] - W[CI[k]]) * h);
-    MR[k] = r.moment;
-    if (energy) ER[k] += r.plastic_work;
-  };
   if (threads <= 1) {
-    for (std::size_t k = 0; k < m; ++k) {
-      advance(k);
-      TR[CI[k]] -= MR[k];
-      TR[CJ[k]] += MR[k];
+    for (std::size_t t = 0; t < mt; ++t) {
+      TR[ri[t]] -= rmr[t];
+      TR[rj[t]] += rmr[t];
     }
     return;
   }
-  parallel_chunks(threads, m, [&](std::size_t k0, std::size_t k1) {
-    for (std::size_t k = k0; k < k1; ++k) advance(k);
-  });
+  rolling_unpack();
+  const double* MR = c.mr.data();
+  const double* DEL = c.delta.data();
   parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
     for (std::size_t i = i0; i < i1; ++i) {
-      double t = 0.0;
+      double tq = 0.0;
       for (std::uint32_t e = c_off[i]; e < c_off[i + 1]; ++e) {
         const std::uint32_t k = c_ent[e] >> 1;
-        if (c_ent[e] & 1u) t += MR[k];
-        else t -= MR[k];
+        if (!(DEL[k] > 0.0)) continue;
+        if (c_ent[e] & 1u) tq += MR[k];
+        else tq -= MR[k];
       }
-      TR[i] = t;
+      TR[i] = tq;
     }
+  });
+}
+
+void Simulation::Impl::rolling_advance(double h, bool energy) {
+  const double mlim = prm.contact.rolling.plastic_moment_N_m;
+  const double* W = p.omega.data();
+  const std::uint32_t* I = ri.data();
+  const std::uint32_t* J = rj.data();
+  const double* KR = rkr.data();
+  double* MR = rmr.data();
+  double* WK = rwork.data();
+  parallel_chunks(threads, rk.size(), [&](std::size_t t0, std::size_t t1) {
+    for (std::size_t t = t0; t < t1; ++t) {
+      const double trial = MR[t] - KR[t] * ((W[J[t]] - W[I[t]]) * h);
+      const double m = std::clamp(trial, -mlim, mlim);
+      if (energy) WK[t] += mlim * std::max(0.0, std::abs(trial) - mlim) / KR[t];
+      MR[t] = m;
+    }
+  });
+  rolling_torques();
+}
+
+void Simulation::Impl::rolling_unpack() {
+  parallel_chunks(threads, rk.size(), [&](std::size_t t0, std::size_t t1) {
+    for (std::size_t t = t0; t < t1; ++t) c.mr[rk[t]] = rmr[t];
   });
 }
 
@@ -714,6 +797,7 @@ void Simulation::Impl::rolling_update(double h) {
 // result is bitwise the same for any thread count.
 void Simulation::Impl::compute_forces() {
   const bool scatter = threads <= 1;
+  if (bond_map_dirty) build_bond_map();
   // Increments over a sub-stepped step use the mean angular velocity of its sub-steps.
   wkin = (sub > 1 && hinc > 0.0 && wbar.size() == p.size()) ? wbar.data() : p.omega.data();
   walls_forces();

@@ -3,11 +3,18 @@
 // bonds and wall contacts; see simulation.hpp for the conventions.
 #include "drillsim/dem/simulation.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
 
 namespace drillsim::dem {
+
+/// Effective mass 1/(1/m_A + 1/m_B) of a pair; the smaller mass when both are kinematic.
+inline double eff_mass(double invm_a, double invm_b, double ma, double mb) {
+  const double s = invm_a + invm_b;
+  return s > 0.0 ? 1.0 / s : std::min(ma, mb);
+}
 
 struct WallData {
   bool line = true;
@@ -38,16 +45,25 @@ struct ContactArrays {
   // last evaluation: force on j (fx, fy), torques on i and j, normal/tangential totals
   std::vector<double> fx, fy, ti, tj, fn, ft;
   std::vector<double> e_fric, e_visc, e_plast;  ///< energy increments of the last step
+  /// Intact bond of the pair (index into BondArrays), or kNoBond: a bonded pair is evaluated
+  /// once, contact and bond sharing its geometry.
+  std::vector<std::uint32_t> bond;
   std::size_t size() const { return i.size(); }
 };
+inline constexpr std::uint32_t kNoBond = 0xFFFFFFFFu;
 
 struct BondArrays {
   std::vector<std::uint32_t> i, j;
   std::vector<BondGeometry> geo;
   std::vector<BondState> st;
-  std::vector<double> sigma_c, tau_c, sigma, tau;
+  std::vector<double> sigma_c, tau_c;
+  std::vector<double> sigma, tau;  ///< peak stresses at failure (intact bonds: from the state)
   std::vector<std::uint8_t> intact, broke;  ///< broke: 0, 1 tension, 2 shear (this step)
   std::vector<double> fx, fy, ti, tj, e_visc;
+  std::vector<double> cn, cs;  ///< dashpot coefficients −2ζ√(m_eff k̄ₙĀ) (normal), ·1/√κ̄ (shear)
+  /// Intact bonds whose pair is not in the neighbour list, or stored with i > j: evaluated on
+  /// their own (all others with their contact, in contact_kernel).
+  std::vector<std::uint32_t> orphan;
   std::size_t size() const { return i.size(); }
 };
 
@@ -77,7 +93,9 @@ struct Simulation::Impl {
   std::vector<WallData> walls;
   // CSR of each particle's contacts and bonds: entry = index << 1 | (particle is j)
   std::vector<std::uint32_t> c_off, c_ent, b_off, b_ent, w_off;
+  std::vector<std::uint32_t> o_off, o_ent;  ///< CSR of the orphan bonds (entry = orphan position)
   bool bonds_csr_dirty = true;
+  bool bond_map_dirty = true;  ///< contact → bond map, orphans and bond dashpot coefficients
   bool need_rebuild = true;
   bool forces_valid = false;
   bool crit_dirty = true;
@@ -86,8 +104,10 @@ struct Simulation::Impl {
   int sub = 1;             ///< rolling sub-steps per step (1: single rate)
   // Rolling sub-steps (sub > 1): rolling torque and local-damping torque of each particle at
   // the last sub-step, the mean angular velocity over the step the other forces see, and the
-  // rolling plastic work per contact over the step.
-  std::vector<double> troll, tdamp, wbar, e_roll;
+  // touching pairs packed for the sub-steps (contact index, particles, k_r, Mᵖ, plastic work).
+  std::vector<double> troll, tdamp, wbar;
+  std::vector<std::uint32_t> rk, ri, rj;
+  std::vector<double> rkr, rmr, rwork;
   bool troll_dirty = true;
   /// Angular velocities the pair and wall kernels use for increments over the step: p.omega
   /// (single rate: the mid-step value) or wbar (the mean over the sub-steps).
@@ -123,11 +143,27 @@ struct Simulation::Impl {
   void build_wall_candidates();
   void build_csr();
   void build_bond_csr();
+  void build_bond_map();
+  /// Kinematics of pair (i, j) along n from i to j, shared by its contact and its bond.
+  struct PairKin {
+    double nx, ny;  ///< unit normal i → j
+    double aA, aB;  ///< lever arms to the contact point
+    double vn, vt;  ///< relative normal (> 0 separating) and tangential velocity
+    double dw;      ///< ω_j − ω_i
+  };
+  /// Parallel bond k of a pair with kinematics q over the increment hinc: the force on j and
+  /// both torques, stored in the bond's slots; false (and nothing stored but zeros) when the
+  /// bond is broken or fails now (marked for the break path).
+  bool bond_pair(std::uint32_t k, const PairKin& q, double& fx, double& fy, double& ti, double& tj);
   void compute_forces();
   void contacts_forces(bool scatter);
-  /// Rolling sub-steps: advance every touching contact's rolling moment by the relative
-  /// rotation over h (h = 0: no advance) and sum the rolling torques into troll.
-  void rolling_update(double h);
+  /// Rolling sub-steps: pack the touching pairs' rolling springs and sum their torques into
+  /// troll (after each force evaluation); advance them by the relative rotation over h and sum
+  /// again (each sub-step); write the moments back to the contacts (before the next evaluation).
+  void rolling_pack();
+  void rolling_advance(double h, bool energy);
+  void rolling_unpack();
+  void rolling_torques();
   void step_multirate();
   void bonds_forces(bool scatter);
   void walls_forces();

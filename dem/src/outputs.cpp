@@ -144,6 +144,7 @@ std::size_t Simulation::add_bond(std::size_t i, std::size_t j, double sigma_c, d
   b.broke.push_back(0);
   for (auto* v : {&b.fx, &b.fy, &b.ti, &b.tj, &b.e_visc}) v->push_back(0.0);
   m.bonds_csr_dirty = true;
+  m.bond_map_dirty = true;
   m.forces_valid = false;
   m.crit_dirty = true;
   return b.size() - 1;
@@ -248,8 +249,10 @@ std::vector<BondRecord> Simulation::bonds() const {
   std::vector<BondRecord> out(b.size());
   for (std::size_t k = 0; k < b.size(); ++k) {
     const double sc = impl_->tensile_scale * b.sigma_c[k];
-    out[k] = {b.i[k], b.j[k], b.intact[k] != 0, b.st[k], b.sigma[k], b.tau[k], b.sigma_c[k], b.tau_c[k],
-              b.intact[k] ? std::max(b.sigma[k] / sc, b.tau[k] / b.tau_c[k]) : 1.0};
+    // Intact: the stresses of the current state; broken: those it failed at.
+    const BondStress sg = b.intact[k] ? bond_stress(b.geo[k], b.st[k]) : BondStress{b.sigma[k], b.tau[k]};
+    out[k] = {b.i[k], b.j[k], b.intact[k] != 0, b.st[k], sg.sigma_Pa, sg.tau_Pa, b.sigma_c[k], b.tau_c[k],
+              b.intact[k] ? std::max(sg.sigma_Pa / sc, sg.tau_Pa / b.tau_c[k]) : 1.0};
   }
   return out;
 }

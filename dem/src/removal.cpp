@@ -129,6 +129,7 @@ std::vector<std::uint32_t> Simulation::remove_particles(const std::vector<std::u
   m.troll_dirty = true;  // rolling torques summed again over the surviving pairs
   m.need_rebuild = true;
   m.bonds_csr_dirty = true;
+  m.bond_map_dirty = true;
   m.forces_valid = keep_forces;
   m.crit_dirty = true;
   return map;

@@ -47,6 +47,7 @@ void Simulation::Impl::update_mass(std::size_t i) {
   invm[i] = fixed ? 0.0 : 1.0 / p.mass[i];
   invI[i] = (fixed || (p.flags[i] & kFixRotation)) ? 0.0 : 1.0 / p.inertia[i];
   crit_dirty = true;
+  bond_map_dirty = true;  // the bond dashpots depend on the masses
 }
 
 std::size_t Simulation::add_particle(double x, double y, double radius, double density, std::uint8_t flags,
@@ -73,6 +74,7 @@ std::size_t Simulation::add_particle(double x, double y, double radius, double d
   m.need_rebuild = true;
   m.forces_valid = false;
   m.bonds_csr_dirty = true;
+  m.bond_map_dirty = true;
   return p.size() - 1;
 }
 
@@ -373,6 +375,7 @@ void Simulation::Impl::rebuild() {
   }
   build_wall_candidates();
   build_csr();
+  bond_map_dirty = true;
   need_rebuild = false;
 }
 
@@ -450,6 +453,47 @@ void make_csr(std::size_t n, const std::vector<std::uint32_t>& a, const std::vec
 }  // namespace
 
 void Simulation::Impl::build_csr() { make_csr(p.size(), c.i, c.j, c_off, c_ent); }
+
+// Which contact evaluates each intact bond (both lists keyed by (i, j), i < j), the orphans
+// left to bonds_forces, and the bonds' dashpot coefficients (they depend on the masses).
+void Simulation::Impl::build_bond_map() {
+  const std::size_t nb = b.size(), m = c.size();
+  bond_map_dirty = false;
+  c.bond.assign(nb > 0 ? m : 0, kNoBond);
+  b.orphan.clear();
+  const ContactModel& cm = prm.contact;
+  const double zn = cm.damping.normal_ratio, zs = cm.damping.shear_ratio;
+  const double isk = std::sqrt(1.0 / cm.bond.stiffness_ratio);
+  b.cn.assign(nb, 0.0);
+  b.cs.assign(nb, 0.0);
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keys;
+  keys.reserve(nb);
+  for (std::size_t k = 0; k < nb; ++k) {
+    const std::uint32_t i = b.i[k], j = b.j[k];
+    if (zn > 0.0 || zs > 0.0) {
+      const double sq = std::sqrt(eff_mass(invm[i], invm[j], p.mass[i], p.mass[j]) * b.geo[k].kn_area_N_m);
+      b.cn[k] = -2.0 * zn * sq;
+      b.cs[k] = -2.0 * zs * sq * isk;
+    }
+    if (!b.intact[k]) continue;
+    if (i < j) keys.emplace_back((std::uint64_t(i) << 32) | j, static_cast<std::uint32_t>(k));
+    else b.orphan.push_back(static_cast<std::uint32_t>(k));
+  }
+  std::sort(keys.begin(), keys.end());
+  std::size_t q = 0;
+  for (const auto& [key, k] : keys) {
+    while (q < m && ((std::uint64_t(c.i[q]) << 32) | c.j[q]) < key) ++q;
+    if (q < m && ((std::uint64_t(c.i[q]) << 32) | c.j[q]) == key && c.bond[q] == kNoBond) c.bond[q] = k;
+    else b.orphan.push_back(k);  // outside the neighbour list, or a second bond on one pair
+  }
+  std::sort(b.orphan.begin(), b.orphan.end());
+  std::vector<std::uint32_t> oi(b.orphan.size()), oj(b.orphan.size());
+  for (std::size_t o = 0; o < b.orphan.size(); ++o) {
+    oi[o] = b.i[b.orphan[o]];
+    oj[o] = b.j[b.orphan[o]];
+  }
+  make_csr(p.size(), oi, oj, o_off, o_ent);
+}
 void Simulation::Impl::build_bond_csr() {
   make_csr(p.size(), b.i, b.j, b_off, b_ent);
   bonds_csr_dirty = false;
@@ -469,7 +513,7 @@ void Simulation::Impl::ensure_ready() {
     troll_dirty = true;
   }
   if (sub > 1 && (troll_dirty || troll.size() != p.size())) {
-    rolling_update(0.0);
+    rolling_pack();
     if (tdamp.size() != p.size()) tdamp.assign(p.size(), 0.0);
     troll_dirty = false;
   }
@@ -509,7 +553,6 @@ void Simulation::Impl::step_multirate() {
   const std::size_t n = p.size();
   const double alpha = prm.contact.damping.local_alpha;
   const bool energy = prm.track_energy;
-  if (energy) e_roll.assign(c.size(), 0.0);
   std::vector<double> elr(energy && alpha > 0.0 ? n : 0, 0.0);
   wbar.resize(n);
   double* VX = p.vx.data();
@@ -548,30 +591,41 @@ void Simulation::Impl::step_multirate() {
     over[chunk] = o;
   });
   for (int s = 0; s < ns; ++s) {
-    rolling_update(h);
+    rolling_advance(h, energy);
     TR = troll.data();
-    const bool last = s + 1 == ns;
-    parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
-      for (std::size_t i = i0; i < i1; ++i) {
-        if (alpha > 0.0) {
+    if (alpha > 0.0) {
+      parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
+        for (std::size_t i = i0; i < i1; ++i) {
           TD[i] = local_damping_force(alpha, TQ[i] + TR[i], W[i]);
           if (!elr.empty() && II[i] > 0.0) elr[i] -= TD[i] * W[i] * h;
         }
-        if (last) {
-          W[i] += 0.5 * h * (TR[i] + TD[i]) * II[i];
-          WB[i] *= 1.0 / ns;
-        } else {
+      });
+    }
+    // The half kick closing this sub-step and the one opening the next, as one kick.
+    if (s + 1 < ns) {
+      parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
+#pragma GCC ivdep
+        for (std::size_t i = i0; i < i1; ++i) {
           W[i] += h * (TR[i] + TD[i]) * II[i];
           TH[i] += h * W[i];
           WB[i] += W[i];
         }
-      }
-    });
+      });
+    } else {
+      parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
+#pragma GCC ivdep
+        for (std::size_t i = i0; i < i1; ++i) {
+          W[i] += 0.5 * h * (TR[i] + TD[i]) * II[i];
+          WB[i] *= 1.0 / ns;
+        }
+      });
+    }
   }
   if (energy) {
-    acc.dissipated_plastic += detail::ordered_sum(e_roll, threads);
+    acc.dissipated_plastic += detail::ordered_sum(rwork, threads);
     if (!elr.empty()) acc.dissipated_local += detail::ordered_sum(elr, threads);
   }
+  rolling_unpack();  // the force evaluation reads and resets the contacts' moments
   bool moved_far = false;
   for (int o : over) moved_far = moved_far || o != 0;
   move_walls(H);
@@ -582,7 +636,7 @@ void Simulation::Impl::step_multirate() {
   hinc = H;
   compute_forces();
   // Pairs that separated hold no moment any more; the next step starts from these torques.
-  rolling_update(0.0);
+  rolling_pack();
   TR = troll.data();
   parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
     for (std::size_t i = i0; i < i1; ++i) {

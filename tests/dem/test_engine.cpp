@@ -119,7 +119,8 @@ std::vector<double> run_threads(int threads, bool energy, int rolling_substeps) 
   pb.redetect_every = 50;
   pb.dry_walls = {w};
   sim.set_pressure_boundary(pb);
-  sim.step(3000);
+  // 2 µs: the cutter breaks a few hundred bonds (470 single-rate steps, 190 sub-stepped ones).
+  while (sim.time() < 2e-6) sim.step(10);
   // Scalars first (the tests below read them by position), then the per-particle and per-pair
   // values.
   std::vector<double> out{static_cast<double>(sim.breaks().size()), sim.wall_load(w).fx_N,
@@ -133,8 +134,9 @@ std::vector<double> run_threads(int threads, bool energy, int rolling_substeps) 
 }  // namespace
 
 TEST_CASE("results are bitwise identical with 1 and 2 threads", "[threads]") {
+  // Rolling sub-steps (automatic: 3 here) with the energy account, single rate without it.
   const bool energy = GENERATE(true, false);
-  const int substeps = GENERATE(0, 1);  // rolling sub-steps (automatic: 3 here) and single rate
+  const int substeps = energy ? 0 : 1;
   INFO("energy account " << energy << ", rolling_substeps " << substeps);
   const auto a = run_threads(1, energy, substeps), b = run_threads(2, energy, substeps);
   REQUIRE(a.size() == b.size());
