@@ -1,4 +1,5 @@
 #pragma once
+#include <algorithm>
 // Case tables of the DEM scenes ([rock], [specimen], [dem]) → dem/ parameter structs, shared by
 // every DEM scene (the lab tests here, the cutting scene later). The only place that knows both
 // the case schema and the engine's structs; engine ParameterErrors become InputErrors that name
@@ -43,6 +44,13 @@ struct DemSetup {
   long snapshot_every = 0;        ///< steps between snapshots; 0 = off
   bool snapshot_bonds = true;
   double critical_step_s = 0.0;   ///< of the smallest particle the radius distribution allows
+  bool threads_given = false;     ///< dem.threads in the case (else a single-simulation scene uses --threads)
+  /// A single-simulation scene (dem_cut, dem_ucs, dem_biaxial) runs its one simulation on the
+  /// run's --threads unless the case names dem.threads; ensembles run one simulation per thread.
+  void use_run_threads(int run_threads) {
+    if (threads_given || run_threads < 1) return;
+    sim.threads = std::min(run_threads, 256);
+  }
 };
 
 /// Read and validate the shared DEM tables: schema-level ranges were checked by load_case; this

@@ -107,8 +107,10 @@ TestResult run_test(const Case& c, const DemSetup& s, const ObtainedSpecimen& sp
     sim.set_pressure_boundary(pb);
   }
   double dt = 0.0;
+  int rolling_substeps = 1;
   try {
     dt = sim.time_step();
+    rolling_substeps = sim.rolling_substeps();
   } catch (const dem::ParameterError& e) {
     throw_input_error(c, e);
   }
@@ -280,6 +282,8 @@ TestResult run_test(const Case& c, const DemSetup& s, const ObtainedSpecimen& sp
   out.write_scalar(g + "/results/poisson_ratio", r.m.poisson_ratio, "-", "-d(lateral strain)/d(axial strain), same window");
   out.write_scalar(g + "/results/max_kinetic_ratio", ke_max, "-", "largest kinetic/elastic energy before the peak (q >= 10 % of the peak)");
   out.write_scalar(g + "/results/time_step_s", dt, "s", "time step");
+  out.write_scalar(g + "/results/rolling_substeps", static_cast<double>(rolling_substeps), "-",
+                   "sub-steps of the rolling springs per time step (1: single rate)");
   out.write_scalar(g + "/results/strain_rate_1_s", L.strain_rate, "1/s", "axial strain rate");
   out.write_scalar(g + "/results/initial_height_m", h0, "m", "platen gap at the start of the loading");
   out.write_scalar(g + "/results/initial_width_m", w0, "m", "chain width at the start of the loading");
@@ -332,7 +336,8 @@ void put_test_summary(Output& out, const std::string& k, const TestResult& r, do
 }
 
 void run_compression(const Case& c, Output& out, RunContext& ctx, const std::string& scene, std::vector<double> pressures) {
-  const DemSetup s = dem_setup(c);
+  DemSetup s = dem_setup(c);
+  s.use_run_threads(ctx.threads());
   const Loading L = loading(c, s, scene == "dem_biaxial");
   const auto t0 = Clock::now();
   ctx.begin(scene + ": specimen", 0.0, "");

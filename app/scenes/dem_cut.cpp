@@ -366,7 +366,9 @@ std::string join(const std::vector<std::string>& w) {
 }
 
 void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
-  const CutSetup cs = cut_setup(c);
+  CutSetup cs = cut_setup(c);
+  cs.dem.use_run_threads(ctx.threads());
+  cs.params.sim.threads = cs.dem.sim.threads;
   const dem::CuttingParams& p = cs.params;
   const std::string G = "/dem_cut", S = "dem_cut.";
   const auto t0 = Clock::now();
@@ -486,6 +488,8 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   out.write_scalar(sg + "/left_surface_m", run->left_surface_m(), "m", "rock left surface");
   out.write_scalar(sg + "/mean_diameter_m", run->mean_diameter_m(), "m", "mean particle diameter");
   out.write_scalar(sg + "/time_step_s", run->simulation().time_step(), "s", "DEM time step");
+  out.write_scalar(sg + "/rolling_substeps", static_cast<double>(run->simulation().rolling_substeps()), "-",
+                   "sub-steps of the rolling springs per time step (1: single rate)");
   out.write_scalar(sg + "/speed_m_s", p.speed.value(), "m/s", "cutting speed");
   out.write_scalar(sg + "/depth_of_cut_m", p.depth_of_cut_m, "m", "requested (start) depth of cut");
   out.write_scalar(sg + "/pressure_Pa", p.pressure_Pa, "Pa", "hydrostatic pressure");

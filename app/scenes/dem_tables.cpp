@@ -111,7 +111,13 @@ void register_dem_tables(SchemaRegistry& r) {
              "dt = factor x critical step min sqrt(m/k) (if not given: dem.fidelity); above 1 is unstable", true),
         real("time_step_s", "s", 0.0, 0, 1.0,
              "explicit dt (0: use time_step_factor); refused above the critical step"),
-        integer("threads", 1, 1, 256, "worker threads (results are bitwise identical for any count)"),
+        integer("threads", 1, 1, 256,
+                "worker threads of one simulation (results are bitwise identical for any count); not given: "
+                "dem_cut, dem_ucs and dem_biaxial use the run's --threads, ensembles one simulation per thread"),
+        integer("rolling_substeps", 0, 0, 64,
+                "sub-steps of the rolling springs per step (multiple time stepping): 0 = automatic (dt from the "
+                "contact and bond springs, 2-3 sub-steps for Table 1), 1 = single rate (dt from the rolling springs "
+                "too, 2.5x smaller); docs/PERFORMANCE.md"),
         real("skin_ratio", "-", 0.25, 1e-3, 2.0, "Verlet skin / largest radius"),
         integer("snapshot_every_steps", 0, 0, 2000000000,
                 "ParaView snapshots (HDF5 + XDMF) every this many steps; 0 = off"),
@@ -193,6 +199,7 @@ const std::map<std::string, Where>& field_map() {
       {"threads", {"dem", "threads"}},
       {"time_step_s", {"dem", "time_step_s"}},
       {"time_step_factor", {"dem", "time_step_factor"}},
+      {"rolling_substeps", {"dem", "rolling_substeps"}},
       {"skin_ratio", {"dem", "skin_ratio"}},
       {"rate.reference_speed_m_s", {"rock", "rate_reference_speed_m_s"}},
       {"rate.tensile_strength_slope_s_m", {"rock", "rate_tensile_strength_slope_s_m"}},
@@ -295,6 +302,8 @@ DemSetup dem_setup(const Case& c) {
   n.time_step_s = dm.real("time_step_s");
   n.skin_ratio = dm.real("skin_ratio");
   n.threads = g.threads;
+  s.threads_given = dm.given("threads");
+  n.rolling_substeps = static_cast<int>(dm.integer("rolling_substeps"));
   n.seed = g.seed;
   n.track_energy = false;  // kinetic and elastic energy are state functions; no dissipation account needed
   s.snapshot_every = dm.integer("snapshot_every_steps");

@@ -524,14 +524,15 @@ void Simulation::Impl::pressure_forces() {
     psyx[i] += fy * lx;
     psyy[i] += fy * ly;
   };
-  // Half arc of disk i from outward normal angle a1 to a2 (signed): force p t R rot90(n2 − n1),
-  // and its Love–Weber moment −p t R² ∫ n⊗n dθ.
-  auto arc = [&](std::uint32_t i, double a1, double a2) {
+  // Half arc of disk i between the outward unit normals a and b (turning by da, signed): force
+  // p t R rot90(b − a), and its Love–Weber moment −p t R² ∫ n⊗n dθ, written with the normals'
+  // components (sin θ = n_y, cos θ = n_x, sin 2θ = 2 n_x n_y, cos 2θ = n_x² − n_y²).
+  auto arc = [&](std::uint32_t i, double ax, double ay, double bx, double by, double da) {
     const double R = p.radius[i];
-    const double fx = -pr * R * (std::sin(a2) - std::sin(a1)), fy = pr * R * (std::cos(a2) - std::cos(a1));
+    const double fx = -pr * R * (by - ay), fy = pr * R * (bx - ax);
     pfx[i] += fx;
     pfy[i] += fy;
-    const double da = a2 - a1, s2 = std::sin(2 * a2) - std::sin(2 * a1), c2 = std::cos(2 * a2) - std::cos(2 * a1);
+    const double s2 = 2.0 * (bx * by - ax * ay), c2 = (bx * bx - by * by) - (ax * ax - ay * ay);
     const double k = -pr * R * R;
     psxx[i] += k * (0.5 * da + 0.25 * s2);
     psyy[i] += k * (0.5 * da - 0.25 * s2);
@@ -550,7 +551,7 @@ void Simulation::Impl::pressure_forces() {
     for (std::size_t k = 0; k < m; ++k) {
       const std::uint32_t a = ch.particles[k], bb = ch.particles[(k + 1) % m];
       const double dx = p.x[bb] - p.x[a], dy = p.y[bb] - p.y[a];
-      const double l = std::hypot(dx, dy);
+      const double l = std::sqrt(dx * dx + dy * dy);
       if (!(l > 0.0)) continue;
       const double sphi = std::clamp((p.radius[a] - p.radius[bb]) / l, -1.0, 1.0), cphi = std::sqrt(1 - sphi * sphi);
       const double rx = dy / l, ry = -dx / l;  // right (outward) normal of the centre segment
@@ -577,12 +578,17 @@ void Simulation::Impl::pressure_forces() {
     for (std::size_t k = 0; k < m; ++k) {
       const std::size_t kin = (k + m - 1) % m;
       if (!on[kin] && !on[k]) continue;
-      const double a1 = std::atan2(sny[kin], snx[kin]);
-      double turn = std::atan2(snx[kin] * sny[k] - sny[kin] * snx[k], snx[kin] * snx[k] + sny[kin] * sny[k]);
+      const double n1x = snx[kin], n1y = sny[kin], n3x = snx[k], n3y = sny[k];
+      const double cross = n1x * n3y - n1y * n3x, dot = n1x * n3x + n1y * n3y;
+      double turn = std::atan2(cross, dot);
       if (turn <= -std::numbers::pi + 1e-12) turn = std::numbers::pi;  // reversal at a neck tip
+      // The bisector: n1 turned by half the turn (|turn/2| ≤ π/2, so its cosine is ≥ 0).
+      const double chf = std::sqrt(std::max(0.0, 0.5 * (1.0 + dot)));
+      const double sh = std::copysign(std::sqrt(std::max(0.0, 0.5 * (1.0 - dot))), turn);
+      const double nbx = chf * n1x - sh * n1y, nby = sh * n1x + chf * n1y;
       const std::uint32_t i = ch.particles[k];
-      if (on[kin]) arc(i, a1, a1 + 0.5 * turn);
-      if (on[k]) arc(i, a1 + 0.5 * turn, a1 + turn);
+      if (on[kin]) arc(i, n1x, n1y, nbx, nby, 0.5 * turn);
+      if (on[k]) arc(i, nbx, nby, n3x, n3y, 0.5 * turn);
     }
   }
 }
