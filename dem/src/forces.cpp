@@ -52,11 +52,11 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
   const double* VX = p.vx.data();
   const double* VY = p.vy.data();
   const double* W = wkin;
-  const double* IM = invm.data();
-  const double* MS = p.mass.data();
   const std::uint32_t* CI = c.i.data();
   const std::uint32_t* CJ = c.j.data();
   const std::uint32_t* CB = c.bond.data();  // empty without bonds (never read then)
+  const double* KN = c.kn.data();
+  const double* SQ = c.sq.data();
   const bool bonded = !c.bond.empty();
   double* FS = c.fs.data();
   double* DMAX = c.dmax.data();
@@ -163,22 +163,7 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
     const double dvx = VX[j] - VX[i], dvy = VY[j] - VY[i];
     const double vn = dvx * nx + dvy * ny;  // > 0 separating
     const double vt = dvx * tx + dvy * ty - (W[j] * aB + W[i] * aA);
-    double kn, me = 0.0;
-    if constexpr ((F & kFeatViscous) != 0) {
-      // kₙ = E t 2 min(R)/(R_A+R_B) and m_eff = 1/(1/m_A + 1/m_B) from one division.
-      const double sm = IM[i] + IM[j];
-      if (sm > 0.0) {
-        const double q = 1.0 / (rs * sm);
-        const double kn_num = E * kDepth_m * 2.0 * std::min(R[i], R[j]);
-        kn = kn_num * sm * q;
-        me = rs * q;
-      } else {
-        kn = contact_normal_stiffness(E, R[i], R[j]);
-        me = std::min(MS[i], MS[j]);
-      }
-    } else {
-      kn = contact_normal_stiffness(E, R[i], R[j]);
-    }
+    const double kn = KN[k];  // per pair, from the radii (refresh_pair_constants)
     const double ks = kn * inv_kappa;
     double fnp;
     if constexpr ((F & kFeatElastoplastic) != 0) {
@@ -190,8 +175,8 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
     }
     double fnd = 0.0, cs = 0.0;
     if constexpr ((F & kFeatViscous) != 0) {
-      // c = 2ζ√(m_eff k) for k = kₙ and kₛ = kₙ/κ from one square root.
-      const double sq = std::sqrt(me * kn);
+      // c = 2ζ√(m_eff k) for k = kₙ and kₛ = kₙ/κ from one square root (per pair).
+      const double sq = SQ[k];
       fnd = -2.0 * zn * sq * vn;
       cs = 2.0 * zs * sq * inv_sqrt_kappa;
     }
@@ -274,6 +259,38 @@ constexpr std::array<Kernel, sizeof...(I)> make_table(std::index_sequence<I...>)
   return {&Simulation::Impl::contact_kernel<static_cast<unsigned>(I)>...};
 }
 }  // namespace
+
+// Pair constants of the contact law: kₙ = E t 2 min(R)/(R_A+R_B) and √(m_eff kₙ) of the dashpots,
+// m_eff = 1/(1/m_A + 1/m_B) (the smaller mass for two kinematic disks); kₙ and m_eff from one
+// division. They change only with the radii and masses, so they are kept per pair.
+void Simulation::Impl::refresh_pair_constants() {
+  const double E = prm.contact.linear.modulus_Pa;
+  const std::size_t m = c.size();
+  c.kn.resize(m);
+  c.sq.resize(m);
+  const double* R = p.radius.data();
+  const double* IM = invm.data();
+  const double* MS = p.mass.data();
+  parallel_chunks(threads, m, [&](std::size_t k0, std::size_t k1) {
+    for (std::size_t k = k0; k < k1; ++k) {
+      const std::uint32_t i = c.i[k], j = c.j[k];
+      const double rs = R[i] + R[j], sm = IM[i] + IM[j];
+      double kn, me;
+      if (sm > 0.0) {
+        const double q = 1.0 / (rs * sm);
+        const double kn_num = E * kDepth_m * 2.0 * std::min(R[i], R[j]);
+        kn = kn_num * sm * q;
+        me = rs * q;
+      } else {
+        kn = contact_normal_stiffness(E, R[i], R[j]);
+        me = std::min(MS[i], MS[j]);
+      }
+      c.kn[k] = kn;
+      c.sq[k] = std::sqrt(me * kn);
+    }
+  });
+  pair_constants_dirty = false;
+}
 
 void Simulation::Impl::contacts_forces(bool scatter) {
   static constexpr auto table = make_table(std::make_index_sequence<kFeatCount>{});
@@ -804,6 +821,7 @@ void Simulation::Impl::rolling_unpack() {
 void Simulation::Impl::compute_forces() {
   const bool scatter = threads <= 1;
   if (bond_map_dirty) build_bond_map();
+  if (pair_constants_dirty || c.kn.size() != c.size()) refresh_pair_constants();
   // Increments over a sub-stepped step use the mean angular velocity of its sub-steps.
   wkin = (sub > 1 && hinc > 0.0 && wbar.size() == p.size()) ? wbar.data() : p.omega.data();
   walls_forces();

@@ -48,6 +48,7 @@ struct ContactArrays {
   /// Intact bond of the pair (index into BondArrays), or kNoBond: a bonded pair is evaluated
   /// once, contact and bond sharing its geometry.
   std::vector<std::uint32_t> bond;
+  std::vector<double> kn, sq;  ///< kₙ and √(m_eff kₙ) of the pair (refresh_pair_constants)
   std::size_t size() const { return i.size(); }
 };
 inline constexpr std::uint32_t kNoBond = 0xFFFFFFFFu;
@@ -96,6 +97,7 @@ struct Simulation::Impl {
   std::vector<std::uint32_t> o_off, o_ent;  ///< CSR of the orphan bonds (entry = orphan position)
   bool bonds_csr_dirty = true;
   bool bond_map_dirty = true;  ///< contact → bond map, orphans and bond dashpot coefficients
+  bool pair_constants_dirty = true;  ///< the contacts' kₙ and dashpot roots (radii, masses)
   bool need_rebuild = true;
   bool forces_valid = false;
   bool crit_dirty = true;
@@ -144,6 +146,7 @@ struct Simulation::Impl {
   void build_csr();
   void build_bond_csr();
   void build_bond_map();
+  void refresh_pair_constants();
   /// Kinematics of pair (i, j) along n from i to j, shared by its contact and its bond.
   struct PairKin {
     double nx, ny;  ///< unit normal i → j

@@ -48,6 +48,7 @@ void Simulation::Impl::update_mass(std::size_t i) {
   invI[i] = (fixed || (p.flags[i] & kFixRotation)) ? 0.0 : 1.0 / p.inertia[i];
   crit_dirty = true;
   bond_map_dirty = true;  // the bond dashpots depend on the masses
+  pair_constants_dirty = true;
 }
 
 std::size_t Simulation::add_particle(double x, double y, double radius, double density, std::uint8_t flags,
@@ -376,6 +377,7 @@ void Simulation::Impl::rebuild() {
   build_wall_candidates();
   build_csr();
   bond_map_dirty = true;
+  pair_constants_dirty = true;
   need_rebuild = false;
 }
 
