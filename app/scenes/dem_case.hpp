@@ -46,9 +46,12 @@ struct DemSetup {
   double critical_step_s = 0.0;   ///< of the smallest particle the radius distribution allows
   bool threads_given = false;     ///< dem.threads in the case (else a single-simulation scene uses --threads)
   /// A single-simulation scene (dem_cut, dem_ucs, dem_biaxial) runs its one simulation on the
-  /// run's --threads unless the case names dem.threads; ensembles run one simulation per thread.
-  void use_run_threads(int run_threads) {
-    if (threads_given || run_threads < 1) return;
+  /// run's --threads N when the user gave it and the case does not name dem.threads; without
+  /// either it runs on one thread (OpenMP threads spin at every barrier: on a busy machine two
+  /// threads were many times slower than one, docs/DEM_CALIBRATION.md). Ensembles run one
+  /// simulation per thread.
+  void use_run_threads(int run_threads, bool given) {
+    if (threads_given || !given || run_threads < 1) return;
     sim.threads = std::min(run_threads, 256);
   }
 };

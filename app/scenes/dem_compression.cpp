@@ -337,7 +337,7 @@ void put_test_summary(Output& out, const std::string& k, const TestResult& r, do
 
 void run_compression(const Case& c, Output& out, RunContext& ctx, const std::string& scene, std::vector<double> pressures) {
   DemSetup s = dem_setup(c);
-  s.use_run_threads(ctx.threads());
+  s.use_run_threads(ctx.threads(), ctx.threads_given());
   const Loading L = loading(c, s, scene == "dem_biaxial");
   const auto t0 = Clock::now();
   ctx.begin(scene + ": specimen", 0.0, "");

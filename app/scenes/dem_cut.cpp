@@ -367,7 +367,7 @@ std::string join(const std::vector<std::string>& w) {
 
 void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   CutSetup cs = cut_setup(c);
-  cs.dem.use_run_threads(ctx.threads());
+  cs.dem.use_run_threads(ctx.threads(), ctx.threads_given());
   cs.params.sim.threads = cs.dem.sim.threads;
   const dem::CuttingParams& p = cs.params;
   const std::string G = "/dem_cut", S = "dem_cut.";

@@ -96,6 +96,7 @@ RunContext::RunContext(bool quiet, int threads)
       task_start_(start_),
       last_print_(start_) {
   threads_ = threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  threads_given_ = threads > 0;
 }
 
 void RunContext::begin(const std::string& task, double total, const std::string& unit) {

@@ -254,6 +254,28 @@ TEST_CASE("dem_biaxial: 1 and 2 threads give bitwise identical HDF5 results", "[
                     datasets(t.path / "t2" / "ucs_tiny.h5", "/dem_biaxial", "/cost"));
 }
 
+TEST_CASE("dem_ucs: --threads N reaches the simulation unless the case names dem.threads", "[app][dem]") {
+  TempDir t;
+  auto run = [&](const std::string& name, std::vector<std::string> extra) {
+    std::vector<std::string> a{"run", kTiny.string(), "--quiet", "--out", (t.path / name).string(), "--set",
+                               "specimen.cache_dir=" + (t.path / "cache").string(), "--set", "loading.max_strain=0.001"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return exe(a, "OMP_WAIT_POLICY=PASSIVE ");
+  };
+  const Result none = run("none", {}), given = run("given", {"--threads", "2"}),
+               named = run("named", {"--threads", "2", "--set", "dem.threads=1"});
+  INFO(none.err << given.err << named.err);
+  REQUIRE(none.code == 0);
+  REQUIRE(given.code == 0);
+  REQUIRE(named.code == 0);
+  CHECK(summary(t.path / "none")["dem_ucs"]["threads"] == 1.0);   // no --threads: one thread
+  CHECK(summary(t.path / "given")["dem_ucs"]["threads"] == 2.0);  // --threads 2 reaches the DEM
+  CHECK(summary(t.path / "named")["dem_ucs"]["threads"] == 1.0);  // the case's dem.threads wins
+  // and the thread count changes nothing
+  require_identical(datasets(t.path / "none" / "ucs_tiny.h5", "/dem_ucs", "/cost"),
+                    datasets(t.path / "given" / "ucs_tiny.h5", "/dem_ucs", "/cost"));
+}
+
 TEST_CASE("dem snapshots: the XDMF file references datasets that exist with the right shapes", "[app][dem]") {
   TempDir t;
   // A confined test (pressure boundary, drift correction) with and without snapshots.

@@ -32,11 +32,14 @@ class RunContext {
   void end();
   bool interrupted() const;
   int threads() const { return threads_; }
+  /// The user named the thread count (--threads N), rather than taking the machine's.
+  bool threads_given() const { return threads_given_; }
   double elapsed_s() const;
 
  private:
   bool show_;
   int threads_ = 1;
+  bool threads_given_ = false;
   std::string task_, unit_;
   double total_ = 0.0;
   std::chrono::steady_clock::time_point start_, task_start_, last_print_;
