@@ -212,6 +212,14 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
     DEL[k] = delta;
     CFN[k] = fn;
     CFT[k] = ft;
+    if constexpr (kRollSub && kScatter) {  // pack the touching pair for the rolling sub-steps
+      rk[npack] = static_cast<std::uint32_t>(k);
+      ri[npack] = i;
+      rj[npack] = j;
+      rkr[npack] = c.kr[k];
+      rmr[npack] = MR[k];
+      ++npack;
+    }
     const double fx = fn * nx + ft * tx, fy = fn * ny + ft * ty;
     const double ti = -aA * ft - mom, tj = -aB * ft + mom;
     CFX[k] = fx;
@@ -303,6 +311,14 @@ void Simulation::Impl::contacts_forces(bool scatter) {
   if (prm.track_energy) f |= kFeatEnergy;
   if (scatter) f |= kFeatScatter;
   const Kernel kern = table[f];
+  packed = false;
+  if ((f & kFeatRollSub) && scatter) {  // the serial kernel packs the touching pairs as it goes
+    for (auto* v : {&rk, &ri, &rj}) v->resize(c.size());
+    rkr.resize(c.size());
+    rmr.resize(c.size());
+    npack = 0;
+    packed = true;
+  }
   parallel_chunks(threads, c.size(), [&](std::size_t a, std::size_t e) { (this->*kern)(a, e); });
 }
 
@@ -738,6 +754,15 @@ void Simulation::Impl::reduce_forces(bool gather) {
 // parallel per particle over its contacts (the same non-zero terms in the same order, so the
 // result does not depend on the thread count).
 void Simulation::Impl::rolling_pack() {
+  if (packed) {  // done by the serial contact kernel
+    for (auto* v : {&rk, &ri, &rj}) v->resize(npack);
+    rkr.resize(npack);
+    rmr.resize(npack);
+    rwork.assign(npack, 0.0);
+    packed = false;
+    rolling_torques();
+    return;
+  }
   const std::size_t m = c.size();
   rk.resize(m);
   ri.resize(m);
@@ -796,13 +821,25 @@ void Simulation::Impl::rolling_advance(double h, bool energy) {
   const double* KR = rkr.data();
   double* MR = rmr.data();
   double* WK = rwork.data();
-  parallel_chunks(threads, rk.size(), [&](std::size_t t0, std::size_t t1) {
-    for (std::size_t t = t0; t < t1; ++t) {
-      const double trial = MR[t] - KR[t] * ((W[J[t]] - W[I[t]]) * h);
-      const double m = std::clamp(trial, -mlim, mlim);
-      if (energy) WK[t] += mlim * std::max(0.0, std::abs(trial) - mlim) / KR[t];
-      MR[t] = m;
+  auto advance = [&](std::size_t t) {
+    const double trial = MR[t] - KR[t] * ((W[J[t]] - W[I[t]]) * h);
+    const double m = std::clamp(trial, -mlim, mlim);
+    if (energy) WK[t] += mlim * std::max(0.0, std::abs(trial) - mlim) / KR[t];
+    MR[t] = m;
+    return m;
+  };
+  if (threads <= 1) {  // advance and sum in one pass (the order of rolling_torques)
+    std::fill(troll.begin(), troll.end(), 0.0);
+    double* TR = troll.data();
+    for (std::size_t t = 0; t < rk.size(); ++t) {
+      const double m = advance(t);
+      TR[I[t]] -= m;
+      TR[J[t]] += m;
     }
+    return;
+  }
+  parallel_chunks(threads, rk.size(), [&](std::size_t t0, std::size_t t1) {
+    for (std::size_t t = t0; t < t1; ++t) advance(t);
   });
   rolling_torques();
 }

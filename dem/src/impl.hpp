@@ -110,6 +110,8 @@ struct Simulation::Impl {
   std::vector<double> troll, tdamp, wbar;
   std::vector<std::uint32_t> rk, ri, rj;
   std::vector<double> rkr, rmr, rwork;
+  std::size_t npack = 0;  ///< pairs packed by the serial contact kernel
+  bool packed = false;    ///< the last contact kernel packed them (rolling_pack only trims)
   bool troll_dirty = true;
   /// Angular velocities the pair and wall kernels use for increments over the step: p.omega
   /// (single rate: the mid-step value) or wbar (the mean over the sub-steps).

@@ -127,6 +127,7 @@ std::vector<std::uint32_t> Simulation::remove_particles(const std::vector<std::u
   if (m.dry.size() == n) compact(m.dry, keep);
   if (m.tdamp.size() == n) compact(m.tdamp, keep);
   m.troll_dirty = true;  // rolling torques summed again over the surviving pairs
+  m.packed = false;      // the packed pairs hold old indices
   m.pair_constants_dirty = true;
   m.need_rebuild = true;
   m.bonds_csr_dirty = true;
