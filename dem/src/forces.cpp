@@ -208,7 +208,7 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
       }
       c.e_plast[k] = plast;
     }
-    if constexpr (kEnergy) FNP[k] = fnp;  // only the energy account reads it
+    FNP[k] = fnp;  // the state's elastic energy (Simulation::energy) reads it, with or without the account
     DEL[k] = delta;
     CFN[k] = fn;
     CFT[k] = ft;

@@ -344,9 +344,10 @@ void Simulation::Impl::rebuild() {
   const std::size_t m = ni.size();
   c.i = std::move(ni);
   c.j = std::move(nj);
-  for (auto* v : {&c.fs, &c.dmax, &c.mr, &c.fnp, &c.delta, &c.kr, &c.fx, &c.fy, &c.ti, &c.tj, &c.fn, &c.ft,
-                  &c.e_fric, &c.e_visc, &c.e_plast})
+  for (auto* v : {&c.fs, &c.dmax, &c.mr, &c.fnp, &c.delta, &c.kr, &c.fx, &c.fy, &c.ti, &c.tj, &c.fn, &c.ft})
     v->assign(m, 0.0);
+  // The per-step energy increments exist only with the energy account (memory per pair).
+  for (auto* v : {&c.e_fric, &c.e_visc, &c.e_plast}) v->assign(prm.track_energy ? m : 0, 0.0);
   std::size_t q = 0;
   for (std::size_t k = 0; k < m; ++k) {
     const std::uint64_t key = (std::uint64_t(c.i[k]) << 32) | c.j[k];
