@@ -769,15 +769,31 @@ void Simulation::Impl::rolling_pack() {
   rj.resize(m);
   rkr.resize(m);
   rmr.resize(m);
-  std::size_t t = 0;
-  for (std::size_t k = 0; k < m; ++k) {
-    rk[t] = static_cast<std::uint32_t>(k);
-    ri[t] = c.i[k];
-    rj[t] = c.j[k];
-    rkr[t] = c.kr[k];
-    rmr[t] = c.mr[k];
-    t += c.delta[k] > 0.0 ? 1 : 0;  // branch-free compaction: the slot is kept if touching
-  }
+  // Each thread compacts its contiguous range of contacts; the ranges are then joined in order
+  // (a prefix over the per-range counts), so the packed order is the contact order.
+  const std::size_t nt = static_cast<std::size_t>(std::max(1, threads));
+  std::vector<std::size_t> count(nt + 1, 0);
+  auto compact = [&](std::size_t k0, std::size_t k1, std::size_t t) {
+    for (std::size_t k = k0; k < k1; ++k) {
+      if (!(c.delta[k] > 0.0)) continue;  // (no scratch writes: the next range starts at t)
+      rk[t] = static_cast<std::uint32_t>(k);
+      ri[t] = c.i[k];
+      rj[t] = c.j[k];
+      rkr[t] = c.kr[k];
+      rmr[t] = c.mr[k];
+      ++t;
+    }
+  };
+  detail::parallel_chunks_indexed(threads, m, [&](std::size_t chunk, std::size_t k0, std::size_t k1) {
+    std::size_t n = 0;
+    for (std::size_t k = k0; k < k1; ++k) n += c.delta[k] > 0.0 ? 1 : 0;
+    count[chunk + 1] = n;
+  });
+  for (std::size_t q = 0; q < nt; ++q) count[q + 1] += count[q];
+  detail::parallel_chunks_indexed(threads, m, [&](std::size_t chunk, std::size_t k0, std::size_t k1) {
+    compact(k0, k1, count[chunk]);
+  });
+  const std::size_t t = count[nt];
   for (auto* v : {&rk, &ri, &rj}) v->resize(t);
   rkr.resize(t);
   rmr.resize(t);
