@@ -21,15 +21,11 @@ enum : unsigned {
   kFeatRollLinear = 4,
   kFeatViscous = 8,
   kFeatEnergy = 16,
-  kFeatNoTension = 32,
+  kFeatRollSub = 32,  // Tergeist moments advanced in sub-steps (rolling_advance), not here
   kFeatScatter = 64,  // serial: add into the particle sums directly (see compute_forces)
   kFeatCount = 128,
 };
 
-inline double eff_mass(double invm_a, double invm_b, double ma, double mb) {
-  const double s = invm_a + invm_b;
-  return s > 0.0 ? 1.0 / s : std::min(ma, mb);
-}
 }  // namespace
 
 // Particle–particle contact: linear or elastoplastic normal, tangential spring with Coulomb
@@ -41,7 +37,9 @@ template <unsigned F>
 void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
   constexpr bool kScatter = (F & kFeatScatter) != 0, kEnergy = (F & kFeatEnergy) != 0;
   constexpr bool kRoll = (F & (kFeatRollTergeist | kFeatRollLinear)) != 0;
+  constexpr bool kRollSub = (F & kFeatRollSub) != 0;  // Tergeist, moments owned by the sub-steps
   const ContactModel& cm = prm.contact;
+  const bool no_tension = cm.damping.no_tension;
   const double E = cm.linear.modulus_Pa, kappa = cm.linear.stiffness_ratio, mu = cm.linear.friction;
   const double inv_kappa = 1.0 / kappa, inv_sqrt_kappa = std::sqrt(inv_kappa);
   const double hr = cm.elastoplastic.hardening_ratio, dp = yield_overlap;
@@ -53,11 +51,13 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
   const double* R = p.radius.data();
   const double* VX = p.vx.data();
   const double* VY = p.vy.data();
-  const double* W = p.omega.data();
-  const double* IM = invm.data();
-  const double* MS = p.mass.data();
+  const double* W = wkin;
   const std::uint32_t* CI = c.i.data();
   const std::uint32_t* CJ = c.j.data();
+  const std::uint32_t* CB = c.bond.data();  // empty without bonds (never read then)
+  const double* KN = c.kn.data();
+  const double* SQ = c.sq.data();
+  const bool bonded = !c.bond.empty();
   double* FS = c.fs.data();
   double* DMAX = c.dmax.data();
   double* MR = c.mr.data();
@@ -112,7 +112,7 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
           double lost = 0.0;
           if (FS[k] != 0.0) lost += 0.5 * FS[k] * FS[k] * kappa / contact_normal_stiffness(E, R[i], R[j]);
           double lostr = 0.0;
-          if constexpr ((F & kFeatRollTergeist) != 0)
+          if constexpr ((F & kFeatRollTergeist) != 0 || kRollSub)
             if (MR[k] != 0.0) lostr = 0.5 * MR[k] * MR[k] / c.kr[k];
           if constexpr ((F & kFeatRollLinear) != 0)
             if (MR[k] != 0.0) {
@@ -135,6 +135,26 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
         PFY[j] += 0.0;
         PTQ[j] += 0.0;
       }
+      // A bond holds the pair together across a gap (tension).
+      if (bonded && CB[k] != kNoBond) {
+        const double dd = std::sqrt(d2), inv = 1.0 / dd;
+        const double bnx = dx * inv, bny = dy * inv, bdel = rs - dd;
+        const double baA = R[i] - 0.5 * bdel, baB = R[j] - 0.5 * bdel;
+        const double dvx = VX[j] - VX[i], dvy = VY[j] - VY[i];
+        const PairKin q{bnx, bny, baA, baB, dvx * bnx + dvy * bny, dvx * -bny + dvy * bnx - (W[j] * baB + W[i] * baA),
+                        W[j] - W[i]};
+        double bfx, bfy, bti, btj;
+        if (bond_pair(CB[k], q, bfx, bfy, bti, btj)) {
+          if constexpr (kScatter) {
+            sx -= bfx;
+            sy -= bfy;
+            st += bti;
+            PFX[j] += bfx;
+            PFY[j] += bfy;
+            PTQ[j] += btj;
+          }
+        }
+      }
       continue;
     }
     const double inv_d = 1.0 / d;
@@ -143,22 +163,7 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
     const double dvx = VX[j] - VX[i], dvy = VY[j] - VY[i];
     const double vn = dvx * nx + dvy * ny;  // > 0 separating
     const double vt = dvx * tx + dvy * ty - (W[j] * aB + W[i] * aA);
-    double kn, me = 0.0;
-    if constexpr ((F & kFeatViscous) != 0) {
-      // kₙ = E t 2 min(R)/(R_A+R_B) and m_eff = 1/(1/m_A + 1/m_B) from one division.
-      const double sm = IM[i] + IM[j];
-      if (sm > 0.0) {
-        const double q = 1.0 / (rs * sm);
-        const double kn_num = E * kDepth_m * 2.0 * std::min(R[i], R[j]);
-        kn = kn_num * sm * q;
-        me = rs * q;
-      } else {
-        kn = contact_normal_stiffness(E, R[i], R[j]);
-        me = std::min(MS[i], MS[j]);
-      }
-    } else {
-      kn = contact_normal_stiffness(E, R[i], R[j]);
-    }
+    const double kn = KN[k];  // per pair, from the radii (refresh_pair_constants)
     const double ks = kn * inv_kappa;
     double fnp;
     if constexpr ((F & kFeatElastoplastic) != 0) {
@@ -170,13 +175,13 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
     }
     double fnd = 0.0, cs = 0.0;
     if constexpr ((F & kFeatViscous) != 0) {
-      // c = 2ζ√(m_eff k) for k = kₙ and kₛ = kₙ/κ from one square root.
-      const double sq = std::sqrt(me * kn);
+      // c = 2ζ√(m_eff k) for k = kₙ and kₛ = kₙ/κ from one square root (per pair).
+      const double sq = SQ[k];
       fnd = -2.0 * zn * sq * vn;
       cs = 2.0 * zs * sq * inv_sqrt_kappa;
     }
     double fn = fnp + fnd;
-    if constexpr ((F & kFeatNoTension) != 0) fn = std::max(fn, 0.0);
+    if (no_tension) fn = std::max(fn, 0.0);
     const TangentialResult tr = coulomb_tangential(ks, mu, fnp, FS[k], vt * h, cs, vt);
     FS[k] = tr.spring;
     const double ft = tr.spring + tr.damping;
@@ -203,10 +208,18 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
       }
       c.e_plast[k] = plast;
     }
-    if constexpr (kEnergy) FNP[k] = fnp;  // only the energy account reads it
+    FNP[k] = fnp;  // the state's elastic energy (Simulation::energy) reads it, with or without the account
     DEL[k] = delta;
     CFN[k] = fn;
     CFT[k] = ft;
+    if constexpr (kRollSub && kScatter) {  // pack the touching pair for the rolling sub-steps
+      rk[npack] = static_cast<std::uint32_t>(k);
+      ri[npack] = i;
+      rj[npack] = j;
+      rkr[npack] = c.kr[k];
+      rmr[npack] = MR[k];
+      ++npack;
+    }
     const double fx = fn * nx + ft * tx, fy = fn * ny + ft * ty;
     const double ti = -aA * ft - mom, tj = -aB * ft + mom;
     CFX[k] = fx;
@@ -221,6 +234,21 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
     } else {
       c.ti[k] = ti;
       c.tj[k] = tj;
+    }
+    // The pair's bond, from the same geometry; added after the contact's terms (the gather in
+    // reduce_forces adds them in the same order).
+    if (bonded && CB[k] != kNoBond) {
+      double bfx, bfy, bti, btj;
+      if (bond_pair(CB[k], PairKin{nx, ny, aA, aB, vn, vt, W[j] - W[i]}, bfx, bfy, bti, btj)) {
+        if constexpr (kScatter) {
+          sx -= bfx;
+          sy -= bfy;
+          st += bti;
+          PFX[j] += bfx;
+          PFY[j] += bfy;
+          PTQ[j] += btj;
+        }
+      }
     }
   }
   if constexpr (kScatter) {
@@ -240,71 +268,111 @@ constexpr std::array<Kernel, sizeof...(I)> make_table(std::index_sequence<I...>)
 }
 }  // namespace
 
+// Pair constants of the contact law: kₙ = E t 2 min(R)/(R_A+R_B) and √(m_eff kₙ) of the dashpots,
+// m_eff = 1/(1/m_A + 1/m_B) (the smaller mass for two kinematic disks); kₙ and m_eff from one
+// division. They change only with the radii and masses, so they are kept per pair.
+void Simulation::Impl::refresh_pair_constants() {
+  const double E = prm.contact.linear.modulus_Pa;
+  const std::size_t m = c.size();
+  c.kn.resize(m);
+  c.sq.resize(m);
+  const double* R = p.radius.data();
+  const double* IM = invm.data();
+  const double* MS = p.mass.data();
+  parallel_chunks(threads, m, [&](std::size_t k0, std::size_t k1) {
+    for (std::size_t k = k0; k < k1; ++k) {
+      const std::uint32_t i = c.i[k], j = c.j[k];
+      const double rs = R[i] + R[j], sm = IM[i] + IM[j];
+      double kn, me;
+      if (sm > 0.0) {
+        const double q = 1.0 / (rs * sm);
+        const double kn_num = E * kDepth_m * 2.0 * std::min(R[i], R[j]);
+        kn = kn_num * sm * q;
+        me = rs * q;
+      } else {
+        kn = contact_normal_stiffness(E, R[i], R[j]);
+        me = std::min(MS[i], MS[j]);
+      }
+      c.kn[k] = kn;
+      c.sq[k] = std::sqrt(me * kn);
+    }
+  });
+  pair_constants_dirty = false;
+}
+
 void Simulation::Impl::contacts_forces(bool scatter) {
   static constexpr auto table = make_table(std::make_index_sequence<kFeatCount>{});
   const ContactModel& cm = prm.contact;
   unsigned f = 0;
   if (cm.elastoplastic.enabled) f |= kFeatElastoplastic;
-  if (cm.rolling.model == RollingParams::Model::Tergeist) f |= kFeatRollTergeist;
+  if (cm.rolling.model == RollingParams::Model::Tergeist) f |= sub > 1 ? kFeatRollSub : kFeatRollTergeist;
   if (cm.rolling.model == RollingParams::Model::Linear) f |= kFeatRollLinear;
   if (cm.damping.normal_ratio > 0.0 || cm.damping.shear_ratio > 0.0) f |= kFeatViscous;
   if (prm.track_energy) f |= kFeatEnergy;
-  if (cm.damping.no_tension) f |= kFeatNoTension;
   if (scatter) f |= kFeatScatter;
   const Kernel kern = table[f];
+  packed = false;
+  if ((f & kFeatRollSub) && scatter) {  // the serial kernel packs the touching pairs as it goes
+    for (auto* v : {&rk, &ri, &rj}) v->resize(c.size());
+    rkr.resize(c.size());
+    rmr.resize(c.size());
+    npack = 0;
+    packed = true;
+  }
   parallel_chunks(threads, c.size(), [&](std::size_t a, std::size_t e) { (this->*kern)(a, e); });
 }
 
+// Parallel bond (laws.hpp: bond_update, bond_stress, bond_failure, P&C 2004) with the dashpots
+// −2ζ√(m_eff k̄ₙĀ) precomputed per bond (build_bond_map).
+bool Simulation::Impl::bond_pair(std::uint32_t k, const PairKin& q, double& fx, double& fy, double& ti, double& tj) {
+  b.broke[k] = 0;
+  fx = fy = ti = tj = 0.0;
+  if (b.intact[k]) {
+    const double h = hinc;
+    const BondGeometry& g = b.geo[k];
+    const BondState s = bond_update(g, b.st[k], -q.vn * h, q.vt * h, q.dw * h);
+    b.st[k] = s;
+    const BondStress sg = bond_stress(g, s);
+    if (auto mode = bond_failure(sg, tensile_scale * b.sigma_c[k], b.tau_c[k])) {
+      b.broke[k] = *mode == BreakMode::Tension ? 1 : 2;  // recorded by the serial break path
+    } else {
+      const double fnd = b.cn[k] * q.vn, fsd = b.cs[k] * q.vt;
+      b.e_visc[k] = (fnd * -q.vn + fsd * -q.vt) * h;
+      const double fn = s.fn_N + fnd, fs = s.fs_N + fsd;
+      fx = fn * q.nx - fs * q.ny;
+      fy = fn * q.ny + fs * q.nx;
+      ti = -q.aA * fs - s.m_Nm;
+      tj = -q.aB * fs + s.m_Nm;
+      b.fx[k] = fx;
+      b.fy[k] = fy;
+      b.ti[k] = ti;
+      b.tj[k] = tj;
+      return true;
+    }
+  }
+  b.fx[k] = b.fy[k] = b.ti[k] = b.tj[k] = b.e_visc[k] = 0.0;
+  return false;
+}
+
+// Bonds not evaluated with their contact (orphans: pairs outside the neighbour list), then the
+// break path.
 void Simulation::Impl::bonds_forces(bool scatter) {
   if (b.i.empty()) return;
-  const ContactModel& cm = prm.contact;
-  const double zn = cm.damping.normal_ratio, zs = cm.damping.shear_ratio;
-  const bool visc = zn > 0.0 || zs > 0.0;
-  const double inv_sqrt_kappa_b = std::sqrt(1.0 / cm.bond.stiffness_ratio);
-  const double h = hinc;
-  const double scale = tensile_scale;
-  parallel_chunks(threads, b.size(), [&](std::size_t b0, std::size_t b1) {
-    for (std::size_t k = b0; k < b1; ++k) {
-      b.broke[k] = 0;
-      b.fx[k] = b.fy[k] = b.ti[k] = b.tj[k] = b.e_visc[k] = 0.0;
-      if (!b.intact[k]) {
-        if (scatter) scatter_pair(b.i[k], b.j[k], 0.0, 0.0, 0.0, 0.0);
-        continue;
-      }
-      const std::uint32_t i = b.i[k], j = b.j[k];
+  const double* W = wkin;
+  parallel_chunks(threads, b.orphan.size(), [&](std::size_t o0, std::size_t o1) {
+    for (std::size_t o = o0; o < o1; ++o) {
+      const std::uint32_t k = b.orphan[o], i = b.i[k], j = b.j[k];
       const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
       const double d = std::sqrt(dx * dx + dy * dy);
       const double inv_d = 1.0 / d;
-      const double nx = dx * inv_d, ny = dy * inv_d, tx = -ny, ty = nx;
+      const double nx = dx * inv_d, ny = dy * inv_d;
       const double delta = p.radius[i] + p.radius[j] - d;
       const double aA = p.radius[i] - 0.5 * delta, aB = p.radius[j] - 0.5 * delta;
       const double dvx = p.vx[j] - p.vx[i], dvy = p.vy[j] - p.vy[i];
-      const double vn = dvx * nx + dvy * ny;
-      const double vt = dvx * tx + dvy * ty - (p.omega[j] * aB + p.omega[i] * aA);
-      const BondGeometry& g = b.geo[k];
-      b.st[k] = bond_update(g, b.st[k], -vn * h, vt * h, (p.omega[j] - p.omega[i]) * h);
-      const BondStress st = bond_stress(g, b.st[k]);
-      b.sigma[k] = st.sigma_Pa;
-      b.tau[k] = st.tau_Pa;
-      if (auto mode = bond_failure(st, scale * b.sigma_c[k], b.tau_c[k])) {
-        b.broke[k] = *mode == BreakMode::Tension ? 1 : 2;  // recorded by the serial break path
-        if (scatter) scatter_pair(i, j, 0.0, 0.0, 0.0, 0.0);
-        continue;
-      }
-      double fnd = 0.0, fsd = 0.0;
-      if (visc) {
-        // c = 2ζ√(m_eff k) for k̄ₙĀ and k̄ₛĀ = k̄ₙĀ/κ̄ from one square root.
-        const double sq = std::sqrt(eff_mass(invm[i], invm[j], p.mass[i], p.mass[j]) * g.kn_area_N_m);
-        fnd = -2.0 * zn * sq * vn;
-        fsd = -2.0 * zs * sq * inv_sqrt_kappa_b * vt;
-        b.e_visc[k] = (fnd * -vn + fsd * -vt) * h;
-      }
-      const double fn = b.st[k].fn_N + fnd, fs = b.st[k].fs_N + fsd;
-      b.fx[k] = fn * nx + fs * tx;
-      b.fy[k] = fn * ny + fs * ty;
-      b.ti[k] = -aA * fs - b.st[k].m_Nm;
-      b.tj[k] = -aB * fs + b.st[k].m_Nm;
-      if (scatter) scatter_pair(i, j, b.fx[k], b.fy[k], b.ti[k], b.tj[k]);
+      const PairKin q{nx, ny, aA, aB, dvx * nx + dvy * ny, dvx * -ny + dvy * nx - (W[j] * aB + W[i] * aA), W[j] - W[i]};
+      double fx, fy, ti, tj;
+      const bool on = bond_pair(k, q, fx, fy, ti, tj);
+      if (scatter && on) scatter_pair(i, j, fx, fy, ti, tj);
     }
   });
   // The one break path: in bond order, so the record does not depend on the thread count.
@@ -315,18 +383,20 @@ void Simulation::Impl::bonds_forces(bool scatter) {
     const double d = std::sqrt(dx * dx + dy * dy);
     const double delta = p.radius[i] + p.radius[j] - d;
     const double aA = p.radius[i] - 0.5 * delta;
+    const BondStress sg = bond_stress(b.geo[k], b.st[k]);
     BondBreak e{};
     e.time_s = time;
     e.x_m = p.x[i] + aA * dx / d;
     e.y_m = p.y[i] + aA * dy / d;
     e.mode = b.broke[k] == 1 ? BreakMode::Tension : BreakMode::Shear;
     e.bond = k;
-    e.sigma_Pa = b.sigma[k];
-    e.tau_Pa = b.tau[k];
+    e.sigma_Pa = b.sigma[k] = sg.sigma_Pa;
+    e.tau_Pa = b.tau[k] = sg.tau_Pa;
     e.energy_J = bond_energy(b.geo[k], b.st[k]);
     acc.dissipated_bonds += e.energy_J;
     breaks.push_back(e);
     b.intact[k] = 0;
+    b.broke[k] = 0;  // recorded: a bond no contact evaluates any more must not be seen again
     b.st[k] = BondState{};
   }
 }
@@ -410,7 +480,7 @@ void Simulation::Impl::walls_forces() {
       const double a = p.radius[pi] - 0.5 * delta;
       const double rvx = p.vx[pi] - vwx, rvy = p.vy[pi] - vwy;
       const double vn = rvx * nx + rvy * ny;
-      const double vt = rvx * tx + rvy * ty - a * p.omega[pi];
+      const double vt = rvx * tx + rvy * ty - a * wkin[pi];
       double fnp;
       if (L.elastoplastic) {
         const NormalResult r = elastoplastic_normal(W.kn, L.hardening_ratio * W.kn, L.yield_overlap_m, delta, wc.dmax[k]);
@@ -487,14 +557,15 @@ void Simulation::Impl::pressure_forces() {
     psyx[i] += fy * lx;
     psyy[i] += fy * ly;
   };
-  // Half arc of disk i from outward normal angle a1 to a2 (signed): force p t R rot90(n2 − n1),
-  // and its Love–Weber moment −p t R² ∫ n⊗n dθ.
-  auto arc = [&](std::uint32_t i, double a1, double a2) {
+  // Half arc of disk i between the outward unit normals a and b (turning by da, signed): force
+  // p t R rot90(b − a), and its Love–Weber moment −p t R² ∫ n⊗n dθ, written with the normals'
+  // components (sin θ = n_y, cos θ = n_x, sin 2θ = 2 n_x n_y, cos 2θ = n_x² − n_y²).
+  auto arc = [&](std::uint32_t i, double ax, double ay, double bx, double by, double da) {
     const double R = p.radius[i];
-    const double fx = -pr * R * (std::sin(a2) - std::sin(a1)), fy = pr * R * (std::cos(a2) - std::cos(a1));
+    const double fx = -pr * R * (by - ay), fy = pr * R * (bx - ax);
     pfx[i] += fx;
     pfy[i] += fy;
-    const double da = a2 - a1, s2 = std::sin(2 * a2) - std::sin(2 * a1), c2 = std::cos(2 * a2) - std::cos(2 * a1);
+    const double s2 = 2.0 * (bx * by - ax * ay), c2 = (bx * bx - by * by) - (ax * ax - ay * ay);
     const double k = -pr * R * R;
     psxx[i] += k * (0.5 * da + 0.25 * s2);
     psyy[i] += k * (0.5 * da - 0.25 * s2);
@@ -513,7 +584,7 @@ void Simulation::Impl::pressure_forces() {
     for (std::size_t k = 0; k < m; ++k) {
       const std::uint32_t a = ch.particles[k], bb = ch.particles[(k + 1) % m];
       const double dx = p.x[bb] - p.x[a], dy = p.y[bb] - p.y[a];
-      const double l = std::hypot(dx, dy);
+      const double l = std::sqrt(dx * dx + dy * dy);
       if (!(l > 0.0)) continue;
       const double sphi = std::clamp((p.radius[a] - p.radius[bb]) / l, -1.0, 1.0), cphi = std::sqrt(1 - sphi * sphi);
       const double rx = dy / l, ry = -dx / l;  // right (outward) normal of the centre segment
@@ -540,12 +611,17 @@ void Simulation::Impl::pressure_forces() {
     for (std::size_t k = 0; k < m; ++k) {
       const std::size_t kin = (k + m - 1) % m;
       if (!on[kin] && !on[k]) continue;
-      const double a1 = std::atan2(sny[kin], snx[kin]);
-      double turn = std::atan2(snx[kin] * sny[k] - sny[kin] * snx[k], snx[kin] * snx[k] + sny[kin] * sny[k]);
+      const double n1x = snx[kin], n1y = sny[kin], n3x = snx[k], n3y = sny[k];
+      const double cross = n1x * n3y - n1y * n3x, dot = n1x * n3x + n1y * n3y;
+      double turn = std::atan2(cross, dot);
       if (turn <= -std::numbers::pi + 1e-12) turn = std::numbers::pi;  // reversal at a neck tip
+      // The bisector: n1 turned by half the turn (|turn/2| ≤ π/2, so its cosine is ≥ 0).
+      const double chf = std::sqrt(std::max(0.0, 0.5 * (1.0 + dot)));
+      const double sh = std::copysign(std::sqrt(std::max(0.0, 0.5 * (1.0 - dot))), turn);
+      const double nbx = chf * n1x - sh * n1y, nby = sh * n1x + chf * n1y;
       const std::uint32_t i = ch.particles[k];
-      if (on[kin]) arc(i, a1, a1 + 0.5 * turn);
-      if (on[k]) arc(i, a1 + 0.5 * turn, a1 + turn);
+      if (on[kin]) arc(i, n1x, n1y, nbx, nby, 0.5 * turn);
+      if (on[k]) arc(i, nbx, nby, n3x, n3y, 0.5 * turn);
     }
   }
 }
@@ -572,6 +648,7 @@ void Simulation::Impl::reduce_forces(bool gather) {
   const double alpha = prm.contact.damping.local_alpha;
   const bool press = pressure_on;
   const bool energy = prm.track_energy;
+  const bool bonded = !c.bond.empty();
   std::vector<double> e_local(energy && alpha > 0.0 ? n : 0, 0.0);
   const double h = hinc;
   if (gather || alpha > 0.0) {  // else the scatter path left nothing to do per particle
@@ -582,19 +659,32 @@ void Simulation::Impl::reduce_forces(bool gather) {
           start_sum(i, fx, fy, tq);
           for (std::uint32_t e = c_off[i]; e < c_off[i + 1]; ++e) {
             const std::uint32_t k = c_ent[e] >> 1;
+            const std::uint32_t bk = bonded ? c.bond[k] : kNoBond;
+            const bool with_bond = bk != kNoBond && b.intact[bk];
             if (c_ent[e] & 1u) {
               fx += c.fx[k];
               fy += c.fy[k];
               tq += c.tj[k];
+              if (with_bond) {
+                fx += b.fx[bk];
+                fy += b.fy[bk];
+                tq += b.tj[bk];
+              }
             } else {
               fx -= c.fx[k];
               fy -= c.fy[k];
               tq += c.ti[k];
+              if (with_bond) {
+                fx -= b.fx[bk];
+                fy -= b.fy[bk];
+                tq += b.ti[bk];
+              }
             }
           }
-          for (std::uint32_t e = b_off[i]; e < b_off[i + 1]; ++e) {
-            const std::uint32_t k = b_ent[e] >> 1;
-            if (b_ent[e] & 1u) {
+          for (std::uint32_t e = o_off.empty() ? 0 : o_off[i]; e < (o_off.empty() ? 0 : o_off[i + 1]); ++e) {
+            const std::uint32_t k = b.orphan[o_ent[e] >> 1];
+            if (!b.intact[k]) continue;
+            if (o_ent[e] & 1u) {
               fx += b.fx[k];
               fy += b.fy[k];
               tq += b.tj[k];
@@ -618,7 +708,8 @@ void Simulation::Impl::reduce_forces(bool gather) {
           // Local non-viscous damping per component: F_d = −α|F| sign(v).
           const double dfx = local_damping_force(alpha, fx, p.vx[i]);
           const double dfy = local_damping_force(alpha, fy, p.vy[i]);
-          const double dtq = local_damping_force(alpha, tq, p.omega[i]);
+          // With rolling sub-steps the rotation is damped at every sub-step (step_multirate).
+          const double dtq = sub > 1 ? 0.0 : local_damping_force(alpha, tq, p.omega[i]);
           if (!e_local.empty())
             e_local[i] = -((invm[i] > 0.0 ? dfx * p.vx[i] + dfy * p.vy[i] : 0.0) + (invI[i] > 0.0 ? dtq * p.omega[i] : 0.0)) * h;
           fx += dfx;
@@ -656,6 +747,125 @@ void Simulation::Impl::reduce_forces(bool gather) {
   }
 }
 
+// Rolling sub-steps. The touching pairs (δ > 0 at the last force evaluation) do not change
+// within a step: their springs are packed once, advanced n times (Mᵖ by (ω_B − ω_A)h with the
+// plastic cap, the Tergeist law of laws.hpp) and written back. The torques −Mᵖ on A and +Mᵖ on
+// B are summed per particle in contact order: serially in one pass over the packed pairs, in
+// parallel per particle over its contacts (the same non-zero terms in the same order, so the
+// result does not depend on the thread count).
+void Simulation::Impl::rolling_pack() {
+  if (packed) {  // done by the serial contact kernel
+    for (auto* v : {&rk, &ri, &rj}) v->resize(npack);
+    rkr.resize(npack);
+    rmr.resize(npack);
+    rwork.assign(npack, 0.0);
+    packed = false;
+    rolling_torques();
+    return;
+  }
+  const std::size_t m = c.size();
+  rk.resize(m);
+  ri.resize(m);
+  rj.resize(m);
+  rkr.resize(m);
+  rmr.resize(m);
+  // Each thread compacts its contiguous range of contacts; the ranges are then joined in order
+  // (a prefix over the per-range counts), so the packed order is the contact order.
+  const std::size_t nt = static_cast<std::size_t>(std::max(1, threads));
+  std::vector<std::size_t> count(nt + 1, 0);
+  auto compact = [&](std::size_t k0, std::size_t k1, std::size_t t) {
+    for (std::size_t k = k0; k < k1; ++k) {
+      if (!(c.delta[k] > 0.0)) continue;  // (no scratch writes: the next range starts at t)
+      rk[t] = static_cast<std::uint32_t>(k);
+      ri[t] = c.i[k];
+      rj[t] = c.j[k];
+      rkr[t] = c.kr[k];
+      rmr[t] = c.mr[k];
+      ++t;
+    }
+  };
+  detail::parallel_chunks_indexed(threads, m, [&](std::size_t chunk, std::size_t k0, std::size_t k1) {
+    std::size_t n = 0;
+    for (std::size_t k = k0; k < k1; ++k) n += c.delta[k] > 0.0 ? 1 : 0;
+    count[chunk + 1] = n;
+  });
+  for (std::size_t q = 0; q < nt; ++q) count[q + 1] += count[q];
+  detail::parallel_chunks_indexed(threads, m, [&](std::size_t chunk, std::size_t k0, std::size_t k1) {
+    compact(k0, k1, count[chunk]);
+  });
+  const std::size_t t = count[nt];
+  for (auto* v : {&rk, &ri, &rj}) v->resize(t);
+  rkr.resize(t);
+  rmr.resize(t);
+  rwork.assign(t, 0.0);
+  rolling_torques();
+}
+
+void Simulation::Impl::rolling_torques() {
+  const std::size_t n = p.size(), mt = rk.size();
+  troll.assign(n, 0.0);
+  double* TR = troll.data();
+  if (threads <= 1) {
+    for (std::size_t t = 0; t < mt; ++t) {
+      TR[ri[t]] -= rmr[t];
+      TR[rj[t]] += rmr[t];
+    }
+    return;
+  }
+  rolling_unpack();
+  const double* MR = c.mr.data();
+  const double* DEL = c.delta.data();
+  parallel_chunks(threads, n, [&](std::size_t i0, std::size_t i1) {
+    for (std::size_t i = i0; i < i1; ++i) {
+      double tq = 0.0;
+      for (std::uint32_t e = c_off[i]; e < c_off[i + 1]; ++e) {
+        const std::uint32_t k = c_ent[e] >> 1;
+        if (!(DEL[k] > 0.0)) continue;
+        if (c_ent[e] & 1u) tq += MR[k];
+        else tq -= MR[k];
+      }
+      TR[i] = tq;
+    }
+  });
+}
+
+void Simulation::Impl::rolling_advance(double h, bool energy) {
+  const double mlim = prm.contact.rolling.plastic_moment_N_m;
+  const double* W = p.omega.data();
+  const std::uint32_t* I = ri.data();
+  const std::uint32_t* J = rj.data();
+  const double* KR = rkr.data();
+  double* MR = rmr.data();
+  double* WK = rwork.data();
+  auto advance = [&](std::size_t t) {
+    const double trial = MR[t] - KR[t] * ((W[J[t]] - W[I[t]]) * h);
+    const double m = std::clamp(trial, -mlim, mlim);
+    if (energy) WK[t] += mlim * std::max(0.0, std::abs(trial) - mlim) / KR[t];
+    MR[t] = m;
+    return m;
+  };
+  if (threads <= 1) {  // advance and sum in one pass (the order of rolling_torques)
+    std::fill(troll.begin(), troll.end(), 0.0);
+    double* TR = troll.data();
+    for (std::size_t t = 0; t < rk.size(); ++t) {
+      const double m = advance(t);
+      TR[I[t]] -= m;
+      TR[J[t]] += m;
+    }
+    return;
+  }
+  parallel_chunks(threads, rk.size(), [&](std::size_t t0, std::size_t t1) {
+    for (std::size_t t = t0; t < t1; ++t) advance(t);
+  });
+  rolling_torques();
+}
+
+void Simulation::Impl::rolling_unpack() {
+  parallel_chunks(threads, rk.size(), [&](std::size_t t0, std::size_t t1) {
+    for (std::size_t t = t0; t < t1; ++t) c.mr[rk[t]] = rmr[t];
+  });
+}
+
 // Walls and pressure first (the pressure's dry mask needs the wall contacts; neither depends on
 // the pair forces). With one thread the pair kernels add into the particle sums directly; with
 // more, each writes its own slot and the sums are gathered per particle. Both add the same
@@ -663,6 +873,10 @@ void Simulation::Impl::reduce_forces(bool gather) {
 // result is bitwise the same for any thread count.
 void Simulation::Impl::compute_forces() {
   const bool scatter = threads <= 1;
+  if (bond_map_dirty) build_bond_map();
+  if (pair_constants_dirty || c.kn.size() != c.size()) refresh_pair_constants();
+  // Increments over a sub-stepped step use the mean angular velocity of its sub-steps.
+  wkin = (sub > 1 && hinc > 0.0 && wbar.size() == p.size()) ? wbar.data() : p.omega.data();
   walls_forces();
   pressure_forces();
   if (scatter) init_forces();
