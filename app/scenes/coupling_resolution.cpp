@@ -132,6 +132,7 @@ cp::BitDesign study_bit(const Case& c) {
 }
 
 void validate_resolution(const Case& c) {
+  check_string_resources(c, "map_resolution");
   const CaseTable& t = c.table("map_resolution");
   if (t.list("speed_counts").size() != t.list("doc_counts").size())
     t.fail("doc_counts", "as many entries as speed_counts", "one map per (speed_counts[k], doc_counts[k])");

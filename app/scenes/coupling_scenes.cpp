@@ -267,6 +267,8 @@ std::shared_ptr<cp::MapBitLaw> entry_law(const Case& c, const BitEntry& e) {
 }
 
 void validate_bit_compare(const Case& c) {
+  check_string_resources(c, "bit_compare");
+  if (c.table("bit_compare").boolean("time_run")) validate_time(c);
   const auto bits = bit_entries(c);
   if (bits.size() < 2) throw InputError(c.file() + ": bit_compare needs two or more [[bit_compare.bit]] entries");
   const CaseTable& st = c.table("stability");

@@ -4,6 +4,8 @@
 #include "dem_h5.hpp"
 #include "drillsim/app/run.hpp"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -71,7 +73,9 @@ std::string fnv1a_hex(const std::string& text) {
 void save_specimen(const std::string& path, const dem::Specimen& s, const SpecimenInfo& info) {
   const fs::path target(path);
   if (target.has_parent_path()) fs::create_directories(target.parent_path());
-  const std::string tmp = path + ".tmp";
+  // Per process: MPI ranks sharing a cache may save the same specimen at once; each renames a
+  // complete file of its own into place.
+  const std::string tmp = path + ".tmp" + std::to_string(::getpid());
   {
     h5::H5Id f = h5::open_file(tmp, h5::Mode::Create);
     const hid_t id = f.get();

@@ -28,7 +28,7 @@ struct SpecimenInfo {
 std::string specimen_parameters_text(const dem::SpecimenParams& p, const dem::ContactModel& m);
 std::string fnv1a_hex(const std::string& text);
 
-/// Write path atomically (path.tmp, then rename). Throws std::runtime_error.
+/// Write path atomically (path.tmp<pid>, then rename). Throws std::runtime_error.
 void save_specimen(const std::string& path, const dem::Specimen& s, const SpecimenInfo& info);
 /// Throws std::runtime_error for a missing or malformed file.
 dem::Specimen load_specimen(const std::string& path, SpecimenInfo* info = nullptr);

@@ -48,4 +48,11 @@ ds::CuttingFrictionParams detournay_params(const Case& c);
 /// Builds the model; physics-level std::invalid_argument becomes an InputError.
 ds::DrillStringSystem make_system(const Case& c, double rpm_min = -1);
 ds::IntegratorOptions integrator_options(const Case& c, const ds::DrillStringSystem& sys);
+/// Refuses (InputError) a scene that builds the string model ("string_modes",
+/// "string_stability", "string_time", "bit_compare", "map_resolution") when its estimated peak
+/// memory or output exceeds the limits (run.hpp resource_limits(); docs/FILE_SAFETY.md). Call it
+/// before anything builds the dense matrices.
+void check_string_resources(const Case& c, const std::string& scene);
+/// [time] against the run: at least 16 samples, metrics and growth windows inside the run.
+void validate_time(const Case& c);
 }  // namespace drillsim::app

@@ -475,8 +475,7 @@ StringSize string_size(const Case& c, double cells) {
   return z;
 }
 
-/// Refuses (InputError) a string scene whose estimated peak memory or output exceeds the
-/// limits; cells: delay cells of the regenerative model (0: none, or not yet known).
+/// cells: delay cells of the regenerative model (0: none, or not yet known).
 void check_string_resources(const Case& c, const std::string& scene, double cells) {
   (void)string_params(c);  // element counts per section first: they name the field
   const StringSize z = string_size(c, cells);
@@ -484,11 +483,12 @@ void check_string_resources(const Case& c, const std::string& scene, double cell
   double mem = kSystemBytesPerNode2 * N2;
   std::string how = "dense string matrices: N = " + format_number(z.nodes) + " nodes, ~" +
                     format_number(kSystemBytesPerNode2) + " N^2 bytes";
+  const bool map = (scene == "string_stability" && c.table("stability").boolean("map")) || scene == "bit_compare";
+  const bool time = scene == "string_time" || (scene == "bit_compare" && c.table("bit_compare").boolean("time_run"));
   if (scene != "string_modes") {
     const bool full = c.table("stability").str("method") == "full";
     double copies = 1;
-    if (scene == "string_stability" && c.table("stability").boolean("map"))
-      copies = std::max(1, resource_limits().threads);  // one analyzer per map worker
+    if (map) copies = std::max(1, resource_limits().threads);  // one analyzer per map worker
     mem += copies * (full ? kFullBytesPerState2 : kModalBytesPerState2) * n2;
     char w[64];
     std::snprintf(w, sizeof w, "%.1e", 25.0 * z.states * n2);
@@ -497,18 +497,20 @@ void check_string_resources(const Case& c, const std::string& scene, double cell
            (copies > 1 ? " per map thread (" + format_number(copies) + " threads)" : std::string()) +
            (full ? ", ~" + std::string(w) + " floating-point operations (25 n^3)" : std::string());
   }
-  if (scene == "string_time") {
+  if (time) {
     const CaseTable& tt = c.table("time");
     const double samples = std::floor(tt.real("duration_s") * tt.real("sample_rate_Hz") + 1e-9) + 1;
     const double cols = 7.0 + (c.table("axial").str("mode") != "constant_wob" ? 1 : 0) + (cells > 0 ? 1 : 0);
     mem += 16.0 * n2 + kSampleBytes * samples;  // a dense Jacobian and its LU; samples in memory
     how += "; " + format_number(samples) + " samples in memory";
-    check_output_estimate(c, samples * cols * 8.0, "string_time",
+    check_output_estimate(c, samples * cols * 8.0, scene,
                           format_number(samples) + " samples (time.duration_s x time.sample_rate_Hz) x " +
                               format_number(cols) + " channels x 8 bytes");
   }
   check_memory_estimate(c, mem, scene, how);
 }
+
+}  // namespace
 
 /// check_string_resources without, then (regenerative model) with the delay cells the run
 /// will use (finding them needs the torsional modes, an N^3 solve the first check bounds).
@@ -545,6 +547,8 @@ void validate_time(const Case& c) {
                                   format_number(g1 >= 0 ? g1 : T) + " [s]",
             "start of the growth-fit window");
 }
+
+namespace {
 
 void validate_string(const Case& c) {
   const CaseTable& st = c.table("stability");

@@ -190,6 +190,9 @@ int run_or_check(const Options& opt, std::ostream& out, std::ostream& err) {
       if (s->validate) s->validate(c);
       scenes.push_back(s);
     }
+    for (const char* f : {".h5", ".h5.tmp"})  // the run's own files are never one of its inputs
+      c.check_not_input((std::filesystem::path(base_dir) / (stem + f)).string(), "--out");
+    c.check_not_input((std::filesystem::path(base_dir) / "summary.json").string(), "--out");
   } catch (const InputError& e) {
     err << "drillsim: error: " << truncate_message(e.what()) << "\n";
     return kExitBadInput;

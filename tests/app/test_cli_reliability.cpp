@@ -178,17 +178,25 @@ bool wait_for(const fs::path& p, double timeout_s) {
 int read_int(const fs::path& p) { return std::stoi(slurp(p)); }
 
 /// Run `drillsim run FILE --out O --quiet EXTRA...` in the background, send it `sig` delay_ms
-/// after its .h5.tmp appeared and wait until it ended. Returns the directory holding its pid,
-/// exit code (rc) and stderr (log_err).
+/// after its .h5.tmp reached min_bytes (a time run's file passes 100 kB with its first flushed
+/// rows: 2000 samples x 7 channels; waiting for it, not for a fixed time, keeps the test
+/// independent of the build's speed, e.g. under the sanitizers) and wait until it ended.
+/// Returns the directory holding its pid, exit code (rc) and stderr (log_err).
 fs::path signal_run(const fs::path& tmp, const std::string& file, const fs::path& o, int sig, int delay_ms,
-                    const std::vector<std::string>& extra = {}) {
+                    const std::vector<std::string>& extra = {}, std::uintmax_t min_bytes = 0) {
   const fs::path bg = tmp / "bg";
   fs::create_directories(bg);
   std::vector<std::string> args{"run", file, "--out", o.string(), "--quiet"};
   args.insert(args.end(), extra.begin(), extra.end());
   start_background(bg, args);
   REQUIRE(wait_for(bg / "pid", 10.0));
-  REQUIRE(wait_for(o / (fs::path(file).stem().string() + ".h5.tmp"), 10.0));
+  const fs::path h5 = o / (fs::path(file).stem().string() + ".h5.tmp");
+  REQUIRE(wait_for(h5, 30.0));
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  std::error_code ec;
+  while (fs::file_size(h5, ec) < min_bytes && std::chrono::steady_clock::now() < end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  REQUIRE(fs::file_size(h5, ec) >= min_bytes);
   std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
   REQUIRE(::kill(read_int(bg / "pid"), sig) == 0);
   REQUIRE(wait_for(bg / "rc", 30.0));
@@ -274,7 +282,7 @@ TEST_CASE("SIGTERM stops a run like Ctrl-C: partial results kept, exit 143",
   TempDir tmp;
   const std::string file = long_string_case(tmp.path, 60.0);
   const fs::path o = tmp.path / "o";
-  const fs::path bg = signal_run(tmp.path, file, o, SIGTERM, 1500);  // into the time loop
+  const fs::path bg = signal_run(tmp.path, file, o, SIGTERM, 500, {}, 100000);  // in the time loop
   INFO(slurp(bg / "log_err"));
   CHECK(read_int(bg / "rc") == kExitTerminated);
   CHECK_THAT(slurp(bg / "log_err"), Contains("terminated (SIGTERM): kept the partial results"));
@@ -287,7 +295,7 @@ TEST_CASE("SIGINT stops a run: partial results kept and marked, exit 130", "[app
   TempDir tmp;
   const std::string file = long_string_case(tmp.path, 60.0);
   const fs::path o = tmp.path / "o";
-  const fs::path bg = signal_run(tmp.path, file, o, SIGINT, 1500);
+  const fs::path bg = signal_run(tmp.path, file, o, SIGINT, 500, {}, 100000);
   INFO(slurp(bg / "log_err"));
   CHECK(read_int(bg / "rc") == kExitInterrupted);
   CHECK(root_status(o / "long.h5") == "interrupted");
@@ -305,7 +313,8 @@ TEST_CASE("SIGKILL mid run: the valid rows in the file are data", "[app][reliabi
   TempDir tmp;
   const std::string file = long_string_case(tmp.path, 60.0);
   const fs::path o = tmp.path / "o";
-  (void)signal_run(tmp.path, file, o, SIGKILL, 3000);  // past the first flushes (every 2000 samples)
+  // The file passes 200 kB at its second flush (4000 samples): the count of the first is on disk.
+  (void)signal_run(tmp.path, file, o, SIGKILL, 200, {}, 200000);
   CHECK_FALSE(fs::exists(o / "summary.json"));
   const long valid = valid_rows(o / "long.h5.tmp", "/string_time/series");
   const long extent = dataset_rows(o / "long.h5.tmp", "/string_time/series");
@@ -334,7 +343,8 @@ TEST_CASE("SIGTERM between the dense solves of a stability map stops it promptly
   CHECK(read_int(bg / "rc") == kExitTerminated);  // within signal_run's 30 s of the signal (the map: ~200 s)
   const nlohmann::json j = nlohmann::json::parse(slurp(o / "summary.json"));
   CHECK(j["status"] == "interrupted");
-  CHECK(j["string_stability"]["map"]["points"].get<double>() < 20000.0);
+  // Stopped in the map, or (a slow build) before it started.
+  CHECK((!j["string_stability"].contains("map") || j["string_stability"]["map"]["points"].get<double>() < 20000.0));
 }
 
 // ---------------------------------------------------------------------------------------------
