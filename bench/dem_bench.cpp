@@ -8,10 +8,11 @@
 // Packings come from the specimen generator (seeded), so both codes see the same disks.
 //  - the bonded rock with its rolling springs at a single rate (the step they set alone) against
 //    the default rolling sub-steps, and with each feature switched off against all on
-//    (--models features): what each costs, and that a feature a scene does not use costs nothing.
+//    (--models features): what each costs, and that a feature a scene does not use costs nothing;
+//  - two independent simulations at once on two threads against one (--models ensemble).
 // Usage: dem_bench [--sizes 1000,5000,20000,50000] [--steps-per-size S] [--threads 1,2]
 //                  [--lammps PATH|none] [--lammps-np 1,2]
-//                  [--models unbonded,bonded,single_rate,features] [--workdir DIR]
+//                  [--models unbonded,bonded,single_rate,features,ensemble] [--workdir DIR]
 // S is the particle-step budget per measurement (steps = S / N, best of 3 runs); default 2e7.
 // The last lines are one per size: "ratio N=<n> bonded/lammps=<x> unbonded/lammps=<y>"
 // (per particle-step, 1 thread against 1 rank; "lammps=missing" when LAMMPS is not there).
@@ -31,6 +32,7 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 using namespace drillsim;
@@ -120,6 +122,30 @@ Result run_ours(const dem::Specimen& spec, dem::SimulationParams prm, int thread
   r.coord = static_cast<double>(c1.contact_updates - c0.contact_updates) /
             static_cast<double>(c1.particle_steps - c0.particle_steps);
   return r;
+}
+
+// Throughput of k independent simulations of the same packing stepped at once on k threads
+// (one std::thread each, one engine thread per simulation: the ensemble path of dem_cut_series
+// and force_map), in particle-steps per second summed over the simulations.
+double run_ensemble(const dem::Specimen& spec, const dem::SimulationParams& prm, int k, double budget) {
+  std::vector<dem::Simulation> sims;
+  for (int q = 0; q < k; ++q) {
+    dem::SimulationParams p = prm;
+    p.threads = 1;
+    sims.emplace_back(p);
+    sims.back().add_specimen(spec);
+    sims.back().step(1);
+  }
+  const std::size_t steps = std::max<std::size_t>(20, static_cast<std::size_t>(budget / static_cast<double>(spec.size())));
+  double best = 1e300;
+  for (int rep = 0; rep < 3; ++rep) {
+    const double t0 = now_s();
+    std::vector<std::thread> pool;
+    for (auto& s : sims) pool.emplace_back([&s, steps] { s.step(steps); });
+    for (auto& t : pool) t.join();
+    best = std::min(best, now_s() - t0);
+  }
+  return static_cast<double>(k) * static_cast<double>(steps) * static_cast<double>(spec.size()) / best;
 }
 
 // LAMMPS input for the same packing and contact law. LAMMPS's gran/hooke Kn is one constant;
@@ -237,7 +263,7 @@ std::vector<Variant> feature_variants() {
 
 int main(int argc, char** argv) {
   std::vector<long> sizes{1000, 5000, 20000, 50000}, threads{1, 2}, lnp{1, 2};
-  bool run_unbonded = true, run_bonded = true, run_single = true, run_features = false;
+  bool run_unbonded = true, run_bonded = true, run_single = true, run_features = false, run_ensemble_rows = false;
   double budget = 2e7;
   std::string lammps = "/usr/bin/lmp";
   fs::path work = fs::temp_directory_path() / "drillsim_dem_bench";
@@ -258,14 +284,16 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--models")) {
       std::stringstream ss(next());
       std::string item;
-      run_unbonded = run_bonded = run_single = run_features = false;
+      run_unbonded = run_bonded = run_single = run_features = run_ensemble_rows = false;
       while (std::getline(ss, item, ',')) {
         if (item == "unbonded") run_unbonded = true;
         else if (item == "bonded") run_bonded = true;
         else if (item == "single_rate") run_single = true;
         else if (item == "features") run_features = true;
+        else if (item == "ensemble") run_ensemble_rows = true;
         else {
-          std::fprintf(stderr, "dem_bench: unknown model %s (unbonded, bonded, single_rate, features)\n", item.c_str());
+          std::fprintf(stderr, "dem_bench: unknown model %s (unbonded, bonded, single_rate, features, ensemble)\n",
+                       item.c_str());
           return 2;
         }
       }
@@ -340,6 +368,19 @@ int main(int argc, char** argv) {
         const Result r = run_ours(spec, v.prm, 1, budget, 0.0, v.pressure);
         row(v.name, 1, r, r.sub);
       }
+    if (run_ensemble_rows) {
+      // One bonded simulation alone against two at once (two cores): the ensemble speed-up.
+      const double one = run_ensemble(bonded, bonded_params(), 1, budget);
+      const double two = run_ensemble(bonded, bonded_params(), 2, budget);
+      std::printf("# N=%zu ensemble: 1 simulation %.4g, 2 simulations at once %.4g particle-steps/s: %.2fx\n",
+                  g.specimen.size(), one, two, two / one);
+      std::fflush(stdout);
+    }
+    if (with_lammps && dt_loose <= 0.0) {  // LAMMPS runs at the unbonded model's step
+      dem::Simulation probe(unbonded_params());
+      probe.add_specimen(loose);
+      dt_loose = probe.time_step();
+    }
     if (with_lammps && dt_loose > 0.0) {
       const std::size_t steps = std::max<std::size_t>(20, static_cast<std::size_t>(budget / static_cast<double>(n)));
       const fs::path dir = work / fs::path("n").concat(std::to_string(n));
@@ -365,7 +406,7 @@ int main(int argc, char** argv) {
       if (r.bonded > 0.0) std::printf(" bonded/lammps=%.3g", r.bonded / r.lammps);
       if (r.unbonded > 0.0) std::printf(" unbonded/lammps=%.3g", r.unbonded / r.lammps);
     } else {
-      std::printf(" lammps=missing");
+      std::printf(with_lammps ? " lammps=failed" : " lammps=missing");
     }
     std::printf("\n");
   }
