@@ -60,6 +60,16 @@ struct DemSetup {
 /// $DRILLSIM_SPECIMEN_CACHE when set, else OUT/specimens in the run's output directory.
 std::string specimen_cache_dir(const Case& c);
 
+/// Output estimate of a DEM scene before any work (docs/FILE_SAFETY.md): rows × cols × 8 bytes
+/// of series plus, with dem.snapshot_every_steps, one snapshot per that many of `steps` at
+/// ~250 bytes per particle (measured: 206 on the tiny UCS case with its XDMF); the particle
+/// count from the specimen area at porosity 0.16. InputError past the output limit.
+void check_dem_output(const Case& c, const DemSetup& s, const std::string& scene, double rows, double cols,
+                      double steps);
+/// The time step a DEM run will take at most as small as (time_step_s, or the factor times the
+/// critical step of the smallest particle): step counts from it are upper estimates.
+double dem_step_estimate_s(const DemSetup& s);
+
 /// Read and validate the shared DEM tables: schema-level ranges were checked by load_case; this
 /// adds the cross-field checks and the engine's own validation (incl. an explicit Δt against the
 /// critical step). Throws InputError.

@@ -443,7 +443,11 @@ void run_compression(const Case& c, Output& out, RunContext& ctx, const std::str
 
 void validate_compression(const Case& c, bool biaxial) {
   const DemSetup s = dem_setup(c);
-  (void)loading(c, s, biaxial);
+  const Loading L = loading(c, s, biaxial);
+  const double tests = biaxial ? static_cast<double>(c.table("biaxial").list("confining_pressures_Pa").size()) : 1.0;
+  const double steps = L.max_strain / (L.strain_rate * dem_step_estimate_s(s));  // to max_strain at most
+  check_dem_output(c, s, biaxial ? "dem_biaxial" : "dem_ucs", tests * (L.max_strain / L.sample_strain + 1), 15.0,
+                   tests * steps);
 }
 
 }  // namespace

@@ -286,6 +286,18 @@ CutSetup cut_setup(const Case& c) {
     t.fail(p.steady.user_start_m >= 0 ? "steady_end_m" : "steady_start_m", ">= 0 together with the other window end [m]");
   if (p.steady.user() && !(p.steady.user_end_m > p.steady.user_start_m))
     t.fail("steady_end_m", "> steady_start_m = " + format_number(p.steady.user_start_m) + " [m]");
+  // The steady window against the cut: one that starts or ends after the cut would be empty.
+  if (p.steady.user() && p.steady.user_end_m > p.cut_length_m)
+    t.fail("steady_end_m", "<= cut_length_m = " + format_number(p.cut_length_m) + " [m]",
+           "the steady window would end after the cut");
+  if (!p.steady.user()) {
+    const bool by_distance = p.steady.skip_distance_m > 0;
+    const double skip = by_distance ? p.steady.skip_distance_m : p.steady.skip_depths * p.depth_of_cut_m;
+    if (!(skip < p.cut_length_m))
+      t.fail(by_distance ? "steady_skip_m" : "steady_skip_depths",
+             "a transient shorter than cut_length_m = " + format_number(p.cut_length_m) + " [m]",
+             "the skipped transient (" + format_number(skip) + " m) would leave no steady window");
+  }
   p.steady.min_samples = static_cast<std::size_t>(t.integer("steady_min_samples"));
   p.fields.enabled = t.boolean("fields");
   p.fields.x_min_m = t.real("field_x_min_m");
@@ -363,6 +375,16 @@ CutSetup cut_setup(const Case& c) {
   }
   return cs;
 }
+
+}  // namespace
+
+double cut_steps_estimate(const CutSetup& cs) {
+  const dem::CuttingParams& p = cs.params;
+  return p.cut_length_m / (p.speed.value() * dem_step_estimate_s(cs.dem)) +
+         static_cast<double>(p.settle_max_steps + p.settle_final_steps);
+}
+
+namespace {
 
 std::unique_ptr<dem::CuttingRun> make_cutting_run(const Case& c, const dem::Specimen& rock, const dem::CuttingParams& p) {
   try {
@@ -779,7 +801,12 @@ void register_dem_cut() {
                "DEM single PDC cutter cutting a bonded-particle rock block under hydrostatic pressure (seed 3.1): "
                "Ft/Fn per unit length, steady-window means with standard errors, SE, DS, chips, cutter-frame fields.",
                t});
-  add_scene({"dem_cut", [](const Case& c) { (void)cut_setup(c); },
+  add_scene({"dem_cut", [](const Case& c) {
+               const CutSetup cs = cut_setup(c);
+               const double steps = cut_steps_estimate(cs);
+               check_dem_output(c, cs.dem, "dem_cut", steps / static_cast<double>(cs.params.sample_every) + 1, 14.0,
+                                steps);
+             },
              [](const Case& c, Output& out, RunContext& ctx) { run_dem_cut(c, out, ctx); }});
 }
 

@@ -232,6 +232,16 @@ Plan plan_series(const Case& c, const CutSetup& cs) {
     }
   }
 
+  // Output: each point's force series (6 columns) and, with snapshots on, its snapshots.
+  double rows = 0, steps = 0;
+  for (const Point& p : pts) {
+    CutSetup one = cs;
+    one.params = p.params;
+    const double n = cut_steps_estimate(one);
+    steps += n;
+    rows += n / static_cast<double>(p.params.sample_every) + 1;
+  }
+  check_dem_output(c, cs.dem, "dem_cut_series", rows, 6.0, steps);
   Plan plan;
   plan.pts = std::move(pts);
   plan.groups = std::move(groups);

@@ -23,6 +23,9 @@ struct CutSetup {
 
 /// Read and validate [cut] (with the DEM tables); throws InputError naming the field.
 CutSetup dem_cut_setup(const Case& c);
+/// DEM steps of the cut (settling and travel) at the smallest time step the case allows: an
+/// upper estimate for the output checks.
+double cut_steps_estimate(const CutSetup& cs);
 /// The cutter geometry of a variant ("sharp", "chamfered", "dull") with the [cut] dimensions.
 dem::CutterGeometry dem_cut_geometry(const Case& c, const std::string& variant);
 /// The rate model a cut runs with: the one decision dem_cut, dem_cut_series and the force_map

@@ -4,6 +4,7 @@
 // one standard deviation (cut at ±3 sd) for the bond strengths and α_f, as the engine does.
 #include "dem_case.hpp"
 #include "dem_specimen.hpp"
+#include "drillsim/app/run.hpp"
 
 #include <cmath>
 #include <cstdlib>
@@ -227,6 +228,26 @@ void throw_input_error(const Case& c, const dem::ParameterError& e) {
     t.fail(it->second.field, what.substr(pos + key.size()));
   }
   throw InputError(c.file() + ": " + what);
+}
+
+double dem_step_estimate_s(const DemSetup& s) {
+  return s.sim.time_step_s > 0 ? s.sim.time_step_s : s.sim.time_step_factor * s.critical_step_s;
+}
+
+void check_dem_output(const Case& c, const DemSetup& s, const std::string& scene, double rows, double cols,
+                      double steps) {
+  const dem::Distribution& r = s.specimen.radius_m;
+  const double var = r.kind == dem::Distribution::Kind::Uniform ? r.spread * r.spread / 3.0
+                     : r.kind == dem::Distribution::Kind::Normal ? r.spread * r.spread
+                                                                 : 0.0;
+  const double particles = 0.84 * s.specimen.width_m * s.specimen.height_m / (std::numbers::pi * (r.mean * r.mean + var));
+  const double snaps = s.snapshot_every > 0 ? std::floor(steps / static_cast<double>(s.snapshot_every)) + 1 : 0.0;
+  const double bytes = rows * cols * 8.0 + snaps * particles * 250.0;
+  std::string how = format_number(std::round(rows)) + " series rows x " + format_number(cols) + " columns x 8 bytes";
+  if (snaps > 0)
+    how += " + " + format_number(snaps) + " snapshots (dem.snapshot_every_steps) x ~" + format_number(std::round(particles)) +
+           " particles x 250 bytes";
+  check_output_estimate(c, bytes, scene, how);
 }
 
 std::string specimen_cache_dir(const Case& c) {

@@ -58,7 +58,7 @@ void write_point(Output& out, const std::string& g, const ds::StabilityPoint& P)
   out.attr(g, "torque_slope_N_m_s", P.torque_slope);
 }
 
-void run_modes(const Case& c, Output& out, RunContext&) {
+void run_modes(const Case& c, Output& out, RunContext& ctx) {
   const ds::DrillStringSystem sys = make_system(c);
   const long count = c.table("modes").integer("count");
   const ds::StringFE& fe = sys.fe();
@@ -75,6 +75,7 @@ void run_modes(const Case& c, Output& out, RunContext&) {
     return m;
   };
   const ds::Modes mt = bar("/string_modes/torsion", sys.torsion_K_free(), sys.torsion_M_free(), 0);
+  if (ctx.interrupted()) return;  // between the two dense solves
   const int a0 = sys.params().axial.mode == ds::AxialMode::TopVelocity ? 1 : 0;
   const ds::Modes ma = bar("/string_modes/axial", fe.axial.K, fe.axial.M, a0);
   out.summary("string_modes.torsion_first_Hz", mt.frequency_Hz()[0]);

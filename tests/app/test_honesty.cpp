@@ -231,6 +231,23 @@ TEST_CASE("time windows outside the run and a sample rate without samples exit 2
   CHECK(exe({"check", c, "--set", "time.metrics_start_s=2.5"}).code == 0);
 }
 
+TEST_CASE("DEM scenes: a steady window outside the cut and output beyond the limit exit 2", "[app][honesty]") {
+  const std::string quick = (kCases / "dem_cut_quick.toml").string();  // a 3 mm cut
+  Result r = exe({"check", quick, "--set", "cut.steady_start_m=1e-3", "--set", "cut.steady_end_m=5e-3"});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("cut.steady_end_m") && Contains("after the cut"));
+  r = exe({"check", quick, "--set", "cut.steady_skip_m=3e-3"});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("cut.steady_skip_m") && Contains("no steady window"));
+  r = exe({"check", quick, "--max-output", "1e-5"});  // 10 kB: the series alone is larger
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("dem_cut needs an estimated") && Contains("series rows x 14 columns"));
+  r = exe({"check", (kCases / "dem_ucs.toml").string(), "--set", "loading.sample_strain=1e-12"});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("dem_ucs needs an estimated 2.4 TB of output"));
+  CHECK(exe({"check", quick}).code == 0);
+}
+
 TEST_CASE("an echo of a huge array in an error message is cut", "[app][honesty]") {
   TempDir t;
   std::string big = "[";
