@@ -52,25 +52,7 @@ Result cli(const std::vector<std::string>& args) {
 }
 
 /// Root attribute "status", or "" when the file cannot be opened as HDF5.
-std::string root_status(const fs::path& h5) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) return "";
-  std::string out;
-  hid_t a = H5Aopen_by_name(f, "/", "status", H5P_DEFAULT, H5P_DEFAULT);
-  if (a >= 0) {
-    hid_t t = H5Tcopy(H5T_C_S1);
-    H5Tset_size(t, H5T_VARIABLE);
-    H5Tset_cset(t, H5T_CSET_UTF8);
-    char* s = nullptr;
-    if (H5Aread(a, t, &s) >= 0 && s) out = s;
-    if (s) H5free_memory(s);
-    H5Tclose(t);
-    H5Aclose(a);
-  }
-  H5Fclose(f);
-  return out;
-}
+std::string root_status(const fs::path& h5) { return drillsim::test::h5_string_attr(h5, "/", "status"); }
 
 /// Rows of a 2D dataset, or -1.
 long dataset_rows(const fs::path& h5, const std::string& path) {

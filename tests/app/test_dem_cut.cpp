@@ -3,6 +3,7 @@
 // DS = Fn/(d 1 m) consistent with the reported means, the HDF5 groups, and bad [cut] input
 // (exit code 2 naming the field).
 #include "../support/cli_harness.hpp"
+#include "../support/h5_read.hpp"
 
 #include <catch2/catch.hpp>
 #include <hdf5.h>
@@ -119,15 +120,19 @@ TEST_CASE("dem_cut bad input exits 2 naming the field", "[app][dem_cut]") {
   CHECK_THAT(force.err, Contains("cut.force_N_m"));
 }
 
-TEST_CASE("force_map with the dem_cut point runner: every point finite", "[app][dem_cut][force_map]") {
+TEST_CASE("force_map with the dem_cut point runner: every point finite, the rate model recorded as run",
+          "[app][dem_cut][force_map]") {
+  // The map asks for rate model C on a rock whose own model is "none": the cut runs C with the
+  // rock's slope (one decision for every cut) and the map records it as it ran.
   CutTmp t;
   const fs::path cs = t.path / "map.toml";
   {
     std::ofstream f(cs);
     f << "scene = \"force_map\"\n"
          "[force_map]\nrunner = \"dem_cut\"\nspeed_m_s = [2.5, 3.0]\ndoc_m = [1.25e-3, 1.3e-3]\nwear_m = [0.0]\n"
-         "rate_model = \"none\"\n"
-         "[rock]\ndamping_ratio = 0.1\nlocal_damping = 0.0\n"
+         "rate_model = \"C\"\n"
+         "[rock]\ndamping_ratio = 0.1\nlocal_damping = 0.0\nrate_model = \"none\"\nrate_tensile_strength_slope_s_m = 0.5\n"
+         "rate_reference_speed_m_s = 2.75\n"
          "[specimen]\nwidth_m = 0.010\nheight_m = 0.004\nseed = 42\nconfining_pressure_Pa = 20.68e6\n"
          "[cut]\ncut_length_m = 1.5e-3\nsteady_skip_m = 0.5e-3\nsample_every_steps = 50\nfields = false\n";
   }
@@ -141,4 +146,6 @@ TEST_CASE("force_map with the dem_cut point runner: every point finite", "[app][
   CHECK(m["complete"] == "yes");
   CHECK(static_cast<double>(m["points_done"]) == 4.0);
   CHECK(std::isfinite(static_cast<double>(m["max_relative_se"])));
+  CHECK_THAT(drillsim::test::h5_string_attr(t.path / "run" / "map.h5", "/force_map", "runner_doc"),
+             Contains("rate model C: sigma_c(v) = sigma_c [1 + 0.5 s/m (v - 2.75 m/s)]"));
 }

@@ -46,4 +46,25 @@ inline long long h5_int_attr(const std::filesystem::path& file, const std::strin
   return v;
 }
 
+/// A variable-length string attribute of the object at obj, or "" when it cannot be read.
+inline std::string h5_string_attr(const std::filesystem::path& file, const std::string& obj, const std::string& name) {
+  std::string v;
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return v;
+  const hid_t a = H5Aopen_by_name(f, obj.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
+  if (a >= 0) {
+    const hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, H5T_VARIABLE);
+    H5Tset_cset(t, H5T_CSET_UTF8);
+    char* p = nullptr;
+    if (H5Aread(a, t, &p) >= 0 && p) v = p;
+    if (p) H5free_memory(p);
+    H5Tclose(t);
+    H5Aclose(a);
+  }
+  H5Fclose(f);
+  return v;
+}
+
 }  // namespace drillsim::test
