@@ -236,13 +236,8 @@ void check_map_output(const Case& c, const PointRunnerFactory& f) {
   std::error_code ec;
   if (fs::is_directory(map, ec))
     t.fail("map_file", "a file path, not a directory", "the map would be written to " + map);
-  for (fs::path q = fs::absolute(map).parent_path(); !q.empty(); q = q.parent_path()) {
-    if (fs::exists(q, ec)) {
-      if (!fs::is_directory(q, ec)) t.fail("map_file", "a path that lies under no file", q.string() + " is a file");
-      break;
-    }
-    if (q == q.parent_path()) break;
-  }
+  if (const std::string file = first_non_directory(fs::absolute(map).parent_path().string()); !file.empty())
+    t.fail("map_file", "a path that lies under no file", file + " is a file");
   if (fs::exists(pts_dir, ec) && !fs::is_directory(pts_dir, ec))
     t.fail("map_file", "a path whose .points is not a file", pts_dir + " is a file");
   c.check_not_input(map, "force_map.map_file");

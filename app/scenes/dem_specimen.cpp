@@ -213,14 +213,7 @@ dem::Specimen load_specimen(const std::string& path, SpecimenInfo* info) {
 void check_specimen_source(const Case& c, const DemSetup& s) {
   const CaseTable& sp = c.table("specimen");
   std::error_code ec;
-  auto under_file = [](const fs::path& p) {
-    for (fs::path q = fs::absolute(p).parent_path(); !q.empty(); q = q.parent_path()) {
-      std::error_code e;
-      if (fs::exists(q, e)) return !fs::is_directory(q, e);
-      if (q == q.parent_path()) break;
-    }
-    return false;
-  };
+  auto under_file = [](const fs::path& p) { return !first_non_directory(fs::absolute(p).parent_path().string()).empty(); };
   if (!s.specimen_file.empty()) {
     const std::string& path = s.specimen_file;
     if (fs::is_directory(path, ec)) sp.fail("file", "a specimen HDF5 file, not a directory");

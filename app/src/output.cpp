@@ -185,9 +185,8 @@ void note_hdf5_close_failed() { g_hdf5_close_failed.store(true); }
 // ---------------------------------------------------------------------------------------------
 // OutputDirLock
 
-namespace {
-/// The first existing component of p (from the root down) that is not a directory, or "".
-std::string first_non_directory(const fs::path& p) {
+std::string first_non_directory(const std::string& path) {
+  const fs::path p(path);
   fs::path cur;
   for (const fs::path& part : p) {
     cur /= part;
@@ -198,7 +197,6 @@ std::string first_non_directory(const fs::path& p) {
   }
   return {};
 }
-}  // namespace
 
 void check_output_dir(const std::string& dir0) {
   const std::string dir = dir0.empty() ? "." : dir0;

@@ -37,6 +37,10 @@ class OutputDirLock {
   int fd_ = -1;
 };
 
+/// The first existing component of path (from the root down) that is not a directory, or ""
+/// (a path "under a file" cannot be created).
+std::string first_non_directory(const std::string& path);
+
 /// The checks of OutputDirLock that need no change on disk (for `drillsim check`): DIR is not
 /// a file, lies under no file, and it (or its nearest existing parent) is writable. Throws
 /// OutputDirError.
