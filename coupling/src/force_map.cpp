@@ -67,6 +67,25 @@ void validate(const ForceMapData& m) {
   check_values(m.fn_N_m, "fn_N_m", false);
   check_values(m.ft_se_N_m, "ft_se_N_m", true);
   check_values(m.fn_se_N_m, "fn_se_N_m", true);
+  if (!m.ft_fn_corr.empty()) {
+    check_values(m.ft_fn_corr, "ft_fn_corr", false);
+    for (std::size_t i = 0; i < n; ++i)
+      if (!(std::abs(m.ft_fn_corr[i]) <= 1))
+        throw std::invalid_argument("'ft_fn_corr' value " + std::to_string(i) + " = " + num(m.ft_fn_corr[i]) +
+                                    " is not a correlation in [-1, 1]");
+  }
+}
+
+bool ForceMapData::has_errors() const {
+  for (const auto* v : {&ft_se_N_m, &fn_se_N_m})
+    for (double x : *v)
+      if (x > 0) return true;
+  return false;
+}
+
+Range ForceMap::wear_data_range() const {
+  if (wear_axis_) return {data_.wear_m.front(), data_.wear_m.back()};
+  return {data_.provenance.wear_flat_m, data_.provenance.wear_flat_m};
 }
 
 ForceMap::ForceMap(ForceMapData data, MapOptions opt) : data_(std::move(data)), opt_(std::move(opt)) {

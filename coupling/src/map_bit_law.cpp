@@ -48,6 +48,13 @@ BitLoadDetail MapBitLaw::eval(double omega, double doc, bool want_se) const {
   double dsgn = 0;
   const double sgn = ds::smooth_sign(omega, eps, &dsgn);
   double T = 0, Tv = 0, Td = 0, W = 0, Wv = 0, Wd = 0, Tse = 0, Wse = 0;
+  // Coverage: the data ranges (not the extrapolated ones), with a relative tolerance for nodes.
+  const Range rv = forces_->speed_data_range(), rd = forces_->doc_data_range(), rl = forces_->wear_data_range();
+  const bool wear_axis = forces_->has_wear_axis();
+  auto below = [](double x, const Range& r) { return x < r.lo * (1 - 1e-9); };
+  auto above = [](double x, const Range& r) { return x > r.hi * (1 + 1e-9); };
+  MapCoverage& cov = out.coverage;
+  double Tabs = 0, Wabs = 0;
   for (const Group& g : groups_) {
     const double v = g.radius_m * a, dc = g.share * doc;
     CutterForces F;
@@ -71,7 +78,26 @@ BitLoadDetail MapBitLaw::eval(double omega, double doc, bool want_se) const {
     if (want_se) {
       Tse += rw * F.ft_se_N_m;
       Wse += g.width_m * F.fn_se_N_m;
+      const double t = std::abs(rw * F.ft_N_m), w = std::abs(g.width_m * F.fn_N_m);
+      Tabs += t;
+      Wabs += w;
+      const bool vl = below(v, rv), vh = above(v, rv), dl = below(dc, rd), dh = above(dc, rd);
+      const bool wl = wear_axis && (below(g.wear_m, rl) || above(g.wear_m, rl));
+      cov.tob_speed_low += vl ? t : 0;
+      cov.tob_speed_high += vh ? t : 0;
+      cov.tob_doc_low += dl ? t : 0;
+      cov.tob_doc_high += dh ? t : 0;
+      cov.tob_wear += wl ? t : 0;
+      if (vl || vh || dl || dh || wl) {
+        cov.tob_outside += t;
+        cov.wob_outside += w;
+      }
     }
+  }
+  if (want_se) {
+    for (double* x : {&cov.tob_outside, &cov.tob_speed_low, &cov.tob_speed_high, &cov.tob_doc_low, &cov.tob_doc_high, &cov.tob_wear})
+      *x = Tabs > 0 ? *x / Tabs : 0.0;
+    cov.wob_outside = Wabs > 0 ? cov.wob_outside / Wabs : 0.0;
   }
   ds::BitLoad& L = out.load;
   L.tob_N_m = sgn * T;

@@ -42,6 +42,11 @@ class CutterForceModel {
   virtual CutterForces at(double v_m_s, double doc_m, double wear_m, bool with_se = true) const = 0;
   virtual Range speed_range() const { return {0.0, std::numeric_limits<double>::infinity()}; }
   virtual Range doc_range() const { return {0.0, std::numeric_limits<double>::infinity()}; }
+  /// Where the model has data (a map's nodes); beyond it its values are extrapolated. The
+  /// coverage report of the bit law counts the cutters outside these.
+  virtual Range speed_data_range() const { return speed_range(); }
+  virtual Range doc_data_range() const { return doc_range(); }
+  virtual Range wear_data_range() const { return {0.0, std::numeric_limits<double>::infinity()}; }
   /// The speed the bit's static torque is taken at (Ω → 0): 0 where the model or its low-speed
   /// extrapolation reaches v = 0, else the lowest speed it has.
   virtual double static_speed_m_s() const { return 0.0; }
@@ -97,6 +102,10 @@ struct Provenance {
   double chamfer_m = std::nan("");
   double wear_flat_m = 0.0;   ///< the wear state of a map without wear axis
   double cost_s = 0.0;        ///< total wall time of its points
+  /// How the standard errors were estimated: "none" (exact values, SE 0), "pseudo_noise" (the
+  /// analytic runner's seeded noise), "window_se" (one steady cut per point, batch-means error
+  /// of its window), "replicates" (spread of replicate cuts); "" = not stated (older maps).
+  std::string error_model;
 };
 
 struct ForceMapData {
@@ -105,7 +114,11 @@ struct ForceMapData {
   std::vector<double> wear_m;     ///< empty or 1 node: no wear axis; else strictly increasing ≥ 0
   /// Row-major values, index (i_v · n_d + i_d) · n_w + i_w (n_w = 1 without a wear axis).
   std::vector<double> ft_N_m, fn_N_m, ft_se_N_m, fn_se_N_m;
+  /// Correlation of the errors of Ft and Fn at each node (same index), in [-1, 1]; empty = 0.
+  /// Nodes are independent of each other (each is its own cut).
+  std::vector<double> ft_fn_corr;
   Provenance provenance;
+  bool has_errors() const;  ///< any standard error > 0
   std::size_t size() const { return speed_m_s.size() * doc_m.size() * std::max<std::size_t>(1, wear_m.size()); }
   std::size_t index(std::size_t iv, std::size_t id, std::size_t iw) const {
     return (iv * doc_m.size() + id) * std::max<std::size_t>(1, wear_m.size()) + iw;
@@ -131,6 +144,9 @@ class ForceMap : public CutterForceModel {
   Range speed_range() const override;
   Range doc_range() const override;
   double static_speed_m_s() const override;
+  Range speed_data_range() const override { return {data_.speed_m_s.front(), data_.speed_m_s.back()}; }
+  Range doc_data_range() const override { return {data_.doc_m.front(), data_.doc_m.back()}; }
+  Range wear_data_range() const override;
   bool has_wear_axis() const override { return wear_axis_; }
   double wear_for_all_m() const override { return data_.provenance.wear_flat_m; }
   std::string describe() const override;

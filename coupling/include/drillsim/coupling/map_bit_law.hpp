@@ -26,10 +26,22 @@ struct MapLawOptions {
   double regularisation_rad_s = 0.01;  ///< Ω_ε; 0 = exact sign
 };
 
-/// TOB/WOB uncertainty bounds from the map's standard errors (fully correlated: Σ r w SE).
+/// Shares of the bit's load carried by cutters whose (speed, depth, wear) lies outside the
+/// force model's data, where its values are extrapolated (or clamped): fractions of Σ r w |Ft|
+/// (torque) and Σ w |Fn| (WOB). A cutter outside on several axes counts once in the totals and
+/// under each reason.
+struct MapCoverage {
+  double tob_outside = 0, wob_outside = 0;
+  double tob_speed_low = 0, tob_speed_high = 0, tob_doc_low = 0, tob_doc_high = 0, tob_wear = 0;
+};
+
+/// The load with the map's standard errors summed at a fixed depth (Σ r w SE(Ft), Σ w SE(Fn)):
+/// the fully correlated bound at that depth. At constant WOB the depth moves with an Fn error
+/// too; the errors of an operating point are in uncertainty.hpp.
 struct BitLoadDetail {
   ds::BitLoad load;
   double tob_se_N_m = 0, wob_se_N = 0;
+  MapCoverage coverage;
 };
 
 class MapBitLaw : public ds::BitRockLaw {
