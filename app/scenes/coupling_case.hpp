@@ -9,6 +9,7 @@
 #include "drillsim/coupling/map_bit_law.hpp"
 #include "drillsim/coupling/sweep.hpp"
 #include "drillsim/coupling/synthetic.hpp"
+#include "drillsim/coupling/uncertainty.hpp"
 
 #include <functional>
 
@@ -49,6 +50,10 @@ std::shared_ptr<coupling::MapBitLaw> map_bit_law(const Case& c, const std::strin
 /// the map (top_drive.rpm × axial.wob_N, the [stability] window edges), with the drill-string
 /// solver's own bracketing as well; throws InputError with the reason and the remedy.
 void check_map_window(const Case& c, const coupling::MapBitLaw& law);
+/// The slope errors of a map law per [bit_rock] map_errors / map_error_method (nullptr: not a
+/// map law, map_errors = "ignore", or a map without errors — then *note says why, and
+/// map_errors = "require" is an InputError naming the map file).
+std::unique_ptr<coupling::SlopeErrors> slope_errors(const Case& c, const ds::BitRockLaw& law, std::string* note);
 
 // ── force_map point runners ──
 /// A named way to compute one sweep point. make() reads its tables from the case (listed in

@@ -189,6 +189,9 @@ void write_map_file(const std::string& path, const cp::ForceMapData& m) {
     dataset(f.get(), "fn_N_m", m.fn_N_m, dims, "N/m", "normal cutter force per unit length, mean " + shape);
     dataset(f.get(), "ft_se_N_m", m.ft_se_N_m, dims, "N/m", "standard error of ft_N_m");
     dataset(f.get(), "fn_se_N_m", m.fn_se_N_m, dims, "N/m", "standard error of fn_N_m");
+    if (!m.ft_fn_corr.empty())
+      dataset(f.get(), "ft_fn_corr", m.ft_fn_corr, dims, "-",
+              "correlation of the errors of ft_N_m and fn_N_m at each point (nodes independent of each other)");
     Id pg(H5Gcreate2(f.get(), "provenance", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
     const cp::Provenance& p = m.provenance;
     attr_string(pg.get(), "case_file", p.case_file);
@@ -198,6 +201,7 @@ void write_map_file(const std::string& path, const cp::ForceMapData& m) {
     attr_string(pg.get(), "runner", p.runner);
     attr_string(pg.get(), "runner_doc", p.runner_doc);
     attr_string(pg.get(), "rate_model", p.rate_model);
+    attr_string(pg.get(), "error_model", p.error_model.empty() ? (m.has_errors() ? "unstated" : "none") : p.error_model);
     attr_number(pg.get(), "back_rake_deg", p.back_rake_deg);
     attr_number(pg.get(), "chamfer_m", p.chamfer_m);
     attr_number(pg.get(), "wear_flat_m", wear ? std::nan("") : (m.wear_m.empty() ? p.wear_flat_m : m.wear_m[0]));
@@ -301,6 +305,12 @@ cp::ForceMapData read_map_file(const std::string& path, const std::string& what)
       fail("'" + name + "' has shape " + shape_text(dims) + "; the axes (speed, doc" + (want.size() == 3 ? ", wear" : "") +
            ") need " + shape_text(want));
   }
+  if (exists("/ft_fn_corr")) {
+    std::vector<hsize_t> dims;
+    m.ft_fn_corr = read("/ft_fn_corr", "-", &dims);
+    if (dims != want)
+      fail("'/ft_fn_corr' has shape " + shape_text(dims) + "; the axes need " + shape_text(want));
+  }
   if (exists("/provenance")) {
     Id pg(H5Gopen2(f.get(), "/provenance", H5P_DEFAULT), H5Gclose);
     cp::Provenance& p = m.provenance;
@@ -313,6 +323,7 @@ cp::ForceMapData read_map_file(const std::string& path, const std::string& what)
     p.runner = s("runner");
     p.runner_doc = s("runner_doc");
     p.rate_model = s("rate_model");
+    p.error_model = s("error_model");
     p.back_rake_deg = d("back_rake_deg", std::nan(""));
     p.chamfer_m = d("chamfer_m", std::nan(""));
     p.wear_flat_m = d("wear_flat_m", 0.0);

@@ -95,7 +95,7 @@ constexpr const char* kHeader = "# drillsim force_map points v1 fingerprint ";
 std::string point_line(const cp::SweepPoint& p, const cp::PointResult& r) {
   std::string s = "P ";
   s += std::to_string(p.index);
-  for (double x : {p.speed_m_s, p.doc_m, p.wear_m, r.ft_N_m, r.fn_N_m, r.ft_se_N_m, r.fn_se_N_m, r.wall_s, r.work}) {
+  for (double x : {p.speed_m_s, p.doc_m, p.wear_m, r.ft_N_m, r.fn_N_m, r.ft_se_N_m, r.fn_se_N_m, r.wall_s, r.work, r.ft_fn_corr}) {
     s += ' ';
     s += hexf(x);
   }
@@ -173,7 +173,8 @@ Loaded read_results(const std::string& dir, const std::string& fingerprint, cons
       std::vector<double> x;
       std::string tok;
       while (ss >> tok) x.push_back(std::strtod(tok.c_str(), nullptr));
-      if (x.size() != 9 || idx >= pts.size() || x[0] != pts[idx].speed_m_s || x[1] != pts[idx].doc_m ||
+      // 9 numbers: a line written before the error correlation was recorded (taken as 0).
+      if ((x.size() != 9 && x.size() != 10) || idx >= pts.size() || x[0] != pts[idx].speed_m_s || x[1] != pts[idx].doc_m ||
           x[2] != pts[idx].wear_m) {
         ++L.torn;
         continue;
@@ -185,6 +186,7 @@ Loaded read_results(const std::string& dir, const std::string& fingerprint, cons
       r.fn_se_N_m = x[6];
       r.wall_s = x[7];
       r.work = x[8];
+      r.ft_fn_corr = x.size() > 9 ? x[9] : 0.0;
       L.results[idx] = r;
     }
   }
@@ -332,12 +334,12 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
   }
   res.resize(mine.size());
   ctx.end();
-  // Gather: [failed, (index, ft, fn, ft_se, fn_se, wall, work)*].
+  // Gather: [failed, (index, ft, fn, ft_se, fn_se, wall, work, corr)*].
   std::vector<double> send{failure.empty() ? 0.0 : 1.0};
   for (std::size_t k = 0; k < mine.size(); ++k)
     if (res[k]) {
       const cp::PointResult& r = *res[k];
-      send.insert(send.end(), {static_cast<double>(mine[k].index), r.ft_N_m, r.fn_N_m, r.ft_se_N_m, r.fn_se_N_m, r.wall_s, r.work});
+      send.insert(send.end(), {static_cast<double>(mine[k].index), r.ft_N_m, r.fn_N_m, r.ft_se_N_m, r.fn_se_N_m, r.wall_s, r.work, r.ft_fn_corr});
     }
   const auto all = mpi::gather(send);
   const std::string g = "/force_map";
@@ -361,7 +363,7 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
   for (std::size_t r = 0; r < all.size(); ++r) {
     const auto& v = all[r];
     if (!v.empty() && v[0] != 0.0) failed_ranks.push_back(static_cast<int>(r));
-    for (std::size_t k = 1; k + 7 <= v.size(); k += 7) {
+    for (std::size_t k = 1; k + 8 <= v.size(); k += 8) {
       cp::PointResult p;
       p.ft_N_m = v[k + 1];
       p.fn_N_m = v[k + 2];
@@ -369,6 +371,7 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
       p.fn_se_N_m = v[k + 4];
       p.wall_s = v[k + 5];
       p.work = v[k + 6];
+      p.ft_fn_corr = v[k + 7];
       merged[static_cast<std::size_t>(v[k])] = p;
       ++ran_now;
     }
@@ -421,7 +424,12 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
   prov.runner_doc = runner_doc;
   prov.back_rake_deg = t.real("back_rake_deg") >= 0 ? t.real("back_rake_deg") : NAN;
   prov.chamfer_m = t.real("chamfer_m") >= 0 ? t.real("chamfer_m") : NAN;
-  const cp::ForceMapData m = cp::assemble_map(axes, merged, prov);
+  cp::ForceMapData m = cp::assemble_map(axes, merged, prov);
+  // How the errors were estimated (docs/COUPLING.md, "Errors through the chain").
+  m.provenance.error_model = !m.has_errors() ? "none" : f.name == "analytic" ? "pseudo_noise" : "window_se";
+  if (f.name == "analytic") m.ft_fn_corr.clear();  // independent pseudo-noise
+  out.attr(g, "error_model", m.provenance.error_model);
+  out.summary("force_map.error_model", m.provenance.error_model);
   write_map_file(map_path, m);
   out.summary("force_map.complete", "yes");
 }

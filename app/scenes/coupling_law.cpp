@@ -105,4 +105,34 @@ void check_map_window(const Case& c, const cp::MapBitLaw& law) {
   }
 }
 
+std::unique_ptr<cp::SlopeErrors> slope_errors(const Case& c, const ds::BitRockLaw& law, std::string* note) {
+  const auto* m = dynamic_cast<const cp::MapBitLaw*>(&law);
+  if (!m) return nullptr;  // an analytic law is exact
+  const CaseTable& t = c.table("bit_rock");
+  const std::string mode = t.str("map_errors");
+  if (mode == "ignore") {
+    if (note) *note = "bit_rock.map_errors = \"ignore\": p_unstable is the nominal verdict (0 or 1)";
+    return nullptr;
+  }
+  const auto* fm = dynamic_cast<const cp::ForceMap*>(&m->forces());
+  if (!fm || !fm->data().has_errors()) {
+    const std::string what = "the force map " + (fm ? fm->options().label : std::string("of the bit law")) +
+                             " carries no standard errors (error_model '" +
+                             (fm && !fm->data().provenance.error_model.empty() ? fm->data().provenance.error_model : "none") + "')";
+    if (mode == "require")
+      t.fail("map_errors", "\"use\" or \"ignore\" for this map", what + ", but the case requires errors");
+    if (note) *note = what + ": the torque slope has no error and p_unstable is the nominal verdict (0 or 1)";
+    return nullptr;
+  }
+  cp::SlopeErrorOptions o;
+  o.sampled = t.str("map_error_method") == "sampled";
+  o.samples = static_cast<int>(t.integer("map_error_samples"));
+  o.seed = static_cast<std::uint64_t>(t.integer("map_error_seed"));
+  try {
+    return std::make_unique<cp::SlopeErrors>(*m, o);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(c.file() + ": bit_rock map errors: " + e.what());
+  }
+}
+
 }  // namespace drillsim::app

@@ -867,6 +867,7 @@ coupling::PointRunner make_dem_cut_point_runner(const Case& c, std::string* doc)
       res.fn_N_m = s.fn_N_m.mean;
       res.ft_se_N_m = s.ft_N_m.se;
       res.fn_se_N_m = s.fn_N_m.se;
+      res.ft_fn_corr = s.ft_fn_error_corr;
       res.work = static_cast<double>(s.cost.particle_steps);
       std::vector<std::string> w = s.warnings;
       if (!s.window.usable) w.push_back("steady window not usable: " + s.window.note);

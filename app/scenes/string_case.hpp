@@ -47,6 +47,8 @@ std::shared_ptr<ds::BitRockLaw> bit_law(const Case& c);
 ds::CuttingFrictionParams detournay_params(const Case& c);
 /// Builds the model; physics-level std::invalid_argument becomes an InputError.
 ds::DrillStringSystem make_system(const Case& c, double rpm_min = -1);
+/// The same with a given bit law (e.g. the slope-shifted law of the p_unstable analysis).
+ds::DrillStringSystem make_system(const Case& c, double rpm_min, std::shared_ptr<const ds::BitRockLaw> law);
 ds::IntegratorOptions integrator_options(const Case& c, const ds::DrillStringSystem& sys);
 /// Refuses (InputError) a scene that builds the string model ("string_modes",
 /// "string_stability", "string_time", "bit_compare", "map_resolution") when its estimated peak

@@ -2,6 +2,7 @@
 #include "drillsim/app/run.hpp"
 #include "drillsim/drillstring/metrics.hpp"
 #include "drillsim/drillstring/stability.hpp"
+#include "coupling_case.hpp"
 #include "string_case.hpp"
 
 #include <atomic>
@@ -91,11 +92,58 @@ double stability_rpm_min(const Case& c) {
   return st.boolean("map") ? std::min(rpm0, st.real("rpm_min")) : rpm0;
 }
 
+/// A point's verdict with the map's errors: the slope's SE and the probability that the point is
+/// unstable (coupling/uncertainty.hpp), the growth rate evaluated through the analyzer at shifted
+/// slopes. Without errors (an analytic law, a map without SEs) p is the nominal verdict.
+struct Verdict {
+  double slope_se = 0, tob_se = 0, p_unstable = 0, critical_slope = 0, coverage = 0;
+  int evaluations = 0;
+  bool monotone = true;
+};
+
+Verdict verdict(ds::StabilityAnalyzer& an, coupling::SlopeShiftLaw& law, const coupling::SlopeErrors* E, double rpm,
+                double wob, double slope, double g0, double critical_slope_hint = std::nan("")) {
+  Verdict v;
+  v.p_unstable = g0 >= 0 ? 1.0 : 0.0;
+  v.critical_slope = std::nan("");
+  if (!E) return v;
+  const auto a = E->at_wob(rpm * kRpmToRad, wob);
+  v.slope_se = a.slope_se;
+  v.tob_se = a.tob_se_N_m;
+  v.coverage = a.coverage.tob_outside;
+  auto g = [&](double d) {
+    law.set_shift(d);
+    const double r = an.at(rpm, wob).max_growth_rate;
+    law.set_shift(0.0);
+    return r;
+  };
+  coupling::InstabilityOptions o;
+  o.hint = critical_slope_hint - slope;  // tried first (two evaluations), NaN: none
+  const coupling::InstabilityProbability P = E->probability(a, g, g0, o);
+  v.p_unstable = P.p_unstable;
+  v.critical_slope = slope + P.critical_shift;
+  v.evaluations = P.evaluations;
+  v.monotone = P.monotone;
+  return v;
+}
+
 void run_stability(const Case& c, Output& out, RunContext& ctx) {
   // Interrupts are checked between the dense solves (one solve itself runs to its end; the
   // resource check bounds its size before the run).
-  const ds::DrillStringSystem sys = make_system(c, stability_rpm_min(c));
+  // The bit law is wrapped so that the p_unstable analysis can shift its torque slope (with
+  // shift 0 it is the law itself, bit for bit).
+  const std::shared_ptr<const ds::BitRockLaw> base = bit_law(c);
+  auto shifted = std::make_shared<coupling::SlopeShiftLaw>(base);
+  const ds::DrillStringSystem sys = make_system(c, stability_rpm_min(c), shifted);
   SceneWarnings warn("string_stability");
+  std::string err_note;
+  const bool constant_wob = c.table("axial").str("mode") == "constant_wob";
+  std::unique_ptr<coupling::SlopeErrors> errs = constant_wob ? slope_errors(c, *base, &err_note) : nullptr;
+  if (!constant_wob && dynamic_cast<const coupling::MapBitLaw*>(base.get()))
+    err_note = "p_unstable is the nominal verdict: the map's errors are carried at constant WOB only (axial.mode)";
+  if (!err_note.empty()) warn.add(err_note);
+  const std::string error_model = errs ? (errs->options().sampled ? "sampled" : "linear")
+                                       : (dynamic_cast<const coupling::MapBitLaw*>(base.get()) ? "none" : "exact law");
   report_delay_resolution(c, out, warn, "string_stability", stability_rpm_min(c));
   if (ctx.interrupted()) return warn.write(out);
   const CaseTable& st = c.table("stability");
@@ -104,6 +152,29 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   const double rpm0 = c.table("top_drive").real("rpm"), wob0 = c.table("axial").real("wob_N");
   const ds::StabilityPoint P = an.at(rpm0, wob0);
   write_point(out, "/string_stability/point", P);
+  const Verdict V = verdict(an, *shifted, errs.get(), rpm0, wob0, P.torque_slope, P.max_growth_rate);
+  {
+    const std::string pg = "/string_stability/point";
+    out.attr(pg, "error_model", error_model);
+    out.attr(pg, "p_unstable", V.p_unstable);
+    out.attr(pg, "slope_se_N_m_s", V.slope_se);
+    out.attr(pg, "slope_z", V.slope_se > 0 ? P.torque_slope / V.slope_se : std::nan(""));
+    out.attr(pg, "critical_slope_N_m_s", V.critical_slope);
+    out.attr(pg, "tob_se_N_m", V.tob_se);
+    out.attr(pg, "coverage_outside_map", V.coverage);
+    out.summary("string_stability.point.p_unstable", V.p_unstable);
+    out.summary("string_stability.point.slope_se_N_m_s", V.slope_se);
+    out.summary("string_stability.point.slope_z", V.slope_se > 0 ? P.torque_slope / V.slope_se : std::nan(""));
+    out.summary("string_stability.point.critical_slope_N_m_s", V.critical_slope);
+    out.summary("string_stability.point.tob_se_N_m", V.tob_se);
+    out.summary("string_stability.point.coverage_outside_map", V.coverage);
+    out.summary("string_stability.error_model", error_model);
+    const double cw = c.table("bit_rock").real("map_coverage_warn");
+    if (V.coverage > cw)
+      warn.add("at the operating point " + format_number(100 * V.coverage) +
+               " % of the bit torque comes from cutters outside the force map's data (extrapolated; threshold " +
+               format_number(100 * cw) + " %)");
+  }
   std::string yield_at;
   const double yr = steady_yield_ratio(sys, P.tob_N_m, &yield_at);
   out.attr("/string_stability/point", "yield_ratio", yr);
@@ -139,6 +210,18 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   out.write("/string_stability/torque_curve/tob_N_m", T, "N m", "torque on bit at constant WOB (wob x rpm)");
   out.write("/string_stability/torque_curve/slope_N_m_s_rad", S, "N m s/rad", "dTOB/dOmega at constant WOB");
   out.write("/string_stability/torque_curve/doc_m", D, "m", "depth of cut per revolution");
+  if (errs) {
+    Eigen::MatrixXd Se(T.rows(), T.cols()), Te = Se;
+    for (int i = 0; i < wob.size(); ++i)
+      for (int j = 0; j < rpm.size(); ++j) {
+        const auto a = errs->at_wob(rpm[j] * kRpmToRad, wob[i]);
+        Se(i, j) = a.slope_se;
+        Te(i, j) = a.tob_se_N_m;
+      }
+    out.write("/string_stability/torque_curve/slope_se_N_m_s_rad", Se, "N m s/rad",
+              "standard error of dTOB/dOmega at constant WOB from the force map's errors");
+    out.write("/string_stability/torque_curve/tob_se_N_m", Te, "N m", "standard error of TOB at constant WOB");
+  }
   if (!st.boolean("map") || ctx.interrupted()) return warn.write(out);
 
   Eigen::MatrixXd G(wob.size(), rpm.size()), F(G.rows(), G.cols()), H(G.rows(), G.cols()), Y(G.rows(), G.cols());
@@ -156,10 +239,19 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   const int report = static_cast<int>(st.integer("report_modes"));
   std::exception_ptr failure;
   std::mutex failure_mutex;
-  auto worker = [&](ds::StabilityAnalyzer* a) {
+  Eigen::MatrixXd Pu = G, Se = G, Cs = G;
+  std::atomic<long> evaluations{0}, nonmonotone{0};
+  // One slope-shifted law and system per extra worker (the shift is the worker's own state).
+  std::vector<std::shared_ptr<coupling::SlopeShiftLaw>> laws{shifted};
+  std::vector<std::unique_ptr<ds::DrillStringSystem>> systems;
+  for (int w = 1; w < nthreads; ++w) {
+    laws.push_back(std::make_shared<coupling::SlopeShiftLaw>(base));
+    systems.push_back(std::make_unique<ds::DrillStringSystem>(make_system(c, stability_rpm_min(c), laws.back())));
+  }
+  auto worker = [&](ds::StabilityAnalyzer* a, int w) {
     try {
       std::unique_ptr<ds::StabilityAnalyzer> own;
-      if (!a) { own = std::make_unique<ds::StabilityAnalyzer>(sys, so, report); a = own.get(); }
+      if (!a) { own = std::make_unique<ds::StabilityAnalyzer>(*systems[static_cast<std::size_t>(w - 1)], so, report); a = own.get(); }
       const long f0 = a->dense_fallbacks();
       for (long k = next++; k < total && !stop; k = next++) {
         const auto i = static_cast<Eigen::Index>(k / rpm.size()), j = static_cast<Eigen::Index>(k % rpm.size());
@@ -168,6 +260,15 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
         F(i, j) = Q.max_growth_frequency_Hz;
         H(i, j) = Q.hohl_max_growth_rate;  // every torsional mode, not only those reported
         Y(i, j) = steady_yield_ratio(a->system(), Q.tob_N_m);
+        // The operating point's critical slope is tried first: where the state matrix depends
+        // on the point only through the slope (torsional, constant WOB, no delay) it is the same.
+        const Verdict v = verdict(*a, *laws[static_cast<std::size_t>(w)], errs.get(), rpm[j], wob[i], Q.torque_slope,
+                                  Q.max_growth_rate, V.critical_slope);
+        Pu(i, j) = v.p_unstable;
+        Se(i, j) = v.slope_se;
+        Cs(i, j) = v.coverage;
+        evaluations += v.evaluations;
+        nonmonotone += v.monotone ? 0 : 1;
         ++done;
       }
       fallbacks += a->dense_fallbacks() - f0;
@@ -178,8 +279,8 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
     }
   };
   std::vector<std::thread> pool;
-  for (int w = 1; w < nthreads; ++w) pool.emplace_back(worker, nullptr);
-  std::thread first(worker, &an);  // reuses the analyzer of the point above
+  for (int w = 1; w < nthreads; ++w) pool.emplace_back(worker, nullptr, w);
+  std::thread first(worker, &an, 0);  // reuses the analyzer of the point above
   while (done < total && !stop) {
     if (!ctx.update(static_cast<double>(done.load()))) stop = true;
     if (next >= total + nthreads) break;
@@ -204,6 +305,30 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   out.write("/string_stability/map/hohl_max_growth_1_s", H, "1/s", "max first-order Hohl growth over every torsional mode");
   out.write("/string_stability/map/yield_ratio", Y, "-",
             "steady string torque over the torsional yield torque, worst section (> 1: above yield)");
+  out.write("/string_stability/map/p_unstable", Pu, "-",
+            "probability that the point is unstable given the force map's errors (error_model attribute)");
+  out.write("/string_stability/map/slope_se_N_m_s", Se, "N m s/rad", "standard error of the torque slope at constant WOB");
+  out.write("/string_stability/map/coverage_outside_map", Cs, "-",
+            "share of the bit torque from cutters outside the force map's data");
+  out.attr("/string_stability/map", "error_model", error_model);
+  double p_max = 0, p_sum = 0, cov_max = 0;
+  long p_n = 0;
+  for (Eigen::Index k = 0; k < Pu.size(); ++k)
+    if (std::isfinite(Pu(k))) {
+      p_max = std::max(p_max, Pu(k));
+      p_sum += Pu(k);
+      ++p_n;
+      cov_max = std::max(cov_max, Cs(k));
+    }
+  out.summary("string_stability.map.p_unstable_max", p_max);
+  out.summary("string_stability.map.p_unstable_mean", p_n ? p_sum / static_cast<double>(p_n) : 0.0);
+  out.summary("string_stability.map.p_evaluations", static_cast<double>(evaluations.load()));
+  out.summary("string_stability.map.p_nonmonotone_points", static_cast<double>(nonmonotone.load()));
+  out.summary("string_stability.map.coverage_outside_map_max", cov_max);
+  if (cov_max > c.table("bit_rock").real("map_coverage_warn"))
+    warn.add("up to " + format_number(100 * cov_max) +
+             " % of the bit torque comes from cutters outside the force map's data at some map points "
+             "(map/coverage_outside_map)");
   const long n_done = done.load();
   out.summary("string_stability.map.points", static_cast<double>(n_done));
   out.summary("string_stability.map.unstable_fraction", n_done ? static_cast<double>(unstable) / static_cast<double>(n_done) : 0.0);
@@ -553,7 +678,18 @@ namespace {
 
 void validate_string(const Case& c) {
   const CaseTable& st = c.table("stability");
-  (void)make_system(c, stability_rpm_min(c));
+  const ds::DrillStringSystem sys = make_system(c, stability_rpm_min(c));
+  // map_errors = "require" refuses a map without errors here, before any work (cheap for the
+  // linear method; the sampled one builds its realisations only at run time).
+  if (c.table("bit_rock").str("map_errors") == "require" && c.table("bit_rock").str("map_error_method") == "linear")
+    (void)slope_errors(c, sys.law(), nullptr);
+  else if (c.table("bit_rock").str("map_errors") == "require") {
+    const auto* m = dynamic_cast<const coupling::MapBitLaw*>(&sys.law());
+    const auto* fm = m ? dynamic_cast<const coupling::ForceMap*>(&m->forces()) : nullptr;
+    if (fm && !fm->data().has_errors())
+      c.table("bit_rock").fail("map_errors", "\"use\" or \"ignore\" for this map",
+                               "the force map " + fm->options().label + " carries no standard errors");
+  }
   if (st.real("rpm_max") < st.real("rpm_min")) st.fail("rpm_max", ">= rpm_min");
   if (st.real("wob_max_N") < st.real("wob_min_N")) st.fail("wob_max_N", ">= wob_min_N");
 }

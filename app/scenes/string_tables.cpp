@@ -82,7 +82,17 @@ void register_string_tables(SchemaRegistry& r) {
                 choice("map_doc_high", "error", {"error", "clamp", "linear"}, "law = map: above its largest depth of cut"),
                 choice("map_wear", "error", {"error", "clamp", "linear"}, "law = map: outside its wear-flat axis"),
                 choice("map_geometry", "check", {"check", "ignore"},
-                       "law = map: refuse cutters whose back rake / chamfer differ from the map's (check)")}});
+                       "law = map: refuse cutters whose back rake / chamfer differ from the map's (check)"),
+                choice("map_errors", "use", {"use", "require", "ignore"},
+                       "law = map: carry the map's standard errors to the torque slope and p_unstable (use: a map "
+                       "without errors gives a warning; require: refuse it; ignore: nominal verdicts only)"),
+                choice("map_error_method", "linear", {"linear", "sampled"},
+                       "law = map: slope errors linearised over the map nodes, or sampled from map realisations "
+                       "(for errors beyond ~15 % of the slope, docs/COUPLING.md)"),
+                integer("map_error_samples", 400, 20, 100000, "law = map, sampled: map realisations"),
+                integer("map_error_seed", 1, 0, 1000000000, "law = map, sampled: seed of the realisations"),
+                real("map_coverage_warn", "-", 0.05, 0, 1,
+                     "law = map: warn when this share of the bit torque comes from cutters outside the map's data")}});
   r.add_table({"depth_of_cut", "Depth-of-cut model (axial modes).", false, 0, 1,
                {choice("model", "quasi_static", {"quasi_static", "regenerative"},
                        "quasi_static: d = 2 pi V / W; regenerative: Richard-Germay-Detournay delay"),
@@ -323,6 +333,14 @@ ds::CuttingFrictionParams detournay_params(const Case& c) {
   b.regularisation_rad_s = t.str("stick") == "event" ? 0.0 : t.real("regularisation_rad_s");
   b.mobilisation_doc_m = t.real("mobilisation_doc_m");
   return b;
+}
+
+ds::DrillStringSystem make_system(const Case& c, double rpm_min, std::shared_ptr<const ds::BitRockLaw> law) {
+  try {
+    return ds::DrillStringSystem(string_params(c), std::move(law), model_options(c, rpm_min));
+  } catch (const std::invalid_argument& e) {
+    throw InputError(c.file() + ": " + e.what());
+  }
 }
 
 ds::DrillStringSystem make_system(const Case& c, double rpm_min) {

@@ -121,6 +121,7 @@ ForceMapData assemble_map(const SweepAxes& a, const std::map<std::size_t, PointR
   m.fn_N_m.resize(n);
   m.ft_se_N_m.resize(n);
   m.fn_se_N_m.resize(n);
+  m.ft_fn_corr.assign(n, 0.0);
   double cost = 0;
   for (const SweepPoint& p : sweep_points(a)) {
     const auto it = results.find(p.index);
@@ -135,6 +136,7 @@ ForceMapData assemble_map(const SweepAxes& a, const std::map<std::size_t, PointR
     m.fn_N_m[p.index] = r.fn_N_m;
     m.ft_se_N_m[p.index] = r.ft_se_N_m;
     m.fn_se_N_m[p.index] = r.fn_se_N_m;
+    m.ft_fn_corr[p.index] = r.ft_fn_corr;
     cost += r.wall_s;
   }
   m.provenance.cost_s = cost;

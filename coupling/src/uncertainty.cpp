@@ -160,24 +160,38 @@ InstabilityProbability instability_probability(const std::function<double(double
     r.critical_shift = g0 >= 0 ? kInf : -kInf;
     return r;
   }
+  if (std::isfinite(opt.hint) && std::abs(opt.hint) < opt.z_max * sigma) {
+    const double e = opt.tol_sigma * sigma;
+    const double gl = g(opt.hint - e), gh = gl >= 0 ? g(opt.hint + e) : 0.0;
+    r.evaluations = gl >= 0 ? 2 : 1;
+    if (gl >= 0 && gh < 0) {
+      r.critical_shift = opt.hint;
+      r.p_unstable = normal_cdf(opt.hint / sigma);
+      return r;
+    }
+  }
   const double a = -opt.z_max * sigma, b = opt.z_max * sigma;
   const double ga = g(a), gb = g(b);
-  r.evaluations = 2;
-  r.monotone = ga >= g0 && g0 >= gb;
+  r.evaluations += 2;
+  // One crossing from unstable (steep falling slope) to stable, or none: the sign pattern of
+  // (g(a), g0, g(b)) decides. The growth rate itself need not be monotone on the stable side
+  // (the bit's damping has an optimum), only its sign matters.
+  const bool ua = ga >= 0, u0 = g0 >= 0, ub = gb >= 0;
+  r.monotone = (ua || !u0) && (u0 || !ub);  // no stable-unstable-stable or unstable-stable-unstable
+  if (r.monotone && !ub && !ua) {  // stable across ±z_max σ (and at 0)
+    r.p_unstable = 0.0;
+    r.critical_shift = -kInf;
+    return r;
+  }
+  if (r.monotone && ub) {  // unstable across (ua, u0 hold too)
+    r.p_unstable = 1.0;
+    r.critical_shift = kInf;
+    return r;
+  }
   if (r.monotone) {
-    if (ga < 0) {  // even the steepest slope considered is stable
-      r.p_unstable = 0.0;
-      r.critical_shift = -kInf;
-      return r;
-    }
-    if (gb >= 0) {
-      r.p_unstable = 1.0;
-      r.critical_shift = kInf;
-      return r;
-    }
     // Bracket [lo, hi] with g(lo) ≥ 0 > g(hi), narrowed by the nominal point.
     double lo = a, glo = ga, hi = b, ghi = gb;
-    if (g0 >= 0) { lo = 0; glo = g0; } else { hi = 0; ghi = g0; }
+    if (u0) { lo = 0; glo = g0; } else { hi = 0; ghi = g0; }
     int side = 0;
     for (int it = 0; it < 100 && hi - lo > opt.tol_sigma * sigma; ++it) {
       double x = (lo * ghi - hi * glo) / (ghi - glo);  // regula falsi, Illinois-weighted
@@ -207,6 +221,77 @@ InstabilityProbability instability_probability(const std::function<double(double
   }
   r.p_unstable = static_cast<double>(unstable) / opt.quadrature;
   r.critical_shift = std::nan("");
+  return r;
+}
+
+SlopeErrors::SlopeErrors(const MapBitLaw& law, const SlopeErrorOptions& opt) : lin_(law), opt_(opt) {
+  if (opt_.sampled && opt_.samples < 2) throw std::invalid_argument("slope errors: sampling needs at least 2 samples");
+  if (!opt_.sampled || !lin_.has_errors()) return;
+  const ForceMapData& d = force_map_of(law).data();
+  for (int r = 0; r < opt_.samples; ++r) real_.push_back(law_on(law, map_realisation(d, opt_.seed + 1 + static_cast<std::uint64_t>(r))));
+}
+
+SlopeErrors::AtPoint SlopeErrors::at_wob(double omega, double wob) const {
+  AtPoint a;
+  const PointErrors e = lin_.at_wob(omega, wob);
+  a.point = e.point;
+  a.slope_se = e.slope_se;
+  a.tob_se_N_m = e.tob_se_N_m;
+  a.doc_se_m = e.doc_se_m;
+  a.coverage = lin_.law().evaluate_detail(omega, e.point.doc_m).coverage;
+  if (real_.empty()) return a;
+  double s2 = 0, t2 = 0, d2 = 0;
+  for (const auto& l : real_) {
+    try {
+      const OperatingPoint p = solve_at_wob(*l, omega, wob);
+      a.shifts.push_back(p.slope - e.point.slope);
+      s2 += (p.slope - e.point.slope) * (p.slope - e.point.slope);
+      t2 += (p.tob_N_m - e.point.tob_N_m) * (p.tob_N_m - e.point.tob_N_m);
+      d2 += (p.doc_m - e.point.doc_m) * (p.doc_m - e.point.doc_m);
+    } catch (const OperatingPointError&) {
+      ++a.out_of_reach;
+    }
+  }
+  const double n = static_cast<double>(a.shifts.size());
+  if (n >= 2) {
+    // Spread about the nominal point (the quantity the verdict is about), not about the mean.
+    a.slope_se = std::sqrt(s2 / n);
+    a.tob_se_N_m = std::sqrt(t2 / n);
+    a.doc_se_m = std::sqrt(d2 / n);
+  }
+  return a;
+}
+
+InstabilityProbability SlopeErrors::probability(const AtPoint& a, const std::function<double(double)>& g, double g0,
+                                                const InstabilityOptions& opt) const {
+  InstabilityProbability r = instability_probability(g, g0, a.slope_se, opt);
+  if (a.shifts.empty() || !(a.slope_se > 0)) return r;
+  // The samples may reach beyond ±z_max σ: widen the verdicts at the ends to the samples.
+  double lo = a.shifts.front(), hi = lo;
+  for (double x : a.shifts) {
+    lo = std::min(lo, x);
+    hi = std::max(hi, x);
+  }
+  if (r.monotone && ((r.critical_shift == -kInf && lo < -opt.z_max * a.slope_se) ||
+                     (r.critical_shift == kInf && hi > opt.z_max * a.slope_se))) {
+    InstabilityOptions wide = opt;
+    wide.z_max = std::max(std::abs(lo), std::abs(hi)) / a.slope_se * 1.01;
+    InstabilityProbability w = instability_probability(g, g0, a.slope_se, wide);
+    w.evaluations += r.evaluations;
+    r = w;
+  }
+  if (r.monotone) {
+    std::size_t below = 0;
+    for (double x : a.shifts) below += x <= r.critical_shift ? 1 : 0;
+    r.p_unstable = static_cast<double>(below) / static_cast<double>(a.shifts.size());
+    return r;
+  }
+  std::size_t unstable = 0;
+  for (double x : a.shifts) {
+    unstable += g(x) >= 0 ? 1 : 0;
+    ++r.evaluations;
+  }
+  r.p_unstable = static_cast<double>(unstable) / static_cast<double>(a.shifts.size());
   return r;
 }
 

@@ -553,6 +553,8 @@ CuttingSummary CuttingRun::summary(const SteadyWindowParams& wp) const {
     auto sub = [&](const std::vector<double>& v) { return std::span<const double>(v).subspan(b, m); };
     s.ft_N_m = estimate_mean(sub(S.ft_N_m));
     s.fn_N_m = estimate_mean(sub(S.fn_N_m));
+    s.ft_fn_error_corr =
+        mean_error_correlation(sub(S.ft_N_m), sub(S.fn_N_m), std::max(s.ft_N_m.batch_size, s.fn_N_m.batch_size));
     s.aggressiveness = estimate_ratio(sub(S.ft_N_m), sub(S.fn_N_m));
     s.specific_energy_Pa = specific_energy(sub(S.ft_N_m), sub(S.depth_m));
     s.drilling_strength_Pa = drilling_strength(sub(S.fn_N_m), sub(S.depth_m));

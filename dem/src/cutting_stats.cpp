@@ -108,6 +108,28 @@ MeanEstimate estimate_mean(std::span<const double> x) {
   return e;
 }
 
+double mean_error_correlation(std::span<const double> a, std::span<const double> b, std::size_t m) {
+  if (a.size() != b.size()) throw ParameterError("correlated series length", static_cast<double>(b.size()), "= " + std::to_string(a.size()));
+  m = std::max<std::size_t>(1, m);
+  const std::size_t nb = a.size() / m;
+  if (nb < 3) return 0.0;
+  std::vector<double> x(nb, 0.0), y(nb, 0.0);
+  for (std::size_t j = 0; j < nb; ++j) {
+    for (std::size_t i = 0; i < m; ++i) {
+      x[j] += a[j * m + i];
+      y[j] += b[j * m + i];
+    }
+  }
+  const double mx = mean_of(x), my = mean_of(y);
+  double sxy = 0, sxx = 0, syy = 0;
+  for (std::size_t j = 0; j < nb; ++j) {
+    sxy += (x[j] - mx) * (y[j] - my);
+    sxx += (x[j] - mx) * (x[j] - mx);
+    syy += (y[j] - my) * (y[j] - my);
+  }
+  return sxx > 0 && syy > 0 ? std::clamp(sxy / std::sqrt(sxx * syy), -1.0, 1.0) : 0.0;
+}
+
 MeanEstimate estimate_ratio(std::span<const double> a, std::span<const double> b) {
   if (a.size() != b.size()) throw ParameterError("ratio series length", static_cast<double>(b.size()), "= " + std::to_string(a.size()));
   const double ma = mean_of(a), mb = mean_of(b);

@@ -36,6 +36,7 @@ struct SweepPoint {
 /// errors, and what the point cost.
 struct PointResult {
   double ft_N_m = 0, fn_N_m = 0, ft_se_N_m = 0, fn_se_N_m = 0;
+  double ft_fn_corr = 0;  ///< correlation of the errors of ft and fn (same cut)
   double wall_s = 0;   ///< wall time of the point
   double work = 0;     ///< runner's own cost measure (DEM: particle-steps; analytic: 0)
   std::string note;    ///< warnings (e.g. a depth of cut below two particle diameters)

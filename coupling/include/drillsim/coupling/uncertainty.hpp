@@ -19,6 +19,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -114,24 +115,66 @@ struct InstabilityProbability {
   double p_unstable = 0;      ///< P(max Re λ ≥ 0) for a slope error ~ N(0, σ²)
   double critical_shift = 0;  ///< δ* where the growth rate crosses 0 (±inf: no crossing within ±z_max σ)
   int evaluations = 0;        ///< growth-rate evaluations spent (besides the nominal one)
-  bool monotone = true;       ///< false: the growth rate was not non-increasing in δ; p by quadrature
+  bool monotone = true;       ///< false: the signs at −z σ, 0, +z σ do not fit one crossing; p by quadrature
 };
 
 struct InstabilityOptions {
   double z_max = 5.0;        ///< search ±z_max σ (p below Φ(−5) = 2.9e-7 is reported as 0)
   double tol_sigma = 1e-3;   ///< crossing located to this fraction of σ
   int quadrature = 64;       ///< equal-probability slope quantiles of the fallback
+  /// A guess of δ* (e.g. the critical slope of a neighbouring point, which is the same wherever
+  /// the state matrix depends on the operating point only through the slope): accepted when
+  /// g(hint − ε) ≥ 0 > g(hint + ε), ε = tol_sigma σ (two evaluations); NaN: none.
+  double hint = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// p = P(g(δ) ≥ 0), δ ~ N(0, σ²), with g(δ) the maximum growth rate [1/s] when the slope is
 /// shifted by δ and g0 = g(0). A falling torque characteristic acts as negative damping at the
-/// bit, so g is non-increasing in δ: then p = Φ(δ*/σ) at the root δ* of g (bracketed, Illinois
-/// regula falsi). The ends ±z_max σ are checked for monotony; where it fails, p is the share of
+/// bit, so the unstable shifts are δ ≤ δ*: p = Φ(δ*/σ) at the root δ* of g (bracketed, Illinois
+/// regula falsi). The signs of g at −z_max σ, 0 and +z_max σ are checked for that pattern (g
+/// itself need not be monotone on the stable side); where it fails, p is the share of
 /// `quadrature` equal-probability quantiles at which g ≥ 0.
 InstabilityProbability instability_probability(const std::function<double(double)>& g, double g0, double sigma,
                                                const InstabilityOptions& opt = {});
 
 /// Standard normal distribution function.
 double normal_cdf(double z);
+
+// ---------------------------------------------------------------------------------------------
+// Slope errors of a map law at constant WOB, for the string scenes
+
+/// Linear: the slope ~ N(ŝ, SE²) with the linearised SE (MapLawErrors). Sampled: the slopes of
+/// `samples` map realisations (seeds seed+1 …), for errors too large for the linearisation
+/// (the slope's SE beyond ~15 % of the slope, docs/COUPLING.md).
+struct SlopeErrorOptions {
+  bool sampled = false;
+  int samples = 400;
+  std::uint64_t seed = 1;
+};
+
+class SlopeErrors {
+ public:
+  SlopeErrors(const MapBitLaw& law, const SlopeErrorOptions& opt);
+  struct AtPoint {
+    OperatingPoint point;
+    double slope_se = 0, tob_se_N_m = 0, doc_se_m = 0;
+    MapCoverage coverage;
+    std::vector<double> shifts;  ///< sampled: s_r − ŝ of the realisations that reach the WOB
+    int out_of_reach = 0;        ///< sampled: realisations that cannot carry the WOB
+  };
+  AtPoint at_wob(double omega_rad_s, double wob_N) const;
+  /// P(unstable) with g(δ) the growth rate at slope ŝ + δ and g0 = g(0): instability_probability
+  /// on the linear σ, or on the samples' sd with p the share of samples beyond the crossing
+  /// (non-monotone g: g at every sample).
+  InstabilityProbability probability(const AtPoint& a, const std::function<double(double)>& g, double g0,
+                                     const InstabilityOptions& opt = {}) const;
+  bool has_errors() const { return lin_.has_errors(); }
+  const SlopeErrorOptions& options() const { return opt_; }
+
+ private:
+  MapLawErrors lin_;
+  SlopeErrorOptions opt_;
+  std::vector<std::shared_ptr<MapBitLaw>> real_;
+};
 
 }  // namespace drillsim::coupling

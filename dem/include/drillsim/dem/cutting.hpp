@@ -194,6 +194,7 @@ struct DomainStats {
 struct CuttingSummary {
   SteadyWindow window;
   MeanEstimate ft_N_m, fn_N_m;
+  double ft_fn_error_corr = 0.0;      ///< correlation of the errors of the two means (mean_error_correlation)
   MeanEstimate aggressiveness;        ///< Ft/Fn
   MeanEstimate specific_energy_Pa;    ///< Ft/(d t)
   MeanEstimate drilling_strength_Pa;  ///< Fn/(d t)

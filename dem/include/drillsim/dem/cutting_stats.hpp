@@ -33,6 +33,10 @@ struct MeanEstimate {
 
 /// Mean and its standard error (see the file comment). n < 2 gives se = NaN.
 MeanEstimate estimate_mean(std::span<const double> x);
+/// Correlation of the errors of the means of two series of the same samples: the correlation
+/// of their batch means at the larger of the two estimates' batch sizes (both means carry the
+/// same chip events, so their errors move together). 0 with fewer than 3 batches.
+double mean_error_correlation(std::span<const double> a, std::span<const double> b, std::size_t batch_size);
 /// Ratio of means r = ā/b̄; its error from the linearised series (a − r b)/b̄ (delta method,
 /// keeps the a–b correlation).
 MeanEstimate estimate_ratio(std::span<const double> a, std::span<const double> b);
