@@ -59,12 +59,15 @@ double bit_radius(const Case& c, const ds::BitRockLaw& law) {
 
 struct Curve {
   Eigen::VectorXd rpm, wob, rop;
-  Eigen::MatrixXd T, S, Sfd, D, Tse;      ///< constant WOB: wob × rpm
+  Eigen::MatrixXd T, S, Sfd, D, Tb;       ///< constant WOB: wob × rpm (Tb: Σ r w SE(Ft) at the depth)
+  Eigen::MatrixXd Tse, Sse, Dse, Cov;     ///< their errors from the map's (NaN: no errors) and coverage
   Eigen::MatrixXd rT, rW, rS, rSW;        ///< constant ROP: rop × rpm
+  Eigen::MatrixXd rTse, rWse, rSse;
   double fd_max_rel = 0;
 };
 
-Curve torque_curve(const Case& c, const ds::BitRockLaw& law) {
+Curve torque_curve(const Case& c, const ds::BitRockLaw& law, const cp::SlopeErrors* errs = nullptr,
+                   const cp::MapLawErrors* lin = nullptr) {
   const CaseTable& t = c.table("torque_curve");
   Curve C;
   C.rpm = linspace(t.real("rpm_min"), t.real("rpm_max"), t.integer("rpm_count"));
@@ -74,7 +77,9 @@ Curve torque_curve(const Case& c, const ds::BitRockLaw& law) {
   const auto* map = dynamic_cast<const cp::MapBitLaw*>(&law);
   const long nw = C.wob.size(), nr = C.rpm.size(), nv = C.rop.size();
   C.T.resize(nw, nr);
-  C.S = C.Sfd = C.D = C.Tse = C.T;
+  C.S = C.Sfd = C.D = C.Tb = C.T;
+  C.Tse = C.Sse = C.Dse = C.Cov = Eigen::MatrixXd::Constant(nw, nr, errs ? 0.0 : kNaN);
+  if (map) C.Cov.setZero();
   for (long i = 0; i < nw; ++i)
     for (long j = 0; j < nr; ++j) {
       const double Om = C.rpm[j] * kRpm, W = C.wob[i];
@@ -86,7 +91,19 @@ Curve torque_curve(const Case& c, const ds::BitRockLaw& law) {
         C.S(i, j) = P.slope;
         C.Sfd(i, j) = fd;
         C.D(i, j) = P.doc_m;
-        C.Tse(i, j) = map ? map->evaluate_detail(Om, P.doc_m).tob_se_N_m : 0.0;
+        if (map) {
+          const cp::BitLoadDetail det = map->evaluate_detail(Om, P.doc_m);
+          C.Tb(i, j) = det.tob_se_N_m;
+          C.Cov(i, j) = det.coverage.tob_outside;
+        } else {
+          C.Tb(i, j) = 0.0;
+        }
+        if (errs) {
+          const auto e = errs->at_wob(Om, W);
+          C.Tse(i, j) = e.tob_se_N_m;
+          C.Sse(i, j) = e.slope_se;
+          C.Dse(i, j) = e.doc_se_m;
+        }
         const double scale = std::max(std::abs(P.slope), 1e-6 * std::abs(P.tob_N_m) / std::max(Om, 1e-9));
         C.fd_max_rel = std::max(C.fd_max_rel, std::abs(fd - P.slope) / scale);
       } catch (const std::invalid_argument& e) {
@@ -95,6 +112,7 @@ Curve torque_curve(const Case& c, const ds::BitRockLaw& law) {
     }
   C.rT.resize(nv, nr);
   C.rW = C.rS = C.rSW = C.rT;
+  C.rTse = C.rWse = C.rSse = Eigen::MatrixXd::Constant(nv, nr, lin ? 0.0 : kNaN);
   for (long i = 0; i < nv; ++i)
     for (long j = 0; j < nr; ++j) {
       try {
@@ -103,6 +121,12 @@ Curve torque_curve(const Case& c, const ds::BitRockLaw& law) {
         C.rW(i, j) = P.wob_N;
         C.rS(i, j) = P.slope;
         C.rSW(i, j) = P.dW_domega;
+        if (lin) {
+          const cp::PointErrors e = lin->at_rop(C.rpm[j] * kRpm, C.rop[i] / 3600.0);
+          C.rTse(i, j) = e.tob_se_N_m;
+          C.rWse(i, j) = e.wob_se_N;
+          C.rSse(i, j) = e.slope_se;
+        }
       } catch (const std::invalid_argument& e) {
         throw InputError(c.file() + ": torque_curve at " + num(C.rpm[j]) + " rpm, ROP " + num(C.rop[i]) + " m/h: " + e.what());
       }
@@ -110,12 +134,32 @@ Curve torque_curve(const Case& c, const ds::BitRockLaw& law) {
   return C;
 }
 
+/// The curve's operating point: torque_curve.point_rpm / point_wob_N, or (-1) top_drive.rpm
+/// and axial.wob_N when the case has them, else 60 rpm and the middle constant-WOB curve.
+std::pair<double, double> curve_point(const Case& c) {
+  const CaseTable& t = c.table("torque_curve");
+  const bool string = c.tables_.count("top_drive") && c.tables_.count("axial");
+  const auto w = t.list("wob_N");
+  const double rpm = t.real("point_rpm") > 0 ? t.real("point_rpm") : string ? c.table("top_drive").real("rpm") : 60.0;
+  const double wob = t.real("point_wob_N") > 0 ? t.real("point_wob_N")
+                     : string                  ? c.table("axial").real("wob_N")
+                                               : w[w.size() / 2];
+  return {rpm, wob};
+}
+
 void validate_torque_curve(const Case& c) {
   const CaseTable& t = c.table("torque_curve");
   if (t.real("rpm_max") < t.real("rpm_min")) t.fail("rpm_max", ">= rpm_min");
   if (t.real("es_doc_max_m") < t.real("es_doc_min_m")) t.fail("es_doc_max_m", ">= es_doc_min_m");
   try {
-    (void)torque_curve(c, *bit_law(c));  // cheap: every window point is checked before any output
+    const auto law = bit_law(c);
+    (void)torque_curve(c, *law);  // cheap: every window point is checked before any output
+    const auto [rpm0, wob0] = curve_point(c);
+    try {
+      (void)at_wob(*law, rpm0 * kRpm, wob0);
+    } catch (const std::invalid_argument& e) {
+      throw InputError("torque_curve operating point " + num(rpm0) + " rpm, " + num(wob0) + " N: " + e.what());
+    }
   } catch (const std::invalid_argument& e) {
     throw InputError(c.file() + ": " + e.what());
   }
@@ -123,7 +167,13 @@ void validate_torque_curve(const Case& c) {
 
 void run_torque_curve(const Case& c, Output& out, RunContext&) {
   const std::shared_ptr<ds::BitRockLaw> law = bit_law(c);
-  const Curve C = torque_curve(c, *law);
+  SceneWarnings warn("torque_curve");
+  std::string note;
+  const std::unique_ptr<cp::SlopeErrors> errs = slope_errors(c, *law, &note);
+  if (!note.empty()) warn.add(note);
+  const auto* mlaw = dynamic_cast<const cp::MapBitLaw*>(law.get());
+  const std::unique_ptr<cp::MapLawErrors> lin = errs ? std::make_unique<cp::MapLawErrors>(*mlaw) : nullptr;
+  const Curve C = torque_curve(c, *law, errs.get(), lin.get());
   const std::string g = "/torque_curve";
   out.attr(g, "law", law->name());
   out.write(g + "/rpm", C.rpm, "rev/min", "bit speed");
@@ -136,7 +186,20 @@ void run_torque_curve(const Case& c, Output& out, RunContext&) {
   for (long i = 0; i < C.D.rows(); ++i)
     for (long j = 0; j < C.D.cols(); ++j) rop_m_h(i, j) = C.D(i, j) * C.rpm[j] / 60.0 * 3600.0;
   out.write(g + "/rop_m_h", rop_m_h, "m/h", "rate of penetration at constant WOB");
-  out.write(g + "/tob_se_N_m", C.Tse, "N m", "map law: torque uncertainty bound sum r w SE(Ft) (0 otherwise)");
+  out.write(g + "/tob_se_N_m", C.Tse, "N m",
+            "standard error of TOB at constant WOB from the force map's errors (the depth moves with them; NaN: no errors)");
+  out.write(g + "/slope_se_N_m_s_rad", C.Sse, "N m s/rad", "standard error of dTOB/dOmega at constant WOB (NaN: no errors)");
+  out.write(g + "/doc_se_m", C.Dse, "m", "standard error of the depth of cut carrying the WOB (NaN: no errors)");
+  out.write(g + "/tob_se_fixed_depth_N_m", C.Tb, "N m",
+            "sum r w SE(Ft) at the solved depth: the fully correlated bound at a fixed depth, not the error at constant WOB");
+  out.write(g + "/coverage_outside_map", C.Cov, "-",
+            "share of TOB from cutters outside the force map's data (extrapolated); NaN: not a map law");
+  out.attr(g, "error_model", errs ? (errs->options().sampled ? "sampled" : "linear") : (mlaw ? "none" : "exact law"));
+  if (C.rop.size() > 0) {
+    out.write(g + "/rop/tob_se_N_m", C.rTse, "N m", "standard error of TOB at constant ROP (NaN: no errors)");
+    out.write(g + "/rop/wob_se_N", C.rWse, "N", "standard error of WOB at constant ROP");
+    out.write(g + "/rop/slope_se_N_m_s_rad", C.rSse, "N m s/rad", "standard error of dTOB/dOmega at constant ROP");
+  }
   if (C.rop.size() > 0) {
     out.write(g + "/rop/rop_m_h", C.rop, "m/h", "rate of penetration (constant-ROP curves)");
     out.write(g + "/rop/tob_N_m", C.rT, "N m", "torque on bit at constant ROP (rop x rpm)");
@@ -205,6 +268,75 @@ void run_torque_curve(const Case& c, Output& out, RunContext&) {
   out.summary("torque_curve.falling_fraction", C.S.size() ? static_cast<double>(falling) / static_cast<double>(C.S.size()) : 0.0);
   out.summary("torque_curve.slope_fd_max_rel_diff", C.fd_max_rel);
   out.summary("torque_curve.es_states_outside_map", static_cast<double>(outside));
+  // The operating point: TOB and slope with their errors, coverage, and how many replicates
+  // (or times the cut length) per map point a target slope error needs.
+  const auto [rpm0, wob0] = curve_point(c);
+  const std::string pg = g + "/point";
+  try {
+    const cp::OperatingPoint P = at_wob(*law, rpm0 * kRpm, wob0);
+    double se = 0, tse = 0, cov = 0;
+    if (mlaw) cov = mlaw->evaluate_detail(rpm0 * kRpm, P.doc_m).coverage.tob_outside;
+    if (errs) {
+      const auto e = errs->at_wob(rpm0 * kRpm, wob0);
+      se = e.slope_se;
+      tse = e.tob_se_N_m;
+      // Which map points carry the slope's variance (linear sensitivities), for planning.
+      const cp::PointErrors pe = lin->at_wob(rpm0 * kRpm, wob0);
+      const auto& d = dynamic_cast<const cp::ForceMap&>(mlaw->forces()).data();
+      std::vector<double> share(pe.slope.ft.size());
+      const double var = cp::variance(pe.slope, lin->correlation());
+      for (std::size_t k = 0; k < share.size(); ++k) {
+        cp::Sensitivity one = pe.slope;
+        for (std::size_t q = 0; q < share.size(); ++q)
+          if (q != k) one.ft[q] = one.fn[q] = 0.0;
+        share[k] = var > 0 ? cp::variance(one, lin->correlation()) / var : 0.0;
+      }
+      out.write(pg + "/slope_variance_share", share, "-",
+                "share of the slope's variance from each map point (index order of the map, speed-major)");
+      std::size_t top = 0;
+      for (std::size_t k = 1; k < share.size(); ++k) top = share[k] > share[top] ? k : top;
+      const std::size_t nd = d.doc_m.size(), nwr = std::max<std::size_t>(1, d.wear_m.size());
+      out.summary("torque_curve.planning.top_point_speed_m_s", d.speed_m_s[top / (nd * nwr)]);
+      out.summary("torque_curve.planning.top_point_doc_m", d.doc_m[(top / nwr) % nd]);
+      out.summary("torque_curve.planning.top_point_variance_share", share[top]);
+      const CaseTable& t = c.table("torque_curve");
+      const double target = t.real("target_slope_se_N_m_s") > 0 ? t.real("target_slope_se_N_m_s") : 0.0;
+      const double sign2 = std::abs(P.slope) / 2;  // the slope's sign at 2 SE
+      out.summary("torque_curve.planning.replicates_for_sign_at_2se", cp::replicates_for(se, sign2));
+      out.attr(pg, "replicates_for_sign_at_2se", cp::replicates_for(se, sign2));
+      if (target > 0) {
+        out.summary("torque_curve.planning.target_slope_se_N_m_s", target);
+        out.summary("torque_curve.planning.replicates_for_target", cp::replicates_for(se, target));
+        out.attr(pg, "replicates_for_target", cp::replicates_for(se, target));
+      }
+    }
+    out.attr(pg, "rpm", rpm0);
+    out.attr(pg, "wob_N", wob0);
+    out.attr(pg, "tob_N_m", P.tob_N_m);
+    out.attr(pg, "tob_se_N_m", tse);
+    out.attr(pg, "slope_N_m_s", P.slope);
+    out.attr(pg, "slope_se_N_m_s", se);
+    out.attr(pg, "coverage_outside_map", cov);
+    out.summary("torque_curve.point_rpm", rpm0);
+    out.summary("torque_curve.point_wob_N", wob0);
+    out.summary("torque_curve.tob_N_m", P.tob_N_m);
+    out.summary("torque_curve.tob_se_N_m", tse);
+    out.summary("torque_curve.slope_N_m_s", P.slope);
+    out.summary("torque_curve.slope_se_N_m_s", se);
+    out.summary("torque_curve.slope_z", se > 0 ? P.slope / se : std::nan(""));
+    out.summary("torque_curve.coverage_outside_map", cov);
+    double cov_max = 0;
+    for (long k = 0; k < C.Cov.size(); ++k)
+      if (std::isfinite(C.Cov(k))) cov_max = std::max(cov_max, C.Cov(k));
+    out.summary("torque_curve.coverage_outside_map_max", cov_max);
+    const double cw = c.table("bit_rock").real("map_coverage_warn");
+    if (cov > cw)
+      warn.add("at " + num(rpm0) + " rpm / " + num(wob0) + " N " + num(100 * cov) +
+               " % of the bit torque comes from cutters outside the force map's data (threshold " + num(100 * cw) + " %)");
+  } catch (const std::invalid_argument& e) {
+    throw InputError(c.file() + ": torque_curve operating point " + num(rpm0) + " rpm, " + num(wob0) + " N: " + e.what());
+  }
+  warn.write(out);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -468,7 +600,11 @@ void register_coupling_scenes() {
                 real_list("es_rpm", "rev/min", {60.0, 120.0}, 0, 2000, 1, 100, "bit speeds of the E-S diagram"),
                 real("es_doc_min_m", "m", 1e-3, 0, 1, "E-S diagram: smallest depth of cut per revolution", true),
                 real("es_doc_max_m", "m", 20e-3, 0, 1, "E-S diagram: largest depth of cut per revolution", true),
-                integer("es_count", 20, 1, 10000, "E-S diagram: depths")}});
+                integer("es_count", 20, 1, 10000, "E-S diagram: depths"),
+                real("point_rpm", "rev/min", -1.0, -1, 2000, "operating point of the errors and planning (-1: top_drive.rpm, or 60)"),
+                real("point_wob_N", "N", -1.0, -1, 2e6, "operating point WOB (-1: axial.wob_N, or the middle wob_N curve)"),
+                real("target_slope_se_N_m_s", "N m s/rad", 0.0, 0, 1e9,
+                     "planning: slope error wanted at the operating point (0: only the sign-at-2-SE target)")}});
   r.add_scene({"torque_curve",
                "Torque-vs-RPM curves of the [bit_rock] law (e.g. a force map + bit design) with their slope, and its E-S diagram.",
                {"bit", "bit_rock", "torque_curve"}});
