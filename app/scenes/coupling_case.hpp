@@ -11,12 +11,17 @@
 #include "drillsim/coupling/synthetic.hpp"
 #include "drillsim/coupling/uncertainty.hpp"
 
+#include <cmath>
 #include <functional>
 
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
+
+namespace drillsim::ds {
+class StabilityAnalyzer;
+}
 
 namespace drillsim::app {
 
@@ -54,6 +59,17 @@ void check_map_window(const Case& c, const coupling::MapBitLaw& law);
 /// map law, map_errors = "ignore", or a map without errors — then *note says why, and
 /// map_errors = "require" is an InputError naming the map file).
 std::unique_ptr<coupling::SlopeErrors> slope_errors(const Case& c, const ds::BitRockLaw& law, std::string* note);
+
+/// A point's verdict with the map's errors: the slope's SE and the probability that the point is
+/// unstable (coupling/uncertainty.hpp), the growth rate evaluated by the analyzer (whose system
+/// holds `law`) at shifted slopes. Without errors (E null) p is the nominal verdict (0 or 1).
+struct Verdict {
+  double slope_se = 0, tob_se = 0, p_unstable = 0, critical_slope = 0, critical_shift = 0, coverage = 0;
+  int evaluations = 0;
+  bool monotone = true;
+};
+Verdict verdict(ds::StabilityAnalyzer& an, coupling::SlopeShiftLaw& law, const coupling::SlopeErrors* E, double rpm,
+                double wob, double slope, double g0, double critical_slope_hint = std::nan(""));
 
 // ── force_map point runners ──
 /// A named way to compute one sweep point. make() reads its tables from the case (listed in

@@ -9,12 +9,14 @@
 #include "drillsim/drillstring/metrics.hpp"
 #include "drillsim/drillstring/stability.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -374,7 +376,7 @@ std::pair<double, double> common_point(const Case& c) {
           b.real("wob_N") > 0 ? b.real("wob_N") : c.table("axial").real("wob_N")};
 }
 
-ds::DrillStringSystem compare_system(const Case& c, std::shared_ptr<ds::BitRockLaw> law) {
+ds::DrillStringSystem compare_system(const Case& c, std::shared_ptr<const ds::BitRockLaw> law) {
   ds::StringParams p = string_params(c);
   const auto [rpm, wob] = common_point(c);
   p.top.rpm = rpm;
@@ -414,21 +416,44 @@ void validate_bit_compare(const Case& c) {
   }
 }
 
-/// Stability map over the [stability] window on the run's threads (one analyzer per thread).
-Eigen::MatrixXd growth_map(const ds::DrillStringSystem& sys, const ds::StabilityOptions& so, const Eigen::VectorXd& rpm,
-                           const Eigen::VectorXd& wob, int threads, RunContext& ctx, const std::string& task) {
-  Eigen::MatrixXd G = Eigen::MatrixXd::Constant(wob.size(), rpm.size(), kNaN);
-  const long total = static_cast<long>(G.size());
-  std::atomic<long> next{0}, done{0};
+/// Stability map over the [stability] window on the run's threads (one analyzer, slope-shifted
+/// law and system per thread), with each point's verdict from the map's errors (errs may be null).
+struct GrowthMap {
+  Eigen::MatrixXd G, P, Se, Dstar;  ///< growth rate, p_unstable, slope SE, critical slope shift (±inf)
+  long evaluations = 0;
+};
+
+GrowthMap growth_map(const Case& c, const std::shared_ptr<cp::MapBitLaw>& law, const cp::SlopeErrors* errs,
+                     const ds::StabilityOptions& so, const Eigen::VectorXd& rpm, const Eigen::VectorXd& wob, int threads,
+                     RunContext& ctx, const std::string& task, double hint) {
+  GrowthMap M;
+  M.G = Eigen::MatrixXd::Constant(wob.size(), rpm.size(), kNaN);
+  M.P = M.Se = M.Dstar = M.G;
+  const long total = static_cast<long>(M.G.size());
+  std::atomic<long> next{0}, done{0}, evals{0};
   std::atomic<bool> stop{false};
   std::exception_ptr err;
   std::mutex mu;
-  auto work = [&]() {
+  const int n = static_cast<int>(std::max<long>(1, std::min<long>(threads, total)));
+  std::vector<std::shared_ptr<cp::SlopeShiftLaw>> laws;
+  std::vector<std::unique_ptr<ds::DrillStringSystem>> systems;
+  for (int k = 0; k < n; ++k) {
+    laws.push_back(std::make_shared<cp::SlopeShiftLaw>(law));
+    systems.push_back(std::make_unique<ds::DrillStringSystem>(compare_system(c, laws.back())));
+  }
+  auto work = [&](int w) {
     try {
-      ds::StabilityAnalyzer an(sys, so, 1);
+      ds::StabilityAnalyzer an(*systems[static_cast<std::size_t>(w)], so, 1);
       for (long k = next++; k < total && !stop; k = next++) {
         const long i = k / rpm.size(), j = k % rpm.size();
-        G(i, j) = an.at(rpm[j], wob[i]).max_growth_rate;
+        const ds::StabilityPoint Q = an.at(rpm[j], wob[i]);
+        M.G(i, j) = Q.max_growth_rate;
+        const Verdict v = verdict(an, *laws[static_cast<std::size_t>(w)], errs, rpm[j], wob[i], Q.torque_slope,
+                                  Q.max_growth_rate, hint);  // the common point's critical slope first
+        M.P(i, j) = v.p_unstable;
+        M.Se(i, j) = v.slope_se;
+        M.Dstar(i, j) = v.monotone ? v.critical_shift : kNaN;
+        evals += v.evaluations;
         ++done;
       }
     } catch (...) {
@@ -438,27 +463,27 @@ Eigen::MatrixXd growth_map(const ds::DrillStringSystem& sys, const ds::Stability
     }
   };
   ctx.begin(task, static_cast<double>(total), "points");
-  const int n = static_cast<int>(std::max<long>(1, std::min<long>(threads, total)));
   std::vector<std::thread> pool;
-  for (int k = 1; k < n; ++k) pool.emplace_back(work);
+  for (int k = 1; k < n; ++k) pool.emplace_back(work, k);
   std::thread watcher([&] {
     while (done < total && !stop) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
       if (interrupt_requested()) stop = true;
     }
   });
-  work();
+  work(0);
   for (auto& th : pool) th.join();
   stop = true;
   watcher.join();
   ctx.update(static_cast<double>(done.load()));
   ctx.end();
   if (err) std::rethrow_exception(err);
-  return G;
+  M.evaluations = evals.load();
+  return M;
 }
 
-/// Area of {growth < 0} over the window by the trapezoidal rule on the grid [rpm · N].
-double stable_area(const Eigen::MatrixXd& G, const Eigen::VectorXd& rpm, const Eigen::VectorXd& wob) {
+/// Trapezoidal weights of the grid nodes [rpm · N].
+Eigen::MatrixXd area_weights(const Eigen::VectorXd& rpm, const Eigen::VectorXd& wob) {
   auto weights = [](const Eigen::VectorXd& x) {
     Eigen::VectorXd w = Eigen::VectorXd::Zero(x.size());
     for (long k = 0; k + 1 < x.size(); ++k) {
@@ -467,16 +492,21 @@ double stable_area(const Eigen::MatrixXd& G, const Eigen::VectorXd& rpm, const E
     }
     return w;
   };
-  const Eigen::VectorXd wr = weights(rpm), ww = weights(wob);
+  return weights(wob) * weights(rpm).transpose();
+}
+
+/// Area of {growth < 0} over the window by the trapezoidal rule on the grid [rpm · N].
+double stable_area(const Eigen::MatrixXd& G, const Eigen::VectorXd& rpm, const Eigen::VectorXd& wob) {
+  const Eigen::MatrixXd w = area_weights(rpm, wob);
   double A = 0;
-  for (long i = 0; i < G.rows(); ++i)
-    for (long j = 0; j < G.cols(); ++j)
-      if (G(i, j) < 0) A += ww[i] * wr[j];
+  for (long k = 0; k < G.size(); ++k)
+    if (G(k) < 0) A += w(k);
   return A;
 }
 
 void run_bit_compare(const Case& c, Output& out, RunContext& ctx) {
   const auto bits = bit_entries(c);
+  SceneWarnings warn("bit_compare");
   const CaseTable& st = c.table("stability");
   const CaseTable& bc = c.table("bit_compare");
   const Eigen::VectorXd rpm = linspace(st.real("rpm_min"), st.real("rpm_max"), st.integer("rpm_count"));
@@ -489,16 +519,35 @@ void run_bit_compare(const Case& c, Output& out, RunContext& ctx) {
   out.attr(g, "common_wob_N", wob0);
   const std::vector<std::string> cols{"slope_at_point_N_m_s", "slope_min_N_m_s", "slope_max_N_m_s", "stable_fraction",
                                       "stable_area_rpm_N", "growth_rate_at_point_1_s", "hfto_amplitude_rpm",
-                                      "dominant_frequency_Hz", "stick_fraction", "tob_at_point_N_m", "wall_s"};
+                                      "dominant_frequency_Hz", "stick_fraction", "tob_at_point_N_m", "wall_s",
+                                      "slope_se_at_point_N_m_s", "p_unstable_at_point", "expected_stable_area_rpm_N",
+                                      "hfto_amplitude_lo_rpm", "hfto_amplitude_hi_rpm"};
   Eigen::MatrixXd table = Eigen::MatrixXd::Constant(static_cast<long>(bits.size()), static_cast<long>(cols.size()), kNaN);
   std::vector<std::string> labels;
   const double window = (rpm[rpm.size() - 1] - rpm[0]) * (wob[wob.size() - 1] - wob[0]);
+  // Per bit, kept for the comparison with errors below.
+  struct BitResult {
+    std::string map_key;
+    GrowthMap M;
+    std::vector<cp::Sensitivity> sens;  ///< linear slope sensitivities per window point (k = i * n_rpm + j)
+    cp::Sensitivity sens_point;
+    double slope_point = 0, amp = kNaN, amp_lo = kNaN, amp_hi = kNaN;
+    std::vector<double> rho;
+    const cp::ForceMapData* data = nullptr;
+    std::shared_ptr<cp::MapBitLaw> law;
+  };
+  std::vector<BitResult> results;
+  const Eigen::MatrixXd Wt = area_weights(rpm, wob);
   for (std::size_t k = 0; k < bits.size() && !interrupt_requested(); ++k) {
     const auto t0 = std::chrono::steady_clock::now();
     const BitEntry& e = bits[k];
     labels.push_back(e.label);
     const auto law = entry_law(c, e);
-    const ds::DrillStringSystem sys = compare_system(c, law);
+    auto shifted = std::make_shared<cp::SlopeShiftLaw>(law);
+    const ds::DrillStringSystem sys = compare_system(c, shifted);
+    std::string note;
+    const std::unique_ptr<cp::SlopeErrors> errs = slope_errors(c, *law, &note);
+    if (!note.empty()) warn.add(e.label + ": " + note);
     const std::string bg = g + "/bits/" + e.label;
     out.attr(bg, "bit", law->bit().name);
     out.attr(bg, "bit_file", case_relative(c, e.bit_file));
@@ -509,35 +558,64 @@ void run_bit_compare(const Case& c, Output& out, RunContext& ctx) {
       for (long j = 0; j < rpm.size(); ++j) S(i, j) = cp::solve_at_wob(*law, rpm[j] * kRpm, wob[i]).slope;
     out.write(bg + "/torque_slope_N_m_s", S, "N m s/rad", "dTOB/dOmega at constant WOB (wob x rpm)");
     const cp::OperatingPoint P = cp::solve_at_wob(*law, rpm0 * kRpm, wob0);
-    // Stability map and the stable area.
-    const Eigen::MatrixXd G = growth_map(sys, stab_opts(c), rpm, wob, ctx.threads(), ctx, "bit_compare " + e.label + " map");
-    out.write(bg + "/max_growth_rate_1_s", G, "1/s", "max Re(lambda) (wob x rpm); NaN = not computed");
+    // The common point's verdict first (its critical slope seeds the map's).
     ds::StabilityAnalyzer an(sys, stab_opts(c), 5);
     const ds::StabilityPoint Q = an.at(rpm0, wob0);
+    const Verdict V0 = verdict(an, *shifted, errs.get(), rpm0, wob0, Q.torque_slope, Q.max_growth_rate);
+    // Stability map, p_unstable and the stable area.
+    BitResult R;
+    R.map_key = case_relative(c, e.map_file.empty() ? c.table("bit_rock").str("map_file") : e.map_file);
+    R.M = growth_map(c, law, errs.get(), stab_opts(c), rpm, wob, ctx.threads(), ctx, "bit_compare " + e.label + " map",
+                     V0.critical_slope);
+    R.law = law;
+    const Eigen::MatrixXd& G = R.M.G;
+    out.write(bg + "/max_growth_rate_1_s", G, "1/s", "max Re(lambda) (wob x rpm); NaN = not computed");
+    out.write(bg + "/p_unstable", R.M.P, "-", "probability that the point is unstable given the force map's errors");
+    out.write(bg + "/slope_se_N_m_s", R.M.Se, "N m s/rad", "standard error of the torque slope at constant WOB");
     long stable = 0, computed = 0;
     for (long i = 0; i < G.size(); ++i) {
       computed += std::isfinite(G(i)) ? 1 : 0;
       stable += G(i) < 0 ? 1 : 0;
     }
     const double area = stable_area(G, rpm, wob);
-    // Short time run at the common point: the HFTO amplitude.
-    double amp = kNaN, f_dom = kNaN, stick = kNaN;
-    if (bc.boolean("time_run") && !interrupt_requested()) {
+    double area_expected = 0;
+    for (long i = 0; i < G.size(); ++i) area_expected += Wt(i) * (1 - R.M.P(i));
+    if (errs) {
+      const cp::MapLawErrors lin(*law);
+      R.rho = lin.correlation();
+      R.data = &dynamic_cast<const cp::ForceMap&>(law->forces()).data();
+      for (long i = 0; i < wob.size(); ++i)
+        for (long j = 0; j < rpm.size(); ++j) R.sens.push_back(lin.at_wob(rpm[j] * kRpm, wob[i]).slope);
+      R.sens_point = lin.at_wob(rpm0 * kRpm, wob0).slope;
+    }
+    R.slope_point = P.slope;
+    // Short time runs at the common point: the HFTO amplitude, and with errors also at the
+    // slope shifted by ±1.96 SE (the amplitude's 95 % interval, the amplitude taken as monotone
+    // in the slope).
+    struct TimeResult {
+      double amp = kNaN, f_dom = kNaN, stick = kNaN;
+      std::vector<double> tk, wk;
+    };
+    auto time_run = [&](double shift, const std::string& what) {
+      TimeResult T;
+      auto sl = std::make_shared<cp::SlopeShiftLaw>(law);
+      sl->set_shift(shift);
+      const ds::DrillStringSystem tsys = compare_system(c, sl);
       const CaseTable& tt = c.table("time");
       ds::TimeRunOptions o;
       o.duration_s = tt.real("duration_s");
       o.sample_rate_Hz = tt.real("sample_rate_Hz");
-      o.integrator = integrator_options(c, sys);
-      const int b = sys.nodes() - 1;
-      Eigen::VectorXd y0 = sys.steady_state();
-      y0[sys.theta_index(b) + 1] += tt.real("perturbation_rad_s");
+      o.integrator = integrator_options(c, tsys);
+      const int b = tsys.nodes() - 1;
+      Eigen::VectorXd y0 = tsys.steady_state();
+      y0[tsys.theta_index(b) + 1] += tt.real("perturbation_rad_s");
       std::vector<double> ts, wb;
-      ctx.begin("bit_compare " + e.label + " time run", o.duration_s, "s simulated");
+      ctx.begin("bit_compare " + e.label + " " + what, o.duration_s, "s simulated");
       std::string failure;
       try {
-        ds::run_time(sys, y0, o, [&](double t, const Eigen::VectorXd& y) {
+        ds::run_time(tsys, y0, o, [&](double t, const Eigen::VectorXd& y) {
           ts.push_back(t);
-          wb.push_back(sys.node_omega(y.data(), b));
+          wb.push_back(tsys.node_omega(y.data(), b));
           return ctx.update(t);
         });
       } catch (const ds::IntegrationError& x) {
@@ -545,36 +623,154 @@ void run_bit_compare(const Case& c, Output& out, RunContext& ctx) {
       }
       ctx.end();
       if (!failure.empty()) throw RunError("bit_compare '" + e.label + "': integrator gave up: " + failure);
-      const Eigen::VectorXd T = vec(ts), W = vec(wb);
+      const Eigen::VectorXd Tv = vec(ts), W = vec(wb);
       int i0 = 0;
       const double m0 = tt.real("metrics_start_s") >= 0 ? tt.real("metrics_start_s") : 0.5 * (ts.empty() ? 0.0 : ts.back());
-      while (i0 < T.size() && T[i0] < m0) ++i0;
-      amp = ds::oscillation_amplitude(W, i0) / kRpm;
-      f_dom = ds::dominant_frequency(ds::amplitude_spectrum(W.tail(W.size() - i0), o.sample_rate_Hz), 0.0);
-      stick = ds::stick_fraction(W, 0.01 * rpm0 * kRpm, i0);
+      while (i0 < Tv.size() && Tv[i0] < m0) ++i0;
+      T.amp = ds::oscillation_amplitude(W, i0) / kRpm;
+      T.f_dom = ds::dominant_frequency(ds::amplitude_spectrum(W.tail(W.size() - i0), o.sample_rate_Hz), 0.0);
+      T.stick = ds::stick_fraction(W, 0.01 * rpm0 * kRpm, i0);
       // Keep at most ~20000 samples of the bit speed for the plots.
-      const long step = std::max<long>(1, static_cast<long>(T.size()) / 20000);
-      std::vector<double> tk, wk;
-      for (long i = 0; i < T.size(); i += step) {
-        tk.push_back(T[i]);
-        wk.push_back(W[i] / kRpm);
+      const long step = std::max<long>(1, static_cast<long>(Tv.size()) / 20000);
+      for (long i = 0; i < Tv.size(); i += step) {
+        T.tk.push_back(Tv[i]);
+        T.wk.push_back(W[i] / kRpm);
       }
-      out.write(bg + "/time/t_s", tk, "s", "time (decimated)");
-      out.write(bg + "/time/bit_rpm", wk, "rev/min", "bit speed at the common point");
+      return T;
+    };
+    double amp = kNaN, f_dom = kNaN, stick = kNaN;
+    if (bc.boolean("time_run") && !interrupt_requested()) {
+      const TimeResult T = time_run(0.0, "time run");
+      amp = T.amp;
+      f_dom = T.f_dom;
+      stick = T.stick;
+      out.write(bg + "/time/t_s", T.tk, "s", "time (decimated)");
+      out.write(bg + "/time/bit_rpm", T.wk, "rev/min", "bit speed at the common point");
+      if (errs && bc.boolean("amplitude_interval") && V0.slope_se > 0 && !interrupt_requested()) {
+        const double a1 = time_run(-1.959964 * V0.slope_se, "time run at slope - 1.96 SE").amp;
+        const double a2 = interrupt_requested() ? kNaN : time_run(1.959964 * V0.slope_se, "time run at slope + 1.96 SE").amp;
+        R.amp_lo = std::min(a1, a2);
+        R.amp_hi = std::max(a1, a2);
+      }
     }
+    R.amp = amp;
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double row[] = {P.slope, S.minCoeff(), S.maxCoeff(), computed ? static_cast<double>(stable) / static_cast<double>(computed) : kNaN,
-                          area, Q.max_growth_rate, amp, f_dom, stick, P.tob_N_m, wall};
+                          area, Q.max_growth_rate, amp, f_dom, stick, P.tob_N_m, wall,
+                          V0.slope_se, V0.p_unstable, area_expected, R.amp_lo, R.amp_hi};
     for (std::size_t j = 0; j < cols.size(); ++j) table(static_cast<long>(k), static_cast<long>(j)) = row[j];
     const std::string sk = "bit_compare." + e.label + ".";
     out.summary(sk + "slope_at_point_N_m_s", P.slope);
+    out.summary(sk + "slope_se_at_point_N_m_s", V0.slope_se);
+    out.summary(sk + "p_unstable_at_point", V0.p_unstable);
     out.summary(sk + "stable_fraction", row[3]);
     out.summary(sk + "stable_area_rpm_kN", area / 1e3);
+    out.summary(sk + "expected_stable_area_rpm_kN", area_expected / 1e3);
     out.summary(sk + "growth_rate_at_point_1_s", Q.max_growth_rate);
     out.summary(sk + "hfto_amplitude_rpm", amp);
+    out.summary(sk + "hfto_amplitude_lo_rpm", R.amp_lo);
+    out.summary(sk + "hfto_amplitude_hi_rpm", R.amp_hi);
     out.summary(sk + "dominant_frequency_Hz", f_dom);
     out.summary(sk + "wall_s", wall);
+    results.push_back(std::move(R));
   }
+  // The comparison with errors: draws of the map errors (one draw per distinct map file, shared
+  // by the bits on that map, independent between maps), each bit's slopes moved linearly by the
+  // draw and each window point stable unless its slope shift is at or below the point's
+  // critical shift; the stable area, the slope at the common point and their differences per
+  // draw give the intervals and P(bit A has the larger stable area).
+  const int draws = 4000;
+  const std::size_t nb = results.size();
+  std::vector<std::vector<double>> area_d(nb), slope_d(nb);
+  const auto seed0 = static_cast<std::uint64_t>(c.table("bit_rock").integer("map_error_seed"));
+  for (int r = 0; r < draws && nb > 0; ++r) {
+    std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> z;  // per map: (z_t, z_n)
+    for (const auto& R : results) {
+      if (!R.data || z.count(R.map_key)) continue;
+      const cp::ForceMapData q = cp::map_realisation(*R.data, cp::fnv1a64(R.map_key) + seed0 * 1000003u + static_cast<std::uint64_t>(r));
+      std::vector<double> zt(q.size(), 0.0), zn(q.size(), 0.0);
+      for (std::size_t k = 0; k < q.size(); ++k) {
+        if (R.data->ft_se_N_m[k] > 0) zt[k] = (q.ft_N_m[k] - R.data->ft_N_m[k]) / R.data->ft_se_N_m[k];
+        if (R.data->fn_se_N_m[k] > 0) zn[k] = (q.fn_N_m[k] - R.data->fn_N_m[k]) / R.data->fn_se_N_m[k];
+      }
+      z[R.map_key] = {std::move(zt), std::move(zn)};
+    }
+    for (std::size_t b = 0; b < nb; ++b) {
+      const auto& R = results[b];
+      auto shift = [&](const cp::Sensitivity& a) {
+        if (!R.data) return 0.0;
+        const auto& [zt, zn] = z.at(R.map_key);
+        double x = 0;
+        for (std::size_t k = 0; k < zt.size(); ++k) x += a.ft[k] * zt[k] + a.fn[k] * zn[k];
+        return x;
+      };
+      double A = 0;
+      for (long k = 0; k < R.M.G.size(); ++k) {
+        bool st;
+        if (!R.data) st = R.M.G(k) < 0;
+        else if (std::isnan(R.M.Dstar(k))) st = R.M.P(k) < 0.5;
+        else st = !(shift(R.sens[static_cast<std::size_t>(k)]) <= R.M.Dstar(k));
+        A += st ? Wt(k) : 0.0;
+      }
+      area_d[b].push_back(A);
+      slope_d[b].push_back(R.slope_point + shift(R.sens_point));
+    }
+  }
+  auto quantile = [](std::vector<double> v, double q) {
+    if (v.empty()) return kNaN;
+    std::sort(v.begin(), v.end());
+    const double x = q * static_cast<double>(v.size() - 1);
+    const auto i = static_cast<std::size_t>(x);
+    return i + 1 < v.size() ? v[i] + (x - static_cast<double>(i)) * (v[i + 1] - v[i]) : v.back();
+  };
+  for (std::size_t b = 0; b < nb; ++b) {
+    const std::string sk = "bit_compare." + labels[b] + ".";
+    out.summary(sk + "stable_area_lo_rpm_kN", quantile(area_d[b], 0.025) / 1e3);
+    out.summary(sk + "stable_area_hi_rpm_kN", quantile(area_d[b], 0.975) / 1e3);
+  }
+  const std::vector<std::string> pcols{"bit_a", "bit_b", "slope_diff_N_m_s", "slope_diff_lo_N_m_s", "slope_diff_hi_N_m_s",
+                                       "stable_area_diff_rpm_N", "stable_area_diff_lo_rpm_N", "stable_area_diff_hi_rpm_N",
+                                       "p_a_more_stable", "hfto_amplitude_diff_rpm", "hfto_amplitude_diff_lo_rpm",
+                                       "hfto_amplitude_diff_hi_rpm"};
+  std::vector<std::vector<double>> prow;
+  for (std::size_t a = 0; a < nb; ++a)
+    for (std::size_t b = a + 1; b < nb; ++b) {
+      std::vector<double> ds_, da;
+      double more = 0;
+      for (int r = 0; r < draws; ++r) {
+        ds_.push_back(slope_d[a][r] - slope_d[b][r]);
+        da.push_back(area_d[a][r] - area_d[b][r]);
+        more += area_d[a][r] > area_d[b][r] ? 1.0 : area_d[a][r] == area_d[b][r] ? 0.5 : 0.0;
+      }
+      const double pm = more / draws;
+      const auto& A = results[a];
+      const auto& B = results[b];
+      // Amplitude difference: the two bits' intervals combined conservatively (no joint draw).
+      const double amp_d = A.amp - B.amp, amp_lo = A.amp_lo - B.amp_hi, amp_hi = A.amp_hi - B.amp_lo;
+      prow.push_back({static_cast<double>(a), static_cast<double>(b), A.slope_point - B.slope_point, quantile(ds_, 0.025),
+                      quantile(ds_, 0.975), table(static_cast<long>(a), 4) - table(static_cast<long>(b), 4),
+                      quantile(da, 0.025), quantile(da, 0.975), pm, amp_d, amp_lo, amp_hi});
+      const std::string pk = "bit_compare.pairs." + labels[a] + "_vs_" + labels[b] + ".";
+      out.summary(pk + "slope_diff_N_m_s", A.slope_point - B.slope_point);
+      out.summary(pk + "slope_diff_lo_N_m_s", quantile(ds_, 0.025));
+      out.summary(pk + "slope_diff_hi_N_m_s", quantile(ds_, 0.975));
+      out.summary(pk + "stable_area_diff_rpm_kN", (table(static_cast<long>(a), 4) - table(static_cast<long>(b), 4)) / 1e3);
+      out.summary(pk + "stable_area_diff_lo_rpm_kN", quantile(da, 0.025) / 1e3);
+      out.summary(pk + "stable_area_diff_hi_rpm_kN", quantile(da, 0.975) / 1e3);
+      out.summary(pk + "p_more_stable", pm);
+      out.summary(pk + "hfto_amplitude_diff_rpm", amp_d);
+      out.summary(pk + "hfto_amplitude_diff_lo_rpm", amp_lo);
+      out.summary(pk + "hfto_amplitude_diff_hi_rpm", amp_hi);
+    }
+  Eigen::MatrixXd PT(static_cast<long>(prow.size()), static_cast<long>(pcols.size()));
+  for (std::size_t i = 0; i < prow.size(); ++i)
+    for (std::size_t j = 0; j < pcols.size(); ++j) PT(static_cast<long>(i), static_cast<long>(j)) = prow[i][j];
+  out.write(g + "/pairs", PT, "-",
+            "one row per pair of bits (a < b, row indices of /bit_compare/table), columns named by 'pair_columns': "
+            "differences a - b with 95 % intervals from draws of the map errors, P(a has the larger stable area)");
+  out.write_strings(g + "/pair_columns", pcols, "column names of /bit_compare/pairs");
+  out.summary("bit_compare.error_draws", static_cast<double>(draws));
+  warn.write(out);
   out.write(g + "/table", Eigen::MatrixXd(table.topRows(static_cast<long>(labels.size()))), "-",
             "one row per bit, columns named by the 'columns' dataset (units in their names)");
   out.write_strings(g + "/columns", cols, "column names of /bit_compare/table");
@@ -613,7 +809,9 @@ void register_coupling_scenes() {
   r.add_table({"bit_compare", "Bit designs (or wear states) through the same string and operating window.", false, 0, 1,
                {real("rpm", "rev/min", -1.0, -1, 2000, "common point of the time runs (-1: top_drive.rpm)"),
                 real("wob_N", "N", -1.0, -1, 2e6, "common point of the time runs (-1: axial.wob_N)"),
-                boolean("time_run", true, "run [time].duration_s at the common point per bit (HFTO amplitude)")}});
+                boolean("time_run", true, "run [time].duration_s at the common point per bit (HFTO amplitude)"),
+                boolean("amplitude_interval", true,
+                        "with map errors: two more time runs per bit at the slope -/+ 1.96 SE (the amplitude's 95 % interval)")}});
   r.add_table({"bit_compare.bit", "One bit ([[bit_compare.bit]], two or more): its design and force map.", true, 1, 20,
                {text("label", "", "name in the outputs (\"\": the bit file's stem)"),
                 text("bit_file", "", "bit design (TOML), relative to the case file"),

@@ -92,41 +92,6 @@ double stability_rpm_min(const Case& c) {
   return st.boolean("map") ? std::min(rpm0, st.real("rpm_min")) : rpm0;
 }
 
-/// A point's verdict with the map's errors: the slope's SE and the probability that the point is
-/// unstable (coupling/uncertainty.hpp), the growth rate evaluated through the analyzer at shifted
-/// slopes. Without errors (an analytic law, a map without SEs) p is the nominal verdict.
-struct Verdict {
-  double slope_se = 0, tob_se = 0, p_unstable = 0, critical_slope = 0, coverage = 0;
-  int evaluations = 0;
-  bool monotone = true;
-};
-
-Verdict verdict(ds::StabilityAnalyzer& an, coupling::SlopeShiftLaw& law, const coupling::SlopeErrors* E, double rpm,
-                double wob, double slope, double g0, double critical_slope_hint = std::nan("")) {
-  Verdict v;
-  v.p_unstable = g0 >= 0 ? 1.0 : 0.0;
-  v.critical_slope = std::nan("");
-  if (!E) return v;
-  const auto a = E->at_wob(rpm * kRpmToRad, wob);
-  v.slope_se = a.slope_se;
-  v.tob_se = a.tob_se_N_m;
-  v.coverage = a.coverage.tob_outside;
-  auto g = [&](double d) {
-    law.set_shift(d);
-    const double r = an.at(rpm, wob).max_growth_rate;
-    law.set_shift(0.0);
-    return r;
-  };
-  coupling::InstabilityOptions o;
-  o.hint = critical_slope_hint - slope;  // tried first (two evaluations), NaN: none
-  const coupling::InstabilityProbability P = E->probability(a, g, g0, o);
-  v.p_unstable = P.p_unstable;
-  v.critical_slope = slope + P.critical_shift;
-  v.evaluations = P.evaluations;
-  v.monotone = P.monotone;
-  return v;
-}
-
 void run_stability(const Case& c, Output& out, RunContext& ctx) {
   // Interrupts are checked between the dense solves (one solve itself runs to its end; the
   // resource check bounds its size before the run).
