@@ -393,6 +393,7 @@ def plot_string_stability(rd, ctx):
         return figs
     for sub, name, func in (("torque_curve", "torque_curve", plot_torque_curve),
                             ("map", "stability_map", plot_stability_map),
+                            ("map", "p_unstable", plot_p_unstable),
                             ("point", "stability_point", plot_stability_point)):
         if rd.group("/string_stability/" + sub, quiet=True) is None:
             note("/string_stability/%s absent: skipping %s plot" % (sub, name))
@@ -575,6 +576,47 @@ def plot_stability_map(rd, ctx):
     ax.set_title("Frequency of the most unstable mode (growth > 0 only)")
     ax.set_xlabel(xlab)
     ax.set_ylabel(ylab)
+    return fig
+
+
+def plot_p_unstable(rd, ctx):
+    """Probability of instability given the force map's errors, with the operating point."""
+    base = "/string_stability/map"
+    rpm, rpm_unit = rd.array(base + "/rpm", ndim=1, quiet=True)
+    wob, wob_unit = rd.array(base + "/wob_N", ndim=1, quiet=True)
+    p, _ = rd.array(base + "/p_unstable", ndim=2, quiet=True)
+    if rpm is None or wob is None or p is None or rpm.size < 2 or wob.size < 2:
+        note("no p_unstable map (older file or a one-line map): skipping p_unstable plot")
+        return None
+    if not check_shape(base + "/p_unstable", p, (wob.size, rpm.size)):
+        return None
+    wob_kN, wob_u = convert(wob, wob_unit, "force_kN", base + "/wob_N")
+    rpm_s, wob_s, (p,) = _sorted_grid(rpm, wob_kN, p)
+    grp = rd.group(base, quiet=True)
+    model = attr_str(grp, "error_model", "?") if grp is not None else "?"
+    fig, axes = new_figure(ctx, "Probability of instability (map errors: %s)" % model, figsize=(8, 5.5))
+    ax = axes[0, 0]
+    ax.grid(False)
+    pm = ax.pcolormesh(rpm_s, wob_s, np.ma.masked_invalid(p), shading="nearest", cmap="RdBu_r", vmin=0.0, vmax=1.0)
+    cb = fig.colorbar(pm, ax=ax)
+    cb.set_label("p_unstable [-]")
+    data = np.ma.masked_invalid(p)
+    levels = [lv for lv in (0.05, 0.5, 0.95) if data.count() and data.min() < lv < data.max()]
+    if levels:
+        cs = ax.contour(rpm_s, wob_s, data, levels=levels, colors="k", linewidths=1.0,
+                        linestyles=["dotted", "solid", "dashed"][:len(levels)])
+        ax.clabel(cs, fmt="%.2f", fontsize=8)
+    pt = rd.group("/string_stability/point", quiet=True)
+    if pt is not None:
+        r0, w0, p0 = attr_float(pt, "rpm"), attr_float(pt, "wob_N"), attr_float(pt, "p_unstable")
+        if r0 is not None and w0 is not None:
+            w0_kN, _ = convert(np.array([w0]), "N", "force_kN", "/string_stability/point wob_N")
+            ax.plot([r0], [w0_kN[0]], marker="*", markersize=14, color="gold", markeredgecolor="k", linestyle="none",
+                    label="operating point" + ("" if p0 is None else " (p = %.2f)" % p0))
+            ax.legend(loc="best", fontsize=8, framealpha=0.85)
+    ax.set_title("P(unstable) given the force map's errors")
+    ax.set_xlabel(label("rotary speed", rpm_unit or "rpm"))
+    ax.set_ylabel(label("WOB", wob_u))
     return fig
 
 

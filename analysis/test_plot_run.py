@@ -23,7 +23,7 @@ SCRIPT = os.path.join(HERE, "plot_run.py")
 PYTHON = "/usr/bin/python3"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
-ALL_PLOTS = ["modes", "mode_shapes", "torque_curve", "stability_map", "stability_point",
+ALL_PLOTS = ["modes", "mode_shapes", "torque_curve", "stability_map", "p_unstable", "stability_point",
              "time_series", "time_zoom", "spectrum"]
 TIME_PLOTS = ["time_series", "time_zoom", "spectrum"]
 
@@ -84,6 +84,10 @@ def write_string_stability(f, single_wob=False, point=True):
     put(mp, "max_growth_rate_1_s", growth, "1/s")
     put(mp, "frequency_Hz", 0.2 + 0.001 * R + 0.0 * W, "Hz")
     put(mp, "hohl_max_growth_1_s", growth + 0.3, "1/s")
+    if not single_wob:
+        # p_unstable of a slope error: a normal cdf of the growth over its spread
+        put(mp, "p_unstable", 0.5 * (1 + np.tanh(growth / 0.5)), "-")
+        mp.attrs["error_model"] = "linear"
 
     if point:
         pt = g.create_group("point")

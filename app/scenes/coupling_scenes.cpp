@@ -590,8 +590,7 @@ void run_bit_compare(const Case& c, Output& out, RunContext& ctx) {
     }
     R.slope_point = P.slope;
     // Short time runs at the common point: the HFTO amplitude, and with errors also at the
-    // slope shifted by ±1.96 SE (the amplitude's 95 % interval, the amplitude taken as monotone
-    // in the slope).
+    // slope shifted by ±1.96 SE (the amplitude's range over the slope's 95 % interval).
     struct TimeResult {
       double amp = kNaN, f_dom = kNaN, stick = kNaN;
       std::vector<double> tk, wk;
@@ -649,8 +648,9 @@ void run_bit_compare(const Case& c, Output& out, RunContext& ctx) {
       if (errs && bc.boolean("amplitude_interval") && V0.slope_se > 0 && !interrupt_requested()) {
         const double a1 = time_run(-1.959964 * V0.slope_se, "time run at slope - 1.96 SE").amp;
         const double a2 = interrupt_requested() ? kNaN : time_run(1.959964 * V0.slope_se, "time run at slope + 1.96 SE").amp;
-        R.amp_lo = std::min(a1, a2);
-        R.amp_hi = std::max(a1, a2);
+        // The range over the three slopes (the amplitude need not be monotone in the slope).
+        R.amp_lo = std::min({a1, a2, amp});
+        R.amp_hi = std::max({a1, a2, amp});
       }
     }
     R.amp = amp;
