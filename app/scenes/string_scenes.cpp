@@ -523,6 +523,17 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
   out.summary("string_time.growth_rate_fit_1_s", sigma);
   out.summary("string_time.growth_rate_predicted_1_s", P.max_growth_rate);
   out.summary("string_time.growth_window_s", g1 - g0);
+  // The bit law at the run's operating point, with the force map's errors where it has them.
+  out.summary("string_time.tob_N_m", P.tob_N_m);
+  out.summary("string_time.torque_slope_N_m_s", P.torque_slope);
+  if (c.table("axial").str("mode") == "constant_wob") {
+    std::string note;
+    if (const auto errs = slope_errors(c, sys.law(), &note)) {
+      const auto a = errs->at_wob(P.rpm * kRpmToRad, P.wob_N);
+      out.summary("string_time.tob_se_N_m", a.tob_se_N_m);
+      out.summary("string_time.slope_se_N_m_s", a.slope_se);
+    }
+  }
   out.summary("string_time.peak_yield_ratio", peak_yield);
   out.summary("string_time.simulated_s", t_end);
   out.summary("string_time.steps", static_cast<double>(s.steps));

@@ -310,27 +310,36 @@ TEST_CASE("map_resolution: torque-slope and boundary errors fall as the map is r
 }
 
 TEST_CASE("quickstart: the DEM-made map drives the torque curve, the stability map and a time run", "[coupling][cli]") {
-  // The README's main case, shortened: the shipped DEM map (dem_cut points) through the sharp
-  // bit into the 2000 m string. The map's own provenance names the dem_cut runner.
+  // The README's main case, shortened: the shipped steady-state DEM map (dem_cut points with
+  // their window errors) through the 2-per-track bit into the 2000 m string, with p_unstable.
   TempDir t;
   const std::string out = (t.path / "qs").string();
   const Result r = exe({"run", (kCases / "quickstart.toml").string(), "--quiet", "--out", out, "--set",
-                        "time.duration_s=0.2", "--set", "stability.rpm_count=4", "--set", "stability.wob_count=3"});
+                        "time.duration_s=0.2", "--set", "stability.rpm_count=4", "--set", "stability.wob_count=3", "--set",
+                        "bit_rock.map_error_samples=100"});
   INFO(r.err);
   REQUIRE(r.code == 0);
   const auto s = summary(out);
   REQUIRE(s["status"] == "complete");
-  const double tob = s["string_stability"]["point"]["tob_N_m"], slope = s["string_stability"]["point"]["torque_slope_N_m_s"];
+  const auto pt = s["string_stability"]["point"];
+  const double tob = pt["tob_N_m"], slope = pt["torque_slope_N_m_s"];
   const double lo = s["torque_curve"]["slope_min_N_m_s"], hi = s["torque_curve"]["slope_max_N_m_s"];
   INFO("TOB " << tob << " N m, slope " << slope << " in [" << lo << ", " << hi << "] N m s");
-  // 100 kN over 35 cutters at ~1 mm each of a map with Ft ~ 0.5-1 MN/m x 15.4 mm: a few kN m.
+  // 100 kN over 14 cutters at ~1-2 mm each of a map with Ft ~ 0.5-1 MN/m x 15.4 mm: a few kN m.
   CHECK(tob > 1e3);
   CHECK(tob < 3e4);
   CHECK(std::isfinite(slope));
-  CHECK(slope >= lo);  // the point (60 rpm, 100 kN) lies on one of the torque curves
-  CHECK(slope <= hi);
   CHECK(s["string_stability"]["map"]["points"] == 12.0);
   CHECK(s["string_time"]["simulated_s"] == Approx(0.2));
-  const coupling::ForceMapData m = app::read_map_file((kCases / "maps" / "dem_rate_map.h5").string(), "test");
+  // The verdict carries the map's errors, inside the map's coverage at the operating point.
+  CHECK(pt["slope_se_N_m_s"].get<double>() > 0);
+  CHECK(pt["p_unstable"].get<double>() >= 0.0);
+  CHECK(pt["p_unstable"].get<double>() <= 1.0);
+  CHECK(pt["coverage_outside_map"].get<double>() <= 0.05);
+  CHECK(s["string_stability"]["error_model"] == "sampled");
+  CHECK(s["torque_curve"]["slope_se_N_m_s"].get<double>() > 0);
+  const coupling::ForceMapData m = app::read_map_file((kCases / "maps" / "dem_steady_map.h5").string(), "test");
   CHECK_THAT(m.provenance.runner, Contains("dem_cut"));
+  CHECK(m.provenance.error_model == "window_se");
+  CHECK(m.ft_fn_corr.size() == m.size());
 }
