@@ -314,11 +314,11 @@ void run_torque_curve(const Case& c, Output& out, RunContext&) {
     }
     out.attr(pg, "rpm", rpm0);
     out.attr(pg, "wob_N", wob0);
-    out.attr(pg, "tob_N_m", P.tob_N_m);
-    out.attr(pg, "tob_se_N_m", tse);
-    out.attr(pg, "slope_N_m_s", P.slope);
-    out.attr(pg, "slope_se_N_m_s", se);
-    out.attr(pg, "coverage_outside_map", cov);
+    out.write_scalar(pg + "/tob_N_m", P.tob_N_m, "N m", "TOB at the operating point (constant WOB)");
+    out.write_scalar(pg + "/tob_se_N_m", tse, "N m", "its standard error from the force map's errors");
+    out.write_scalar(pg + "/slope_N_m_s", P.slope, "N m s/rad", "dTOB/dOmega at constant WOB at the operating point");
+    out.write_scalar(pg + "/slope_se_N_m_s", se, "N m s/rad", "its standard error from the force map's errors");
+    out.write_scalar(pg + "/coverage_outside_map", cov, "-", "share of TOB from cutters outside the force map's data");
     out.summary("torque_curve.point_rpm", rpm0);
     out.summary("torque_curve.point_wob_N", wob0);
     out.summary("torque_curve.tob_N_m", P.tob_N_m);

@@ -121,12 +121,15 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   {
     const std::string pg = "/string_stability/point";
     out.attr(pg, "error_model", error_model);
-    out.attr(pg, "p_unstable", V.p_unstable);
-    out.attr(pg, "slope_se_N_m_s", V.slope_se);
-    out.attr(pg, "slope_z", V.slope_se > 0 ? P.torque_slope / V.slope_se : std::nan(""));
-    out.attr(pg, "critical_slope_N_m_s", V.critical_slope);
-    out.attr(pg, "tob_se_N_m", V.tob_se);
-    out.attr(pg, "coverage_outside_map", V.coverage);
+    out.attr(pg, "p_unstable", V.p_unstable);  // also as an attribute, for the plots
+    out.write_scalar(pg + "/p_unstable", V.p_unstable, "-", "probability that the point is unstable given the force map's errors");
+    out.write_scalar(pg + "/slope_se_N_m_s", V.slope_se, "N m s/rad", "standard error of the torque slope at constant WOB");
+    out.write_scalar(pg + "/slope_z", V.slope_se > 0 ? P.torque_slope / V.slope_se : std::nan(""), "-",
+                     "torque slope over its standard error");
+    out.write_scalar(pg + "/critical_slope_N_m_s", V.critical_slope, "N m s/rad",
+                     "torque slope at which the point turns unstable (NaN: no single crossing within 5 SE)");
+    out.write_scalar(pg + "/tob_se_N_m", V.tob_se, "N m", "standard error of TOB at constant WOB");
+    out.write_scalar(pg + "/coverage_outside_map", V.coverage, "-", "share of the bit torque from cutters outside the force map's data");
     out.summary("string_stability.point.p_unstable", V.p_unstable);
     out.summary("string_stability.point.slope_se_N_m_s", V.slope_se);
     out.summary("string_stability.point.slope_z", V.slope_se > 0 ? P.torque_slope / V.slope_se : std::nan(""));
@@ -287,6 +290,9 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
     }
   out.summary("string_stability.map.p_unstable_max", p_max);
   out.summary("string_stability.map.p_unstable_mean", p_n ? p_sum / static_cast<double>(p_n) : 0.0);
+  out.write_scalar("/string_stability/map/p_unstable_max", p_max, "-", "largest p_unstable of the map");
+  out.write_scalar("/string_stability/map/p_unstable_mean", p_n ? p_sum / static_cast<double>(p_n) : 0.0, "-",
+                   "mean p_unstable over the map's points");
   out.summary("string_stability.map.p_evaluations", static_cast<double>(evaluations.load()));
   out.summary("string_stability.map.p_nonmonotone_points", static_cast<double>(nonmonotone.load()));
   out.summary("string_stability.map.coverage_outside_map_max", cov_max);
