@@ -18,6 +18,8 @@ include(cmake/version.cmake)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED)
 find_package(Boost 1.74 REQUIRED)
+# Sparse eigen solvers of large drill strings (Lanczos / shift-invert Arnoldi; header-only).
+find_package(Spectra 1.0 REQUIRED)
 # Optional: force_map sweeps across MPI ranks (OpenMPI); without it the sweep uses threads only.
 option(DRILLSIM_USE_MPI "Distribute force_map sweeps over MPI ranks when MPI is found" ON)
 if(DRILLSIM_USE_MPI)

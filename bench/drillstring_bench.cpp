@@ -11,12 +11,18 @@
 //     the default solver settings and at the settings that were the default before (absolute
 //     states, BDF up to order 5, angle/rate tolerances 1e-7 rad, 1e-5 rad/s); and the cost of
 //     the linear stability at 5 rpm with the cell count of the resolution rule.
-// Usage: drillstring_bench [map|time|regen|all] [--quick]   (--quick: 20 × 20 map, 2 s run)
+//  4. large strings (1 m elements, 1–10 km): the sparse path's string_modes (200 modes), the
+//     stability at one point, 0.1 s of the time run, and peak memory, with the dense path
+//     side by side on the smallest string.
+// Usage: drillstring_bench [map|time|regen|large|all] [--quick]   (--quick: 20 × 20 map, 2 s
+// run, large strings up to 5 km)
 #include "drillsim/drillstring/metrics.hpp"
 #include "drillsim/drillstring/stability.hpp"
 #include "drillsim/drillstring/time_domain.hpp"
 
 #include <Eigen/Eigenvalues>
+
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -344,6 +350,64 @@ void bench_regen(bool quick) {
   std::printf("\n");
 }
 
+// Peak resident memory of the process so far [MB] (sizes run in ascending order, so the peak
+// after a size is that size's).
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+
+// L m of string, all 1 m elements: L − 200 m of drill pipe on 100 m HWDP and 100 m collars.
+ds::StringParams long_string(double L) {
+  ds::StringParams p = hfto_string(1.0, 1.0);
+  p.sections[0].length_m = L - 200.0;
+  p.sections[1].max_element_m = 1.0;
+  return p;
+}
+
+void bench_large(bool quick) {
+  std::printf("## Large strings: 1 m elements, 60 rpm / 100 kN (sparse path unless noted)\n\n");
+  std::printf("| string | nodes | states | path | build [s] | modes (200) [s] | stability point [s] | shifts | max Re λ [1/s] | 0.1 s run [s] | steps | peak RSS [MB] |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::vector<double> lengths{1000.0, 2500.0, 5000.0, 10000.0};
+  if (quick) lengths.pop_back();
+  auto one = [&](double L, ds::MatrixPath mp) {
+    const ds::StringParams p = long_string(L);
+    ds::ModelOptions mo;
+    mo.matrices = mp;
+    double t0 = now_s();
+    const ds::DrillStringSystem sys(p, hfto_law(), mo);
+    const double t_build = now_s() - t0;
+    t0 = now_s();
+    const ds::Modes m = ds::string_modes(sys.torsion_K_free(), sys.torsion_M_free(), 0, 200);
+    const double t_modes = now_s() - t0;
+    t0 = now_s();
+    ds::StabilityOptions so;
+    so.low_rank_update = false;
+    ds::StabilityAnalyzer an(sys, so, 20);
+    const ds::StabilityPoint P = an.at(60.0, 100e3);
+    const double t_stab = now_s() - t0;
+    t0 = now_s();
+    ds::TimeRunOptions o;
+    o.duration_s = 0.1;
+    o.sample_rate_Hz = 4000;
+    o.integrator = ds::default_integrator_options(sys);
+    Eigen::VectorXd y0 = sys.steady_state();
+    y0[sys.theta_index(sys.nodes() - 1) + 1] += 0.01;
+    const ds::TimeRunResult r = ds::run_time(sys, y0, o, [](double, const Eigen::VectorXd&) { return true; });
+    const double t_time = now_s() - t0;
+    std::printf("| %.1f km | %d | %d | %s | %.2f | %.2f | %.2f | %ld | %.4f | %.2f | %ld | %.0f |\n", L / 1000, sys.nodes(),
+                sys.size(), sys.sparse() ? "sparse" : "dense", t_build, t_modes, t_stab, an.sparse_shifts(),
+                P.max_growth_rate, t_time, r.stats.steps, peak_rss_mb());
+    (void)m;
+    std::fflush(stdout);
+  };
+  one(lengths.front(), ds::MatrixPath::Dense);
+  for (double L : lengths) one(L, ds::MatrixPath::Sparse);
+  std::printf("\n");
+}
+
 int main(int argc, char** argv) {
   std::string what = "all";
   bool quick = false;
@@ -351,12 +415,13 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else what = argv[i];
   }
-  if (what != "all" && what != "map" && what != "time" && what != "regen") {
-    std::fprintf(stderr, "usage: drillstring_bench [map|time|regen|all] [--quick]\n");
+  if (what != "all" && what != "map" && what != "time" && what != "regen" && what != "large") {
+    std::fprintf(stderr, "usage: drillstring_bench [map|time|regen|large|all] [--quick]\n");
     return 2;
   }
   if (what == "all" || what == "map") bench_map(quick);
   if (what == "all" || what == "time") bench_time(quick);
   if (what == "all" || what == "regen") bench_regen(quick);
+  if (what == "all" || what == "large") bench_large(quick);
   return 0;
 }

@@ -5,6 +5,6 @@ add_library(drillsim::drillstring ALIAS drillsim_drillstring)
 target_include_directories(drillsim_drillstring PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(drillsim_drillstring
   PUBLIC Eigen3::Eigen
-  PRIVATE drillsim::options SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
+  PRIVATE drillsim::options Spectra::Spectra SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
           SUNDIALS::sunmatrixband_shared SUNDIALS::sunlinsoldense_shared SUNDIALS::sunlinsolband_shared
           SUNDIALS::sunnonlinsolfixedpoint_shared Boost::headers)

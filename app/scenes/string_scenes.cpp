@@ -63,8 +63,10 @@ void run_modes(const Case& c, Output& out, RunContext& ctx) {
   const long count = c.table("modes").integer("count");
   const ds::StringFE& fe = sys.fe();
   out.write("/string_modes/z_m", fe.torsion.z_m, "m", "node depth below the top");
-  auto bar = [&](const std::string& g, const Eigen::MatrixXd& K, const Eigen::MatrixXd& M, int first) {
-    const ds::Modes m = ds::modal_analysis(K, M, first);
+  auto bar = [&](const std::string& g, const Eigen::SparseMatrix<double>& K, const Eigen::SparseMatrix<double>& M,
+                 int first) {
+    // Dense (every mode) for small strings, sparse Lanczos for the lowest `count` above.
+    const ds::Modes m = ds::string_modes(K, M, first, static_cast<int>(std::min<long>(count, K.rows())));
     const int k = static_cast<int>(std::min<long>(count, m.omega_rad_s.size()));
     out.write(g + "/frequency_Hz", Eigen::VectorXd(m.frequency_Hz().head(k)), "Hz", "natural frequencies");
     out.write(g + "/shapes", Eigen::MatrixXd(m.shapes.leftCols(k)), "1/sqrt(kg)",
@@ -231,7 +233,10 @@ constexpr double kDopriStabilityLimit = 3.3;  // |λ h| on the imaginary axis, D
 /// (regenerative) the upwind transport over the delay cells [1/s].
 double spectral_radius(const ds::DrillStringSystem& sys, const ds::StabilityAnalyzer& an) {
   double r = an.torsional_omega().size() ? an.torsional_omega().maxCoeff() : 0.0;
-  if (sys.has_axial()) {
+  if (sys.sparse()) {  // only the lowest modes are computed: the Gershgorin bound instead
+    r = ds::omega_max_bound_rad_s(sys.torsion_K_free(), sys.torsion_M_free());
+    if (sys.has_axial()) r = std::max(r, ds::omega_max_bound_rad_s(sys.fe().axial.K, sys.fe().axial.M));
+  } else if (sys.has_axial()) {
     const int a0 = sys.params().axial.mode == ds::AxialMode::TopVelocity ? 1 : 0;
     const int na = sys.nodes() - a0;
     const ds::Modes ma = ds::modal_analysis(sys.fe().axial.K.block(a0, a0, na, na),
@@ -297,7 +302,7 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
   const ds::StringFE& fe = sys.fe();
   std::vector<double> elem_k, elem_ty;
   for (int e = 0; e + 1 < sys.nodes(); ++e) {
-    elem_k.push_back(-fe.torsion.K(e, e + 1));
+    elem_k.push_back(-fe.torsion.K.coeff(e, e + 1));
     elem_ty.push_back(sys.params().sections[static_cast<std::size_t>(fe.section_of_element[static_cast<std::size_t>(e)])].torsional_yield_torque_N_m());
   }
   double peak_yield = 0;

@@ -159,6 +159,8 @@ class CvodeIntegrator final : public Integrator {
   CvodeMemPtr mem_;
 
   Eigen::MatrixXd jac_scratch_;  ///< dense Jacobian handed to OdeSystem::jacobian
+  bool sparse_jac_ = false;      ///< band solver fed by OdeSystem::sparse_jacobian (no n×n matrix)
+  std::vector<Eigen::Triplet<double>> jac_entries_;
   std::vector<int> root_info_;
   double t_ = 0.0;
 
@@ -227,10 +229,14 @@ CvodeIntegrator::CvodeIntegrator(const OdeSystem& sys, const IntegratorOptions& 
     // Newton is CVODE's default nonlinear solver once a linear solver is attached.
     check(CVodeSetLinearSolver(mem_.get(), ls_.get(), A_.get()), "CVodeSetLinearSolver");
 
-    // Probe once whether the system provides an analytic Jacobian.
-    jac_scratch_ = Eigen::MatrixXd::Zero(n_, n_);
-    analytic_jac_ = sys_.jacobian(t0, y0.data(), jac_scratch_);
-    if (analytic_jac_) {
+    // Probe once whether the system provides an analytic Jacobian: entries (band solver, large
+    // systems: no n×n scratch) or a dense matrix.
+    sparse_jac_ = band_ && sys_.sparse_jacobian(t0, y0.data(), jac_entries_);
+    if (sparse_jac_) {
+      analytic_jac_ = true;
+      check(CVodeSetJacFn(mem_.get(), &CvodeIntegrator::jac_cb), "CVodeSetJacFn");
+    } else if (jac_scratch_ = Eigen::MatrixXd::Zero(n_, n_);
+               (analytic_jac_ = sys_.jacobian(t0, y0.data(), jac_scratch_))) {
       if (jac_scratch_.rows() != n_ || jac_scratch_.cols() != n_) {
         throw std::invalid_argument("OdeSystem::jacobian must not resize J");
       }
@@ -434,6 +440,23 @@ int CvodeIntegrator::jac_cb(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatri
   auto* self = static_cast<CvodeIntegrator*>(user_data);
   Eigen::MatrixXd& Jd = self->jac_scratch_;
   const sunindextype n = self->n_;
+  if (self->sparse_jac_) {
+    try {
+      if (!self->sys_.sparse_jacobian(t, N_VGetArrayPointer(y), self->jac_entries_))
+        throw std::logic_error("OdeSystem::sparse_jacobian returned false after providing a Jacobian");
+    } catch (...) {
+      self->pending_ = std::current_exception();
+      return -1;
+    }
+    SUNMatZero(J);
+    const sunindextype mu = self->mu_, ml = self->ml_;
+    for (const auto& e : self->jac_entries_) {
+      const sunindextype i = e.row(), j = e.col();
+      if (!std::isfinite(e.value())) return 1;  // recoverable
+      if (i - j <= ml && j - i <= mu) SM_ELEMENT_B(J, i, j) += e.value();
+    }
+    return 0;
+  }
   try {
     Jd.setZero();
     if (!self->sys_.jacobian(t, N_VGetArrayPointer(y), Jd)) {

@@ -1,6 +1,8 @@
 #include "drillsim/drillstring/stability.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SparseLU>
+#include <Spectra/GenEigsComplexShiftSolver.h>
 
 #include <algorithm>
 #include <cmath>
@@ -9,10 +11,59 @@
 
 namespace drillsim::ds {
 
+namespace {
+using cd = std::complex<double>;
+using SpMat = Eigen::SparseMatrix<double>;
+using SpMatC = Eigen::SparseMatrix<cd>;
+
+// Spectra operator y = Re{(A − σI)⁻¹ x} for A = S + P Qᵀ (S sparse: the state matrix without
+// the low-rank modal damping, P Qᵀ that damping). Woodbury: (B + PQᵀ)⁻¹ = B⁻¹ − B⁻¹P
+// (I + QᵀB⁻¹P)⁻¹ QᵀB⁻¹ with B = S − σI factored by sparse LU (banded fill for the string).
+class LowRankShiftSolve {
+ public:
+  using Scalar = double;
+  LowRankShiftSolve(const SpMat& S, const Eigen::MatrixXd& P, const Eigen::MatrixXd& Q) : S_(S), P_(P), Q_(Q) {}
+  Eigen::Index rows() const { return S_.rows(); }
+  Eigen::Index cols() const { return S_.cols(); }
+  void set_shift(double sr, double si) {
+    SpMatC B = S_.cast<cd>();
+    for (int i = 0; i < B.rows(); ++i) B.coeffRef(i, i) -= cd(sr, si);
+    B.makeCompressed();
+    lu_.compute(B);
+    if (lu_.info() != Eigen::Success) throw std::runtime_error("singular shift");
+    if (P_.cols() > 0) {
+      Y_ = lu_.solve(Eigen::MatrixXcd(P_.cast<cd>()));
+      const Eigen::MatrixXcd cap = Eigen::MatrixXcd::Identity(P_.cols(), P_.cols()) + Q_.transpose().cast<cd>() * Y_;
+      cap_.compute(cap);
+    }
+    ++factorisations_;
+  }
+  void perform_op(const double* x, double* y) const {
+    Eigen::VectorXcd z = lu_.solve(Eigen::VectorXcd(Eigen::Map<const Eigen::VectorXd>(x, rows()).cast<cd>()));
+    if (P_.cols() > 0) z -= Y_ * cap_.solve(Eigen::VectorXcd(Q_.transpose().cast<cd>() * z));
+    Eigen::Map<Eigen::VectorXd>(y, rows()) = z.real();
+  }
+  long factorisations() const { return factorisations_; }
+
+ private:
+  const SpMat& S_;
+  const Eigen::MatrixXd& P_;
+  const Eigen::MatrixXd& Q_;
+  Eigen::SparseLU<SpMatC, Eigen::COLAMDOrdering<int>> lu_;
+  Eigen::MatrixXcd Y_;
+  Eigen::PartialPivLU<Eigen::MatrixXcd> cap_;
+  long factorisations_ = 0;
+};
+}  // namespace
+
 
 StabilityAnalyzer::StabilityAnalyzer(const DrillStringSystem& sys, const StabilityOptions& opt,
                                      int report_modes)
     : sys_(sys), opt_(opt), report_modes_(report_modes) {
+  if (sys_.sparse()) {
+    setup_sparse();
+    return;
+  }
   const Eigen::MatrixXd Kt = sys_.torsion_K_free(), Mt = sys_.torsion_M_free();
   const Modes mt = modal_analysis(Kt, Mt, 0);
   w_t_ = mt.omega_rad_s;
@@ -90,6 +141,98 @@ StabilityAnalyzer::StabilityAnalyzer(const DrillStringSystem& sys, const Stabili
     sys_.jacobian_without_bit(y.data(), J);
     setup_low_rank(J, sys_.unit_bit_torque_response(), Eigen::MatrixXd::Identity(n, n));
   }
+}
+
+void StabilityAnalyzer::setup_sparse() {
+  // The lowest damping_modes torsional modes (incl. the PI spring) for Hohl and the matching,
+  // and their modal damping φᵀ C_total φ (C + viscous + k_p at the top) without a dense C.
+  const SpMat Kt = sys_.torsion_K_free(), Mt = sys_.torsion_M_free();
+  const Modes mt = string_modes(Kt, Mt, 0, sys_.options().damping_modes);
+  w_t_ = mt.omega_rad_s;
+  phi_t_ = mt.shapes;
+  const int nt = static_cast<int>(Kt.rows()), t0 = sys_.torsion_first_free();
+  Eigen::VectorXd visc(nt);
+  for (int i = 0; i < nt; ++i)
+    visc[i] = sys_.params().damping.torsional_viscous_N_m_s * sys_.fe().torsion.node_length_m[t0 + i];
+  if (sys_.params().top.mode == TopMode::PI) visc[0] += sys_.params().top.kp_N_m_s;
+  hohl_damping_.resize(w_t_.size());
+  Eigen::VectorXd Cphi(nt);
+  for (int k = 0; k < w_t_.size(); ++k) {
+    sys_.apply_torsion_damping(phi_t_.col(k), Cphi);
+    hohl_damping_[k] = phi_t_.col(k).dot(Cphi) + phi_t_.col(k).dot(visc.cwiseProduct(phi_t_.col(k)));
+  }
+  // Low-rank part of the state matrix: acc_i += −m_i⁻¹ Σ_k U_ik c_k U_jk q̇_j per bar.
+  const int n = sys_.size();
+  auto block = [&](const LowRankDamping& D, const Eigen::VectorXd& minv, int first, bool torsion,
+                   Eigen::MatrixXd& P, Eigen::MatrixXd& Q, int col0) {
+    for (int i = 0; i < D.U.rows(); ++i) {
+      const int r = (torsion ? sys_.theta_index(first + i) : sys_.axial_index(first + i)) + 1;
+      for (int k = 0; k < D.rank(); ++k) {
+        P(r, col0 + k) = -minv[i] * D.U(i, k) * D.c[k];
+        Q(r, col0 + k) = D.U(i, k);
+      }
+    }
+  };
+  const LowRankDamping &Dt = sys_.torsion_damping_low_rank(), &Da = sys_.axial_damping_low_rank();
+  const int ra = sys_.has_axial() ? Da.rank() : 0;
+  sp_P_ = Eigen::MatrixXd::Zero(n, Dt.rank() + ra);
+  sp_Q_ = sp_P_;
+  block(Dt, sys_.torsion_inverse_mass(), t0, true, sp_P_, sp_Q_, 0);
+  if (ra > 0) {
+    const int a0 = sys_.params().axial.mode == AxialMode::TopVelocity ? 1 : 0;
+    block(Da, sys_.axial_inverse_mass(), a0, false, sp_P_, sp_Q_, Dt.rank());
+  }
+  sp_omega_top_ = w_t_.size() ? w_t_.maxCoeff() : 0.0;
+  if (ra > 0 && Da.omega_rad_s.size()) sp_omega_top_ = std::max(sp_omega_top_, Da.omega_rad_s.maxCoeff());
+}
+
+Eigen::VectorXcd StabilityAnalyzer::sparse_eigenvalues() {
+  const Eigen::VectorXd y = sys_.linearisation_state();
+  std::vector<Eigen::Triplet<double>> t;
+  sys_.sparse_jacobian(0.0, y.data(), t);
+  const int n = sys_.size();
+  SpMat S(n, n);
+  S.setFromTriplets(t.begin(), t.end());
+  S.makeCompressed();
+  LowRankShiftSolve op(S, sp_P_, sp_Q_);
+  const int nev = std::min(n - 2, 40);
+  const int ncv = std::min(n - 1, 2 * nev + 1);
+  std::vector<cd> found;
+  auto known = [&](cd l) {
+    for (const cd& z : found)
+      if (std::abs(z - l) <= 1e-8 * std::max(1.0, std::abs(l))) return true;
+    return false;
+  };
+  double hi_found = 0;
+  auto search = [&](double sr, double si) {
+    Spectra::GenEigsComplexShiftSolver<LowRankShiftSolve> es(op, nev, ncv, sr, si);
+    es.init();
+    es.compute(Spectra::SortRule::LargestMagn, 1000, 1e-13);
+    ++sp_shifts_;
+    if (es.info() != Spectra::CompInfo::Successful) ++sp_unconverged_;
+    const Eigen::VectorXcd ev = es.eigenvalues();  // the converged ones
+    hi_found = 0;
+    for (int i = 0; i < ev.size(); ++i) {
+      hi_found = std::max(hi_found, std::abs(ev[i].imag()));
+      for (cd l : {ev[i], std::conj(ev[i])})
+        if (!known(l)) found.push_back(l);
+    }
+  };
+  // The bit-localised real root (λ ≈ −(∂T/∂Ω)/J_bit for a falling torque curve) lies far from
+  // the oscillatory modes: its own shift on the real axis.
+  const Eigen::VectorXd& minv = sys_.torsion_inverse_mass();
+  const double bit_root = -sys_.operating_point().dT_domega_at_wob * minv[minv.size() - 1];
+  if (bit_root > 0) search(bit_root, 0.0);
+  // Shifts iω along the imaginary axis, each placed at the highest frequency the previous one
+  // found (their discs overlap), up to 5 % above the highest computed mode.
+  double w = 0;
+  for (int guard = 0; guard < 100000; ++guard) {
+    search(0.0, w);
+    const double next = std::max(hi_found, w + 1e-3 * std::max(1.0, sp_omega_top_));
+    if (w >= 1.05 * sp_omega_top_) break;
+    w = std::min(next, 1.05 * sp_omega_top_ + 1e-12);
+  }
+  return Eigen::Map<Eigen::VectorXcd>(found.data(), static_cast<Eigen::Index>(found.size()));
 }
 
 void StabilityAnalyzer::setup_low_rank(const Eigen::MatrixXd& Alin, const Eigen::VectorXd& u,
@@ -292,7 +435,10 @@ StabilityPoint StabilityAnalyzer::at(double rpm, double wob_N) {
 
   Eigen::VectorXcd ev;
   bool done = false;
-  if (lr_) {
+  if (sys_.sparse()) {
+    ev = sparse_eigenvalues();
+    done = true;
+  } else if (lr_) {
     done = low_rank_eigenvalues(ev);
     (done ? lr_points_ : lr_fallbacks_)++;
   }

@@ -1,6 +1,9 @@
 #include "drillsim/drillstring/string_model.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <Spectra/MatOp/SparseSymMatProd.h>
+#include <Spectra/MatOp/SymShiftInvert.h>
+#include <Spectra/SymGEigsShiftSolver.h>
 
 #include <algorithm>
 #include <cmath>
@@ -68,10 +71,10 @@ StringFE discretise(const StringParams& p) {
   const int n = static_cast<int>(z.size());
   StringFE fe;
   fe.section_of_element = sec;
+  std::vector<Eigen::Triplet<double>> kt_t, mt_t, ka_t, ma_t;
+  for (auto* v : {&kt_t, &mt_t, &ka_t, &ma_t}) v->reserve(4 * static_cast<std::size_t>(n));
   for (BarModel* b : {&fe.torsion, &fe.axial}) {
     b->z_m = Eigen::Map<Eigen::VectorXd>(z.data(), n);
-    b->K = Eigen::MatrixXd::Zero(n, n);
-    b->M = Eigen::MatrixXd::Zero(n, n);
     b->node_length_m = Eigen::VectorXd::Zero(n);
     b->weight_N = Eigen::VectorXd::Zero(n);
   }
@@ -84,25 +87,35 @@ StringFE discretise(const StringParams& p) {
     const double mt = S.density_kg_m3 * J * L, ma = S.density_kg_m3 * A * L;
     // Buoyancy factor of a vertical string in mud (open-ended pipe): 1 − ρ_mud/ρ_steel.
     const double buoy = 1.0 - p.axial.mud_density_kg_m3 / S.density_kg_m3;
-    auto stamp = [&](BarModel& b, double k, double m) {
-      b.K(e, e) += k; b.K(e + 1, e + 1) += k; b.K(e, e + 1) -= k; b.K(e + 1, e) -= k;
+    auto stamp = [&](BarModel& b, std::vector<Eigen::Triplet<double>>& Kt,
+                     std::vector<Eigen::Triplet<double>>& Mt, double k, double m) {
+      Kt.emplace_back(e, e, k); Kt.emplace_back(e + 1, e + 1, k);
+      Kt.emplace_back(e, e + 1, -k); Kt.emplace_back(e + 1, e, -k);
       if (p.mass == MassModel::Lumped) {
-        b.M(e, e) += m / 2; b.M(e + 1, e + 1) += m / 2;
+        Mt.emplace_back(e, e, m / 2); Mt.emplace_back(e + 1, e + 1, m / 2);
       } else {
-        b.M(e, e) += m / 3; b.M(e + 1, e + 1) += m / 3; b.M(e, e + 1) += m / 6; b.M(e + 1, e) += m / 6;
+        Mt.emplace_back(e, e, m / 3); Mt.emplace_back(e + 1, e + 1, m / 3);
+        Mt.emplace_back(e, e + 1, m / 6); Mt.emplace_back(e + 1, e, m / 6);
       }
       b.node_length_m[e] += L / 2; b.node_length_m[e + 1] += L / 2;
     };
-    stamp(fe.torsion, kt, mt);
-    stamp(fe.axial, ka, ma);
+    stamp(fe.torsion, kt_t, mt_t, kt, mt);
+    stamp(fe.axial, ka_t, ma_t, ka, ma);
     fe.axial.weight_N[e] += ma * g * buoy / 2;
     fe.axial.weight_N[e + 1] += ma * g * buoy / 2;
   }
-  if (p.top.mode == TopMode::PI) fe.torsion.M(0, 0) += p.top.inertia_kg_m2;
-  if (p.axial.mode == AxialMode::HookLoad) fe.axial.M(0, 0) += p.axial.top_mass_kg;
-  fe.torsion.M(n - 1, n - 1) += p.bit.inertia_kg_m2;
-  fe.axial.M(n - 1, n - 1) += p.bit.mass_kg;
+  if (p.top.mode == TopMode::PI) mt_t.emplace_back(0, 0, p.top.inertia_kg_m2);
+  if (p.axial.mode == AxialMode::HookLoad) ma_t.emplace_back(0, 0, p.axial.top_mass_kg);
+  mt_t.emplace_back(n - 1, n - 1, p.bit.inertia_kg_m2);
+  ma_t.emplace_back(n - 1, n - 1, p.bit.mass_kg);
   fe.axial.weight_N[n - 1] += p.bit.mass_kg * g;
+  auto build = [n](Eigen::SparseMatrix<double>& A, const std::vector<Eigen::Triplet<double>>& t) {
+    A.resize(n, n);
+    A.setFromTriplets(t.begin(), t.end());  // duplicates are summed
+    A.makeCompressed();
+  };
+  build(fe.torsion.K, kt_t); build(fe.torsion.M, mt_t);
+  build(fe.axial.K, ka_t); build(fe.axial.M, ma_t);
   return fe;
 }
 
@@ -131,13 +144,134 @@ Eigen::MatrixXd modal_damping_matrix(const Eigen::MatrixXd& K, const Eigen::Matr
   int elastic = 0;
   for (int k = 0; k < n; ++k) {
     if (m.omega_rad_s[k] <= tol) continue;
-    const double z = ratios.empty() ? 0.0
-                                    : ratios[std::min<std::size_t>(elastic, ratios.size() - 1)];
-    d[k] = 2.0 * z * m.omega_rad_s[k];
+    d[k] = 2.0 * modal_ratio(ratios, elastic) * m.omega_rad_s[k];
     ++elastic;
   }
   const Eigen::MatrixXd MPhi = M * m.shapes;
   return MPhi * d.asDiagonal() * MPhi.transpose();
+}
+
+double modal_ratio(const std::vector<double>& ratios, int elastic) {
+  return ratios.empty() ? 0.0 : ratios[std::min<std::size_t>(static_cast<std::size_t>(elastic), ratios.size() - 1)];
+}
+
+namespace {
+using SpMat = Eigen::SparseMatrix<double>;
+SpMat free_block(const SpMat& A, int first) {
+  const int n = static_cast<int>(A.rows()) - first;
+  return A.block(first, first, n, n);
+}
+// Upper bound of ω² (Gershgorin on M⁻¹K with the diagonal of M; for a tridiagonal consistent
+// mass the bound is loose by at most ~3×): the rigid-mode threshold of the sparse path.
+double omega2_bound(const SpMat& K, const SpMat& M) {
+  Eigen::VectorXd rs = Eigen::VectorXd::Zero(K.rows());
+  for (int j = 0; j < K.outerSize(); ++j)
+    for (SpMat::InnerIterator it(K, j); it; ++it) rs[it.row()] += std::abs(it.value());
+  double b = 0;
+  for (int i = 0; i < K.rows(); ++i) b = std::max(b, rs[i] / M.coeff(i, i));
+  return (M.nonZeros() > M.rows() ? 3.0 : 1.0) * b;
+}
+}  // namespace
+
+double omega_max_bound_rad_s(const SpMat& K, const SpMat& M) { return std::sqrt(omega2_bound(K, M)); }
+
+Modes lowest_modes(const SpMat& Kfull, const SpMat& Mfull, int first, int count) {
+  const SpMat K = free_block(Kfull, first), M = free_block(Mfull, first);
+  const int n = static_cast<int>(K.rows());
+  const int nev = std::clamp(count, 1, n - 2);
+  const int ncv = std::min(n - 1, std::max(2 * nev + 1, nev + 20));
+  // Shift just below 0 so that K − σM is positive definite also with a rigid mode (free top):
+  // the modes nearest σ are the lowest ones. σ = −10⁻⁸ of the ω² bound keeps the shifted
+  // matrix well conditioned and far below the first elastic ω².
+  const double sigma = -1e-8 * omega2_bound(K, M);
+  using OpType = Spectra::SymShiftInvert<double, Eigen::Sparse, Eigen::Sparse>;
+  using BOpType = Spectra::SparseSymMatProd<double>;
+  OpType op(K, M);
+  BOpType bop(M);
+  Spectra::SymGEigsShiftSolver<OpType, BOpType, Spectra::GEigsMode::ShiftInvert> es(op, bop, nev, ncv, sigma);
+  es.init();
+  es.compute(Spectra::SortRule::LargestMagn, 1000, 1e-12, Spectra::SortRule::SmallestAlge);
+  if (es.info() != Spectra::CompInfo::Successful)
+    throw std::runtime_error("modal analysis: the sparse (Lanczos) eigen solver did not converge for " +
+                             std::to_string(nev) + " modes of " + std::to_string(n) + " DOFs");
+  const Eigen::VectorXd lam = es.eigenvalues();
+  Eigen::MatrixXd V = es.eigenvectors();
+  // Ascending order.
+  std::vector<int> order(static_cast<std::size_t>(lam.size()));
+  for (int i = 0; i < lam.size(); ++i) order[static_cast<std::size_t>(i)] = i;
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return lam[a] < lam[b]; });
+  Modes m;
+  m.omega_rad_s.resize(nev);
+  m.shapes.resize(n, nev);
+  for (int k = 0; k < nev; ++k) {
+    const int j = order[static_cast<std::size_t>(k)];
+    m.omega_rad_s[k] = std::sqrt(std::max(0.0, lam[j]));
+    Eigen::VectorXd v = V.col(j);
+    v /= std::sqrt(v.dot(M * v));  // Φᵀ M Φ = I
+    if (v[n - 1] < 0) v = -v;
+    m.shapes.col(k) = v;
+  }
+  m.bit_amplitude = m.shapes.row(n - 1).transpose();
+  return m;
+}
+
+Modes string_modes(const SpMat& K, const SpMat& M, int first, int count) {
+  const int n = static_cast<int>(K.rows()) - first;
+  if (n <= kDenseModesMaxDofs || count >= n - 2) {
+    Modes m = modal_analysis(Eigen::MatrixXd(K), Eigen::MatrixXd(M), first);
+    return m;
+  }
+  return lowest_modes(K, M, first, count);
+}
+
+LowRankDamping low_rank_modal_damping(const SpMat& K, const SpMat& M, const std::vector<double>& ratios, int modes) {
+  const int n = static_cast<int>(K.rows());
+  LowRankDamping D;
+  Modes m = modes >= n - 2 ? modal_analysis(Eigen::MatrixXd(K), Eigen::MatrixXd(M), 0) : lowest_modes(K, M, 0, modes);
+  const int nm = static_cast<int>(m.omega_rad_s.size());
+  // Rigid modes as in modal_damping_matrix: ω below 1e-6 of the highest frequency (here its bound).
+  const double tol = 1e-6 * std::sqrt(omega2_bound(K, M));
+  D.c = Eigen::VectorXd::Zero(nm);
+  int elastic = 0;
+  double zeta_last = 0, w_last = 0;
+  for (int k = 0; k < nm; ++k) {
+    if (m.omega_rad_s[k] <= tol) continue;
+    zeta_last = modal_ratio(ratios, elastic);
+    w_last = m.omega_rad_s[k];
+    D.c[k] = 2.0 * zeta_last * w_last;
+    ++elastic;
+  }
+  // Residual only when modes are left out (with every mode, K = MΦΩ²ΦᵀM and β K cancels).
+  D.beta = nm < n && w_last > 0 ? 2.0 * zeta_last / w_last : 0.0;
+  for (int k = 0; k < nm; ++k)
+    if (m.omega_rad_s[k] > tol) D.c[k] -= D.beta * m.omega_rad_s[k] * m.omega_rad_s[k];
+  D.U = M * m.shapes;
+  D.omega_rad_s = m.omega_rad_s;
+  D.sparse = D.beta * K;
+  return D;
+}
+
+void LowRankDamping::apply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+  const Eigen::VectorXd q = U.transpose() * x;
+  y.noalias() = U * c.cwiseProduct(q);
+  y += sparse * x;
+}
+
+double LowRankDamping::row_dot(int i, const Eigen::VectorXd& x) const {
+  double s = rank() > 0 ? U.row(i).dot(c.cwiseProduct(U.transpose() * x)) : 0.0;
+  for (Eigen::SparseMatrix<double>::InnerIterator it(sparse, i); it; ++it) s += it.value() * x[it.row()];  // symmetric
+  return s;
+}
+
+double LowRankDamping::coeff(int i, int j) const {
+  const double s = rank() > 0 ? (U.row(i).cwiseProduct(c.transpose())).dot(U.row(j)) : 0.0;
+  return s + sparse.coeff(i, j);
+}
+
+Eigen::MatrixXd LowRankDamping::dense() const {
+  Eigen::MatrixXd C = U * c.asDiagonal() * U.transpose();
+  C += Eigen::MatrixXd(sparse);
+  return C;
 }
 
 }  // namespace drillsim::ds

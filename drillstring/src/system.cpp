@@ -8,24 +8,17 @@
 namespace drillsim::ds {
 
 namespace {
-// y = K x for a tridiagonal K stored densely (only the three diagonals are read).
-void tridiag_mul(const Eigen::MatrixXd& K, int first, const Eigen::VectorXd& x, Eigen::VectorXd& y) {
-  const int n = static_cast<int>(x.size());
-  for (int i = 0; i < n; ++i) {
-    const int g = first + i;
-    double s = K(g, g) * x[i];
-    if (i > 0) s += K(g, g - 1) * x[i - 1];
-    if (i + 1 < n) s += K(g, g + 1) * x[i + 1];
-    y[i] = s;
-  }
-}
-
-Eigen::MatrixXd rayleigh(const Eigen::MatrixXd& K, const Eigen::MatrixXd& M, double zeta,
-                         double f1, double f2) {
+Eigen::SparseMatrix<double> rayleigh(const Eigen::SparseMatrix<double>& K, const Eigen::SparseMatrix<double>& M,
+                                     double zeta, double f1, double f2) {
   // ζ(ω) = α/(2ω) + βω/2 equal to ζ at ω1 and ω2 (Clough & Penzien, Dynamics of Structures §12).
   const double w1 = 2 * M_PI * f1, w2 = 2 * M_PI * f2;
   const double alpha = 2 * zeta * w1 * w2 / (w1 + w2), beta = 2 * zeta / (w1 + w2);
   return alpha * M + beta * K;
+}
+using SpMat = Eigen::SparseMatrix<double>;
+SpMat block_of(const SpMat& A, int first) {
+  const int n = static_cast<int>(A.rows()) - first;
+  return A.block(first, first, n, n);
 }
 
 thread_local Eigen::VectorXd s_th, s_thd, s_ft, s_u, s_ud, s_fa, s_tmp;
@@ -45,6 +38,12 @@ DrillStringSystem::DrillStringSystem(const StringParams& p, std::shared_ptr<cons
     throw std::invalid_argument("depth_of_cut.cells must be >= 4");
   omega_ref_ = p_.top.omega_rad_s();
   t0_ = p_.top.mode == TopMode::Prescribed ? 1 : 0;
+  if (opt_.matrices == MatrixPath::Sparse && p_.mass != MassModel::Lumped)
+    throw std::invalid_argument("the sparse matrix path needs lumped mass (string.mass = \"lumped\")");
+  if (opt_.damping_modes < 1) throw std::invalid_argument("damping_modes must be >= 1");
+  sparse_ = opt_.matrices == MatrixPath::Sparse ||
+            (opt_.matrices == MatrixPath::Auto && p_.mass == MassModel::Lumped &&
+             fe_.nodes() - t0_ > kDenseModesMaxDofs);
   a0_ = p_.axial.mode == AxialMode::TopVelocity ? 1 : 0;
   build_layout();
   build_damping();
@@ -66,30 +65,43 @@ void DrillStringSystem::build_layout() {
 
 void DrillStringSystem::build_damping() {
   const int N = nodes(), nt = N - t0_;
-  const Eigen::MatrixXd Kt = fe_.torsion.K.block(t0_, t0_, nt, nt);
-  const Eigen::MatrixXd Mt = fe_.torsion.M.block(t0_, t0_, nt, nt);
+  Kt_ = block_of(fe_.torsion.K, t0_);
+  const SpMat Mt = block_of(fe_.torsion.M, t0_);
   const auto& d = p_.damping;
   const double zt = d.torsional_ratios.empty() ? 0.0 : d.torsional_ratios.front();
-  Ct_ = opt_.damping == DampingModel::Modal
-            ? modal_damping_matrix(Kt, Mt, d.torsional_ratios)
-            : rayleigh(Kt, Mt, zt, opt_.rayleigh_f1_Hz, opt_.rayleigh_f2_Hz);
+  auto damping = [&](const SpMat& K, const SpMat& M, const std::vector<double>& ratios, double z,
+                     Eigen::MatrixXd& dense, LowRankDamping& lr) {
+    if (!lr_damping()) {
+      dense = modal_damping_matrix(Eigen::MatrixXd(K), Eigen::MatrixXd(M), ratios);
+    } else if (opt_.damping == DampingModel::Modal) {
+      lr = low_rank_modal_damping(K, M, ratios, opt_.damping_modes);
+    } else {
+      lr = LowRankDamping{};
+      lr.sparse = rayleigh(K, M, z, opt_.rayleigh_f1_Hz, opt_.rayleigh_f2_Hz);
+      lr.U.resize(K.rows(), 0);
+    }
+  };
+  damping(Kt_, Mt, d.torsional_ratios, zt, Ct_, Ct_lr_);
+  (void)nt;
   // Eigen's default-constructed LDLT leaves its status unset and copying the system (the
   // stability analyzer keeps a copy) would read it (UBSan): factor an empty matrix when unused.
   Mt_ldlt_.compute(Eigen::MatrixXd());
   Ma_ldlt_.compute(Eigen::MatrixXd());
-  if (p_.mass == MassModel::Lumped) Mt_diag_inv_ = Mt.diagonal().cwiseInverse();
-  else Mt_ldlt_.compute(Mt);
+  if (p_.mass == MassModel::Lumped) Mt_diag_inv_ = Eigen::VectorXd(Mt.diagonal()).cwiseInverse();
+  else Mt_ldlt_.compute(Eigen::MatrixXd(Mt));
   if (has_axial()) {
-    const int na = N - a0_;
-    const Eigen::MatrixXd Ka = fe_.axial.K.block(a0_, a0_, na, na);
-    const Eigen::MatrixXd Ma = fe_.axial.M.block(a0_, a0_, na, na);
+    Ka_ = block_of(fe_.axial.K, a0_);
+    const SpMat Ma = block_of(fe_.axial.M, a0_);
     const double za = d.axial_ratios.empty() ? 0.0 : d.axial_ratios.front();
-    Ca_ = opt_.damping == DampingModel::Modal
-              ? modal_damping_matrix(Ka, Ma, d.axial_ratios)
-              : rayleigh(Ka, Ma, za, opt_.rayleigh_f1_Hz, opt_.rayleigh_f2_Hz);
-    if (p_.mass == MassModel::Lumped) Ma_diag_inv_ = Ma.diagonal().cwiseInverse();
-    else Ma_ldlt_.compute(Ma);
+    damping(Ka_, Ma, d.axial_ratios, za, Ca_, Ca_lr_);
+    if (p_.mass == MassModel::Lumped) Ma_diag_inv_ = Eigen::VectorXd(Ma.diagonal()).cwiseInverse();
+    else Ma_ldlt_.compute(Eigen::MatrixXd(Ma));
   }
+}
+
+void DrillStringSystem::apply_torsion_damping(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+  if (lr_damping()) Ct_lr_.apply(x, y);
+  else y.noalias() = Ct_ * x;
 }
 
 namespace {
@@ -192,16 +204,22 @@ double DrillStringSystem::string_torque_on_bit(const double* y) const {
   const int N = nodes(), nt = N - t0_;
   double kt = 0.0, ct = 0.0;
   const int b = N - 1, lb = nt - 1;
-  kt += fe_.torsion.K(b, b) * y[tidx_[b]];
-  if (b - 1 >= t0_) kt += fe_.torsion.K(b, b - 1) * y[tidx_[b - 1]];
-  for (int j = 0; j < nt; ++j) ct += Ct_(lb, j) * y[tidx_[t0_ + j] + 1];
+  kt += fe_.torsion.K.coeff(b, b) * y[tidx_[b]];
+  if (b - 1 >= t0_) kt += fe_.torsion.K.coeff(b, b - 1) * y[tidx_[b - 1]];
+  if (lr_damping()) {
+    Eigen::VectorXd thd(nt);
+    for (int j = 0; j < nt; ++j) thd[j] = y[tidx_[t0_ + j] + 1];
+    ct = Ct_lr_.row_dot(lb, thd);
+  } else {
+    for (int j = 0; j < nt; ++j) ct += Ct_(lb, j) * y[tidx_[t0_ + j] + 1];
+  }
   return -kt - ct - p_.damping.torsional_viscous_N_m_s * fe_.torsion.node_length_m[b] * node_omega(y, b);
 }
 
 double DrillStringSystem::top_torque(const double* y) const {
   if (p_.top.mode != TopMode::PI) {
     // Prescribed speed: the torque the drive applies = elastic torque of the first element.
-    return fe_.torsion.K(0, 1) * (0.0 - y[tidx_[1]]) * -1.0;
+    return fe_.torsion.K.coeff(0, 1) * (0.0 - y[tidx_[1]]) * -1.0;
   }
   return -p_.top.kp_N_m_s * y[tidx_[0] + 1] - p_.top.ki_N_m * y[tidx_[0]];
 }
@@ -215,13 +233,13 @@ void DrillStringSystem::rhs(double /*t*/, const double* y, double* yd) const {
     thd[i] = y[tidx_[t0_ + i] + 1];
   }
   // Torsion forces on free nodes.
-  tridiag_mul(fe_.torsion.K, t0_, th, ft);
-  ft = -ft;
-  if (opt_.damping == DampingModel::Modal) {
+  ft.noalias() = -(Kt_ * th);
+  if (lr_damping()) {
+    s_tmp.resize(nt);
+    Ct_lr_.apply(thd, s_tmp);
+    ft -= s_tmp;
+  } else {
     ft.noalias() -= Ct_ * thd;
-  } else {  // Rayleigh with lumped or consistent mass: C is tridiagonal
-    tridiag_mul(Ct_, 0, thd, s_tmp);
-    ft -= s_tmp.head(nt);
   }
   const double ct = p_.damping.torsional_viscous_N_m_s;
   if (ct != 0.0)
@@ -244,15 +262,12 @@ void DrillStringSystem::rhs(double /*t*/, const double* y, double* yd) const {
       u[i] = y[aidx_[a0_ + i]];
       ud[i] = y[aidx_[a0_ + i] + 1];
     }
-    tridiag_mul(fe_.axial.K, a0_, u, fa);
-    fa = fe_.axial.weight_N.tail(na) - fa;
-    if (opt_.damping == DampingModel::Modal) {
-      fa.noalias() -= Ca_ * ud;
-    } else {
-      s_tmp.resize(na);
-      tridiag_mul(Ca_, 0, ud, s_tmp);
-      fa -= s_tmp;
-    }
+    fa = fe_.axial.weight_N.tail(na);
+    fa.noalias() -= Ka_ * u;
+    s_tmp.resize(na);
+    if (lr_damping()) Ca_lr_.apply(ud, s_tmp);
+    else s_tmp.noalias() = Ca_ * ud;
+    fa -= s_tmp;
     const double ca = p_.damping.axial_viscous_N_s_m2;
     if (ca != 0.0)
       for (int i = 0; i < na; ++i) fa[i] -= ca * fe_.axial.node_length_m[a0_ + i] * (ud[i] + v_ref_);
@@ -352,11 +367,23 @@ Eigen::VectorXd DrillStringSystem::linearisation_state() const {
 }
 
 void DrillStringSystem::jacobian_impl(const double* y, Eigen::MatrixXd& J, bool with_bit) const {
+  jacobian_entries(y, with_bit, true, [&J](int r, int c, double v) { J(r, c) += v; });
+}
+
+bool DrillStringSystem::sparse_jacobian(double /*t*/, const double* y, std::vector<Eigen::Triplet<double>>& J) const {
+  if (!sparse_) return false;
+  J.clear();
+  jacobian_entries(y, true, false, [&J](int r, int c, double v) { J.emplace_back(r, c, v); });
+  return true;
+}
+
+template <class Add>
+void DrillStringSystem::jacobian_entries(const double* y, bool with_bit, bool low_rank, Add&& add) const {
   const int N = nodes(), nt = N - t0_, b = N - 1;
   // dθ/dt = θ̇, du/dt = u̇
-  for (int i = t0_; i < N; ++i) J(tidx_[i], tidx_[i] + 1) = 1.0;
+  for (int i = t0_; i < N; ++i) add(tidx_[i], tidx_[i] + 1, 1.0);
   if (has_axial())
-    for (int i = a0_; i < N; ++i) J(aidx_[i], aidx_[i] + 1) = 1.0;
+    for (int i = a0_; i < N; ++i) add(aidx_[i], aidx_[i] + 1, 1.0);
   const double w = node_omega(y, b);
   std::vector<std::pair<int, double>> dT, dW;
   if (with_bit)
@@ -366,60 +393,70 @@ void DrillStringSystem::jacobian_impl(const double* y, Eigen::MatrixXd& J, bool 
     }
   // Acceleration rows = M⁻¹ × force Jacobian, with dF/dq = −K (− k_i at a PI top),
   // dF/dq̇ = −C − c ℓ (− k_p at a PI top) and the bit columns −∂(TOB or WOB)/∂y on the last row.
-  const bool dense_c = opt_.damping == DampingModel::Modal;
-  auto put_rows = [&](const std::vector<int>& idx, int first, int n, const Eigen::MatrixXd& K,
-                      const Eigen::MatrixXd& C, const Eigen::VectorXd& visc, double kq0, double kqd0,
+  // C: dense modal matrix (dense path), or LowRankDamping (its sparse part always, its
+  // low-rank part U diag(c) Uᵀ when low_rank is set: a dense block).
+  auto put_rows = [&](const std::vector<int>& idx, int first, int n, const SpMat& K, const Eigen::MatrixXd& Cd,
+                      const LowRankDamping& Cl, const Eigen::VectorXd& visc, double kq0, double kqd0,
                       const std::vector<std::pair<int, double>>& dB, const Eigen::VectorXd& minv,
                       const Eigen::LDLT<Eigen::MatrixXd>& ldlt, bool freeze_last) {
+    const bool lr = lr_damping();
     auto Fq = [&](int i, int j) {
-      double v = std::abs(i - j) <= 1 ? -K(first + i, first + j) : 0.0;
+      double v = std::abs(i - j) <= 1 ? -K.coeff(i, j) : 0.0;
       if (i == 0 && j == 0) v -= kq0;
       return v;
     };
-    auto Fqd = [&](int i, int j) {
-      double v = -C(i, j);
-      if (i == j) v -= visc[first + i] + (i == 0 ? kqd0 : 0.0);
-      return v;
-    };
+    auto Fqd_diag = [&](int i) { return -(visc[first + i] + (i == 0 ? kqd0 : 0.0)); };
     if (p_.mass == MassModel::Lumped) {
-      // Sparse fill: only the nonzeros of K (tridiagonal) and C (tridiagonal unless modal).
+      Eigen::MatrixXd UC;  // rows of U diag(c), for the low-rank block
+      if (lr && low_rank && Cl.rank() > 0) UC = Cl.U * Cl.c.asDiagonal();
       for (int i = 0; i < n; ++i) {
         if (freeze_last && i == n - 1) continue;
         const int r = idx[first + i] + 1;
-        const int jlo = dense_c ? 0 : std::max(0, i - 1), jhi = dense_c ? n - 1 : std::min(n - 1, i + 1);
-        for (int j = jlo; j <= jhi; ++j) {
-          J(r, idx[first + j]) += minv[i] * Fq(i, j);
-          J(r, idx[first + j] + 1) += minv[i] * Fqd(i, j);
+        for (int j = std::max(0, i - 1); j <= std::min(n - 1, i + 1); ++j) add(r, idx[first + j], minv[i] * Fq(i, j));
+        add(r, idx[first + i] + 1, minv[i] * Fqd_diag(i));
+        if (!lr) {
+          for (int j = 0; j < n; ++j) add(r, idx[first + j] + 1, -minv[i] * Cd(i, j));
+        } else {
+          for (SpMat::InnerIterator it(Cl.sparse, i); it; ++it)  // symmetric: column i = row i
+            add(r, idx[first + static_cast<int>(it.row())] + 1, -minv[i] * it.value());
+          if (UC.size() > 0) {
+            const Eigen::VectorXd row = Cl.U * UC.row(i).transpose();
+            for (int j = 0; j < n; ++j) add(r, idx[first + j] + 1, -minv[i] * row[j]);
+          }
         }
         if (i == n - 1)
-          for (const auto& c : dB) J(r, c.first) -= minv[i] * c.second;
+          for (const auto& c : dB) add(r, c.first, -minv[i] * c.second);
       }
       return;
     }
-    // Consistent mass: M⁻¹ couples every row (dense).
+    // Consistent mass (dense path only): M⁻¹ couples every row.
+    const Eigen::MatrixXd C = lr ? Cl.dense() : Cd;
     Eigen::MatrixXd F = Eigen::MatrixXd::Zero(n, 2 * n + static_cast<int>(dB.size()));
     for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j) { F(i, j) = Fq(i, j); F(i, n + j) = Fqd(i, j); }
+      for (int j = 0; j < n; ++j) {
+        F(i, j) = Fq(i, j);
+        F(i, n + j) = -C(i, j) + (i == j ? Fqd_diag(i) : 0.0);
+      }
     for (std::size_t k = 0; k < dB.size(); ++k) F(n - 1, 2 * n + k) = -dB[k].second;
     const Eigen::MatrixXd A = ldlt.solve(F);
     for (int i = 0; i < n; ++i) {
       const int r = idx[first + i] + 1;
       for (int j = 0; j < n; ++j) {
-        J(r, idx[first + j]) += A(i, j);
-        J(r, idx[first + j] + 1) += A(i, n + j);
+        add(r, idx[first + j], A(i, j));
+        add(r, idx[first + j] + 1, A(i, n + j));
       }
-      for (std::size_t k = 0; k < dB.size(); ++k) J(r, dB[k].first) += A(i, 2 * n + k);
+      for (std::size_t k = 0; k < dB.size(); ++k) add(r, dB[k].first, A(i, 2 * n + k));
     }
   };
   const bool pi = p_.top.mode == TopMode::PI;
   const Eigen::VectorXd visc_t = p_.damping.torsional_viscous_N_m_s * fe_.torsion.node_length_m;
-  put_rows(tidx_, t0_, nt, fe_.torsion.K, Ct_, visc_t, pi ? p_.top.ki_N_m : 0.0,
+  put_rows(tidx_, t0_, nt, Kt_, Ct_, Ct_lr_, visc_t, pi ? p_.top.ki_N_m : 0.0,
            pi ? p_.top.kp_N_m_s : 0.0, stuck_ ? std::vector<std::pair<int, double>>{} : dT,
            Mt_diag_inv_, Mt_ldlt_, stuck_);
   if (has_axial()) {
     const int na = N - a0_;
     const Eigen::VectorXd visc_a = p_.damping.axial_viscous_N_s_m2 * fe_.axial.node_length_m;
-    put_rows(aidx_, a0_, na, fe_.axial.K, Ca_, visc_a, 0.0, 0.0, dW, Ma_diag_inv_, Ma_ldlt_, false);
+    put_rows(aidx_, a0_, na, Ka_, Ca_, Ca_lr_, visc_a, 0.0, 0.0, dW, Ma_diag_inv_, Ma_ldlt_, false);
   }
   if (delay_cells() > 0) {
     const int M = opt_.delay_cells;
@@ -434,10 +471,10 @@ void DrillStringSystem::jacobian_impl(const double* y, Eigen::MatrixXd& J, bool 
     // ∂s0/∂U = dr, ∂s0/∂sM = 1 − dr
     auto add_s = [&](int row, int j, double c) {  // coefficient c on cell j (0 = boundary)
       if (j == 0) {
-        J(row, aidx_[b]) += c * dr;
-        J(row, iM) += c * (1 - dr);
+        add(row, aidx_[b], c * dr);
+        add(row, iM, c * (1 - dr));
       } else {
-        J(row, delay_index(j - 1)) += c;
+        add(row, delay_index(j - 1), c);
       }
     };
     const double s0 = sM + smooth_ramp(U - sM, opt_.doc_smoothing_m);
@@ -456,7 +493,7 @@ void DrillStringSystem::jacobian_impl(const double* y, Eigen::MatrixXd& J, bool 
         add_s(row, j - 1, wplus * 4 / (2 * dth));
         add_s(row, jm2, -wplus / (2 * dth));
       }
-      if (turning) J(row, tidx_[b] + 1) += -grad;
+      if (turning) add(row, tidx_[b] + 1, -grad);
     }
   }
 }
@@ -483,16 +520,14 @@ Eigen::VectorXd DrillStringSystem::steady_state() const {
   Eigen::VectorXd y = Eigen::VectorXd::Zero(n_);
   const int N = nodes(), nt = N - t0_;
   // Torsion: (K + k_i e0 e0ᵀ) θ = −c_t ℓ Ω_ref − e_N TOB.
-  Eigen::MatrixXd K = fe_.torsion.K.block(t0_, t0_, nt, nt);
   Eigen::VectorXd f = -p_.damping.torsional_viscous_N_m_s * omega_ref_ *
                       fe_.torsion.node_length_m.tail(nt);
   f[nt - 1] -= op_.tob_N_m;
-  if (p_.top.mode == TopMode::PI) {
-    if (!(p_.top.ki_N_m > 0))
-      throw std::invalid_argument("top_drive.ki_N_m must be > 0 for a steady state in PI mode");
-    K(0, 0) += p_.top.ki_N_m;
-  }
-  const Eigen::VectorXd th = K.ldlt().solve(f);
+  if (p_.top.mode == TopMode::PI && !(p_.top.ki_N_m > 0))
+    throw std::invalid_argument("top_drive.ki_N_m must be > 0 for a steady state in PI mode");
+  // Tridiagonal: a sparse LDLᵀ is O(n) (and exact as the dense one).
+  const Eigen::SimplicialLDLT<SpMat> tl(torsion_K_free());
+  const Eigen::VectorXd th = tl.solve(f);
   for (int i = 0; i < nt; ++i) y[tidx_[t0_ + i]] = th[i];
   if (has_axial()) {
     // Axial: gauge u_0 = 0 in HookLoad (forces balance by construction of the hook load).
@@ -500,7 +535,8 @@ Eigen::VectorXd DrillStringSystem::steady_state() const {
     Eigen::VectorXd fa = fe_.axial.weight_N.tail(na) -
                          p_.damping.axial_viscous_N_s_m2 * v_ref_ * fe_.axial.node_length_m.tail(na);
     fa[na - 1] -= op_.wob_N;
-    const Eigen::VectorXd u = fe_.axial.K.block(first, first, na, na).ldlt().solve(fa);
+    const Eigen::SimplicialLDLT<SpMat> al(block_of(fe_.axial.K, first));
+    const Eigen::VectorXd u = al.solve(fa);
     for (int i = 0; i < na; ++i) y[aidx_[first + i]] = u[i];
     if (delay_cells() > 0) steady_surface(y[aidx_[N - 1]], y.data());
   }
@@ -511,29 +547,25 @@ double DrillStringSystem::mechanical_energy(const double* y) const {
   const int N = nodes(), nt = N - t0_;
   Eigen::VectorXd th(nt), thd(nt);
   for (int i = 0; i < nt; ++i) { th[i] = y[tidx_[t0_ + i]]; thd[i] = y[tidx_[t0_ + i] + 1]; }
-  double E = 0.5 * thd.dot(fe_.torsion.M.block(t0_, t0_, nt, nt) * thd) +
-             0.5 * th.dot(fe_.torsion.K.block(t0_, t0_, nt, nt) * th);
+  const SpMat Mt = block_of(fe_.torsion.M, t0_);
+  double E = 0.5 * thd.dot(Mt * thd) + 0.5 * th.dot(Kt_ * th);
   if (p_.top.mode == TopMode::PI) E += 0.5 * p_.top.ki_N_m * th[0] * th[0];
   if (has_axial()) {
     const int na = N - a0_;
     Eigen::VectorXd u(na), ud(na);
     for (int i = 0; i < na; ++i) { u[i] = y[aidx_[a0_ + i]]; ud[i] = y[aidx_[a0_ + i] + 1]; }
-    E += 0.5 * ud.dot(fe_.axial.M.block(a0_, a0_, na, na) * ud) +
-         0.5 * u.dot(fe_.axial.K.block(a0_, a0_, na, na) * u);
+    const SpMat Ma = block_of(fe_.axial.M, a0_);
+    E += 0.5 * ud.dot(Ma * ud) + 0.5 * u.dot(Ka_ * u);
   }
   return E;
 }
 
-Eigen::MatrixXd DrillStringSystem::torsion_K_free() const {
-  const int nt = nodes() - t0_;
-  Eigen::MatrixXd K = fe_.torsion.K.block(t0_, t0_, nt, nt);
-  if (p_.top.mode == TopMode::PI) K(0, 0) += p_.top.ki_N_m;
+SpMat DrillStringSystem::torsion_K_free() const {
+  SpMat K = block_of(fe_.torsion.K, t0_);
+  if (p_.top.mode == TopMode::PI) K.coeffRef(0, 0) += p_.top.ki_N_m;
   return K;
 }
-Eigen::MatrixXd DrillStringSystem::torsion_M_free() const {
-  const int nt = nodes() - t0_;
-  return fe_.torsion.M.block(t0_, t0_, nt, nt);
-}
+SpMat DrillStringSystem::torsion_M_free() const { return block_of(fe_.torsion.M, t0_); }
 
 double blade_delay_s(int blades, double omega_rad_s) {
   return omega_rad_s > 0 && blades > 0 ? 2.0 * M_PI / (blades * omega_rad_s)
@@ -552,10 +584,10 @@ double torsional_mode_frequency_Hz(const DrillStringSystem& sys, int modes) {
 
 double torsional_mode_frequency_Hz(const StringParams& p, int modes) {
   const StringFE fe = discretise(p);
-  const int t0 = p.top.mode == TopMode::Prescribed ? 1 : 0, nt = fe.nodes() - t0;
-  Eigen::MatrixXd K = fe.torsion.K.block(t0, t0, nt, nt);
-  if (p.top.mode == TopMode::PI) K(0, 0) += p.top.ki_N_m;
-  const Modes m = modal_analysis(K, fe.torsion.M.block(t0, t0, nt, nt), 0);
+  const int t0 = p.top.mode == TopMode::Prescribed ? 1 : 0;
+  SpMat K = block_of(fe.torsion.K, t0);
+  if (p.top.mode == TopMode::PI) K.coeffRef(0, 0) += p.top.ki_N_m;
+  const Modes m = string_modes(K, block_of(fe.torsion.M, t0), 0, std::max(modes, 1));
   const Eigen::Index k = std::clamp<Eigen::Index>(modes, 1, m.omega_rad_s.size()) - 1;
   return m.omega_rad_s[k] / (2.0 * M_PI);
 }

@@ -38,6 +38,9 @@ class ShiftedSystem : public OdeSystem {
   bool jacobian(double t, const double* z, Eigen::MatrixXd& J) const override {
     return sys_.jacobian(t, shift(z), J);
   }
+  bool sparse_jacobian(double t, const double* z, std::vector<Eigen::Triplet<double>>& J) const override {
+    return sys_.sparse_jacobian(t, shift(z), J);
+  }
   std::pair<int, int> bandwidth() const override { return sys_.bandwidth(); }
   int num_events() const override { return sys_.num_events(); }
   void events(double t, const double* z, double* g) const override { sys_.events(t, shift(z), g); }

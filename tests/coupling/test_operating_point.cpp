@@ -119,7 +119,7 @@ TEST_CASE("one-DOF string with the map law loses stability exactly at s = -c", "
   const double wob = 50e3, zeta_d = 0.05, r = 0.05, w = 0.02;
   const ds::StringParams p = test::one_dof(zeta_d, wob);
   const ds::StringFE fe = ds::discretise(p);
-  const double J = fe.torsion.M(1, 1), k = fe.torsion.K(1, 1);
+  const double J = fe.torsion.M.coeff(1, 1), k = fe.torsion.K.coeff(1, 1);
   const double c = 2 * zeta_d * std::sqrt(k * J);
   const double Om0 = p.top.omega_rad_s();
   for (double f : {0.5, 0.999, 1.001, 2.0}) {

@@ -17,7 +17,7 @@ using namespace drillsim;
 TEST_CASE("one-DOF torsional oscillator loses stability exactly at s = -c", "[stability]") {
   const ds::StringParams p = test::one_dof(0.05, 50e3);
   const ds::StringFE fe = ds::discretise(p);
-  const double J = fe.torsion.M(1, 1), k = fe.torsion.K(1, 1);
+  const double J = fe.torsion.M.coeff(1, 1), k = fe.torsion.K.coeff(1, 1);
   const double c = 2 * 0.05 * std::sqrt(k * J);
   const double w0 = p.top.omega_rad_s();
   for (double f : {0.5, 0.999999, 1.000001, 2.0}) {

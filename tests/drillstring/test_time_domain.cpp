@@ -18,7 +18,7 @@ TEST_CASE("damped one-DOF string matches the exact free vibration", "[time]") {
   const double zeta = 0.05;
   const ds::StringParams p = test::one_dof(zeta, 0.0);  // unforced: free vibration
   ds::DrillStringSystem sys(p, std::make_shared<test::ZeroLaw>(), {});
-  const double J = sys.fe().torsion.M(1, 1), k = sys.fe().torsion.K(1, 1);
+  const double J = sys.fe().torsion.M.coeff(1, 1), k = sys.fe().torsion.K.coeff(1, 1);
   const double wn = std::sqrt(k / J), wd = wn * std::sqrt(1 - zeta * zeta);
   const double x0 = 1e-3;
   const int ib = sys.theta_index(1);

@@ -5,6 +5,7 @@
 // The right-hand side is a pure function of (t, y): discrete modes (e.g. stick/slip) are changed
 // by the caller between segments, followed by Integrator::reset().
 #include <Eigen/Dense>
+#include <Eigen/SparseCore>
 
 #include <memory>
 #include <stdexcept>
@@ -24,6 +25,13 @@ class OdeSystem {
   /// Dense Jacobian J(i,j) = ∂f_i/∂y_j (J is pre-sized n×n and zeroed). Return false when not
   /// provided: CVODE then uses its difference-quotient Jacobian.
   virtual bool jacobian(double /*t*/, const double* /*y*/, Eigen::MatrixXd& /*J*/) const {
+    return false;
+  }
+  /// Jacobian entries (i, j, ∂f_i/∂y_j) without an n×n matrix, for large systems with a band
+  /// solver (entries outside the band are ignored; duplicates are summed). Return false when not
+  /// provided: the dense jacobian() is used.
+  virtual bool sparse_jacobian(double /*t*/, const double* /*y*/,
+                               std::vector<Eigen::Triplet<double>>& /*J*/) const {
     return false;
   }
   /// Half-bandwidths {upper, lower} of the Jacobian; {-1,-1} when dense. With the band solver

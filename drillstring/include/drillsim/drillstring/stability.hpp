@@ -77,11 +77,21 @@ class StabilityAnalyzer {
   /// Points solved by the low-rank update / by the dense fallback (after the check failed).
   long low_rank_points() const { return lr_points_; }
   long dense_fallbacks() const { return lr_fallbacks_; }
+  /// Sparse path: shift-invert Arnoldi runs so far and those that did not converge fully.
+  long sparse_shifts() const { return sp_shifts_; }
+  long sparse_unconverged() const { return sp_unconverged_; }
+  /// Sparse path: eigenvalues are searched up to this |Im λ| [rad/s] (5 % above it).
+  double sparse_band_rad_s() const { return sp_omega_top_; }
 
  private:
   Eigen::MatrixXd reduced_state_matrix() const;
   void setup_low_rank(const Eigen::MatrixXd& Alin, const Eigen::VectorXd& u, const Eigen::MatrixXd& R);
   bool low_rank_eigenvalues(Eigen::VectorXcd& ev) const;
+  void setup_sparse();
+  Eigen::VectorXcd sparse_eigenvalues();
+  Eigen::MatrixXd sp_P_, sp_Q_;  ///< sparse path: low-rank damping of the state matrix, P Qᵀ
+  double sp_omega_top_ = 0;
+  long sp_shifts_ = 0, sp_unconverged_ = 0;
   DrillStringSystem sys_;
   StabilityOptions opt_;
   int report_modes_;

@@ -5,6 +5,7 @@
 // Bar elements: k = GJ/L (torsion), EA/L (axial); lumped mass ρJL/2, ρAL/2 per end, or the
 // consistent mass ρJL/6·[2 1; 1 2] (e.g. Cook et al., Concepts and Applications of FEA, §2.3).
 #include <Eigen/Dense>
+#include <Eigen/Sparse>
 
 #include <cmath>
 
@@ -93,8 +94,10 @@ void validate(const StringParams& p);
 /// One bar (torsional or axial) discretised: full node set 0..N (N = bit).
 struct BarModel {
   Eigen::VectorXd z_m;      ///< node depth below the top [m]
-  Eigen::MatrixXd K;        ///< stiffness (n×n, tridiagonal)
-  Eigen::MatrixXd M;        ///< mass incl. lumped ends (n×n, diagonal or tridiagonal)
+  /// Stiffness and mass (n×n, tridiagonal; mass diagonal when lumped), stored sparse so that
+  /// a 10 000-node string costs O(n) memory (docs/STRING_NUMERICS.md, large strings).
+  Eigen::SparseMatrix<double> K;
+  Eigen::SparseMatrix<double> M;  ///< incl. lumped ends
   Eigen::VectorXd node_length_m;  ///< length of string attributed to each node (for distributed loads)
   Eigen::VectorXd weight_N;       ///< axial: buoyed gravity load per node (lumped)
 };
@@ -119,6 +122,8 @@ struct Partition {
 /// so that Φᵀ C Φ = diag(2ζ_k ω_k) (Φ mass-normalised). Rigid modes get no damping.
 Eigen::MatrixXd modal_damping_matrix(const Eigen::MatrixXd& K, const Eigen::MatrixXd& M,
                                      const std::vector<double>& ratios);
+/// Ratio of the elastic mode number `elastic` (0-based) from a ratio list (last one repeats).
+double modal_ratio(const std::vector<double>& ratios, int elastic);
 
 struct Modes {
   Eigen::VectorXd omega_rad_s;  ///< natural angular frequencies, ascending (rigid modes ≈ 0)
@@ -127,7 +132,50 @@ struct Modes {
   Eigen::VectorXd frequency_Hz() const { return omega_rad_s / (2.0 * M_PI); }
 };
 
-/// Generalised symmetric eigenproblem K φ = ω² M φ on the free DOFs [first, N].
+/// Generalised symmetric eigenproblem K φ = ω² M φ on the free DOFs [first, N] (dense: every
+/// mode; the reference for the sparse solver below).
 Modes modal_analysis(const Eigen::MatrixXd& K, const Eigen::MatrixXd& M, int first);
+
+/// The lowest `count` modes of K φ = ω² M φ on the free DOFs [first, N] by shift-invert Lanczos
+/// (Spectra 1.0, SymGEigsShiftSolver) on the sparse matrices: O(n·count²) work, O(n·count)
+/// memory. Shapes mass-normalised, positive at the bit, as modal_analysis(). Throws
+/// std::runtime_error when the iteration does not converge.
+Modes lowest_modes(const Eigen::SparseMatrix<double>& K, const Eigen::SparseMatrix<double>& M, int first,
+                   int count);
+
+/// Upper bound of the highest natural frequency √(λ_max(M⁻¹K)) by Gershgorin's theorem (tight
+/// for a uniform chain; with consistent mass 3× looser in ω²) [rad/s].
+double omega_max_bound_rad_s(const Eigen::SparseMatrix<double>& K, const Eigen::SparseMatrix<double>& M);
+
+/// Free DOFs up to which string_modes() and the stability analysis take the dense solve (every
+/// mode, exact reference); above it the sparse solver computes the lowest modes only.
+inline constexpr int kDenseModesMaxDofs = 2000;
+
+/// The lowest min(count, n) modes: dense (every mode computed) for n <= kDenseModesMaxDofs or
+/// when count >= n − 1, else lowest_modes().
+Modes string_modes(const Eigen::SparseMatrix<double>& K, const Eigen::SparseMatrix<double>& M, int first,
+                   int count);
+
+/// Modal damping without a dense matrix (large strings): C = β K + U diag(c) Uᵀ with U = M Φ_m
+/// over the lowest m computed modes. The modes k <= m get exactly 2ζ_k ω_k (c_k = 2ζ_k ω_k −
+/// β ω_k²); the higher modes get the stiffness-proportional residual β K, ζ_k = β ω_k / 2 with
+/// β = 2 ζ_m / ω_m (matched at the highest computed mode, so ζ rises linearly above it).
+/// With m = n the residual vanishes and C equals modal_damping_matrix() (docs/STRING_NUMERICS.md).
+struct LowRankDamping {
+  double beta = 0;                     ///< stiffness-proportional residual [s]
+  Eigen::SparseMatrix<double> sparse;  ///< sparse part (β K; Rayleigh: α M + β K)
+  Eigen::MatrixXd U;                   ///< M Φ_m (n×m)
+  Eigen::VectorXd c;                   ///< per computed mode
+  Eigen::VectorXd omega_rad_s;         ///< the computed modes' frequencies
+  int size() const { return static_cast<int>(sparse.rows()); }
+  int rank() const { return static_cast<int>(U.cols()); }
+  void apply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;  ///< y = C x
+  double row_dot(int i, const Eigen::VectorXd& x) const;           ///< (C x)_i
+  double coeff(int i, int j) const;                                ///< C(i, j), O(m)
+  Eigen::MatrixXd dense() const;  ///< C as a dense matrix (small strings, tests)
+};
+/// Modes: the lowest min(modes, n) (all when modes >= n − 1).
+LowRankDamping low_rank_modal_damping(const Eigen::SparseMatrix<double>& K, const Eigen::SparseMatrix<double>& M,
+                                      const std::vector<double>& ratios, int modes);
 
 }  // namespace drillsim::ds

@@ -33,6 +33,11 @@ namespace drillsim::ds {
 
 enum class DocModel { QuasiStatic, Regenerative };
 enum class DampingModel { Modal, Rayleigh };
+/// Dense: n×n damping matrices, every mode (the reference). Sparse: tridiagonal K, M, modal
+/// damping as LowRankDamping, a sparse Jacobian for CVODE's band solver and shift-invert
+/// eigen solves (docs/STRING_NUMERICS.md, large strings). Auto: Sparse above
+/// kDenseModesMaxDofs free torsional DOFs with lumped mass, else Dense.
+enum class MatrixPath { Auto, Dense, Sparse };
 
 struct ModelOptions {
   DocModel doc = DocModel::QuasiStatic;
@@ -45,6 +50,10 @@ struct ModelOptions {
   double doc_smoothing_m = 1e-6;   ///< smooth max() in the regenerative surface update
   double omega_min_rad_s = 0.5;    ///< quasi-static d: floor of Ω in 2πV/Ω
   bool event_stick = false;        ///< event-driven stick (constant WOB only)
+  MatrixPath matrices = MatrixPath::Auto;
+  /// Sparse path: modes whose modal damping is exact (LowRankDamping); the modes above get the
+  /// stiffness-proportional residual. Also the torsional modes the stability analysis uses.
+  int damping_modes = 200;
 };
 
 /// Steady drilling at the reference speed and axial setting.
@@ -64,6 +73,9 @@ class DrillStringSystem : public OdeSystem {
   int size() const override { return n_; }
   void rhs(double t, const double* y, double* ydot) const override;
   bool jacobian(double t, const double* y, Eigen::MatrixXd& J) const override;
+  /// Sparse path only: the Jacobian without the low-rank part of the modal damping (a Newton
+  /// matrix for the band solver; the low-rank damping is weak, ~2ζω); false on the dense path.
+  bool sparse_jacobian(double t, const double* y, std::vector<Eigen::Triplet<double>>& J) const override;
   std::pair<int, int> bandwidth() const override;
   int num_events() const override { return opt_.event_stick ? 1 : 0; }
   void events(double t, const double* y, double* g) const override;
@@ -125,10 +137,23 @@ class DrillStringSystem : public OdeSystem {
   const StringParams& params() const { return p_; }
   const ModelOptions& options() const { return opt_; }
   const BitRockLaw& law() const { return *law_; }
-  const Eigen::MatrixXd& torsion_damping() const { return Ct_; }  ///< on free torsional DOFs
+  /// Dense path: the damping on the free torsional DOFs (sparse path: LowRankDamping::dense()).
+  Eigen::MatrixXd torsion_damping() const { return lr_damping() ? Ct_lr_.dense() : Ct_; }
+  bool sparse() const { return sparse_; }
+  /// Damping held as LowRankDamping: the sparse path, and Rayleigh damping (tridiagonal) on
+  /// either path; else the dense modal matrices.
+  bool lr_damping() const { return sparse_ || opt_.damping == DampingModel::Rayleigh; }
+  /// The damping of each bar in low-rank form (when lr_damping()).
+  const LowRankDamping& torsion_damping_low_rank() const { return Ct_lr_; }
+  const LowRankDamping& axial_damping_low_rank() const { return Ca_lr_; }
+  /// y = C_t x on the free torsional DOFs (either path).
+  void apply_torsion_damping(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
+  /// Lumped inverse masses of the free DOFs (empty with consistent mass).
+  const Eigen::VectorXd& torsion_inverse_mass() const { return Mt_diag_inv_; }
+  const Eigen::VectorXd& axial_inverse_mass() const { return Ma_diag_inv_; }
   /// Free-DOF matrices (K, M) of the torsional bar incl. the PI spring on node 0.
-  Eigen::MatrixXd torsion_K_free() const;
-  Eigen::MatrixXd torsion_M_free() const;
+  Eigen::SparseMatrix<double> torsion_K_free() const;
+  Eigen::SparseMatrix<double> torsion_M_free() const;
   int torsion_first_free() const { return t0_; }
 
  private:
@@ -136,6 +161,8 @@ class DrillStringSystem : public OdeSystem {
   double regen_gap_for_removal(double h) const;  ///< r⁻¹(h): the gap U − s_M removing h
   void steady_surface(double U, double* y) const;  ///< steady surface cells behind bit at U
   void jacobian_impl(const double* y, Eigen::MatrixXd& J, bool with_bit) const;
+  template <class Add>
+  void jacobian_entries(const double* y, bool with_bit, bool low_rank, Add&& add) const;
   void build_layout();
   void build_damping();
 
@@ -146,7 +173,10 @@ class DrillStringSystem : public OdeSystem {
   OperatingPoint op_;
   int n_ = 0, t0_ = 0, a0_ = 0, didx0_ = 0;
   std::vector<int> tidx_, aidx_;
-  Eigen::MatrixXd Ct_, Ca_;        ///< damping on free DOFs (dense: modal)
+  bool sparse_ = false;
+  Eigen::MatrixXd Ct_, Ca_;        ///< dense path: damping on free DOFs (modal: dense)
+  LowRankDamping Ct_lr_, Ca_lr_;   ///< sparse path
+  Eigen::SparseMatrix<double> Kt_, Ka_;  ///< free-DOF stiffness blocks
   Eigen::VectorXd Mt_diag_inv_, Ma_diag_inv_;  ///< lumped
   Eigen::LDLT<Eigen::MatrixXd> Mt_ldlt_, Ma_ldlt_;  ///< consistent
   double omega_ref_ = 0, v_ref_ = 0;
