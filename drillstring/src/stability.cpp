@@ -2,12 +2,12 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SparseLU>
-#include <Spectra/GenEigsComplexShiftSolver.h>
 
 #include <algorithm>
 #include <cmath>
 #include <complex>
 #include <limits>
+
 
 namespace drillsim::ds {
 
@@ -15,35 +15,33 @@ namespace {
 using cd = std::complex<double>;
 using SpMat = Eigen::SparseMatrix<double>;
 using SpMatC = Eigen::SparseMatrix<cd>;
+constexpr int kSparseEigsPerShift = 60;  // converged eigenvalues wanted per shift
 
-// Spectra operator y = Re{(A − σI)⁻¹ x} for A = S + P Qᵀ (S sparse: the state matrix without
-// the low-rank modal damping, P Qᵀ that damping). Woodbury: (B + PQᵀ)⁻¹ = B⁻¹ − B⁻¹P
+// The operator (A − σI)⁻¹ for A = S + P Qᵀ (S sparse: the state matrix without the low-rank
+// modal damping, P Qᵀ that damping), complex σ. Woodbury: (B + PQᵀ)⁻¹ = B⁻¹ − B⁻¹P
 // (I + QᵀB⁻¹P)⁻¹ QᵀB⁻¹ with B = S − σI factored by sparse LU (banded fill for the string).
 class LowRankShiftSolve {
  public:
-  using Scalar = double;
   LowRankShiftSolve(const SpMat& S, const Eigen::MatrixXd& P, const Eigen::MatrixXd& Q) : S_(S), P_(P), Q_(Q) {}
   Eigen::Index rows() const { return S_.rows(); }
-  Eigen::Index cols() const { return S_.cols(); }
-  void set_shift(double sr, double si) {
+  bool set_shift(cd sigma) {
     SpMatC B = S_.cast<cd>();
-    for (int i = 0; i < B.rows(); ++i) B.coeffRef(i, i) -= cd(sr, si);
+    for (int i = 0; i < B.rows(); ++i) B.coeffRef(i, i) -= sigma;
     B.makeCompressed();
     lu_.compute(B);
-    if (lu_.info() != Eigen::Success) throw std::runtime_error("singular shift");
+    if (lu_.info() != Eigen::Success) return false;
     if (P_.cols() > 0) {
       Y_ = lu_.solve(Eigen::MatrixXcd(P_.cast<cd>()));
-      const Eigen::MatrixXcd cap = Eigen::MatrixXcd::Identity(P_.cols(), P_.cols()) + Q_.transpose().cast<cd>() * Y_;
+      Eigen::MatrixXcd cap = Q_.transpose().cast<cd>() * Y_;
+      cap.diagonal().array() += 1.0;
       cap_.compute(cap);
     }
-    ++factorisations_;
+    return true;
   }
-  void perform_op(const double* x, double* y) const {
-    Eigen::VectorXcd z = lu_.solve(Eigen::VectorXcd(Eigen::Map<const Eigen::VectorXd>(x, rows()).cast<cd>()));
-    if (P_.cols() > 0) z -= Y_ * cap_.solve(Eigen::VectorXcd(Q_.transpose().cast<cd>() * z));
-    Eigen::Map<Eigen::VectorXd>(y, rows()) = z.real();
+  void apply(const Eigen::VectorXcd& x, Eigen::VectorXcd& y) const {
+    y = lu_.solve(x);
+    if (P_.cols() > 0) y -= Y_ * cap_.solve(Eigen::VectorXcd(Q_.transpose() * y));
   }
-  long factorisations() const { return factorisations_; }
 
  private:
   const SpMat& S_;
@@ -52,8 +50,77 @@ class LowRankShiftSolve {
   Eigen::SparseLU<SpMatC, Eigen::COLAMDOrdering<int>> lu_;
   Eigen::MatrixXcd Y_;
   Eigen::PartialPivLU<Eigen::MatrixXcd> cap_;
-  long factorisations_ = 0;
 };
+
+// Shift-invert Arnoldi (Saad, Numerical Methods for Large Eigenvalue Problems, 2nd ed., §4.3
+// and §8.1) on the complex operator (A − σI)⁻¹ without restarts: the Krylov space grows until
+// `want` Ritz values nearest σ have converged (residual |h_{j+1,j} y_j| ≤ tol |θ|, Gram–Schmidt
+// twice). Returns the converged eigenvalues λ = σ + 1/θ, nearest first, and the radius up to
+// which every eigenvalue is among them (the distance of the last converged one before the first
+// unconverged, in the order of |θ|).
+struct ArnoldiResult {
+  std::vector<cd> lambda;
+  cd nearest = 0;  ///< the Ritz value nearest σ, converged or not
+  double radius = 0;
+  bool converged = true;
+};
+ArnoldiResult shift_invert_arnoldi(const LowRankShiftSolve& op, cd sigma, int want, int max_dim, double tol) {
+  const Eigen::Index n = op.rows();
+  max_dim = static_cast<int>(std::min<Eigen::Index>(max_dim, n));
+  Eigen::MatrixXcd V(n, max_dim + 1);
+  Eigen::MatrixXcd H = Eigen::MatrixXcd::Zero(max_dim + 1, max_dim);
+  // Deterministic start: a fixed pseudo-random vector (results do not depend on a seed).
+  Eigen::VectorXcd v(n);
+  unsigned long long st = 0x9E3779B97F4A7C15ull;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    st = st * 6364136223846793005ull + 1442695040888963407ull;
+    v[i] = cd(static_cast<double>(st >> 11) / 9007199254740992.0 - 0.5, 0.0);
+  }
+  V.col(0) = v / v.norm();
+  ArnoldiResult res;
+  Eigen::VectorXcd w;
+  int next_check = want + 10;
+  for (int j = 0; j < max_dim; ++j) {
+    op.apply(V.col(j), w);
+    for (int pass = 0; pass < 2; ++pass) {
+      const Eigen::VectorXcd h = V.leftCols(j + 1).adjoint() * w;
+      w.noalias() -= V.leftCols(j + 1) * h;
+      H.col(j).head(j + 1) += h;
+    }
+    const double beta = w.norm();
+    H(j + 1, j) = beta;
+    const bool last = j + 1 == max_dim || beta <= 1e-300;
+    if (!last) V.col(j + 1) = w / beta;
+    // Convergence checks (a dense eigen solve of H each) at want + 10 and then every 30 % more.
+    if (!last && j + 1 < next_check) continue;
+    next_check = std::max(j + 2, static_cast<int>(1.3 * (j + 1)));
+    Eigen::ComplexEigenSolver<Eigen::MatrixXcd> es(H.topLeftCorner(j + 1, j + 1), true);
+    const Eigen::VectorXcd th = es.eigenvalues();
+    std::vector<int> order(static_cast<std::size_t>(th.size()));
+    for (int i = 0; i < th.size(); ++i) order[static_cast<std::size_t>(i)] = i;
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return std::abs(th[a]) > std::abs(th[b]); });
+    std::vector<cd> conv;
+    double radius = 0;
+    if (!order.empty()) res.nearest = sigma + 1.0 / th[order[0]];
+    for (int i : order) {
+      const double r = beta * std::abs(es.eigenvectors()(j, i)) / es.eigenvectors().col(i).norm();
+      if (!(r <= tol * std::abs(th[i]))) break;  // the first unconverged ends the trusted disc
+      cd l = sigma + 1.0 / th[i];
+      // A real eigenvalue keeps a rounding-level imaginary part from the complex shift.
+      if (std::abs(l.imag()) <= 1e-10 * std::max(1.0, std::abs(l))) l.imag(0.0);
+      conv.push_back(l);
+      radius = std::abs(1.0 / th[i]);
+    }
+    if (static_cast<int>(conv.size()) >= want || last) {
+      res.lambda = std::move(conv);
+      res.radius = radius;
+      res.converged = static_cast<int>(res.lambda.size()) >= want || beta <= 1e-300;
+      if (beta <= 1e-300) res.radius = std::numeric_limits<double>::infinity();  // invariant subspace
+      return res;
+    }
+  }
+  return res;
+}
 }  // namespace
 
 
@@ -147,7 +214,9 @@ void StabilityAnalyzer::setup_sparse() {
   // The lowest damping_modes torsional modes (incl. the PI spring) for Hohl and the matching,
   // and their modal damping φᵀ C_total φ (C + viscous + k_p at the top) without a dense C.
   const SpMat Kt = sys_.torsion_K_free(), Mt = sys_.torsion_M_free();
-  const Modes mt = string_modes(Kt, Mt, 0, sys_.options().damping_modes);
+  const int want = sys_.options().damping_modes, nt0 = static_cast<int>(Kt.rows());
+  const Modes mt = want >= nt0 - 2 ? modal_analysis(Eigen::MatrixXd(Kt), Eigen::MatrixXd(Mt), 0)
+                                   : lowest_modes(Kt, Mt, 0, want);
   w_t_ = mt.omega_rad_s;
   phi_t_ = mt.shapes;
   const int nt = static_cast<int>(Kt.rows()), t0 = sys_.torsion_first_free();
@@ -195,42 +264,55 @@ Eigen::VectorXcd StabilityAnalyzer::sparse_eigenvalues() {
   S.setFromTriplets(t.begin(), t.end());
   S.makeCompressed();
   LowRankShiftSolve op(S, sp_P_, sp_Q_);
-  const int nev = std::min(n - 2, 40);
-  const int ncv = std::min(n - 1, 2 * nev + 1);
   std::vector<cd> found;
   auto known = [&](cd l) {
     for (const cd& z : found)
       if (std::abs(z - l) <= 1e-8 * std::max(1.0, std::abs(l))) return true;
     return false;
   };
-  double hi_found = 0;
-  auto search = [&](double sr, double si) {
-    Spectra::GenEigsComplexShiftSolver<LowRankShiftSolve> es(op, nev, ncv, sr, si);
-    es.init();
-    es.compute(Spectra::SortRule::LargestMagn, 1000, 1e-13);
-    ++sp_shifts_;
-    if (es.info() != Spectra::CompInfo::Successful) ++sp_unconverged_;
-    const Eigen::VectorXcd ev = es.eigenvalues();  // the converged ones
-    hi_found = 0;
-    for (int i = 0; i < ev.size(); ++i) {
-      hi_found = std::max(hi_found, std::abs(ev[i].imag()));
-      for (cd l : {ev[i], std::conj(ev[i])})
-        if (!known(l)) found.push_back(l);
+  // A real matrix: eigenvalues come with their conjugates.
+  auto search = [&](cd sigma, int want) {
+    if (!op.set_shift(sigma)) {
+      sigma += cd(1e-7 * std::max(1.0, std::abs(sigma)), 0.0);
+      op.set_shift(sigma);
     }
+    const ArnoldiResult r = shift_invert_arnoldi(op, sigma, want, 3 * want, 1e-12);
+    ++sp_shifts_;
+    if (!r.converged) ++sp_unconverged_;
+    for (const cd& l : r.lambda)
+      for (const cd& z : {l, std::conj(l)})
+        if (!known(z)) found.push_back(z);
+    return r.radius;
   };
   // The bit-localised real root (λ ≈ −(∂T/∂Ω)/J_bit for a falling torque curve) lies far from
   // the oscillatory modes: its own shift on the real axis.
   const Eigen::VectorXd& minv = sys_.torsion_inverse_mass();
   const double bit_root = -sys_.operating_point().dT_domega_at_wob * minv[minv.size() - 1];
-  if (bit_root > 0) search(bit_root, 0.0);
-  // Shifts iω along the imaginary axis, each placed at the highest frequency the previous one
-  // found (their discs overlap), up to 5 % above the highest computed mode.
+  // Shift-and-invert iteration with the nearest Ritz value as the next shift (Rayleigh-type,
+  // Saad §4.3): converges to the real root where its neighbours are far.
+  if (bit_root > 0) {
+    cd sigma(bit_root, 0.0);
+    for (int it = 0; it < 12; ++it) {
+      if (!op.set_shift(sigma)) break;
+      const ArnoldiResult r = shift_invert_arnoldi(op, sigma, 1, 12, 1e-12);
+      ++sp_shifts_;
+      if (!r.lambda.empty()) {
+        for (const cd& z : {r.lambda.front(), std::conj(r.lambda.front())})
+          if (!known(z)) found.push_back(z);
+        break;
+      }
+      if (!(r.nearest.real() > 0)) break;
+      sigma = cd(r.nearest.real(), 0.0);
+    }
+  }
+  // Shifts iω up the imaginary axis; each disc of trusted eigenvalues (radius r) overlaps the
+  // next (centre moved by 0.9 r), up to 5 % above the highest computed mode.
+  const double top = 1.05 * sp_omega_top_;
   double w = 0;
   for (int guard = 0; guard < 100000; ++guard) {
-    search(0.0, w);
-    const double next = std::max(hi_found, w + 1e-3 * std::max(1.0, sp_omega_top_));
-    if (w >= 1.05 * sp_omega_top_) break;
-    w = std::min(next, 1.05 * sp_omega_top_ + 1e-12);
+    const double r = search(cd(0.0, w), kSparseEigsPerShift);
+    if (w >= top || !std::isfinite(r)) break;
+    w = std::min(top, w + std::max(0.9 * r, 1e-6 * std::max(1.0, top)));
   }
   return Eigen::Map<Eigen::VectorXcd>(found.data(), static_cast<Eigen::Index>(found.size()));
 }

@@ -77,7 +77,9 @@ class StabilityAnalyzer {
   /// Points solved by the low-rank update / by the dense fallback (after the check failed).
   long low_rank_points() const { return lr_points_; }
   long dense_fallbacks() const { return lr_fallbacks_; }
-  /// Sparse path: shift-invert Arnoldi runs so far and those that did not converge fully.
+  /// Sparse path: shift-invert Arnoldi runs so far, and those that stopped at their largest
+  /// Krylov space before all wanted eigenvalues converged (their trusted disc is smaller, the
+  /// next shift closer: coverage is kept, only the shift count grows).
   long sparse_shifts() const { return sp_shifts_; }
   long sparse_unconverged() const { return sp_unconverged_; }
   /// Sparse path: eigenvalues are searched up to this |Im λ| [rad/s] (5 % above it).
