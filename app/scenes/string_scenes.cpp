@@ -460,6 +460,14 @@ constexpr double kFullBytesPerState2 = 140.0;    // stability.method = full: J a
 constexpr double kModalBytesPerState2 = 24.0;    // stability.method = modal: J and projections
 constexpr double kSampleBytes = 64.0;            // string_time: per sample kept in memory
 
+// The sparse path (docs/STRING_NUMERICS.md, large strings): memory grows as N·m, m the modes
+// kept exactly in the modal damping (damping.exact_modes): Lanczos bases and mode shapes, and
+// for string_stability the Woodbury factors of the low-rank damping (complex, 2N × m) and the
+// Arnoldi basis (2N × 181 complex). Coefficients from the peak resident memory of
+// bench/drillstring_bench large (1–10 km, 1 m elements, m = 200; docs/PERFORMANCE.md), with margin.
+constexpr double kSparseBytesPerNodeMode = 160.0;
+constexpr double kSparseBytesPerNode = 12000.0;
+
 struct StringSize {
   double nodes = 0, states = 0;
 };
@@ -486,11 +494,42 @@ void check_string_resources(const Case& c, const std::string& scene, double cell
   (void)string_params(c);  // element counts per section first: they name the field
   const StringSize z = string_size(c, cells);
   const double N2 = z.nodes * z.nodes, n2 = z.states * z.states;
+  const bool time = scene == "string_time" || (scene == "bit_compare" && c.table("bit_compare").boolean("time_run"));
+  const std::string mp = c.table("string").str("matrices");
+  const bool prescribed_top = c.table("top_drive").str("mode") == "prescribed";
+  if (c.table("string").str("mass") == "lumped" && scene != "bit_compare" &&
+      (mp == "sparse" || (mp == "auto" && z.nodes - (prescribed_top ? 1 : 0) > ds::kDenseModesMaxDofs))) {
+    const double m = std::min<double>(static_cast<double>(c.table("damping").integer("exact_modes")), z.nodes);
+    double mem = kSparseBytesPerNodeMode * z.nodes * m + kSparseBytesPerNode * z.nodes;
+    std::string how = "sparse string matrices: N = " + format_number(z.nodes) + " nodes, " + format_number(m) +
+                      " exactly damped modes (damping.exact_modes), ~" + format_number(kSparseBytesPerNodeMode) +
+                      " N m + " + format_number(kSparseBytesPerNode) + " N bytes";
+    if (scene == "string_stability" && c.table("stability").boolean("map") && resource_limits().threads > 1) {
+      mem *= resource_limits().threads;  // one analyzer per map worker
+      how += ", per map thread (" + format_number(resource_limits().threads) + " threads)";
+    }
+    if (scene == "string_modes") {
+      const double k = std::min<double>(static_cast<double>(c.table("modes").integer("count")), z.nodes);
+      mem += kSparseBytesPerNodeMode * z.nodes * k;
+      how += ", + the same per mode written (modes.count)";
+    }
+    if (time) {
+      const CaseTable& tt = c.table("time");
+      const double samples = std::floor(tt.real("duration_s") * tt.real("sample_rate_Hz") + 1e-9) + 1;
+      const double cols = 7.0 + (c.table("axial").str("mode") != "constant_wob" ? 1 : 0) + (cells > 0 ? 1 : 0);
+      mem += kSampleBytes * samples;
+      how += "; " + format_number(samples) + " samples in memory";
+      check_output_estimate(c, samples * cols * 8.0, scene,
+                            format_number(samples) + " samples (time.duration_s x time.sample_rate_Hz) x " +
+                                format_number(cols) + " channels x 8 bytes");
+    }
+    check_memory_estimate(c, mem, scene, how);
+    return;
+  }
   double mem = kSystemBytesPerNode2 * N2;
   std::string how = "dense string matrices: N = " + format_number(z.nodes) + " nodes, ~" +
                     format_number(kSystemBytesPerNode2) + " N^2 bytes";
   const bool map = (scene == "string_stability" && c.table("stability").boolean("map")) || scene == "bit_compare";
-  const bool time = scene == "string_time" || (scene == "bit_compare" && c.table("bit_compare").boolean("time_run"));
   if (scene != "string_modes") {
     const bool full = c.table("stability").str("method") == "full";
     double copies = 1;

@@ -18,7 +18,10 @@ constexpr double inf = std::numeric_limits<double>::infinity();
 void register_string_tables(SchemaRegistry& r) {
   r.add_table({"string", "Drill-string discretisation.", false, 0, 1,
                {choice("mass", "lumped", {"lumped", "consistent"},
-                       "element mass matrix: lumped (banded Jacobian) or consistent (dense)")}});
+                       "element mass matrix: lumped (banded Jacobian) or consistent (dense)"),
+                choice("matrices", "auto", {"auto", "dense", "sparse"},
+                       "dense n x n matrices (every mode, the reference) or the sparse path for long strings "
+                       "(lumped mass; docs/STRING_NUMERICS.md); auto: sparse above 2000 free torsional DOFs")}});
   r.add_table({"string.section", "Sections from the top down ([[string.section]], one or more).", true, 1, 50,
                {text("name", "section", "label, e.g. drill pipe, HWDP, collars"),
                 real("length_m", "m", 100.0, 0, 2e4, "section length", true),
@@ -101,6 +104,9 @@ void register_string_tables(SchemaRegistry& r) {
                 real_list("torsional_ratios", "-", {0.01}, 0, 1, 1, 1000,
                           "torsional modal damping ratios (last repeats); rayleigh uses the first"),
                 real_list("axial_ratios", "-", {0.02}, 0, 1, 1, 1000, "axial modal damping ratios"),
+                integer("exact_modes", 200, 1, 100000,
+                        "sparse path, modal: the lowest modes with exact ratios (and the modes stability uses); "
+                        "higher modes get a stiffness-proportional residual, zeta rising with frequency"),
                 real("rayleigh_f1_Hz", "Hz", 1.0, 0, 1e4, "rayleigh: first matching frequency", true),
                 real("rayleigh_f2_Hz", "Hz", 200.0, 0, 1e5, "rayleigh: second matching frequency", true),
                 real("torsional_viscous_N_m_s", "N m s/m", 0.0, 0, 1e4, "distributed mud damping per metre"),
@@ -293,6 +299,12 @@ ds::ModelOptions model_options(const Case& c, double rpm_min) {
   o.rayleigh_f2_Hz = dm.real("rayleigh_f2_Hz");
   if (!(o.rayleigh_f2_Hz > o.rayleigh_f1_Hz)) dm.fail("rayleigh_f2_Hz", "> rayleigh_f1_Hz");
   o.event_stick = c.table("bit_rock").str("stick") == "event";
+  o.damping_modes = static_cast<int>(dm.integer("exact_modes"));
+  const std::string mp = c.table("string").str("matrices");
+  o.matrices = mp == "dense" ? ds::MatrixPath::Dense : mp == "sparse" ? ds::MatrixPath::Sparse : ds::MatrixPath::Auto;
+  if (o.matrices == ds::MatrixPath::Sparse && c.table("string").str("mass") != "lumped")
+    c.table("string").fail("matrices", "\"dense\" or \"auto\" with mass = \"consistent\"",
+                           "the sparse path needs lumped mass");
   return o;
 }
 

@@ -190,8 +190,10 @@ TEST_CASE("element counts beyond an int, dense solves and output beyond the limi
     CHECK_THAT(r.err, Contains("string.section[0].max_element_m") && Contains("20000000000000 elements"));
   }
   CHECK_FALSE(fs::exists(t.path / "o1"));
-  // 10 km of 1 m elements: a 20002-state dense eigenvalue problem.
-  const std::string big = t.file("big.toml", "scene = \"string_stability\"\n[[string.section]]\nlength_m = 10000\n"
+  // 10 km of 1 m elements on the dense path: a 20002-state dense eigenvalue problem (the sparse
+  // path's estimate: tests/app/test_string_large.cpp).
+  const std::string big = t.file("big.toml", "scene = \"string_stability\"\n[string]\nmatrices = \"dense\"\n"
+                                             "[[string.section]]\nlength_m = 10000\n"
                                              "max_element_m = 1.0\n[stability]\nmap = false\n");
   Result r = exe({"run", big, "--out", (t.path / "o2").string()});
   CHECK(r.code == 2);
