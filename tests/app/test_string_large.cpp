@@ -75,8 +75,9 @@ TEST_CASE("the memory estimate of a 10 km string follows the matrix path", "[app
   CHECK(r.code == 2);
   CHECK_THAT(r.err, Contains("5000 exactly damped modes"));
   // Consistent mass has no sparse path: refused by name.
-  r = exe({"check", big, "--set", "string.section[0].length_m=3000", "--set", "string.mass=consistent", "--set",
-           "string.matrices=sparse"});
+  const std::string mid = t.file("mid.toml", "scene = \"string_stability\"\n[[string.section]]\nlength_m = 3000\n"
+                                             "max_element_m = 1.0\n[stability]\nmap = false\n");
+  r = exe({"check", mid, "--set", "string.mass=consistent", "--set", "string.matrices=sparse"});
   CHECK(r.code == 2);
   CHECK_THAT(r.err, Contains("string.matrices") && Contains("lumped"));
 }
