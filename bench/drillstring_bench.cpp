@@ -84,10 +84,12 @@ void bench_map(bool quick) {
               n, n, sys.size() / 2, sys.size());
   std::printf("| method | set-up [s] | map [s] | ms/point | dense fallbacks | max |error| of max Re(lambda) [1/s] | stability verdicts differing |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
-  struct Variant { const char* name; ds::StabilityOptions o; };
+  // cont: along each WOB row, every point after the first continues from its neighbour (next()).
+  struct Variant { const char* name; ds::StabilityOptions o; bool cont = false; };
   const std::vector<Variant> variants{
       {"full, dense eigen-solve (reference)", {ds::StabilityMethod::Full, 0, false}},
       {"full, rank-one update", {ds::StabilityMethod::Full, 0, true}},
+      {"full, rank-one update + continuation along RPM", {ds::StabilityMethod::Full, 0, true}, true},
       {"modal 80 modes, dense", {ds::StabilityMethod::Modal, 80, false}},
       {"modal 80 modes, rank-one update", {ds::StabilityMethod::Modal, 80, true}},
       {"modal 40 modes, dense", {ds::StabilityMethod::Modal, 40, false}},
@@ -101,7 +103,8 @@ void bench_map(bool quick) {
     std::vector<double> g;
     g.reserve(static_cast<size_t>(n) * n);
     for (double w : wob)
-      for (double r : rpm) g.push_back(an.at(r, w).max_growth_rate);
+      for (std::size_t j = 0; j < rpm.size(); ++j)
+        g.push_back((v.cont && j > 0 ? an.next(rpm[j], w) : an.at(rpm[j], w)).max_growth_rate);
     const double t2 = now_s();
     if (ref.empty()) ref = g;
     double err = 0;
@@ -110,8 +113,13 @@ void bench_map(bool quick) {
       err = std::max(err, std::abs(g[i] - ref[i]));
       verdicts += (g[i] < 0) != (ref[i] < 0);
     }
-    std::printf("| %s | %.3f | %.2f | %.3f | %ld | %.2e | %d of %d |\n", v.name, t1 - t0, t2 - t1,
-                1e3 * (t2 - t1) / (n * n), an.dense_fallbacks(), err, verdicts, n * n);
+    char fb[64];
+    if (v.cont)
+      std::snprintf(fb, sizeof fb, "%ld (continuation failed: %ld)", an.dense_fallbacks(), an.continuation_failures());
+    else
+      std::snprintf(fb, sizeof fb, "%ld", an.dense_fallbacks());
+    std::printf("| %s | %.3f | %.2f | %.3f | %s | %.2e | %d of %d |\n", v.name, t1 - t0, t2 - t1,
+                1e3 * (t2 - t1) / (n * n), fb, err, verdicts, n * n);
     std::fflush(stdout);
   }
   std::printf("\n");

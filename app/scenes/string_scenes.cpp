@@ -122,6 +122,11 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   out.summary("string_stability.point.stable", P.stable ? "yes" : "no");
   out.summary("string_stability.point.hohl_stable", P.hohl_stable ? "yes" : "no");
   out.summary("string_stability.point.reported_modes", static_cast<double>(P.modes.size()));
+  if (sys.sparse()) {  // shift-invert search: eigenvalues up to this frequency (docs/STRING_NUMERICS.md)
+    const double band_Hz = 1.05 * an.sparse_band_rad_s() / (2 * M_PI);
+    out.attr("/string_stability/point", "searched_band_Hz", band_Hz);
+    out.summary("string_stability.point.searched_band_Hz", band_Hz);
+  }
   if (ctx.interrupted()) return warn.write(out);
 
   const Eigen::VectorXd rpm = linspace(st.real("rpm_min"), st.real("rpm_max"), st.integer("rpm_count"));
@@ -148,11 +153,14 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   const long total = static_cast<long>(wob.size() * rpm.size());
   ctx.begin("string_stability map", static_cast<double>(total), "points");
   const auto map_start = std::chrono::steady_clock::now();
-  // Points are independent: workers (each with its own analyzer, a copy of the system) take
-  // the next point from a shared counter; each result lands in its own cell, so the map does
-  // not depend on the thread count. The main thread reports progress and watches for Ctrl-C.
-  const int nthreads = static_cast<int>(std::min<long>(ctx.threads(), total));
-  std::atomic<long> next{0}, done{0}, fallbacks{0};
+  // Rows are independent: workers (each with its own analyzer, a copy of the system) take the
+  // next WOB row from a shared counter and walk it in RPM, each point continuing the rank-one
+  // roots of its neighbour (StabilityAnalyzer::next; the row's first point is solved afresh);
+  // each result lands in its own cell, so the map does not depend on the thread count. The main
+  // thread reports progress and watches for Ctrl-C.
+  const long rows = static_cast<long>(wob.size());
+  const int nthreads = static_cast<int>(std::min<long>(ctx.threads(), rows));
+  std::atomic<long> next{0}, done{0}, fallbacks{0}, cont_failures{0};
   std::atomic<bool> stop{false};
   const ds::StabilityOptions so = stability_options(c);
   const int report = static_cast<int>(st.integer("report_modes"));
@@ -162,17 +170,20 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
     try {
       std::unique_ptr<ds::StabilityAnalyzer> own;
       if (!a) { own = std::make_unique<ds::StabilityAnalyzer>(sys, so, report); a = own.get(); }
-      const long f0 = a->dense_fallbacks();
-      for (long k = next++; k < total && !stop; k = next++) {
-        const auto i = static_cast<Eigen::Index>(k / rpm.size()), j = static_cast<Eigen::Index>(k % rpm.size());
-        const ds::StabilityPoint Q = a->at(rpm[j], wob[i]);
-        G(i, j) = Q.max_growth_rate;
-        F(i, j) = Q.max_growth_frequency_Hz;
-        H(i, j) = Q.hohl_max_growth_rate;  // every torsional mode, not only those reported
-        Y(i, j) = steady_yield_ratio(a->system(), Q.tob_N_m);
-        ++done;
+      const long f0 = a->dense_fallbacks(), c0 = a->continuation_failures();
+      for (long r = next++; r < rows && !stop; r = next++) {
+        const auto i = static_cast<Eigen::Index>(r);
+        for (Eigen::Index j = 0; j < rpm.size() && !stop; ++j) {
+          const ds::StabilityPoint Q = j == 0 ? a->at(rpm[j], wob[i]) : a->next(rpm[j], wob[i]);
+          G(i, j) = Q.max_growth_rate;
+          F(i, j) = Q.max_growth_frequency_Hz;
+          H(i, j) = Q.hohl_max_growth_rate;  // every torsional mode, not only those reported
+          Y(i, j) = steady_yield_ratio(a->system(), Q.tob_N_m);
+          ++done;
+        }
       }
       fallbacks += a->dense_fallbacks() - f0;
+      cont_failures += a->continuation_failures() - c0;
     } catch (...) {
       std::lock_guard<std::mutex> lock(failure_mutex);
       if (!failure) failure = std::current_exception();
@@ -184,7 +195,7 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   std::thread first(worker, &an);  // reuses the analyzer of the point above
   while (done < total && !stop) {
     if (!ctx.update(static_cast<double>(done.load()))) stop = true;
-    if (next >= total + nthreads) break;
+    if (next >= rows + nthreads) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   first.join();
@@ -211,6 +222,7 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   out.summary("string_stability.map.unstable_fraction", n_done ? static_cast<double>(unstable) / static_cast<double>(n_done) : 0.0);
   out.summary("string_stability.map.seconds_per_point", n_done ? map_wall_s / static_cast<double>(n_done) : 0.0);
   out.summary("string_stability.map.dense_fallbacks", static_cast<double>(fallbacks.load()));
+  out.summary("string_stability.map.continuation_failures", static_cast<double>(cont_failures.load()));
   out.summary("string_stability.map.threads", static_cast<double>(nthreads));
   out.summary("string_stability.map.points_above_yield", static_cast<double>(yielded));
   if (yielded > 0)

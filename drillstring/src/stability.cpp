@@ -16,6 +16,12 @@ using cd = std::complex<double>;
 using SpMat = Eigen::SparseMatrix<double>;
 using SpMatC = Eigen::SparseMatrix<cd>;
 constexpr int kSparseEigsPerShift = 60;  // converged eigenvalues wanted per shift
+// 1/z in plain arithmetic: the library's complex division guards against overflow and infinities
+// (C99 Annex G) at several times the cost; z here is a finite difference λ − λ_k ≠ 0.
+inline cd recip(cd z) {
+  const double r = 1.0 / (z.real() * z.real() + z.imag() * z.imag());
+  return {z.real() * r, -z.imag() * r};
+}
 
 // The operator (A − σI)⁻¹ for A = S + P Qᵀ (S sparse: the state matrix without the low-rank
 // modal damping, P Qᵀ that damping), complex σ. Woodbury: (B + PQᵀ)⁻¹ = B⁻¹ − B⁻¹P
@@ -337,7 +343,8 @@ void StabilityAnalyzer::setup_low_rank(const Eigen::MatrixXd& Alin, const Eigen:
   lr_ = true;
 }
 
-bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev) const {
+bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev, const Eigen::VectorXcd* warm,
+                                             const Eigen::VectorXcd* warm2) const {
   using cd = std::complex<double>;
   const Eigen::VectorXd y = sys_.linearisation_state();
   const int n = static_cast<int>(lr_lambda_.size());
@@ -353,8 +360,40 @@ bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev) const {
   Eigen::VectorXcd rho(n);
   for (int k = 0; k < n; ++k) rho[k] = q[k] * lr_Wu_[k];
   const double rmax = rho.cwiseAbs().maxCoeff();
-  // Uncoupled poles (ρ_k = 0: no bit motion in that mode) are eigenvalues of A as they are.
+  // Backward check on F itself: |F| small against the size of its terms and the rounding of
+  // λ − λ_q (a root within ~ε|λ| of a weakly coupled pole cannot do better).
   std::vector<int> coupled;
+  const Eigen::VectorXd abs_rho = rho.cwiseAbs();
+  auto backward_ok = [&](cd lam) {
+    cd g = 0;
+    double S = 1.0, E = 0.0;
+    const double eps_lam = 1e-15 * std::abs(lam);
+    for (int q2 : coupled) {
+      const cd dl = lam - lr_lambda_[q2];
+      const double d = std::sqrt(std::norm(dl));
+      g += rho[q2] * recip(dl);
+      S += abs_rho[q2] / d;
+      E += abs_rho[q2] / d * (eps_lam / d);
+    }
+    return std::abs(1.0 - g) <= 1e-8 * S + 10 * E;
+  };
+  // The roots are distinct (no two runs met the same root) and Σλ = tr A: m distinct roots of
+  // the degree-m polynomial are all of them.
+  auto roots_check = [n](const Eigen::VectorXcd& e, double trace) {
+    std::vector<cd> c(e.data(), e.data() + n);
+    std::sort(c.begin(), c.end(), [](cd x, cd z) { return x.real() < z.real() || (x.real() == z.real() && x.imag() < z.imag()); });
+    double sum_abs = 0;
+    cd sum = 0;
+    for (int i = 0; i < n; ++i) { sum += c[i]; sum_abs += std::abs(c[i]); }
+    for (int i = 0; i < n; ++i) {
+      const double tol = 1e-9 * std::max(1.0, std::abs(c[i]));
+      for (int j = i + 1; j < n && c[j].real() - c[i].real() <= tol; ++j)
+        if (std::abs(c[j] - c[i]) <= tol) return false;
+    }
+    const double tol = 1e-9 * std::max(sum_abs, 1.0);
+    return std::abs(sum.real() - trace) <= tol && std::abs(sum.imag()) <= tol;
+  };
+  // Uncoupled poles (ρ_k = 0: no bit motion in that mode) are eigenvalues of A as they are.
   ev = lr_lambda_;
   for (int k = 0; k < n; ++k)
     if (std::abs(rho[k]) > 1e-14 * std::max(rmax, 1e-300)) coupled.push_back(k);
@@ -368,7 +407,7 @@ bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev) const {
   // the update restricted to them (a small dense problem: a modal truncation of this one).
   std::vector<cd> start(m);
   for (int a = 0; a < m; ++a) start[a] = lr_lambda_[coupled[a]] + rho[coupled[a]];
-  const int nt = std::min(m, 24);
+  const int nt = warm ? 0 : std::min(m, 24);
   if (nt > 1) {
     Eigen::MatrixXcd D(nt, nt);
     for (int a = 0; a < nt; ++a)
@@ -391,25 +430,25 @@ bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev) const {
     cd g = 0, dg = 0, dlog = 0;
     double lp = 0;
     for (int k : coupled) {
-      const cd inv = 1.0 / (l - lr_lambda_[k]);
+      const cd dl = l - lr_lambda_[k];
+      const cd inv = recip(dl);
       g += rho[k] * inv;
       dg -= rho[k] * inv * inv;
       dlog += inv;
-      if (want_merit) lp -= std::log(std::abs(inv));
+      if (want_merit) lp += 0.5 * std::log(std::norm(dl));
     }
     const cd f = 1.0 - g;
     dlog += -dg / f;
     if (want_merit) lp += std::log(std::abs(f));
     for (const cd& z : found) {
-      dlog -= 1.0 / (l - z);
-      if (want_merit) lp -= std::log(std::abs(l - z));
+      dlog -= recip(l - z);
+      if (want_merit) lp -= 0.5 * std::log(std::norm(l - z));
     }
     step = 1.0 / dlog;
     return lp;
   };
-  for (int a = 0; a < m; ++a) {
-    const int k = coupled[a];
-    cd lam = start[a];
+  // One root by deflated Newton from `lam` (with backtracking on the merit far out).
+  auto deflated = [&](int k, cd lam) {
     if (lam == lr_lambda_[k]) lam += 1e-12 * lr_scale_;
     bool ok = false;
     cd step;
@@ -441,38 +480,57 @@ bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev) const {
       if (!decreased) break;
     }
     if (!ok || !std::isfinite(lam.real()) || !std::isfinite(lam.imag())) return false;
-    {  // Backward check on F itself: |F| small against the size of its terms and the rounding
-       // of λ − λ_q (a root within ~ε|λ| of a weakly coupled pole cannot do better).
-      cd g = 0;
-      double S = 1.0, E = 0.0;
-      for (int q2 : coupled) {
-        const double d = std::abs(lam - lr_lambda_[q2]);
-        g += rho[q2] / (lam - lr_lambda_[q2]);
-        S += std::abs(rho[q2]) / d;
-        E += std::abs(rho[q2]) / d * (1e-15 * std::abs(lam) / d);
-      }
-      if (!(std::abs(1.0 - g) <= 1e-8 * S + 10 * E)) return false;
-    }
+    if (!backward_ok(lam)) return false;
     // A real root reached from a complex pole keeps a rounding-level imaginary part.
     if (std::abs(lam.imag()) <= 1e-10 * std::max(1.0, std::abs(lam))) lam.imag(0.0);
     ev[k] = lam;
     found.push_back(lam);
+    return true;
+  };
+  if (warm) {
+    // Continuation: each root from the same pole's root at the previous (neighbouring) point,
+    // by plain Newton on the characteristic polynomial P(λ) = F(λ) Π_k(λ − λ_k), O(m) a step
+    // (no deflation: the starts are near distinct roots; the checks catch two runs meeting one
+    // root). Roots where it does not converge quickly (near a collision of two roots) are then
+    // found by the deflated Newton over all the others.
+    std::vector<int> retry;
+    for (int a = 0; a < m; ++a) {
+      const int k = coupled[a];
+      // Linear predictor from the two previous points when given (equal steps along a line);
+      // if Newton does not converge from it, from the previous root itself.
+      cd lam;
+      bool ok = false;
+      for (int trial = warm2 ? 0 : 1; trial < 2 && !ok; ++trial) {
+      lam = trial == 0 ? 2.0 * (*warm)[k] - (*warm2)[k] : (*warm)[k];
+      if (lam == lr_lambda_[k]) lam += 1e-12 * lr_scale_;
+      for (int it = 0; it < 12; ++it) {
+        cd g = 0, dg = 0, dlog = 0;
+        for (int q2 : coupled) {
+          const cd inv = recip(lam - lr_lambda_[q2]);
+          g += rho[q2] * inv;
+          dg -= rho[q2] * inv * inv;
+          dlog += inv;
+        }
+        dlog += -dg / (1.0 - g);
+        const cd step = 1.0 / dlog;
+        if (!std::isfinite(step.real()) || !std::isfinite(step.imag())) break;
+        lam -= step;
+        if (std::norm(step) <= 1e-26 * std::max(1.0, std::norm(lam))) { ok = true; break; }
+      }
+      ok = ok && backward_ok(lam);
+      }
+      if (!ok) { retry.push_back(a); continue; }
+      if (std::abs(lam.imag()) <= 1e-10 * std::max(1.0, std::abs(lam))) lam.imag(0.0);
+      ev[k] = lam;
+      found.push_back(lam);
+    }
+    for (int a : retry)
+      if (!deflated(coupled[a], (*warm)[coupled[a]])) return false;
+    return roots_check(ev, lr_trace_lin_ + tr_su);
   }
-  // Check: the roots are distinct (no two runs met the same root) and Σλ = tr A. m distinct
-  // roots of the degree-m polynomial are all of them.
-  std::vector<cd> c(ev.data(), ev.data() + n);
-  std::sort(c.begin(), c.end(), [](cd x, cd z) { return x.real() < z.real() || (x.real() == z.real() && x.imag() < z.imag()); });
-  double sum_abs = 0;
-  cd sum = 0;
-  for (int i = 0; i < n; ++i) { sum += c[i]; sum_abs += std::abs(c[i]); }
-  for (int i = 0; i < n; ++i) {
-    const double tol = 1e-9 * std::max(1.0, std::abs(c[i]));
-    for (int j = i + 1; j < n && c[j].real() - c[i].real() <= tol; ++j)
-      if (std::abs(c[j] - c[i]) <= tol) return false;
-  }
-  const double tr = lr_trace_lin_ + tr_su;
-  const double tol = 1e-9 * std::max(sum_abs, 1.0);
-  return std::abs(sum.real() - tr) <= tol && std::abs(sum.imag()) <= tol;
+  for (int a = 0; a < m; ++a)
+    if (!deflated(coupled[a], start[a])) return false;
+  return roots_check(ev, lr_trace_lin_ + tr_su);
 }
 
 Eigen::MatrixXd StabilityAnalyzer::state_matrix() const {
@@ -505,7 +563,10 @@ Eigen::MatrixXd StabilityAnalyzer::reduced_state_matrix() const {
   return A;
 }
 
-StabilityPoint StabilityAnalyzer::at(double rpm, double wob_N) {
+StabilityPoint StabilityAnalyzer::at(double rpm, double wob_N) { return solve(rpm, wob_N, false); }
+StabilityPoint StabilityAnalyzer::next(double rpm, double wob_N) { return solve(rpm, wob_N, true); }
+
+StabilityPoint StabilityAnalyzer::solve(double rpm, double wob_N, bool continuation) {
   sys_.set_operating_point(rpm, wob_N, sys_.params().axial.top_velocity_m_s);
   const OperatingPoint& op = sys_.operating_point();
   StabilityPoint P;
@@ -521,8 +582,27 @@ StabilityPoint StabilityAnalyzer::at(double rpm, double wob_N) {
     ev = sparse_eigenvalues();
     done = true;
   } else if (lr_) {
-    done = low_rank_eigenvalues(ev);
+    // The predictor needs the two previous points on this line, equally spaced (a map row).
+    const bool two = continuation && lr_warm_valid_ >= 2 &&
+                     std::abs((rpm - lr_prev_rpm_) - (lr_prev_rpm_ - lr_prev2_rpm_)) <= 1e-9 * std::max(1.0, std::abs(rpm)) &&
+                     wob_N == lr_prev_wob_ && wob_N == lr_prev2_wob_;
+    bool continued = false;
+    if (continuation && lr_warm_valid_ >= 1) {
+      continued = done = low_rank_eigenvalues(ev, &lr_prev_, two ? &lr_prev2_ : nullptr);
+      (done ? lr_cont_points_ : lr_cont_failures_)++;
+    }
+    if (!done) done = low_rank_eigenvalues(ev, nullptr, nullptr);
     (done ? lr_points_ : lr_fallbacks_)++;
+    if (done) {
+      lr_prev2_ = std::move(lr_prev_);
+      lr_prev_ = ev;
+      lr_prev2_rpm_ = lr_prev_rpm_; lr_prev2_wob_ = lr_prev_wob_;
+      lr_prev_rpm_ = rpm; lr_prev_wob_ = wob_N;
+      // A point solved afresh pairs roots with poles in its own way: no predictor across it.
+      lr_warm_valid_ = continued ? std::min(2, lr_warm_valid_ + 1) : 1;
+    } else {
+      lr_warm_valid_ = 0;
+    }
   }
   if (!done) {
     const Eigen::MatrixXd A = opt_.method == StabilityMethod::Full ? state_matrix() : reduced_state_matrix();

@@ -214,7 +214,7 @@ TEST_CASE("drillsim --threads: a bad count exits 2, the map does not depend on i
   };
   const auto a = map(d1.path / "stability_small.h5"), b = map(d2.path / "stability_small.h5");
   REQUIRE(a.size() == 24);
-  CHECK(a == b);  // bitwise: each point is computed independently
+  CHECK(a == b);  // bitwise: each WOB row is computed independently (continuation within the row)
 }
 
 TEST_CASE("every shipped case file passes drillsim check", "[app][cases]") {

@@ -178,3 +178,33 @@ TEST_CASE("a time run on the sparse path follows the dense path", "[large]") {
   // 1e-9 tolerances: the two runs agree to 1e-4 of the 0.01 rad/s kick.
   CHECK(err <= 1e-6);
 }
+
+TEST_CASE("continuation along map rows gives the dense map's least-stable eigenvalues", "[stability]") {
+  // The 212-state string on a 12 × 12 map (RPM 20–200 × WOB 20–200 kN): each row's first
+  // point by the rank-one update afresh, the others continued from their neighbour, against
+  // the dense eigen solve. Exact to the checks of the rank-one update (1e-7 1/s), same verdicts.
+  const ds::DrillStringSystem sys(hfto_string(40.0, 2.0), hfto_law(), {});
+  ds::StabilityOptions dense;
+  dense.low_rank_update = false;
+  ds::StabilityAnalyzer ac(sys, {}, 1), ad(sys, dense, 1);
+  const int n = 12;
+  double worst = 0;
+  int verdicts = 0;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const double rpm = 20.0 + 180.0 * j / (n - 1), wob = 20e3 + 180e3 * i / (n - 1);
+      const ds::StabilityPoint Pc = j == 0 ? ac.at(rpm, wob) : ac.next(rpm, wob);
+      const ds::StabilityPoint Pd = ad.at(rpm, wob);
+      INFO(rpm << " rpm, " << wob << " N: continued " << Pc.max_growth_rate << ", dense " << Pd.max_growth_rate);
+      CHECK(std::abs(Pc.max_growth_rate - Pd.max_growth_rate) <= 1e-7);
+      worst = std::max(worst, std::abs(Pc.max_growth_rate - Pd.max_growth_rate));
+      verdicts += Pc.stable == Pd.stable ? 0 : 1;
+    }
+  CHECK(verdicts == 0);
+  // Most points are solved by continuation (84 % on this coarse grid, 16 rpm steps; the rest
+  // by the fresh search, counted).
+  CHECK(ac.continuation_points() + ac.continuation_failures() == n * (n - 1));
+  CHECK(ac.continuation_points() >= n * (n - 1) * 3 / 4);
+  WARN("continuation: max error " << worst << " 1/s, " << ac.continuation_failures() << " of " << n * (n - 1)
+                                   << " continued points solved afresh, " << ac.dense_fallbacks() << " dense");
+}

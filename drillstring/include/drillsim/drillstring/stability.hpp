@@ -71,12 +71,20 @@ class StabilityAnalyzer {
   /// Linearise at (rpm, wob) (TopVelocity mode: wob is ignored, the top velocity of the
   /// system is kept) and analyse.
   StabilityPoint at(double rpm, double wob_N);
+  /// As at(), but the rank-one update starts each root from the previous call's roots
+  /// (continuation along a line of neighbouring map points): a few Newton steps per root instead
+  /// of the deflated search. Checked as at(); a point that fails the check is solved as by at()
+  /// (and densely if that fails too). Without the rank-one update the same as at().
+  StabilityPoint next(double rpm, double wob_N);
   /// Full state matrix at the current operating point.
   Eigen::MatrixXd state_matrix() const;
   const DrillStringSystem& system() const { return sys_; }
   /// Points solved by the low-rank update / by the dense fallback (after the check failed).
   long low_rank_points() const { return lr_points_; }
   long dense_fallbacks() const { return lr_fallbacks_; }
+  /// next(): points solved by continuation / points whose continuation failed the check.
+  long continuation_points() const { return lr_cont_points_; }
+  long continuation_failures() const { return lr_cont_failures_; }
   /// Sparse path: shift-invert Arnoldi runs so far, and those that stopped at their largest
   /// Krylov space before all wanted eigenvalues converged (their trusted disc is smaller, the
   /// next shift closer: coverage is kept, only the shift count grows).
@@ -88,7 +96,12 @@ class StabilityAnalyzer {
  private:
   Eigen::MatrixXd reduced_state_matrix() const;
   void setup_low_rank(const Eigen::MatrixXd& Alin, const Eigen::VectorXd& u, const Eigen::MatrixXd& R);
-  bool low_rank_eigenvalues(Eigen::VectorXcd& ev) const;
+  bool low_rank_eigenvalues(Eigen::VectorXcd& ev, const Eigen::VectorXcd* warm, const Eigen::VectorXcd* warm2) const;
+  StabilityPoint solve(double rpm, double wob_N, bool continuation);
+  Eigen::VectorXcd lr_prev_, lr_prev2_;  ///< roots of the previous two rank-one points (by pole)
+  double lr_prev_rpm_ = 0, lr_prev_wob_ = 0, lr_prev2_rpm_ = 0, lr_prev2_wob_ = 0;
+  int lr_warm_valid_ = 0;                ///< how many of them are valid
+  long lr_cont_points_ = 0, lr_cont_failures_ = 0;
   void setup_sparse();
   Eigen::VectorXcd sparse_eigenvalues();
   Eigen::MatrixXd sp_P_, sp_Q_;  ///< sparse path: low-rank damping of the state matrix, P Qᵀ
