@@ -203,7 +203,8 @@ TEST_CASE("continuation along map rows gives the dense map's least-stable eigenv
   CHECK(verdicts == 0);
   // Most points are solved by continuation (84 % on this coarse grid, 16 rpm steps; the rest
   // by the fresh search, counted).
-  CHECK(ac.continuation_points() + ac.continuation_failures() == n * (n - 1));
+  // (A point after a dense fallback has no roots to continue from: it is solved afresh.)
+  CHECK(ac.continuation_points() + ac.continuation_failures() + ac.dense_fallbacks() >= n * (n - 1));
   CHECK(ac.continuation_points() >= n * (n - 1) * 3 / 4);
   WARN("continuation: max error " << worst << " 1/s, " << ac.continuation_failures() << " of " << n * (n - 1)
                                    << " continued points solved afresh, " << ac.dense_fallbacks() << " dense");
