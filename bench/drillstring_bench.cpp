@@ -376,8 +376,8 @@ ds::StringParams long_string(double L) {
 
 void bench_large(bool quick) {
   std::printf("## Large strings: 1 m elements, 60 rpm / 100 kN (sparse path unless noted)\n\n");
-  std::printf("| string | nodes | states | path | build [s] | modes (200) [s] | stability point [s] | shifts | max Re λ [1/s] | 0.1 s run [s] | steps | peak RSS [MB] |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| string | nodes | states | path | build [s] | modes (200) [s] | f_200 [Hz] | stability point [s] | shifts | max Re λ [1/s] at [Hz] | 0.1 s run [s] | steps | peak RSS [MB] |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::vector<double> lengths{1000.0, 2500.0, 5000.0, 10000.0};
   if (quick) lengths.pop_back();
   auto one = [&](double L, ds::MatrixPath mp) {
@@ -405,10 +405,10 @@ void bench_large(bool quick) {
     y0[sys.theta_index(sys.nodes() - 1) + 1] += 0.01;
     const ds::TimeRunResult r = ds::run_time(sys, y0, o, [](double, const Eigen::VectorXd&) { return true; });
     const double t_time = now_s() - t0;
-    std::printf("| %.1f km | %d | %d | %s | %.2f | %.2f | %.2f | %ld | %.4f | %.2f | %ld | %.0f |\n", L / 1000, sys.nodes(),
-                sys.size(), sys.sparse() ? "sparse" : "dense", t_build, t_modes, t_stab, an.sparse_shifts(),
-                P.max_growth_rate, t_time, r.stats.steps, peak_rss_mb());
-    (void)m;
+    std::printf("| %.1f km | %d | %d | %s | %.2f | %.2f | %.1f | %.2f | %ld | %.4f at %.1f | %.2f | %ld | %.0f |\n", L / 1000,
+                sys.nodes(), sys.size(), sys.sparse() ? "sparse" : "dense", t_build, t_modes,
+                m.frequency_Hz()[std::min<Eigen::Index>(199, m.omega_rad_s.size() - 1)], t_stab, an.sparse_shifts(),
+                P.max_growth_rate, P.max_growth_frequency_Hz, t_time, r.stats.steps, peak_rss_mb());
     std::fflush(stdout);
   };
   one(lengths.front(), ds::MatrixPath::Dense);

@@ -531,6 +531,10 @@ void check_string_resources(const Case& c, const std::string& scene, double cell
       const double cols = 7.0 + (c.table("axial").str("mode") != "constant_wob" ? 1 : 0) + (cells > 0 ? 1 : 0);
       mem += kSampleBytes * samples;
       how += "; " + format_number(samples) + " samples in memory";
+      if (cells > 0) {  // the delay columns leave the band: CVODE's dense Newton matrix and its LU
+        mem += 16.0 * n2;
+        how += "; the regenerative delay needs a dense Jacobian, ~16 n^2 bytes for n = " + format_number(z.states) + " states";
+      }
       check_output_estimate(c, samples * cols * 8.0, scene,
                             format_number(samples) + " samples (time.duration_s x time.sample_rate_Hz) x " +
                                 format_number(cols) + " channels x 8 bytes");

@@ -100,7 +100,8 @@ void register_string_tables(SchemaRegistry& r) {
                 real("omega_min_rad_s", "rad/s", 0.5, 0, 100.0, "quasi_static: floor of W in 2 pi V / W", true)}});
   r.add_table({"damping", "Structural and mud damping.", false, 0, 1,
                {choice("model", "modal", {"modal", "rayleigh"},
-                       "modal: exact ratios per mode (dense C); rayleigh: alpha M + beta K (banded)"),
+                       "modal: exact ratios per mode (dense C; on the sparse path exact up to exact_modes); "
+                       "rayleigh: alpha M + beta K (banded)"),
                 real_list("torsional_ratios", "-", {0.01}, 0, 1, 1, 1000,
                           "torsional modal damping ratios (last repeats); rayleigh uses the first"),
                 real_list("axial_ratios", "-", {0.02}, 0, 1, 1, 1000, "axial modal damping ratios"),

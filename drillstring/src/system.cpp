@@ -525,9 +525,12 @@ Eigen::VectorXd DrillStringSystem::steady_state() const {
   f[nt - 1] -= op_.tob_N_m;
   if (p_.top.mode == TopMode::PI && !(p_.top.ki_N_m > 0))
     throw std::invalid_argument("top_drive.ki_N_m must be > 0 for a steady state in PI mode");
-  // Tridiagonal: a sparse LDLᵀ is O(n) (and exact as the dense one).
-  const Eigen::SimplicialLDLT<SpMat> tl(torsion_K_free());
-  const Eigen::VectorXd th = tl.solve(f);
+  // Tridiagonal: a sparse LDLᵀ is O(n), with one step of iterative refinement (the static twist
+  // is ~10 rad while a linear-regime run perturbs it by 1e-9: the residual must be at rounding).
+  const SpMat Kf = torsion_K_free();
+  const Eigen::SimplicialLDLT<SpMat> tl(Kf);
+  Eigen::VectorXd th = tl.solve(f);
+  th += tl.solve(Eigen::VectorXd(f - Kf * th));
   for (int i = 0; i < nt; ++i) y[tidx_[t0_ + i]] = th[i];
   if (has_axial()) {
     // Axial: gauge u_0 = 0 in HookLoad (forces balance by construction of the hook load).
@@ -535,8 +538,10 @@ Eigen::VectorXd DrillStringSystem::steady_state() const {
     Eigen::VectorXd fa = fe_.axial.weight_N.tail(na) -
                          p_.damping.axial_viscous_N_s_m2 * v_ref_ * fe_.axial.node_length_m.tail(na);
     fa[na - 1] -= op_.wob_N;
-    const Eigen::SimplicialLDLT<SpMat> al(block_of(fe_.axial.K, first));
-    const Eigen::VectorXd u = al.solve(fa);
+    const SpMat Kaf = block_of(fe_.axial.K, first);
+    const Eigen::SimplicialLDLT<SpMat> al(Kaf);
+    Eigen::VectorXd u = al.solve(fa);
+    u += al.solve(Eigen::VectorXd(fa - Kaf * u));
     for (int i = 0; i < na; ++i) y[aidx_[first + i]] = u[i];
     if (delay_cells() > 0) steady_surface(y[aidx_[N - 1]], y.data());
   }
