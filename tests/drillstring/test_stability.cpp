@@ -98,9 +98,12 @@ TEST_CASE("time-domain growth rate matches Re(lambda) within 2 %", "[stability][
     if (es.eigenvalues()[k].real() > es.eigenvalues()[kmax].real()) kmax = k;
   const int ib = sys.theta_index(sys.nodes() - 1);
   const Eigen::VectorXcd vc = es.eigenvectors().col(kmax);
-  // Rotate the phase so that the bit-velocity entry is real, then scale it to 1e-9 rad/s.
+  // Rotate the phase so that the bit-velocity entry is real, then scale it to 1e-7 rad/s: far
+  // above the rounding of the right-hand side at the static twist (~1e-8 rad/s² against
+  // |λ| 1e-7 ≈ 4e-5 rad/s²; a 1e-9 kick was within a few per cent of that noise), and after
+  // the growth e^12 still 0.4 % of the bit speed (linear).
   const Eigen::VectorXd v = (vc * std::conj(vc[ib + 1]) / std::norm(vc[ib + 1])).real();
-  Eigen::VectorXd y0 = sys.steady_state() + 1e-9 * v;
+  Eigen::VectorXd y0 = sys.steady_state() + 1e-7 * v;
   ds::TimeRunOptions o;
   o.sample_rate_Hz = 40.0 * std::max(10.0, P.max_growth_frequency_Hz);
   // Long enough for the unstable mode to dominate; short enough to stay linear.
