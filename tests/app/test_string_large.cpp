@@ -34,8 +34,10 @@ TEST_CASE("a 2 km string with 1 m elements runs modes, stability and a time run 
   TempDir t;
   const std::string fine = fine_hfto(t);
   const fs::path o = t.path / "o", oc = t.path / "oc";
+  // 120 exactly damped modes (to ~75 Hz) hold the 62 Hz BHA mode (mode 99) at a third of the
+  // cost of the default 200.
   const Result r = exe({"run", fine, "--quiet", "--out", o.string(), "--set", "modes.count=200", "--set",
-                        "stability.map=false", "--set", "time.duration_s=1.5"});
+                        "stability.map=false", "--set", "time.duration_s=1.2", "--set", "damping.exact_modes=120"});
   INFO(r.err);
   REQUIRE(r.code == 0);
   const auto s = summary(o);

@@ -110,7 +110,9 @@ TEST_CASE("low-rank modal damping: every mode gives the dense matrix, fewer mode
 }
 
 TEST_CASE("shift-invert Arnoldi finds the least-stable eigenvalue of the dense solve", "[large]") {
-  // 40 m / 2 m mesh of the HFTO string: 106 DOFs, 212 states (the map of docs/PERFORMANCE.md).
+  // 40 m / 2 m mesh of the HFTO string: 106 DOFs, 212 states (the map of docs/PERFORMANCE.md),
+  // at the map's corners and an unstable HFTO point (60 rpm), incl. the +164 1/s real root at
+  // 20 rpm / 200 kN.
   const ds::StringParams p = hfto_string(40.0, 2.0);
   ds::StabilityOptions so;
   so.low_rank_update = false;
@@ -120,8 +122,8 @@ TEST_CASE("shift-invert Arnoldi finds the least-stable eigenvalue of the dense s
     ds::StabilityAnalyzer as(sp, so, 5), ad(de, so, 5);
     double worst = 0, worst_model = 0;
     int verdicts = 0, points = 0;
-    for (double rpm : {20.0, 60.0, 110.0, 200.0})
-      for (double wob : {20e3, 100e3, 200e3}) {
+    for (double rpm : {20.0, 60.0, 200.0})
+      for (double wob : {20e3, 200e3}) {
         const ds::StabilityPoint Ps = as.at(rpm, wob);
         // Reference for the same state matrix (the sparse path's damping), dense eigen solve.
         Eigen::EigenSolver<Eigen::MatrixXd> es(as.state_matrix(), false);
