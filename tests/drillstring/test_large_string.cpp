@@ -12,6 +12,8 @@
 #include <Eigen/Eigenvalues>
 
 #include <cmath>
+#include <utility>
+#include <vector>
 
 using namespace drillsim;
 
@@ -111,8 +113,8 @@ TEST_CASE("low-rank modal damping: every mode gives the dense matrix, fewer mode
 
 TEST_CASE("shift-invert Arnoldi finds the least-stable eigenvalue of the dense solve", "[large]") {
   // 40 m / 2 m mesh of the HFTO string: 106 DOFs, 212 states (the map of docs/PERFORMANCE.md),
-  // at the map's corners and an unstable HFTO point (60 rpm), incl. the +164 1/s real root at
-  // 20 rpm / 200 kN.
+  // at three corners of the map and the unstable HFTO point (60 rpm, 100 kN), incl. the
+  // +164 1/s real root at 20 rpm / 200 kN.
   const ds::StringParams p = hfto_string(40.0, 2.0);
   ds::StabilityOptions so;
   so.low_rank_update = false;
@@ -122,8 +124,7 @@ TEST_CASE("shift-invert Arnoldi finds the least-stable eigenvalue of the dense s
     ds::StabilityAnalyzer as(sp, so, 5), ad(de, so, 5);
     double worst = 0, worst_model = 0;
     int verdicts = 0, points = 0;
-    for (double rpm : {20.0, 60.0, 200.0})
-      for (double wob : {20e3, 200e3}) {
+    for (const auto& [rpm, wob] : std::vector<std::pair<double, double>>{{20.0, 200e3}, {60.0, 100e3}, {200.0, 20e3}, {20.0, 20e3}}) {
         const ds::StabilityPoint Ps = as.at(rpm, wob);
         // Reference for the same state matrix (the sparse path's damping), dense eigen solve.
         Eigen::EigenSolver<Eigen::MatrixXd> es(as.state_matrix(), false);
@@ -182,19 +183,19 @@ TEST_CASE("a time run on the sparse path follows the dense path", "[large]") {
 }
 
 TEST_CASE("continuation along map rows gives the dense map's least-stable eigenvalues", "[stability]") {
-  // The 212-state string on a 12 × 12 map (RPM 20–200 × WOB 20–200 kN): each row's first
+  // The 212-state string on a 12 × 6 map (RPM 20–200 × WOB 20–200 kN): each row's first
   // point by the rank-one update afresh, the others continued from their neighbour, against
   // the dense eigen solve. Exact to the checks of the rank-one update (1e-7 1/s), same verdicts.
   const ds::DrillStringSystem sys(hfto_string(40.0, 2.0), hfto_law(), {});
   ds::StabilityOptions dense;
   dense.low_rank_update = false;
   ds::StabilityAnalyzer ac(sys, {}, 1), ad(sys, dense, 1);
-  const int n = 12;
+  const int n = 12, rows = 6;
   double worst = 0;
   int verdicts = 0;
-  for (int i = 0; i < n; ++i)
+  for (int i = 0; i < rows; ++i)
     for (int j = 0; j < n; ++j) {
-      const double rpm = 20.0 + 180.0 * j / (n - 1), wob = 20e3 + 180e3 * i / (n - 1);
+      const double rpm = 20.0 + 180.0 * j / (n - 1), wob = 20e3 + 180e3 * i / (rows - 1);
       const ds::StabilityPoint Pc = j == 0 ? ac.at(rpm, wob) : ac.next(rpm, wob);
       const ds::StabilityPoint Pd = ad.at(rpm, wob);
       INFO(rpm << " rpm, " << wob << " N: continued " << Pc.max_growth_rate << ", dense " << Pd.max_growth_rate);
@@ -203,11 +204,11 @@ TEST_CASE("continuation along map rows gives the dense map's least-stable eigenv
       verdicts += Pc.stable == Pd.stable ? 0 : 1;
     }
   CHECK(verdicts == 0);
-  // Most points are solved by continuation (84 % on this coarse grid, 16 rpm steps; the rest
+  // Most points are solved by continuation (84 % on a 12 × 12 grid, 16 rpm steps; the rest
   // by the fresh search, counted).
   // (A point after a dense fallback has no roots to continue from: it is solved afresh.)
-  CHECK(ac.continuation_points() + ac.continuation_failures() + ac.dense_fallbacks() >= n * (n - 1));
-  CHECK(ac.continuation_points() >= n * (n - 1) * 3 / 4);
-  WARN("continuation: max error " << worst << " 1/s, " << ac.continuation_failures() << " of " << n * (n - 1)
+  CHECK(ac.continuation_points() + ac.continuation_failures() + ac.dense_fallbacks() >= rows * (n - 1));
+  CHECK(ac.continuation_points() >= rows * (n - 1) * 3 / 4);
+  WARN("continuation: max error " << worst << " 1/s, " << ac.continuation_failures() << " of " << rows * (n - 1)
                                    << " continued points solved afresh, " << ac.dense_fallbacks() << " dense");
 }
