@@ -64,8 +64,10 @@ void run_modes(const Case& c, Output& out, RunContext& ctx) {
   const long count = c.table("modes").integer("count");
   const ds::StringFE& fe = sys.fe();
   out.write("/string_modes/z_m", fe.torsion.z_m, "m", "node depth below the top");
-  auto bar = [&](const std::string& g, const Eigen::MatrixXd& K, const Eigen::MatrixXd& M, int first) {
-    const ds::Modes m = ds::modal_analysis(K, M, first);
+  auto bar = [&](const std::string& g, const Eigen::SparseMatrix<double>& K, const Eigen::SparseMatrix<double>& M,
+                 int first) {
+    // Dense (every mode) for small strings, sparse Lanczos for the lowest `count` above.
+    const ds::Modes m = ds::string_modes(K, M, first, static_cast<int>(std::min<long>(count, K.rows())));
     const int k = static_cast<int>(std::min<long>(count, m.omega_rad_s.size()));
     out.write(g + "/frequency_Hz", Eigen::VectorXd(m.frequency_Hz().head(k)), "Hz", "natural frequencies");
     out.write(g + "/shapes", Eigen::MatrixXd(m.shapes.leftCols(k)), "1/sqrt(kg)",
@@ -159,6 +161,11 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   out.summary("string_stability.point.stable", P.stable ? "yes" : "no");
   out.summary("string_stability.point.hohl_stable", P.hohl_stable ? "yes" : "no");
   out.summary("string_stability.point.reported_modes", static_cast<double>(P.modes.size()));
+  if (sys.sparse()) {  // shift-invert search: eigenvalues up to this frequency (docs/STRING_NUMERICS.md)
+    const double band_Hz = 1.05 * an.sparse_band_rad_s() / (2 * M_PI);
+    out.attr("/string_stability/point", "searched_band_Hz", band_Hz);
+    out.summary("string_stability.point.searched_band_Hz", band_Hz);
+  }
   if (ctx.interrupted()) return warn.write(out);
 
   const Eigen::VectorXd rpm = linspace(st.real("rpm_min"), st.real("rpm_max"), st.integer("rpm_count"));
@@ -197,11 +204,14 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   const long total = static_cast<long>(wob.size() * rpm.size());
   ctx.begin("string_stability map", static_cast<double>(total), "points");
   const auto map_start = std::chrono::steady_clock::now();
-  // Points are independent: workers (each with its own analyzer, a copy of the system) take
-  // the next point from a shared counter; each result lands in its own cell, so the map does
-  // not depend on the thread count. The main thread reports progress and watches for Ctrl-C.
-  const int nthreads = static_cast<int>(std::min<long>(ctx.threads(), total));
-  std::atomic<long> next{0}, done{0}, fallbacks{0};
+  // Rows are independent: workers (each with its own analyzer, a copy of the system) take the
+  // next WOB row from a shared counter and walk it in RPM, each point continuing the rank-one
+  // roots of its neighbour (StabilityAnalyzer::next; the row's first point is solved afresh);
+  // each result lands in its own cell, so the map does not depend on the thread count. The main
+  // thread reports progress and watches for Ctrl-C.
+  const long rows = static_cast<long>(wob.size());
+  const int nthreads = static_cast<int>(std::min<long>(ctx.threads(), rows));
+  std::atomic<long> next{0}, done{0}, fallbacks{0}, cont_failures{0};
   std::atomic<bool> stop{false};
   const ds::StabilityOptions so = stability_options(c);
   const int report = static_cast<int>(st.integer("report_modes"));
@@ -220,26 +230,35 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
     try {
       std::unique_ptr<ds::StabilityAnalyzer> own;
       if (!a) { own = std::make_unique<ds::StabilityAnalyzer>(*systems[static_cast<std::size_t>(w - 1)], so, report); a = own.get(); }
-      const long f0 = a->dense_fallbacks();
-      for (long k = next++; k < total && !stop; k = next++) {
-        const auto i = static_cast<Eigen::Index>(k / rpm.size()), j = static_cast<Eigen::Index>(k % rpm.size());
-        const ds::StabilityPoint Q = a->at(rpm[j], wob[i]);
-        G(i, j) = Q.max_growth_rate;
-        F(i, j) = Q.max_growth_frequency_Hz;
-        H(i, j) = Q.hohl_max_growth_rate;  // every torsional mode, not only those reported
-        Y(i, j) = steady_yield_ratio(a->system(), Q.tob_N_m);
-        // The operating point's critical slope is tried first: where the state matrix depends
-        // on the point only through the slope (torsional, constant WOB, no delay) it is the same.
-        const Verdict v = verdict(*a, *laws[static_cast<std::size_t>(w)], errs.get(), rpm[j], wob[i], Q.torque_slope,
-                                  Q.max_growth_rate, V.critical_slope);
-        Pu(i, j) = v.p_unstable;
-        Se(i, j) = v.slope_se;
-        Cs(i, j) = v.coverage;
-        evaluations += v.evaluations;
-        nonmonotone += v.monotone ? 0 : 1;
-        ++done;
+      const long f0 = a->dense_fallbacks(), c0 = a->continuation_failures();
+      std::vector<double> slope_row(static_cast<std::size_t>(rpm.size()));
+      for (long r = next++; r < rows && !stop; r = next++) {
+        const auto i = static_cast<Eigen::Index>(r);
+        for (Eigen::Index j = 0; j < rpm.size() && !stop; ++j) {
+          const ds::StabilityPoint Q = j == 0 ? a->at(rpm[j], wob[i]) : a->next(rpm[j], wob[i]);
+          G(i, j) = Q.max_growth_rate;
+          F(i, j) = Q.max_growth_frequency_Hz;
+          H(i, j) = Q.hohl_max_growth_rate;  // every torsional mode, not only those reported
+          Y(i, j) = steady_yield_ratio(a->system(), Q.tob_N_m);
+          slope_row[static_cast<std::size_t>(j)] = Q.torque_slope;
+        }
+        // The verdicts after the row's walk (their solves at shifted slopes would interrupt its
+        // continuation). The operating point's critical slope is tried first: where the state
+        // matrix depends on the point only through the slope (torsional, constant WOB, no
+        // delay) it is the same.
+        for (Eigen::Index j = 0; j < rpm.size() && !stop; ++j) {
+          const Verdict v = verdict(*a, *laws[static_cast<std::size_t>(w)], errs.get(), rpm[j], wob[i],
+                                    slope_row[static_cast<std::size_t>(j)], G(i, j), V.critical_slope);
+          Pu(i, j) = v.p_unstable;
+          Se(i, j) = v.slope_se;
+          Cs(i, j) = v.coverage;
+          evaluations += v.evaluations;
+          nonmonotone += v.monotone ? 0 : 1;
+          ++done;
+        }
       }
       fallbacks += a->dense_fallbacks() - f0;
+      cont_failures += a->continuation_failures() - c0;
     } catch (...) {
       std::lock_guard<std::mutex> lock(failure_mutex);
       if (!failure) failure = std::current_exception();
@@ -251,7 +270,7 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   std::thread first(worker, &an, 0);  // reuses the analyzer of the point above
   while (done < total && !stop) {
     if (!ctx.update(static_cast<double>(done.load()))) stop = true;
-    if (next >= total + nthreads) break;
+    if (next >= rows + nthreads) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   first.join();
@@ -305,6 +324,7 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   out.summary("string_stability.map.unstable_fraction", n_done ? static_cast<double>(unstable) / static_cast<double>(n_done) : 0.0);
   out.summary("string_stability.map.seconds_per_point", n_done ? map_wall_s / static_cast<double>(n_done) : 0.0);
   out.summary("string_stability.map.dense_fallbacks", static_cast<double>(fallbacks.load()));
+  out.summary("string_stability.map.continuation_failures", static_cast<double>(cont_failures.load()));
   out.summary("string_stability.map.threads", static_cast<double>(nthreads));
   out.summary("string_stability.map.points_above_yield", static_cast<double>(yielded));
   if (yielded > 0)
@@ -327,7 +347,10 @@ constexpr double kDopriStabilityLimit = 3.3;  // |λ h| on the imaginary axis, D
 /// (regenerative) the upwind transport over the delay cells [1/s].
 double spectral_radius(const ds::DrillStringSystem& sys, const ds::StabilityAnalyzer& an) {
   double r = an.torsional_omega().size() ? an.torsional_omega().maxCoeff() : 0.0;
-  if (sys.has_axial()) {
+  if (sys.sparse()) {  // only the lowest modes are computed: the Gershgorin bound instead
+    r = ds::omega_max_bound_rad_s(sys.torsion_K_free(), sys.torsion_M_free());
+    if (sys.has_axial()) r = std::max(r, ds::omega_max_bound_rad_s(sys.fe().axial.K, sys.fe().axial.M));
+  } else if (sys.has_axial()) {
     const int a0 = sys.params().axial.mode == ds::AxialMode::TopVelocity ? 1 : 0;
     const int na = sys.nodes() - a0;
     const ds::Modes ma = ds::modal_analysis(sys.fe().axial.K.block(a0, a0, na, na),
@@ -393,7 +416,7 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
   const ds::StringFE& fe = sys.fe();
   std::vector<double> elem_k, elem_ty;
   for (int e = 0; e + 1 < sys.nodes(); ++e) {
-    elem_k.push_back(-fe.torsion.K(e, e + 1));
+    elem_k.push_back(-fe.torsion.K.coeff(e, e + 1));
     elem_ty.push_back(sys.params().sections[static_cast<std::size_t>(fe.section_of_element[static_cast<std::size_t>(e)])].torsional_yield_torque_N_m());
   }
   double peak_yield = 0;
@@ -562,6 +585,14 @@ constexpr double kFullBytesPerState2 = 140.0;    // stability.method = full: J a
 constexpr double kModalBytesPerState2 = 24.0;    // stability.method = modal: J and projections
 constexpr double kSampleBytes = 64.0;            // string_time: per sample kept in memory
 
+// The sparse path (docs/STRING_NUMERICS.md, large strings): memory grows as N·m, m the modes
+// kept exactly in the modal damping (damping.exact_modes): Lanczos bases and mode shapes, and
+// for string_stability the Woodbury factors of the low-rank damping (complex, 2N × m) and the
+// Arnoldi basis (2N × 181 complex). Coefficients from the peak resident memory of
+// bench/drillstring_bench large (1–10 km, 1 m elements, m = 200; docs/PERFORMANCE.md), with margin.
+constexpr double kSparseBytesPerNodeMode = 160.0;
+constexpr double kSparseBytesPerNode = 12000.0;
+
 struct StringSize {
   double nodes = 0, states = 0;
 };
@@ -588,11 +619,46 @@ void check_string_resources(const Case& c, const std::string& scene, double cell
   (void)string_params(c);  // element counts per section first: they name the field
   const StringSize z = string_size(c, cells);
   const double N2 = z.nodes * z.nodes, n2 = z.states * z.states;
+  const bool time = scene == "string_time" || (scene == "bit_compare" && c.table("bit_compare").boolean("time_run"));
+  const std::string mp = c.table("string").str("matrices");
+  const bool prescribed_top = c.table("top_drive").str("mode") == "prescribed";
+  if (c.table("string").str("mass") == "lumped" && scene != "bit_compare" &&
+      (mp == "sparse" || (mp == "auto" && z.nodes - (prescribed_top ? 1 : 0) > ds::kDenseModesMaxDofs))) {
+    const double m = std::min<double>(static_cast<double>(c.table("damping").integer("exact_modes")), z.nodes);
+    double mem = kSparseBytesPerNodeMode * z.nodes * m + kSparseBytesPerNode * z.nodes;
+    std::string how = "sparse string matrices: N = " + format_number(z.nodes) + " nodes, " + format_number(m) +
+                      " exactly damped modes (damping.exact_modes), ~" + format_number(kSparseBytesPerNodeMode) +
+                      " N m + " + format_number(kSparseBytesPerNode) + " N bytes";
+    if (scene == "string_stability" && c.table("stability").boolean("map") && resource_limits().threads > 1) {
+      mem *= resource_limits().threads;  // one analyzer per map worker
+      how += ", per map thread (" + format_number(resource_limits().threads) + " threads)";
+    }
+    if (scene == "string_modes") {
+      const double k = std::min<double>(static_cast<double>(c.table("modes").integer("count")), z.nodes);
+      mem += kSparseBytesPerNodeMode * z.nodes * k;
+      how += ", + the same per mode written (modes.count)";
+    }
+    if (time) {
+      const CaseTable& tt = c.table("time");
+      const double samples = std::floor(tt.real("duration_s") * tt.real("sample_rate_Hz") + 1e-9) + 1;
+      const double cols = 7.0 + (c.table("axial").str("mode") != "constant_wob" ? 1 : 0) + (cells > 0 ? 1 : 0);
+      mem += kSampleBytes * samples;
+      how += "; " + format_number(samples) + " samples in memory";
+      if (cells > 0) {  // the delay columns leave the band: CVODE's dense Newton matrix and its LU
+        mem += 16.0 * n2;
+        how += "; the regenerative delay needs a dense Jacobian, ~16 n^2 bytes for n = " + format_number(z.states) + " states";
+      }
+      check_output_estimate(c, samples * cols * 8.0, scene,
+                            format_number(samples) + " samples (time.duration_s x time.sample_rate_Hz) x " +
+                                format_number(cols) + " channels x 8 bytes");
+    }
+    check_memory_estimate(c, mem, scene, how);
+    return;
+  }
   double mem = kSystemBytesPerNode2 * N2;
   std::string how = "dense string matrices: N = " + format_number(z.nodes) + " nodes, ~" +
                     format_number(kSystemBytesPerNode2) + " N^2 bytes";
   const bool map = (scene == "string_stability" && c.table("stability").boolean("map")) || scene == "bit_compare";
-  const bool time = scene == "string_time" || (scene == "bit_compare" && c.table("bit_compare").boolean("time_run"));
   if (scene != "string_modes") {
     const bool full = c.table("stability").str("method") == "full";
     double copies = 1;

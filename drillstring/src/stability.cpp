@@ -1,18 +1,142 @@
 #include "drillsim/drillstring/stability.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SparseLU>
 
 #include <algorithm>
 #include <cmath>
 #include <complex>
 #include <limits>
 
+
 namespace drillsim::ds {
+
+namespace {
+using cd = std::complex<double>;
+using SpMat = Eigen::SparseMatrix<double>;
+using SpMatC = Eigen::SparseMatrix<cd>;
+constexpr int kSparseEigsPerShift = 60;  // converged eigenvalues wanted per shift
+// 1/z in plain arithmetic: the library's complex division guards against overflow and infinities
+// (C99 Annex G) at several times the cost; z here is a finite difference λ − λ_k ≠ 0.
+inline cd recip(cd z) {
+  const double r = 1.0 / (z.real() * z.real() + z.imag() * z.imag());
+  return {z.real() * r, -z.imag() * r};
+}
+
+// The operator (A − σI)⁻¹ for A = S + P Qᵀ (S sparse: the state matrix without the low-rank
+// modal damping, P Qᵀ that damping), complex σ. Woodbury: (B + PQᵀ)⁻¹ = B⁻¹ − B⁻¹P
+// (I + QᵀB⁻¹P)⁻¹ QᵀB⁻¹ with B = S − σI factored by sparse LU (banded fill for the string).
+class LowRankShiftSolve {
+ public:
+  LowRankShiftSolve(const SpMat& S, const Eigen::MatrixXd& P, const Eigen::MatrixXd& Q) : S_(S), P_(P), Q_(Q) {}
+  Eigen::Index rows() const { return S_.rows(); }
+  bool set_shift(cd sigma) {
+    SpMatC B = S_.cast<cd>();
+    for (int i = 0; i < B.rows(); ++i) B.coeffRef(i, i) -= sigma;
+    B.makeCompressed();
+    lu_.compute(B);
+    if (lu_.info() != Eigen::Success) return false;
+    if (P_.cols() > 0) {
+      Y_ = lu_.solve(Eigen::MatrixXcd(P_.cast<cd>()));
+      Eigen::MatrixXcd cap = Q_.transpose().cast<cd>() * Y_;
+      cap.diagonal().array() += 1.0;
+      cap_.compute(cap);
+    }
+    return true;
+  }
+  void apply(const Eigen::VectorXcd& x, Eigen::VectorXcd& y) const {
+    y = lu_.solve(x);
+    if (P_.cols() > 0) y -= Y_ * cap_.solve(Eigen::VectorXcd(Q_.transpose() * y));
+  }
+
+ private:
+  const SpMat& S_;
+  const Eigen::MatrixXd& P_;
+  const Eigen::MatrixXd& Q_;
+  Eigen::SparseLU<SpMatC, Eigen::COLAMDOrdering<int>> lu_;
+  Eigen::MatrixXcd Y_;
+  Eigen::PartialPivLU<Eigen::MatrixXcd> cap_;
+};
+
+// Shift-invert Arnoldi (Saad, Numerical Methods for Large Eigenvalue Problems, 2nd ed., §4.3
+// and §8.1) on the complex operator (A − σI)⁻¹ without restarts: the Krylov space grows until
+// `want` Ritz values nearest σ have converged (residual |h_{j+1,j} y_j| ≤ tol |θ|, Gram–Schmidt
+// twice). Returns the converged eigenvalues λ = σ + 1/θ, nearest first, and the radius up to
+// which every eigenvalue is among them (the distance of the last converged one before the first
+// unconverged, in the order of |θ|).
+struct ArnoldiResult {
+  std::vector<cd> lambda;
+  cd nearest = 0;  ///< the Ritz value nearest σ, converged or not
+  double radius = 0;
+  bool converged = true;
+};
+ArnoldiResult shift_invert_arnoldi(const LowRankShiftSolve& op, cd sigma, int want, int max_dim, double tol) {
+  const Eigen::Index n = op.rows();
+  max_dim = static_cast<int>(std::min<Eigen::Index>(max_dim, n));
+  Eigen::MatrixXcd V(n, max_dim + 1);
+  Eigen::MatrixXcd H = Eigen::MatrixXcd::Zero(max_dim + 1, max_dim);
+  // Deterministic start: a fixed pseudo-random vector (results do not depend on a seed).
+  Eigen::VectorXcd v(n);
+  unsigned long long st = 0x9E3779B97F4A7C15ull;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    st = st * 6364136223846793005ull + 1442695040888963407ull;
+    v[i] = cd(static_cast<double>(st >> 11) / 9007199254740992.0 - 0.5, 0.0);
+  }
+  V.col(0) = v / v.norm();
+  ArnoldiResult res;
+  Eigen::VectorXcd w;
+  int next_check = want + 10;
+  for (int j = 0; j < max_dim; ++j) {
+    op.apply(V.col(j), w);
+    for (int pass = 0; pass < 2; ++pass) {
+      const Eigen::VectorXcd h = V.leftCols(j + 1).adjoint() * w;
+      w.noalias() -= V.leftCols(j + 1) * h;
+      H.col(j).head(j + 1) += h;
+    }
+    const double beta = w.norm();
+    H(j + 1, j) = beta;
+    const bool last = j + 1 == max_dim || beta <= 1e-300;
+    if (!last) V.col(j + 1) = w / beta;
+    // Convergence checks (a dense eigen solve of H each) at want + 10 and then every 30 % more.
+    if (!last && j + 1 < next_check) continue;
+    next_check = std::max(j + 2, static_cast<int>(1.3 * (j + 1)));
+    Eigen::ComplexEigenSolver<Eigen::MatrixXcd> es(H.topLeftCorner(j + 1, j + 1), true);
+    const Eigen::VectorXcd th = es.eigenvalues();
+    std::vector<int> order(static_cast<std::size_t>(th.size()));
+    for (int i = 0; i < th.size(); ++i) order[static_cast<std::size_t>(i)] = i;
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return std::abs(th[a]) > std::abs(th[b]); });
+    std::vector<cd> conv;
+    double radius = 0;
+    if (!order.empty()) res.nearest = sigma + 1.0 / th[order[0]];
+    for (int i : order) {
+      const double r = beta * std::abs(es.eigenvectors()(j, i)) / es.eigenvectors().col(i).norm();
+      if (!(r <= tol * std::abs(th[i]))) break;  // the first unconverged ends the trusted disc
+      cd l = sigma + 1.0 / th[i];
+      // A real eigenvalue keeps a rounding-level imaginary part from the complex shift.
+      if (std::abs(l.imag()) <= 1e-10 * std::max(1.0, std::abs(l))) l.imag(0.0);
+      conv.push_back(l);
+      radius = std::abs(1.0 / th[i]);
+    }
+    if (static_cast<int>(conv.size()) >= want || last) {
+      res.lambda = std::move(conv);
+      res.radius = radius;
+      res.converged = static_cast<int>(res.lambda.size()) >= want || beta <= 1e-300;
+      if (beta <= 1e-300) res.radius = std::numeric_limits<double>::infinity();  // invariant subspace
+      return res;
+    }
+  }
+  return res;
+}
+}  // namespace
 
 
 StabilityAnalyzer::StabilityAnalyzer(const DrillStringSystem& sys, const StabilityOptions& opt,
                                      int report_modes)
     : sys_(sys), opt_(opt), report_modes_(report_modes) {
+  if (sys_.sparse()) {
+    setup_sparse();
+    return;
+  }
   const Eigen::MatrixXd Kt = sys_.torsion_K_free(), Mt = sys_.torsion_M_free();
   const Modes mt = modal_analysis(Kt, Mt, 0);
   w_t_ = mt.omega_rad_s;
@@ -92,6 +216,113 @@ StabilityAnalyzer::StabilityAnalyzer(const DrillStringSystem& sys, const Stabili
   }
 }
 
+void StabilityAnalyzer::setup_sparse() {
+  // The lowest damping_modes torsional modes (incl. the PI spring) for Hohl and the matching,
+  // and their modal damping φᵀ C_total φ (C + viscous + k_p at the top) without a dense C.
+  const SpMat Kt = sys_.torsion_K_free(), Mt = sys_.torsion_M_free();
+  const int want = sys_.options().damping_modes, nt0 = static_cast<int>(Kt.rows());
+  const Modes mt = want >= nt0 - 2 ? modal_analysis(Eigen::MatrixXd(Kt), Eigen::MatrixXd(Mt), 0)
+                                   : lowest_modes(Kt, Mt, 0, want);
+  w_t_ = mt.omega_rad_s;
+  phi_t_ = mt.shapes;
+  const int nt = static_cast<int>(Kt.rows()), t0 = sys_.torsion_first_free();
+  Eigen::VectorXd visc(nt);
+  for (int i = 0; i < nt; ++i)
+    visc[i] = sys_.params().damping.torsional_viscous_N_m_s * sys_.fe().torsion.node_length_m[t0 + i];
+  if (sys_.params().top.mode == TopMode::PI) visc[0] += sys_.params().top.kp_N_m_s;
+  hohl_damping_.resize(w_t_.size());
+  Eigen::VectorXd Cphi(nt);
+  for (int k = 0; k < w_t_.size(); ++k) {
+    sys_.apply_torsion_damping(phi_t_.col(k), Cphi);
+    hohl_damping_[k] = phi_t_.col(k).dot(Cphi) + phi_t_.col(k).dot(visc.cwiseProduct(phi_t_.col(k)));
+  }
+  // Low-rank part of the state matrix: acc_i += −m_i⁻¹ Σ_k U_ik c_k U_jk q̇_j per bar.
+  const int n = sys_.size();
+  auto block = [&](const LowRankDamping& D, const Eigen::VectorXd& minv, int first, bool torsion,
+                   Eigen::MatrixXd& P, Eigen::MatrixXd& Q, int col0) {
+    for (int i = 0; i < D.U.rows(); ++i) {
+      const int r = (torsion ? sys_.theta_index(first + i) : sys_.axial_index(first + i)) + 1;
+      for (int k = 0; k < D.rank(); ++k) {
+        P(r, col0 + k) = -minv[i] * D.U(i, k) * D.c[k];
+        Q(r, col0 + k) = D.U(i, k);
+      }
+    }
+  };
+  const LowRankDamping &Dt = sys_.torsion_damping_low_rank(), &Da = sys_.axial_damping_low_rank();
+  const int ra = sys_.has_axial() ? Da.rank() : 0;
+  sp_P_ = Eigen::MatrixXd::Zero(n, Dt.rank() + ra);
+  sp_Q_ = sp_P_;
+  block(Dt, sys_.torsion_inverse_mass(), t0, true, sp_P_, sp_Q_, 0);
+  if (ra > 0) {
+    const int a0 = sys_.params().axial.mode == AxialMode::TopVelocity ? 1 : 0;
+    block(Da, sys_.axial_inverse_mass(), a0, false, sp_P_, sp_Q_, Dt.rank());
+  }
+  sp_omega_top_ = w_t_.size() ? w_t_.maxCoeff() : 0.0;
+  if (ra > 0 && Da.omega_rad_s.size()) sp_omega_top_ = std::max(sp_omega_top_, Da.omega_rad_s.maxCoeff());
+}
+
+Eigen::VectorXcd StabilityAnalyzer::sparse_eigenvalues() {
+  const Eigen::VectorXd y = sys_.linearisation_state();
+  std::vector<Eigen::Triplet<double>> t;
+  sys_.sparse_jacobian(0.0, y.data(), t);
+  const int n = sys_.size();
+  SpMat S(n, n);
+  S.setFromTriplets(t.begin(), t.end());
+  S.makeCompressed();
+  LowRankShiftSolve op(S, sp_P_, sp_Q_);
+  std::vector<cd> found;
+  auto known = [&](cd l) {
+    for (const cd& z : found)
+      if (std::abs(z - l) <= 1e-8 * std::max(1.0, std::abs(l))) return true;
+    return false;
+  };
+  // A real matrix: eigenvalues come with their conjugates.
+  auto search = [&](cd sigma, int want) {
+    if (!op.set_shift(sigma)) {
+      sigma += cd(1e-7 * std::max(1.0, std::abs(sigma)), 0.0);
+      op.set_shift(sigma);
+    }
+    const ArnoldiResult r = shift_invert_arnoldi(op, sigma, want, 3 * want, 1e-12);
+    ++sp_shifts_;
+    if (!r.converged) ++sp_unconverged_;
+    for (const cd& l : r.lambda)
+      for (const cd& z : {l, std::conj(l)})
+        if (!known(z)) found.push_back(z);
+    return r.radius;
+  };
+  // The bit-localised real root (λ ≈ −(∂T/∂Ω)/J_bit for a falling torque curve) lies far from
+  // the oscillatory modes: its own shift on the real axis.
+  const Eigen::VectorXd& minv = sys_.torsion_inverse_mass();
+  const double bit_root = -sys_.operating_point().dT_domega_at_wob * minv[minv.size() - 1];
+  // Shift-and-invert iteration with the nearest Ritz value as the next shift (Rayleigh-type,
+  // Saad §4.3): converges to the real root where its neighbours are far.
+  if (bit_root > 0) {
+    cd sigma(bit_root, 0.0);
+    for (int it = 0; it < 12; ++it) {
+      if (!op.set_shift(sigma)) break;
+      const ArnoldiResult r = shift_invert_arnoldi(op, sigma, 1, 12, 1e-12);
+      ++sp_shifts_;
+      if (!r.lambda.empty()) {
+        for (const cd& z : {r.lambda.front(), std::conj(r.lambda.front())})
+          if (!known(z)) found.push_back(z);
+        break;
+      }
+      if (!(r.nearest.real() > 0)) break;
+      sigma = cd(r.nearest.real(), 0.0);
+    }
+  }
+  // Shifts iω up the imaginary axis; each disc of trusted eigenvalues (radius r) overlaps the
+  // next (centre moved by 0.9 r), up to 5 % above the highest computed mode.
+  const double top = 1.05 * sp_omega_top_;
+  double w = 0;
+  for (int guard = 0; guard < 100000; ++guard) {
+    const double r = search(cd(0.0, w), kSparseEigsPerShift);
+    if (w >= top || !std::isfinite(r)) break;
+    w = std::min(top, w + std::max(0.9 * r, 1e-6 * std::max(1.0, top)));
+  }
+  return Eigen::Map<Eigen::VectorXcd>(found.data(), static_cast<Eigen::Index>(found.size()));
+}
+
 void StabilityAnalyzer::setup_low_rank(const Eigen::MatrixXd& Alin, const Eigen::VectorXd& u,
                                        const Eigen::MatrixXd& R) {
   Eigen::EigenSolver<Eigen::MatrixXd> es(Alin, true);
@@ -112,7 +343,8 @@ void StabilityAnalyzer::setup_low_rank(const Eigen::MatrixXd& Alin, const Eigen:
   lr_ = true;
 }
 
-bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev) const {
+bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev, const Eigen::VectorXcd* warm,
+                                             const Eigen::VectorXcd* warm2) const {
   using cd = std::complex<double>;
   const Eigen::VectorXd y = sys_.linearisation_state();
   const int n = static_cast<int>(lr_lambda_.size());
@@ -128,8 +360,40 @@ bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev) const {
   Eigen::VectorXcd rho(n);
   for (int k = 0; k < n; ++k) rho[k] = q[k] * lr_Wu_[k];
   const double rmax = rho.cwiseAbs().maxCoeff();
-  // Uncoupled poles (ρ_k = 0: no bit motion in that mode) are eigenvalues of A as they are.
+  // Backward check on F itself: |F| small against the size of its terms and the rounding of
+  // λ − λ_q (a root within ~ε|λ| of a weakly coupled pole cannot do better).
   std::vector<int> coupled;
+  const Eigen::VectorXd abs_rho = rho.cwiseAbs();
+  auto backward_ok = [&](cd lam) {
+    cd g = 0;
+    double S = 1.0, E = 0.0;
+    const double eps_lam = 1e-15 * std::abs(lam);
+    for (int q2 : coupled) {
+      const cd dl = lam - lr_lambda_[q2];
+      const double d = std::sqrt(std::norm(dl));
+      g += rho[q2] * recip(dl);
+      S += abs_rho[q2] / d;
+      E += abs_rho[q2] / d * (eps_lam / d);
+    }
+    return std::abs(1.0 - g) <= 1e-8 * S + 10 * E;
+  };
+  // The roots are distinct (no two runs met the same root) and Σλ = tr A: m distinct roots of
+  // the degree-m polynomial are all of them.
+  auto roots_check = [n](const Eigen::VectorXcd& e, double trace) {
+    std::vector<cd> c(e.data(), e.data() + n);
+    std::sort(c.begin(), c.end(), [](cd x, cd z) { return x.real() < z.real() || (x.real() == z.real() && x.imag() < z.imag()); });
+    double sum_abs = 0;
+    cd sum = 0;
+    for (int i = 0; i < n; ++i) { sum += c[i]; sum_abs += std::abs(c[i]); }
+    for (int i = 0; i < n; ++i) {
+      const double tol = 1e-9 * std::max(1.0, std::abs(c[i]));
+      for (int j = i + 1; j < n && c[j].real() - c[i].real() <= tol; ++j)
+        if (std::abs(c[j] - c[i]) <= tol) return false;
+    }
+    const double tol = 1e-9 * std::max(sum_abs, 1.0);
+    return std::abs(sum.real() - trace) <= tol && std::abs(sum.imag()) <= tol;
+  };
+  // Uncoupled poles (ρ_k = 0: no bit motion in that mode) are eigenvalues of A as they are.
   ev = lr_lambda_;
   for (int k = 0; k < n; ++k)
     if (std::abs(rho[k]) > 1e-14 * std::max(rmax, 1e-300)) coupled.push_back(k);
@@ -143,7 +407,7 @@ bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev) const {
   // the update restricted to them (a small dense problem: a modal truncation of this one).
   std::vector<cd> start(m);
   for (int a = 0; a < m; ++a) start[a] = lr_lambda_[coupled[a]] + rho[coupled[a]];
-  const int nt = std::min(m, 24);
+  const int nt = warm ? 0 : std::min(m, 24);
   if (nt > 1) {
     Eigen::MatrixXcd D(nt, nt);
     for (int a = 0; a < nt; ++a)
@@ -166,25 +430,25 @@ bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev) const {
     cd g = 0, dg = 0, dlog = 0;
     double lp = 0;
     for (int k : coupled) {
-      const cd inv = 1.0 / (l - lr_lambda_[k]);
+      const cd dl = l - lr_lambda_[k];
+      const cd inv = recip(dl);
       g += rho[k] * inv;
       dg -= rho[k] * inv * inv;
       dlog += inv;
-      if (want_merit) lp -= std::log(std::abs(inv));
+      if (want_merit) lp += 0.5 * std::log(std::norm(dl));
     }
     const cd f = 1.0 - g;
     dlog += -dg / f;
     if (want_merit) lp += std::log(std::abs(f));
     for (const cd& z : found) {
-      dlog -= 1.0 / (l - z);
-      if (want_merit) lp -= std::log(std::abs(l - z));
+      dlog -= recip(l - z);
+      if (want_merit) lp -= 0.5 * std::log(std::norm(l - z));
     }
     step = 1.0 / dlog;
     return lp;
   };
-  for (int a = 0; a < m; ++a) {
-    const int k = coupled[a];
-    cd lam = start[a];
+  // One root by deflated Newton from `lam` (with backtracking on the merit far out).
+  auto deflated = [&](int k, cd lam) {
     if (lam == lr_lambda_[k]) lam += 1e-12 * lr_scale_;
     bool ok = false;
     cd step;
@@ -216,38 +480,57 @@ bool StabilityAnalyzer::low_rank_eigenvalues(Eigen::VectorXcd& ev) const {
       if (!decreased) break;
     }
     if (!ok || !std::isfinite(lam.real()) || !std::isfinite(lam.imag())) return false;
-    {  // Backward check on F itself: |F| small against the size of its terms and the rounding
-       // of λ − λ_q (a root within ~ε|λ| of a weakly coupled pole cannot do better).
-      cd g = 0;
-      double S = 1.0, E = 0.0;
-      for (int q2 : coupled) {
-        const double d = std::abs(lam - lr_lambda_[q2]);
-        g += rho[q2] / (lam - lr_lambda_[q2]);
-        S += std::abs(rho[q2]) / d;
-        E += std::abs(rho[q2]) / d * (1e-15 * std::abs(lam) / d);
-      }
-      if (!(std::abs(1.0 - g) <= 1e-8 * S + 10 * E)) return false;
-    }
+    if (!backward_ok(lam)) return false;
     // A real root reached from a complex pole keeps a rounding-level imaginary part.
     if (std::abs(lam.imag()) <= 1e-10 * std::max(1.0, std::abs(lam))) lam.imag(0.0);
     ev[k] = lam;
     found.push_back(lam);
+    return true;
+  };
+  if (warm) {
+    // Continuation: each root from the same pole's root at the previous (neighbouring) point,
+    // by plain Newton on the characteristic polynomial P(λ) = F(λ) Π_k(λ − λ_k), O(m) a step
+    // (no deflation: the starts are near distinct roots; the checks catch two runs meeting one
+    // root). Roots where it does not converge quickly (near a collision of two roots) are then
+    // found by the deflated Newton over all the others.
+    std::vector<int> retry;
+    for (int a = 0; a < m; ++a) {
+      const int k = coupled[a];
+      // Linear predictor from the two previous points when given (equal steps along a line);
+      // if Newton does not converge from it, from the previous root itself.
+      cd lam;
+      bool ok = false;
+      for (int trial = warm2 ? 0 : 1; trial < 2 && !ok; ++trial) {
+      lam = trial == 0 ? 2.0 * (*warm)[k] - (*warm2)[k] : (*warm)[k];
+      if (lam == lr_lambda_[k]) lam += 1e-12 * lr_scale_;
+      for (int it = 0; it < 12; ++it) {
+        cd g = 0, dg = 0, dlog = 0;
+        for (int q2 : coupled) {
+          const cd inv = recip(lam - lr_lambda_[q2]);
+          g += rho[q2] * inv;
+          dg -= rho[q2] * inv * inv;
+          dlog += inv;
+        }
+        dlog += -dg / (1.0 - g);
+        const cd step = 1.0 / dlog;
+        if (!std::isfinite(step.real()) || !std::isfinite(step.imag())) break;
+        lam -= step;
+        if (std::norm(step) <= 1e-26 * std::max(1.0, std::norm(lam))) { ok = true; break; }
+      }
+      ok = ok && backward_ok(lam);
+      }
+      if (!ok) { retry.push_back(a); continue; }
+      if (std::abs(lam.imag()) <= 1e-10 * std::max(1.0, std::abs(lam))) lam.imag(0.0);
+      ev[k] = lam;
+      found.push_back(lam);
+    }
+    for (int a : retry)
+      if (!deflated(coupled[a], (*warm)[coupled[a]])) return false;
+    return roots_check(ev, lr_trace_lin_ + tr_su);
   }
-  // Check: the roots are distinct (no two runs met the same root) and Σλ = tr A. m distinct
-  // roots of the degree-m polynomial are all of them.
-  std::vector<cd> c(ev.data(), ev.data() + n);
-  std::sort(c.begin(), c.end(), [](cd x, cd z) { return x.real() < z.real() || (x.real() == z.real() && x.imag() < z.imag()); });
-  double sum_abs = 0;
-  cd sum = 0;
-  for (int i = 0; i < n; ++i) { sum += c[i]; sum_abs += std::abs(c[i]); }
-  for (int i = 0; i < n; ++i) {
-    const double tol = 1e-9 * std::max(1.0, std::abs(c[i]));
-    for (int j = i + 1; j < n && c[j].real() - c[i].real() <= tol; ++j)
-      if (std::abs(c[j] - c[i]) <= tol) return false;
-  }
-  const double tr = lr_trace_lin_ + tr_su;
-  const double tol = 1e-9 * std::max(sum_abs, 1.0);
-  return std::abs(sum.real() - tr) <= tol && std::abs(sum.imag()) <= tol;
+  for (int a = 0; a < m; ++a)
+    if (!deflated(coupled[a], start[a])) return false;
+  return roots_check(ev, lr_trace_lin_ + tr_su);
 }
 
 Eigen::MatrixXd StabilityAnalyzer::state_matrix() const {
@@ -280,7 +563,10 @@ Eigen::MatrixXd StabilityAnalyzer::reduced_state_matrix() const {
   return A;
 }
 
-StabilityPoint StabilityAnalyzer::at(double rpm, double wob_N) {
+StabilityPoint StabilityAnalyzer::at(double rpm, double wob_N) { return solve(rpm, wob_N, false); }
+StabilityPoint StabilityAnalyzer::next(double rpm, double wob_N) { return solve(rpm, wob_N, true); }
+
+StabilityPoint StabilityAnalyzer::solve(double rpm, double wob_N, bool continuation) {
   sys_.set_operating_point(rpm, wob_N, sys_.params().axial.top_velocity_m_s);
   const OperatingPoint& op = sys_.operating_point();
   StabilityPoint P;
@@ -292,9 +578,31 @@ StabilityPoint StabilityAnalyzer::at(double rpm, double wob_N) {
 
   Eigen::VectorXcd ev;
   bool done = false;
-  if (lr_) {
-    done = low_rank_eigenvalues(ev);
+  if (sys_.sparse()) {
+    ev = sparse_eigenvalues();
+    done = true;
+  } else if (lr_) {
+    // The predictor needs the two previous points on this line, equally spaced (a map row).
+    const bool two = continuation && lr_warm_valid_ >= 2 &&
+                     std::abs((rpm - lr_prev_rpm_) - (lr_prev_rpm_ - lr_prev2_rpm_)) <= 1e-9 * std::max(1.0, std::abs(rpm)) &&
+                     wob_N == lr_prev_wob_ && wob_N == lr_prev2_wob_;
+    bool continued = false;
+    if (continuation && lr_warm_valid_ >= 1) {
+      continued = done = low_rank_eigenvalues(ev, &lr_prev_, two ? &lr_prev2_ : nullptr);
+      (done ? lr_cont_points_ : lr_cont_failures_)++;
+    }
+    if (!done) done = low_rank_eigenvalues(ev, nullptr, nullptr);
     (done ? lr_points_ : lr_fallbacks_)++;
+    if (done) {
+      lr_prev2_ = std::move(lr_prev_);
+      lr_prev_ = ev;
+      lr_prev2_rpm_ = lr_prev_rpm_; lr_prev2_wob_ = lr_prev_wob_;
+      lr_prev_rpm_ = rpm; lr_prev_wob_ = wob_N;
+      // A point solved afresh pairs roots with poles in its own way: no predictor across it.
+      lr_warm_valid_ = continued ? std::min(2, lr_warm_valid_ + 1) : 1;
+    } else {
+      lr_warm_valid_ = 0;
+    }
   }
   if (!done) {
     const Eigen::MatrixXd A = opt_.method == StabilityMethod::Full ? state_matrix() : reduced_state_matrix();

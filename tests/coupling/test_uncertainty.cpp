@@ -220,7 +220,7 @@ TEST_CASE("one-DOF string: p_unstable from the slope error equals the exact thre
   const double wob = 50e3, zeta_d = 0.05, r = 0.05, w = 0.02;
   const ds::StringParams p = test::one_dof(zeta_d, wob);
   const ds::StringFE fe = ds::discretise(p);
-  const double J = fe.torsion.M(1, 1), k = fe.torsion.K(1, 1);
+  const double J = fe.torsion.M.coeff(1, 1), k = fe.torsion.K.coeff(1, 1);
   const double c = 2 * zeta_d * std::sqrt(k * J);
   const double Om0 = p.top.omega_rad_s();
   SyntheticRateParams sp;
