@@ -59,6 +59,9 @@ void check_map_window(const Case& c, const coupling::MapBitLaw& law);
 /// map law, map_errors = "ignore", or a map without errors — then *note says why, and
 /// map_errors = "require" is an InputError naming the map file).
 std::unique_ptr<coupling::SlopeErrors> slope_errors(const Case& c, const ds::BitRockLaw& law, std::string* note);
+/// The decision of slope_errors without building anything: the map law whose errors are to be
+/// carried, or nullptr (with *note, or the InputError of map_errors = "require").
+const coupling::MapBitLaw* map_law_with_errors(const Case& c, const ds::BitRockLaw& law, std::string* note);
 
 /// A point's verdict with the map's errors: the slope's SE and the probability that the point is
 /// unstable (coupling/uncertainty.hpp), the growth rate evaluated by the analyzer (whose system

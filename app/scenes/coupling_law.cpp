@@ -107,7 +107,7 @@ void check_map_window(const Case& c, const cp::MapBitLaw& law) {
   }
 }
 
-std::unique_ptr<cp::SlopeErrors> slope_errors(const Case& c, const ds::BitRockLaw& law, std::string* note) {
+const cp::MapBitLaw* map_law_with_errors(const Case& c, const ds::BitRockLaw& law, std::string* note) {
   const auto* m = dynamic_cast<const cp::MapBitLaw*>(&law);
   if (!m) return nullptr;  // an analytic law is exact
   const CaseTable& t = c.table("bit_rock");
@@ -126,6 +126,13 @@ std::unique_ptr<cp::SlopeErrors> slope_errors(const Case& c, const ds::BitRockLa
     if (note) *note = what + ": the torque slope has no error and p_unstable is the nominal verdict (0 or 1)";
     return nullptr;
   }
+  return m;
+}
+
+std::unique_ptr<cp::SlopeErrors> slope_errors(const Case& c, const ds::BitRockLaw& law, std::string* note) {
+  const cp::MapBitLaw* m = map_law_with_errors(c, law, note);
+  if (!m) return nullptr;
+  const CaseTable& t = c.table("bit_rock");
   cp::SlopeErrorOptions o;
   o.sampled = t.str("map_error_method") == "sampled";
   o.samples = static_cast<int>(t.integer("map_error_samples"));

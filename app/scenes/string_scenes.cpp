@@ -727,17 +727,8 @@ namespace {
 void validate_string(const Case& c) {
   const CaseTable& st = c.table("stability");
   const ds::DrillStringSystem sys = make_system(c, stability_rpm_min(c));
-  // map_errors = "require" refuses a map without errors here, before any work (cheap for the
-  // linear method; the sampled one builds its realisations only at run time).
-  if (c.table("bit_rock").str("map_errors") == "require" && c.table("bit_rock").str("map_error_method") == "linear")
-    (void)slope_errors(c, sys.law(), nullptr);
-  else if (c.table("bit_rock").str("map_errors") == "require") {
-    const auto* m = dynamic_cast<const coupling::MapBitLaw*>(&sys.law());
-    const auto* fm = m ? dynamic_cast<const coupling::ForceMap*>(&m->forces()) : nullptr;
-    if (fm && !fm->data().has_errors())
-      c.table("bit_rock").fail("map_errors", "\"use\" or \"ignore\" for this map",
-                               "the force map " + fm->options().label + " carries no standard errors");
-  }
+  // map_errors = "require" refuses a map without errors here, before any work.
+  (void)map_law_with_errors(c, sys.law(), nullptr);
   if (st.real("rpm_max") < st.real("rpm_min")) st.fail("rpm_max", ">= rpm_min");
   if (st.real("wob_max_N") < st.real("wob_min_N")) st.fail("wob_max_N", ">= wob_min_N");
 }

@@ -24,6 +24,14 @@ inline coupling::ForceMapData sample_map(const coupling::SyntheticRateLaw& law, 
   return coupling::assemble_map(ax, res, {});
 }
 
+/// Linear beyond both speed ends, the origin below the depths and linear above them.
+inline coupling::MapOptions extrapolating_speed_doc() {
+  coupling::MapOptions o;
+  o.speed = {coupling::Extrapolation::Linear, coupling::Extrapolation::Linear};
+  o.doc = {coupling::Extrapolation::Origin, coupling::Extrapolation::Linear};
+  return o;
+}
+
 inline std::vector<double> linspace(double a, double b, int n) {
   std::vector<double> x(n);
   for (int i = 0; i < n; ++i) x[i] = a + (b - a) * i / (n - 1);

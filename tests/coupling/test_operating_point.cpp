@@ -14,12 +14,7 @@ using Catch::Matchers::Contains;
 
 namespace {
 constexpr double kRpm = 2 * M_PI / 60;
-MapOptions extrapolating() {
-  MapOptions o;
-  o.speed = {Extrapolation::Linear, Extrapolation::Linear};
-  o.doc = {Extrapolation::Origin, Extrapolation::Linear};
-  return o;
-}
+MapOptions extrapolating() { return test::extrapolating_speed_doc(); }
 }  // namespace
 
 TEST_CASE("constant-WOB solver finds the root, slope = implicit-function derivative = finite differences",

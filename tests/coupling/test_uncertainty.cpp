@@ -18,12 +18,7 @@ using namespace drillsim::coupling;
 namespace {
 constexpr double kRpm = 2 * M_PI / 60;
 
-MapOptions extrapolating() {
-  MapOptions o;
-  o.speed = {Extrapolation::Linear, Extrapolation::Linear};
-  o.doc = {Extrapolation::Origin, Extrapolation::Linear};
-  return o;
-}
+MapOptions extrapolating() { return test::extrapolating_speed_doc(); }
 
 // A synthetic map with relative errors `rel` on every node and Ft–Fn correlation rho.
 ForceMapData noisy_errors(const SyntheticRateLaw& law, double rel, double rho) {
