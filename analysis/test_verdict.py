@@ -15,7 +15,7 @@ import verdict  # noqa: E402
 def summary(p_unstable, se=500.0):
     return {"title": "t", "string_stability": {
         "error_model": "sampled",
-        "point": {"rpm": 120.0, "wob_N": 100e3, "max_growth_rate_1_s": -0.5, "frequency_Hz": 0.36, "stable": "yes",
+        "point": {"rpm": 120.0, "wob_N": 100e3, "max_growth_rate_1_s": -0.5, "frequency_Hz": 0.36, "stable": True,
                   "torque_slope_N_m_s": -13.0, "slope_se_N_m_s": se, "p_unstable": p_unstable,
                   "critical_slope_N_m_s": -240.0, "coverage_outside_map": 0.02},
         "map": {"p_unstable_max": 0.46, "p_unstable_mean": 0.26, "unstable_fraction": 0.0}}}

@@ -38,6 +38,9 @@ if(MPI_C_FOUND)
   target_compile_definitions(drillsim_app PRIVATE DRILLSIM_HAVE_MPI=1)
 endif()
 
+# `drillsim plot` finds analysis/plot.py in the source tree it was built from.
+target_compile_definitions(drillsim_app PRIVATE DRILLSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 add_executable(drillsim src/main.cpp)
 target_link_libraries(drillsim PRIVATE drillsim::app drillsim::options)
 set_target_properties(drillsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

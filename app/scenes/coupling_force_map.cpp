@@ -349,9 +349,9 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
   out.attr_int(g, "rank", w.rank);
   out.attr_int(g, "ranks", w.size);
   out.summary("force_map.runner", f.name);
-  out.summary("force_map.ranks", static_cast<double>(w.size));
-  out.summary("force_map.threads", static_cast<double>(ctx.threads()));
-  out.summary("force_map.points_this_rank", static_cast<double>(mine.size()));
+  out.summary("force_map.ranks", w.size);
+  out.summary("force_map.threads", ctx.threads());
+  out.summary("force_map.points_this_rank", mine.size());
   if (w.rank != 0) {
     if (!failure.empty()) throw RunError("force_map (rank " + std::to_string(w.rank) + "): " + failure);
     return;  // rank 0 merges and writes the map
@@ -397,11 +397,11 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
   write_slices(out, g, axes, fts, "ft_se_N_m", "standard error of ft");
   write_slices(out, g, axes, fns, "fn_se_N_m", "standard error of fn");
   out.write(g + "/point_wall_s", wall, "s", "wall time per point (index order); NaN = not run");
-  out.summary("force_map.points", static_cast<double>(n));
-  out.summary("force_map.points_done", static_cast<double>(merged.size()));
-  out.summary("force_map.points_from_file", static_cast<double>(loaded.results.size()));
-  out.summary("force_map.points_run_now", static_cast<double>(ran_now));
-  out.summary("force_map.torn_lines_ignored", static_cast<double>(loaded.torn));
+  out.summary("force_map.points", n);
+  out.summary("force_map.points_done", merged.size());
+  out.summary("force_map.points_from_file", loaded.results.size());
+  out.summary("force_map.points_run_now", ran_now);
+  out.summary("force_map.torn_lines_ignored", loaded.torn);
   out.summary("force_map.cost_s", cost);
   out.summary("force_map.seconds_per_point", merged.empty() ? 0.0 : cost / static_cast<double>(merged.size()));
   out.summary("force_map.max_relative_se", se_rel);
@@ -411,7 +411,7 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
                    (failed_ranks.empty() ? std::string() : " (ranks with failures: " + std::to_string(failed_ranks.size()) + ")") +
                    "; the finished points are kept in " + map_path + ".points for a restart");
   if (merged.size() < n) {
-    out.summary("force_map.complete", "no");
+    out.summary_bool("force_map.complete", false);
     // Not finished (max_new_points or Ctrl-C): the run counts as interrupted; run it again.
     request_interrupt();
     return;
@@ -431,7 +431,7 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
   out.attr(g, "error_model", m.provenance.error_model);
   out.summary("force_map.error_model", m.provenance.error_model);
   write_map_file(map_path, m);
-  out.summary("force_map.complete", "yes");
+  out.summary_bool("force_map.complete", true);
 }
 
 }  // namespace

@@ -236,8 +236,8 @@ void run_resolution(const Case& c, Output& out, RunContext& ctx) {
   for (const auto& v : ref.crossings) bc.push_back(v.empty() ? std::nan("") : v.front());
   out.write(g + "/exact/boundary_rpm", bc, "rev/min", "first sign change of the growth rate per boundary WOB (NaN: none)");
   out.attr(g, "law", exact.describe());
-  out.summary("map_resolution.maps", static_cast<double>(done_rows));
-  out.summary("map_resolution.maps_failed", static_cast<double>(failures.size()));
+  out.summary("map_resolution.maps", done_rows);
+  out.summary("map_resolution.maps_failed", failures.size());
   if (!failures.empty()) {
     out.write_strings(g + "/failures", failures, "maps that could not carry the window, with the reason");
     out.summary("map_resolution.first_failure", failures.front());

@@ -258,18 +258,18 @@ void run_torque_curve(const Case& c, Output& out, RunContext&) {
     out.attr(g + "/bit", "name", b.name);
     out.attr(g + "/bit", "map", m->forces().describe());
     out.summary("torque_curve.bit", b.name);
-    out.summary("torque_curve.cutters", static_cast<double>(b.cutters.size()));
+    out.summary("torque_curve.cutters", b.cutters.size());
     out.summary("torque_curve.coverage", b.coverage());
   }
   long falling = 0;
   for (long i = 0; i < C.S.size(); ++i) falling += C.S(i) < 0 ? 1 : 0;
   out.summary("torque_curve.law", law->name());
-  out.summary("torque_curve.points", static_cast<double>(C.S.size()));
+  out.summary("torque_curve.points", C.S.size());
   out.summary("torque_curve.slope_min_N_m_s", C.S.size() ? C.S.minCoeff() : 0.0);
   out.summary("torque_curve.slope_max_N_m_s", C.S.size() ? C.S.maxCoeff() : 0.0);
   out.summary("torque_curve.falling_fraction", C.S.size() ? static_cast<double>(falling) / static_cast<double>(C.S.size()) : 0.0);
   out.summary("torque_curve.slope_fd_max_rel_diff", C.fd_max_rel);
-  out.summary("torque_curve.es_states_outside_map", static_cast<double>(outside));
+  out.summary("torque_curve.es_states_outside_map", outside);
   // The operating point: TOB and slope with their errors, coverage, and how many replicates
   // (or times the cut length) per map point a target slope error needs.
   const auto [rpm0, wob0] = curve_point(c);
@@ -301,8 +301,8 @@ void run_torque_curve(const Case& c, Output& out, RunContext&) {
       out.summary("torque_curve.planning.top_point_speed_m_s", d.speed_m_s[top / (nd * nwr)]);
       out.summary("torque_curve.planning.top_point_doc_m", d.doc_m[(top / nwr) % nd]);
       out.summary("torque_curve.planning.top_point_variance_share", share[top]);
-      const CaseTable& t = c.table("torque_curve");
-      const double target = t.real("target_slope_se_N_m_s") > 0 ? t.real("target_slope_se_N_m_s") : 0.0;
+      const CaseTable& tc = c.table("torque_curve");
+      const double target = tc.real("target_slope_se_N_m_s") > 0 ? tc.real("target_slope_se_N_m_s") : 0.0;
       const double sign2 = std::abs(P.slope) / 2;  // the slope's sign at 2 SE
       out.summary("torque_curve.planning.replicates_for_sign_at_2se", cp::replicates_for(se, sign2));
       out.attr(pg, "replicates_for_sign_at_2se", cp::replicates_for(se, sign2));
@@ -706,11 +706,11 @@ void run_bit_compare(const Case& c, Output& out, RunContext& ctx) {
       };
       double A = 0;
       for (long k = 0; k < R.M.G.size(); ++k) {
-        bool st;
-        if (!R.data) st = R.M.G(k) < 0;
-        else if (std::isnan(R.M.Dstar(k))) st = R.M.P(k) < 0.5;
-        else st = !(shift(R.sens[static_cast<std::size_t>(k)]) <= R.M.Dstar(k));
-        A += st ? Wt(k) : 0.0;
+        bool stable;
+        if (!R.data) stable = R.M.G(k) < 0;
+        else if (std::isnan(R.M.Dstar(k))) stable = R.M.P(k) < 0.5;
+        else stable = !(shift(R.sens[static_cast<std::size_t>(k)]) <= R.M.Dstar(k));
+        A += stable ? Wt(k) : 0.0;
       }
       area_d[b].push_back(A);
       slope_d[b].push_back(R.slope_point + shift(R.sens_point));
@@ -769,13 +769,13 @@ void run_bit_compare(const Case& c, Output& out, RunContext& ctx) {
             "one row per pair of bits (a < b, row indices of /bit_compare/table), columns named by 'pair_columns': "
             "differences a - b with 95 % intervals from draws of the map errors, P(a has the larger stable area)");
   out.write_strings(g + "/pair_columns", pcols, "column names of /bit_compare/pairs");
-  out.summary("bit_compare.error_draws", static_cast<double>(draws));
+  out.summary("bit_compare.error_draws", draws);
   warn.write(out);
   out.write(g + "/table", Eigen::MatrixXd(table.topRows(static_cast<long>(labels.size()))), "-",
             "one row per bit, columns named by the 'columns' dataset (units in their names)");
   out.write_strings(g + "/columns", cols, "column names of /bit_compare/table");
   out.write_strings(g + "/labels", labels, "row labels of /bit_compare/table");
-  out.summary("bit_compare.bits", static_cast<double>(labels.size()));
+  out.summary("bit_compare.bits", labels.size());
   out.summary("bit_compare.window_area_rpm_kN", window / 1e3);
 }
 

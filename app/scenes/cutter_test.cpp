@@ -353,7 +353,7 @@ void summarise_test(Output& out, const std::string& k, const std::string& label,
   out.summary(k + ".aggressiveness", r.aggressiveness);
   out.summary(k + ".aggressiveness_ci", r.aggressiveness_ci);
   out.summary(k + ".mean_doc_m", r.mean_doc_m);
-  out.summary(k + ".noise_normal", r.all_normal ? "yes" : "no");
+  out.summary_bool(k + ".noise_normal", r.all_normal);
   double pmin = 1.0;
   const lt::ChannelNoise* loud = nullptr;
   for (const lt::ChannelNoise& n : r.noise) {
@@ -361,7 +361,7 @@ void summarise_test(Output& out, const std::string& k, const std::string& label,
     if (n.tone.tone && (!loud || n.tone.peak_to_floor_dB > loud->tone.peak_to_floor_dB)) loud = &n;
   }
   out.summary(k + ".noise_p_min", pmin);
-  out.summary(k + ".tone", r.any_tone ? "yes" : "no");
+  out.summary_bool(k + ".tone", r.any_tone);
   out.summary(k + ".tone_channel", loud ? loud->name : std::string("none"));
   out.summary(k + ".tone_frequency_Hz", loud ? loud->tone.peak_frequency_Hz : lt::kNaN);
 }
@@ -476,7 +476,7 @@ void run(const Case& c, Output& out, RunContext& ctx) {
   out.write(g + "/zeta", z, "-", "DS / SE of each test (bit_rock.ds_ratio)");
   out.write(g + "/zeta_se", z_se, "-", "standard error of DS / SE");
   out.write_int(g + "/tests", static_cast<long>(rpm.size()), "tests evaluated");
-  out.summary("cutter_test.tests", static_cast<double>(rpm.size()));
+  out.summary("cutter_test.tests", rpm.size());
   if (rpm.size() < 2) {
     out.summary("cutter_test.rate.note", "rate sensitivity needs at least 2 tests");
     return;

@@ -327,11 +327,11 @@ void put_test_summary(Output& out, const std::string& k, const TestResult& r, do
   out.summary(k + ".youngs_modulus_tangent_Pa", r.m.tangent_modulus_Pa);
   out.summary(k + ".poisson_ratio", r.m.poisson_ratio);
   out.summary(k + ".max_kinetic_ratio", r.max_ke_ratio);
-  out.summary(k + ".quasi_static", r.max_ke_ratio <= max_ke ? "yes" : "no");
-  out.summary(k + ".broken_tension", static_cast<double>(r.tension));
-  out.summary(k + ".broken_shear", static_cast<double>(r.shear));
+  out.summary_bool(k + ".quasi_static", r.max_ke_ratio <= max_ke);
+  out.summary(k + ".broken_tension", r.tension);
+  out.summary(k + ".broken_shear", r.shear);
   out.summary(k + ".stop_reason", r.stop);
-  out.summary(k + ".peak_reached", r.peak_reached ? "yes" : "no");
+  out.summary_bool(k + ".peak_reached", r.peak_reached);
   out.summary(k + ".wall_time_s", r.wall_s);
 }
 
@@ -362,8 +362,8 @@ void run_compression(const Case& c, Output& out, RunContext& ctx, const std::str
   double psteps = 0, steps = 0;
   for (const auto& t : tests) psteps += t.particle_steps, steps += static_cast<double>(t.steps);
   const std::string S = scene + ".";
-  out.summary(S + "particles", static_cast<double>(spec.specimen.size()));
-  out.summary(S + "bonds", static_cast<double>(spec.specimen.bonds.size()));
+  out.summary(S + "particles", spec.specimen.size());
+  out.summary(S + "bonds", spec.specimen.bonds.size());
   out.summary(S + "porosity", spec.info.porosity);
   out.summary(S + "specimen_width_m", s.specimen.width_m);
   out.summary(S + "specimen_height_m", s.specimen.height_m);
@@ -371,7 +371,11 @@ void run_compression(const Case& c, Output& out, RunContext& ctx, const std::str
   out.summary(S + "fidelity", s.fidelity);
   out.summary(S + "specimen_source", spec.source);
   out.summary(S + "specimen_file", spec.path);
-  if (!spec.matches_case) out.summary(S + "warning", "the specimen file was generated with other parameters than this case's");
+  if (!spec.matches_case) {
+    const std::string w = "the specimen file was generated with other parameters than this case's";
+    out.summary(S + "warning", w);
+    out.warning(scene, w);
+  }
   out.summary(S + "strain_rate_1_s", L.strain_rate);
   if (!tests.empty()) {
     const TestResult& u = tests.front();
@@ -382,11 +386,11 @@ void run_compression(const Case& c, Output& out, RunContext& ctx, const std::str
       out.summary(S + "youngs_modulus_tangent_Pa", u.m.tangent_modulus_Pa);
       out.summary(S + "poisson_ratio", u.m.poisson_ratio);
       out.summary(S + "max_kinetic_ratio", u.max_ke_ratio);
-      out.summary(S + "quasi_static", u.max_ke_ratio <= L.max_ke_ratio ? "yes" : "no");
-      out.summary(S + "broken_tension", static_cast<double>(u.tension));
-      out.summary(S + "broken_shear", static_cast<double>(u.shear));
+      out.summary_bool(S + "quasi_static", u.max_ke_ratio <= L.max_ke_ratio);
+      out.summary(S + "broken_tension", u.tension);
+      out.summary(S + "broken_shear", u.shear);
       out.summary(S + "stop_reason", u.stop);
-      out.summary(S + "peak_reached", u.peak_reached ? "yes" : "no");
+      out.summary_bool(S + "peak_reached", u.peak_reached);
     } else {
       // Headline numbers from the least confined test (the UCS when σ3 = 0 is in the list).
       const auto lo = std::min_element(tests.begin(), tests.end(),
@@ -398,7 +402,7 @@ void run_compression(const Case& c, Output& out, RunContext& ctx, const std::str
       double ke = 0.0;
       for (const auto& t : tests) ke = std::max(ke, t.max_ke_ratio);
       out.summary(S + "max_kinetic_ratio", ke);
-      out.summary(S + "quasi_static", ke <= L.max_ke_ratio ? "yes" : "no");
+      out.summary_bool(S + "quasi_static", ke <= L.max_ke_ratio);
       for (std::size_t k = 0; k < tests.size(); ++k) put_test_summary(out, S + "test_" + std::to_string(k), tests[k], L.max_ke_ratio);
     }
   }
@@ -425,7 +429,7 @@ void run_compression(const Case& c, Output& out, RunContext& ctx, const std::str
       out.summary(S + "mohr_coulomb", s3.size() < 2 ? "needs >= 2 tests that reached their peak" : "no friction (slope <= 1)");
     }
   }
-  out.summary(S + "tests", static_cast<double>(tests.size()));
+  out.summary(S + "tests", tests.size());
   out.summary(S + "steps", steps);
   out.summary(S + "particle_steps", psteps);
   out.summary(S + "wall_time_s", wall);
@@ -433,9 +437,9 @@ void run_compression(const Case& c, Output& out, RunContext& ctx, const std::str
   double test_wall = 0;
   for (const auto& t : tests) test_wall += t.wall_s;
   out.summary(S + "particle_steps_per_s", psteps / std::max(test_wall, 1e-9));
-  out.summary(S + "threads", static_cast<double>(s.sim.threads));
+  out.summary(S + "threads", s.sim.threads);
   if (snaps) {
-    out.summary(S + "snapshots", static_cast<double>(snaps->snapshots()));
+    out.summary(S + "snapshots", snaps->snapshots());
     out.summary(S + "snapshots_h5", fs::path(snaps->h5_path()).filename().string());
     if (!snaps->xmf_paths().empty()) out.summary(S + "snapshots_xmf", fs::path(snaps->xmf_paths().front()).filename().string());
   }

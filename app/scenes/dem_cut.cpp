@@ -572,6 +572,7 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   if (interrupted) warnings.push_back("interrupted: the cut is shorter than cut_length_m");
   if (!domain_failure.empty()) warnings.push_back("failed: " + domain_failure);
   out.write_strings(G + "/warnings", warnings, "resolution and window warnings");
+  for (const std::string& w : warnings) out.warning("dem_cut", w);
   out.write_int(G + "/interrupted", interrupted ? 1 : 0, "1: stopped by the user");
 
   // Specimen.
@@ -583,7 +584,7 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   out.attr(G + "/specimen", "file", spec.path);
 
   // summary.json
-  out.summary(S + "particles", static_cast<double>(spec.specimen.size()));
+  out.summary(S + "particles", spec.specimen.size());
   out.summary(S + "specimen_source", spec.source);
   out.summary(S + "specimen_file", spec.path);
   out.summary(S + "variant", cs.variant);
@@ -593,7 +594,7 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   out.summary(S + "doc_m", p.depth_of_cut_m);
   out.summary(S + "pressure_Pa", p.pressure_Pa);
   out.summary(S + "travel_m", sum.travel_m);
-  out.summary(S + "rows", static_cast<double>(ser.size()));
+  out.summary(S + "rows", ser.size());
   auto est = [&](const std::string& k, const dem::MeanEstimate& e) {
     out.summary(S + k, e.mean);
     out.summary(S + k + "_se", e.se);
@@ -606,25 +607,25 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   est("depth_mean_m", sum.depth_m);
   out.summary(S + "window_start_m", sum.window.start_travel_m);
   out.summary(S + "window_end_m", sum.window.end_travel_m);
-  out.summary(S + "window_samples", static_cast<double>(sum.window.end - sum.window.begin));
-  out.summary(S + "window_usable", sum.window.usable ? "yes" : "no");
-  out.summary(S + "window_settled", sum.window.settled ? "yes" : "no");
-  out.summary(S + "broken_tension", static_cast<double>(sum.broken_tension));
-  out.summary(S + "broken_shear", static_cast<double>(sum.broken_shear));
-  out.summary(S + "chips", static_cast<double>(sum.chips.chips));
-  out.summary(S + "chip_particles", static_cast<double>(sum.chips.chip_particles));
+  out.summary(S + "window_samples", sum.window.end - sum.window.begin);
+  out.summary_bool(S + "window_usable", sum.window.usable);
+  out.summary_bool(S + "window_settled", sum.window.settled);
+  out.summary(S + "broken_tension", sum.broken_tension);
+  out.summary(S + "broken_shear", sum.broken_shear);
+  out.summary(S + "chips", sum.chips.chips);
+  out.summary(S + "chip_particles", sum.chips.chip_particles);
   dem_cut_summary_steady_domain(out, S, sum, p);
   out.summary(S + "wall_time_s", wall);
   out.summary(S + "cut_wall_s", cut_wall);
   out.summary(S + "specimen_generation_wall_s", spec.source == "generated" ? spec.info.generation_wall_s : 0.0);
-  out.summary(S + "steps", static_cast<double>(sum.cost.steps));
+  out.summary(S + "steps", sum.cost.steps);
   out.summary(S + "particle_steps", psteps);
   out.summary(S + "particle_steps_per_s", psteps / std::max(cut_wall, 1e-9));
-  out.summary(S + "threads", static_cast<double>(cs.dem.sim.threads));
+  out.summary(S + "threads", cs.dem.sim.threads);
   out.summary(S + "warnings", warnings.empty() ? std::string("none") : join(warnings));
-  out.summary(S + "interrupted", interrupted ? "yes" : "no");
+  out.summary_bool(S + "interrupted", interrupted);
   if (snaps) {
-    out.summary(S + "snapshots", static_cast<double>(snaps->snapshots()));
+    out.summary(S + "snapshots", snaps->snapshots());
     out.summary(S + "snapshots_h5", fs::path(snaps->h5_path()).filename().string());
   }
   if (!domain_failure.empty()) throw std::runtime_error(domain_failure);
@@ -773,13 +774,13 @@ void dem_cut_summary_steady_domain(Output& out, const std::string& S, const dem:
   out.summary_bool(S + "stationarity.stationary", st.stationary);
   out.summary_bool(S + "stationarity.evaluated", st.evaluated);
   const dem::DomainStats& d = sum.domain;
-  out.summary(S + "cuttings.removed_particles", static_cast<double>(d.removed_particles));
+  out.summary(S + "cuttings.removed_particles", d.removed_particles);
   out.summary(S + "cuttings.removed_mass_kg", d.removed_mass_kg);
-  out.summary(S + "cuttings.removed_clusters", static_cast<double>(d.removed_clusters));
-  out.summary(S + "domain.recycled_tiles", static_cast<double>(d.recycled_tiles));
-  out.summary(S + "domain.particles_start", static_cast<double>(d.particles_start));
-  out.summary(S + "domain.particles_end", static_cast<double>(d.particles_end));
-  out.summary(S + "domain.particles_max", static_cast<double>(d.particles_max));
+  out.summary(S + "cuttings.removed_clusters", d.removed_clusters);
+  out.summary(S + "domain.recycled_tiles", d.recycled_tiles);
+  out.summary(S + "domain.particles_start", d.particles_start);
+  out.summary(S + "domain.particles_end", d.particles_end);
+  out.summary(S + "domain.particles_max", d.particles_max);
   if (sum.joins_ribbon.evaluated) {
     out.summary(S + "domain.join_ribbon_z_fn", sum.joins_ribbon.z_fn);
     out.summary(S + "domain.join_ribbon_z_ft", sum.joins_ribbon.z_ft);

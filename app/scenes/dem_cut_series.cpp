@@ -350,6 +350,7 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
     prm.push_back(p.rate_model);
     std::string note = p.note;
     for (const auto& w : s.warnings) note += (note.empty() ? "" : "; ") + w;
+    if (!note.empty()) out.warning("dem_cut_series", "point " + std::to_string(pnote.size()) + ": " + note);
     pnote.push_back(note);
   }
   pw.flush();
@@ -485,15 +486,15 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
   out.write_int(G + "/specimen/particles", static_cast<long>(spec.specimen.size()), "particles");
   out.write_int(G + "/interrupted", interrupted ? 1 : 0, "1: stopped by the user");
   out.summary(S + "figure", t.str("figure"));
-  out.summary(S + "points", static_cast<double>(pts.size()));
-  out.summary(S + "replicates", static_cast<double>(nrep));
-  out.summary(S + "points_done", static_cast<double>(ndone));
-  out.summary(S + "points_failed", static_cast<double>(nfailed));
-  out.summary(S + "groups_count", static_cast<double>(groups.size()));
-  out.summary(S + "particles", static_cast<double>(spec.specimen.size()));
-  out.summary(S + "workers", static_cast<double>(workers));
+  out.summary(S + "points", pts.size());
+  out.summary(S + "replicates", nrep);
+  out.summary(S + "points_done", ndone);
+  out.summary(S + "points_failed", nfailed);
+  out.summary(S + "groups_count", groups.size());
+  out.summary(S + "particles", spec.specimen.size());
+  out.summary(S + "workers", workers);
   out.summary(S + "wall_time_s", wall);
-  out.summary(S + "interrupted", interrupted ? "yes" : "no");
+  out.summary_bool(S + "interrupted", interrupted);
   if (!first_error.empty()) out.summary(S + "first_error", first_error);
 }
 

@@ -33,7 +33,7 @@ class SceneWarnings {
 };
 
 /// Regenerative model: writes /<scene>/delay_resolution and summary entries; an under-resolved
-/// delay is a warning and marks the run (<scene>.delay_resolution.under_resolved = "yes").
+/// delay is a warning and marks the run (<scene>.delay_resolution.under_resolved = true).
 void report_delay_resolution(const Case& c, Output& out, SceneWarnings& warn, const std::string& scene,
                              double rpm_min = -1);
 /// Torsional yield (docs/STRING_NUMERICS.md): the steady torque at the top of each section

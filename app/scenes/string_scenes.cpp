@@ -57,11 +57,43 @@ void write_point(Output& out, const std::string& g, const ds::StabilityPoint& P)
   out.attr(g, "rpm", P.rpm);
   out.attr(g, "wob_N", P.wob_N);
   out.attr(g, "torque_slope_N_m_s", P.torque_slope);
+  out.write_scalar(g + "/rpm", P.rpm, "rev/min", "bit speed of the point");
+  out.write_scalar(g + "/wob_N", P.wob_N, "N", "weight on bit of the point");
+}
+
+/// "62.05 Hz (+3.1 1/s), 118.2 Hz (+0.4 1/s)": the modes growing by their eigenvalue, or "none".
+std::string unstable_modes_text(const ds::StabilityPoint& P) {
+  std::string t;
+  for (const ds::ModeStability& m : P.modes)
+    if (m.growth_rate > 0) {
+      char b[96];
+      std::snprintf(b, sizeof b, "%.4g Hz (%+.3g 1/s)", m.eig_frequency_Hz, m.growth_rate);
+      t += (t.empty() ? "" : ", ") + std::string(b);
+    }
+  return t.empty() ? "none" : t;
+}
+
+/// Modes written by string_modes with modes.count = 0: every mode up to 1.2 x the highest
+/// unstable frequency at the operating point (eigenvalue or Hohl), at least kAutoReportModes.
+long auto_mode_count(const Case& c, const ds::DrillStringSystem& sys, double* highest_unstable_Hz) {
+  const ds::StabilityOptions so = c.tables_.count("stability") ? stability_options(c) : ds::StabilityOptions{};
+  ds::StabilityAnalyzer an(sys, so, 0);
+  const ds::StabilityPoint P = an.at(c.table("top_drive").real("rpm"), c.table("axial").real("wob_N"));
+  double f_max = 0;
+  for (const ds::ModeStability& m : P.modes)
+    if (m.growth_rate > 0 || m.hohl_unstable) f_max = std::max(f_max, m.frequency_Hz);
+  *highest_unstable_Hz = f_max;
+  const Eigen::VectorXd& w = an.torsional_omega();
+  long n = 0;
+  while (n < w.size() && w[n] / (2 * M_PI) <= 1.2 * f_max) ++n;
+  return std::max<long>(n, ds::kAutoReportModes);
 }
 
 void run_modes(const Case& c, Output& out, RunContext& ctx) {
   const ds::DrillStringSystem sys = make_system(c);
-  const long count = c.table("modes").integer("count");
+  double highest_unstable_Hz = std::nan("");
+  const long count = c.table("modes").integer("count") > 0 ? c.table("modes").integer("count")
+                                                           : auto_mode_count(c, sys, &highest_unstable_Hz);
   const ds::StringFE& fe = sys.fe();
   out.write("/string_modes/z_m", fe.torsion.z_m, "m", "node depth below the top");
   auto bar = [&](const std::string& g, const Eigen::SparseMatrix<double>& K, const Eigen::SparseMatrix<double>& M,
@@ -85,6 +117,40 @@ void run_modes(const Case& c, Output& out, RunContext& ctx) {
   out.summary("string_modes.axial_first_Hz", ma.frequency_Hz()[std::min<Eigen::Index>(1 - a0, ma.omega_rad_s.size() - 1)]);
   out.summary("string_modes.nodes", fe.nodes());
   out.summary("string_modes.length_m", fe.total_length_m());
+  out.summary("string_modes.written_modes", count);
+  if (std::isfinite(highest_unstable_Hz)) out.summary("string_modes.highest_unstable_Hz", highest_unstable_Hz);
+}
+
+/// Campbell-type diagram: each reported torsional mode's eigenvalue (damped frequency and growth
+/// rate) over the map's speeds at the operating WOB, one fresh solve per speed.
+void write_campbell(Output& out, ds::StabilityAnalyzer& an, const Eigen::VectorXd& rpm, double wob_N,
+                    RunContext& ctx) {
+  std::vector<ds::StabilityPoint> pts;
+  std::size_t modes = 0;
+  ctx.begin("string_stability Campbell diagram", static_cast<double>(rpm.size()), "speeds");
+  for (Eigen::Index j = 0; j < rpm.size(); ++j) {
+    if (!ctx.update(static_cast<double>(j))) return;
+    pts.push_back(an.at(rpm[j], wob_N));
+    modes = std::max(modes, pts.back().modes.size());
+  }
+  ctx.end();
+  const auto n = static_cast<Eigen::Index>(pts.size()), m = static_cast<Eigen::Index>(modes);
+  Eigen::MatrixXd F = Eigen::MatrixXd::Constant(n, m, std::nan("")), G = F, H = F, U = F;
+  for (Eigen::Index j = 0; j < n; ++j)
+    for (Eigen::Index k = 0; k < static_cast<Eigen::Index>(pts[j].modes.size()); ++k) {
+      const ds::ModeStability& md = pts[j].modes[static_cast<std::size_t>(k)];
+      F(j, k) = md.eig_frequency_Hz;
+      G(j, k) = md.growth_rate;
+      H(j, k) = md.hohl_growth_rate;
+      U(j, k) = md.frequency_Hz;
+    }
+  const std::string g = "/string_stability/campbell";
+  out.write(g + "/rpm", rpm, "rev/min", "bit speeds (the map's)");
+  out.write_scalar(g + "/wob_N", wob_N, "N", "weight on bit of the diagram (axial.wob_N)");
+  out.write(g + "/frequency_Hz", F, "Hz", "Im(lambda)/2pi of each mode's eigenvalue (speed x mode, ascending modes; NaN: not reported)");
+  out.write(g + "/growth_rate_1_s", G, "1/s", "Re(lambda) of each mode's eigenvalue (speed x mode)");
+  out.write(g + "/hohl_growth_rate_1_s", H, "1/s", "first-order Hohl growth of each mode (speed x mode)");
+  out.write(g + "/undamped_frequency_Hz", U, "Hz", "undamped frequency of each mode (speed x mode)");
 }
 
 // The slowest speed string_stability evaluates (the point, and the map's lowest speed).
@@ -158,9 +224,10 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   out.summary("string_stability.point.torque_slope_N_m_s", P.torque_slope);
   out.summary("string_stability.point.max_growth_rate_1_s", P.max_growth_rate);
   out.summary("string_stability.point.frequency_Hz", P.max_growth_frequency_Hz);
-  out.summary("string_stability.point.stable", P.stable ? "yes" : "no");
-  out.summary("string_stability.point.hohl_stable", P.hohl_stable ? "yes" : "no");
-  out.summary("string_stability.point.reported_modes", static_cast<double>(P.modes.size()));
+  out.summary_bool("string_stability.point.stable", P.stable);
+  out.summary_bool("string_stability.point.hohl_stable", P.hohl_stable);
+  out.summary("string_stability.point.reported_modes", P.modes.size());
+  out.summary("string_stability.point.unstable_modes", unstable_modes_text(P));
   if (sys.sparse()) {  // shift-invert search: eigenvalues up to this frequency (docs/STRING_NUMERICS.md)
     const double band_Hz = 1.05 * an.sparse_band_rad_s() / (2 * M_PI);
     out.attr("/string_stability/point", "searched_band_Hz", band_Hz);
@@ -197,6 +264,9 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
               "standard error of dTOB/dOmega at constant WOB from the force map's errors");
     out.write("/string_stability/torque_curve/tob_se_N_m", Te, "N m", "standard error of TOB at constant WOB");
   }
+  const std::string& campbell = st.str("campbell");
+  if ((campbell == "on" || (campbell == "auto" && !sys.sparse())) && !ctx.interrupted())
+    write_campbell(out, an, rpm, wob0, ctx);
   if (!st.boolean("map") || ctx.interrupted()) return warn.write(out);
 
   Eigen::MatrixXd G(wob.size(), rpm.size()), F(G.rows(), G.cols()), H(G.rows(), G.cols()), Y(G.rows(), G.cols());
@@ -312,21 +382,21 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   out.write_scalar("/string_stability/map/p_unstable_max", p_max, "-", "largest p_unstable of the map");
   out.write_scalar("/string_stability/map/p_unstable_mean", p_n ? p_sum / static_cast<double>(p_n) : 0.0, "-",
                    "mean p_unstable over the map's points");
-  out.summary("string_stability.map.p_evaluations", static_cast<double>(evaluations.load()));
-  out.summary("string_stability.map.p_nonmonotone_points", static_cast<double>(nonmonotone.load()));
+  out.summary("string_stability.map.p_evaluations", evaluations.load());
+  out.summary("string_stability.map.p_nonmonotone_points", nonmonotone.load());
   out.summary("string_stability.map.coverage_outside_map_max", cov_max);
   if (cov_max > c.table("bit_rock").real("map_coverage_warn"))
     warn.add("up to " + format_number(100 * cov_max) +
              " % of the bit torque comes from cutters outside the force map's data at some map points "
              "(map/coverage_outside_map)");
   const long n_done = done.load();
-  out.summary("string_stability.map.points", static_cast<double>(n_done));
+  out.summary("string_stability.map.points", n_done);
   out.summary("string_stability.map.unstable_fraction", n_done ? static_cast<double>(unstable) / static_cast<double>(n_done) : 0.0);
   out.summary("string_stability.map.seconds_per_point", n_done ? map_wall_s / static_cast<double>(n_done) : 0.0);
-  out.summary("string_stability.map.dense_fallbacks", static_cast<double>(fallbacks.load()));
-  out.summary("string_stability.map.continuation_failures", static_cast<double>(cont_failures.load()));
-  out.summary("string_stability.map.threads", static_cast<double>(nthreads));
-  out.summary("string_stability.map.points_above_yield", static_cast<double>(yielded));
+  out.summary("string_stability.map.dense_fallbacks", fallbacks.load());
+  out.summary("string_stability.map.continuation_failures", cont_failures.load());
+  out.summary("string_stability.map.threads", nthreads);
+  out.summary("string_stability.map.points_above_yield", yielded);
   if (yielded > 0)
     warn.add(std::to_string(yielded) + " of " + std::to_string(n_done) +
              " map points drill with a steady torque above the torsional yield torque of a section (map/yield_ratio > 1)");
@@ -565,10 +635,10 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
   }
   out.summary("string_time.peak_yield_ratio", peak_yield);
   out.summary("string_time.simulated_s", t_end);
-  out.summary("string_time.steps", static_cast<double>(s.steps));
-  out.summary("string_time.rhs_evals", static_cast<double>(s.rhs_evals));
+  out.summary("string_time.steps", s.steps);
+  out.summary("string_time.rhs_evals", s.rhs_evals);
   out.summary("string_time.method", s.method);
-  out.summary("string_time.dofs", static_cast<double>(sys.size()));
+  out.summary("string_time.dofs", sys.size());
   warn.write(out);
   if (!failure.empty()) throw RunError("string_time: integrator gave up: " + failure);
 }

@@ -1,6 +1,7 @@
 // Case-file tables of the drill-string scenes and their conversion to drillstring/ structs.
 #include "string_case.hpp"
 #include "coupling_case.hpp"
+#include "drillsim/app/run.hpp"
 #include "drillsim/drillstring/stability.hpp"
 
 #include <algorithm>
@@ -139,7 +140,9 @@ void register_string_tables(SchemaRegistry& r) {
                 integer("max_steps", 10000000, 10, 2000000000, "step limit per output interval"),
                 real("max_step_s", "s", 0.0, 0, 10.0, "largest step (0 = unlimited)")}});
   r.add_table({"modes", "Modal analysis output.", false, 0, 1,
-               {integer("count", 20, 1, 10000, "number of modes written per bar")}});
+               {integer("count", 0, 0, 10000,
+                        "number of modes written per bar (0: every mode up to 1.2 x the highest unstable frequency "
+                        "at the operating point, at least 20)")}});
   r.add_table({"stability", "Linear stability about steady drilling.", false, 0, 1,
                {choice("method", "modal", {"full", "modal"},
                        "full state matrix, or Galerkin projection on the lowest `modes` modes"),
@@ -150,6 +153,10 @@ void register_string_tables(SchemaRegistry& r) {
                         "torsional modes reported with the Hohl criterion (0: every mode up to and including the highest "
                         "unstable one, by eigenvalue or Hohl, at least 20); the map's Hohl line uses every mode"),
                 boolean("map", true, "compute a stability map over rpm x wob"),
+                choice("campbell", "auto", {"auto", "on", "off"},
+                       "Campbell diagram: each reported mode's frequency and growth rate over the map's speeds at "
+                       "axial.wob_N, one eigenvalue solve per speed (auto: on, but off on the sparse path of long "
+                       "strings, where a solve takes seconds)"),
                 real("rpm_min", "rev/min", 20.0, 0, 1000.0, "map: lowest speed", true),
                 real("rpm_max", "rev/min", 200.0, 0, 2000.0, "map: highest speed", true),
                 integer("rpm_count", 40, 1, 2000, "map: speeds"),
@@ -238,13 +245,16 @@ ds::DelayResolution delay_resolution(const Case& c, double rpm_min) {
 }
 
 void SceneWarnings::add(const std::string& text) {
-  std::cerr << "drillsim: warning: " << scene_ << ": " << text << "\n";
+  runlog::message("drillsim: warning: " + scene_ + ": " + text);
   items_.push_back(text);
 }
 
 void SceneWarnings::write(Output& out) const {
   std::string joined;
-  for (const std::string& w : items_) joined += (joined.empty() ? "" : "; ") + w;
+  for (const std::string& w : items_) {
+    joined += (joined.empty() ? "" : "; ") + w;
+    out.warning(scene_, w);
+  }
   out.write_strings("/" + scene_ + "/warnings", items_,
                     "warnings about the numbers of this scene (resolution, tolerances, growth fit, stiffness, yield)");
   out.attr_int("/" + scene_, "warnings", static_cast<long>(items_.size()));
@@ -284,7 +294,7 @@ void report_delay_resolution(const Case& c, Output& out, SceneWarnings& warn, co
   out.summary(k + "cells", r.cells);
   out.summary(k + "cells_needed", r.cells_needed);
   out.summary(k + "cells_per_wavelength", r.cells_per_wavelength);
-  out.summary(k + "under_resolved", r.resolved ? "no" : "yes");
+  out.summary_bool(k + "under_resolved", !r.resolved);
   if (r.resolved) return;
   std::ostringstream w;
   w << "depth_of_cut.cells = " << r.cells << " gives " << r.cells_per_wavelength

@@ -12,8 +12,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 namespace drillsim::app {
 
@@ -351,7 +353,19 @@ class Loader {
       const Table* t = reg_.table(p);
       if (!t->array) continue;
       auto& items = c.arrays_[p];  // creates the empty array when absent from the file
-      check_count(*t, items.size(), p, file_);
+      try {
+        check_count(*t, items.size(), p, file_);
+      } catch (const InputError& e) {
+        errors_.push_back({0, std::numeric_limits<long>::max(), 0, e.what()});
+      }
+    }
+    if (!errors_.empty()) {
+      std::stable_sort(errors_.begin(), errors_.end(), [](const Located& a, const Located& b) {
+        return std::tie(a.from_set, a.line, a.column) < std::tie(b.from_set, b.line, b.column);
+      });
+      std::vector<std::string> msgs;
+      for (const Located& e : errors_) msgs.push_back(e.msg);
+      throw InputError(msgs);
     }
     return c;
   }
@@ -361,6 +375,12 @@ class Loader {
   std::string file_;
   Layout layout_;
   std::set<std::string> set_paths_;  ///< display paths written or created by --set
+  struct Located {
+    int from_set;  ///< --set errors after the file's
+    long line, column;
+    std::string msg;
+  };
+  std::vector<Located> errors_;  ///< of the validation walk, reported together
 
   const std::string& source(const std::string& display) const {
     return set_paths_.count(display) ? kSetSource : file_;
@@ -612,10 +632,25 @@ class Loader {
   /// (the CaseTable of tpath, or nullptr for the root and prefix-only tables).
   void walk(const toml::table& t, const std::string& tpath, const std::string& display,
             CaseTable* into, Case& c) {
-    const Table* schema = into ? reg_.table(tpath) : nullptr;
     for (auto&& [k, node] : t) {
+      try {
+        walk_key(k, node, tpath, display, into, c);
+      } catch (const InputError& e) {
+        // Go on with the other keys; the errors are reported together, in file order.
+        const auto& b = k.source().begin;
+        const bool set = set_paths_.count(join_path(display, std::string(k.str()))) > 0;
+        for (const std::string& m : e.all())
+          errors_.push_back({set ? 1 : 0, static_cast<long>(b.line), static_cast<long>(b.column), m});
+      }
+    }
+  }
+
+  void walk_key(const toml::key& k, const toml::node& node, const std::string& tpath,
+                const std::string& display, CaseTable* into, Case& c) {
+    const Table* schema = into ? reg_.table(tpath) : nullptr;
+    {
       const std::string key(k.str());
-      if (tpath.empty() && (key == "scene" || key == "title")) continue;
+      if (tpath.empty() && (key == "scene" || key == "title")) return;
       const std::string shown = join_path(display, key);
       const std::string child = join_path(tpath, key);
       if (schema) {
@@ -625,7 +660,7 @@ class Loader {
           into->values_[key] = convert(*f, node, shown);
           into->given_.push_back(key);
           if (set_paths_.count(shown)) into->overridden_.push_back(key);
-          continue;
+          return;
         }
       }
       const std::string& src = source(shown);
@@ -653,14 +688,14 @@ class Loader {
                              child + "]), got " + describe(node));
           walk(*node.as_table(), child, shown, &c.tables_[child], c);
         }
-        continue;
+        return;
       }
       if (layout_.is_prefix(child)) {
         if (!node.is_table())
           throw InputError(src + ": '" + shown + "'" + line + " must be a table, got " +
                            describe(node));
         walk(*node.as_table(), child, shown, nullptr, c);
-        continue;
+        return;
       }
       unknown_key(key, tpath, display, schema, src, line, c);
     }
@@ -857,6 +892,50 @@ void Case::check_not_input(const std::string& path, const std::string& who) cons
     if (in == c)
       throw InputError(file_ + ": " + who + " = \"" + path + "\" is an input of this run (" + in +
                        "): a run never overwrites its inputs; write it elsewhere");
+}
+
+InputError::InputError(const std::vector<std::string>& msgs)
+    : std::runtime_error(join(msgs, "\n")), all_(msgs) {}
+
+namespace {
+void append_table_toml(std::string& out, const Table& t, const CaseTable& ct) {
+  for (const Field& f : t.fields) {
+    auto v = ct.values_.find(f.name);
+    if (v == ct.values_.end()) continue;
+    out += f.name + " = " + format_value(v->second);
+    const bool set = std::find(ct.overridden_.begin(), ct.overridden_.end(), f.name) != ct.overridden_.end();
+    if (set)
+      out += "  # --set";
+    else if (!ct.given(f.name))
+      out += "  # default";
+    out += "\n";
+  }
+}
+}  // namespace
+
+std::string resolved_case_toml(const Case& c, const SchemaRegistry& reg) {
+  std::string out = "# " + c.file() + " as the scenes read it: every field, \"# default\" where the case\n"
+                    "# does not set it, \"# --set\" where the command line did.\n";
+  std::vector<std::string> quoted;
+  for (const std::string& s : c.scenes()) quoted.push_back(format_value(s));
+  out += "scene = [" + join(quoted, ", ") + "]\n";
+  if (!c.title().empty()) out += "title = " + format_value(c.title()) + "\n";
+  for (const Table& t : reg.tables()) {
+    if (t.array) {
+      auto a = c.arrays_.find(t.path);
+      if (a == c.arrays_.end()) continue;
+      for (const CaseTable& item : a->second) {
+        out += "\n[[" + t.path + "]]\n";
+        append_table_toml(out, t, item);
+      }
+    } else {
+      auto it = c.tables_.find(t.path);
+      if (it == c.tables_.end()) continue;
+      out += "\n[" + t.path + "]\n";
+      append_table_toml(out, t, it->second);
+    }
+  }
+  return out;
 }
 
 Case load_case_text(const std::string& text, const std::string& name,

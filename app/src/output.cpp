@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <mutex>
 #include <stdexcept>
 
 namespace drillsim::app {
@@ -428,6 +429,8 @@ struct Output::Impl {
   H5Handle file;
   std::vector<std::shared_ptr<SeriesState>> series;
   nlohmann::ordered_json summary = nlohmann::ordered_json::object();
+  std::vector<Output::Note> warnings;
+  mutable std::mutex warnings_mutex;  // scenes may warn from worker threads
   std::shared_ptr<FileState> file_state = std::make_shared<FileState>();
   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
   bool closed = false;
@@ -736,6 +739,23 @@ void Output::summary_bool(const std::string& key, bool value) {
 void Output::summary(const std::string& key, const std::string& value) {
   if (impl_->closed) throw std::logic_error("output: summary() after close()");
   summary_slot(impl_->summary, key) = value;
+}
+
+void Output::summary(const std::string& key, long long value) {
+  if (impl_->closed) throw std::logic_error("output: summary() after close()");
+  summary_slot(impl_->summary, key) = static_cast<std::int64_t>(value);
+}
+
+std::string Output::summary_text() const { return impl_->summary.dump(); }
+
+void Output::warning(const std::string& scene, const std::string& text) {
+  std::lock_guard<std::mutex> lock(impl_->warnings_mutex);
+  impl_->warnings.push_back({scene, text});
+}
+
+std::vector<Output::Note> Output::warnings() const {
+  std::lock_guard<std::mutex> lock(impl_->warnings_mutex);
+  return impl_->warnings;
 }
 
 namespace {

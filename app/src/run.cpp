@@ -1,4 +1,5 @@
-// Run-time services for scenes: progress on stderr, the Ctrl-C flag, and the scene registry.
+// Run-time services for scenes: the run's messages and log, progress, the Ctrl-C flag, and the
+// scene registry.
 #include "drillsim/app/run.hpp"
 
 #include <unistd.h>
@@ -6,10 +7,14 @@
 #include <algorithm>
 #include <atomic>
 #include <thread>
+#include <cerrno>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <deque>
+#include <iostream>
+#include <mutex>
 
 namespace drillsim::app {
 
@@ -103,6 +108,67 @@ void check_output_estimate(const Case& c, double bytes, const std::string& what,
 }
 
 // ---------------------------------------------------------------------------------------------
+// Messages and the run log
+
+namespace runlog {
+namespace {
+std::mutex g_mutex;
+std::ostream* g_stream = nullptr;
+std::FILE* g_log = nullptr;
+
+std::string with_newline(const std::string& text) {
+  return !text.empty() && text.back() == '\n' ? text : text + "\n";
+}
+
+void to_log(const std::string& text) {  // g_mutex held
+  if (!g_log) return;
+  // A failed write (disk full) loses only the copy: the terminal has the message.
+  std::fputs(text.c_str(), g_log);
+  std::fflush(g_log);
+}
+}  // namespace
+
+void set_stream(std::ostream* s) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  g_stream = s;
+}
+
+std::string open(const std::string& path) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  if (g_log) std::fclose(g_log);
+  g_log = std::fopen(path.c_str(), "w");
+  if (!g_log) return "cannot create " + path + ": " + std::strerror(errno);
+  return {};
+}
+
+void close() {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  if (g_log) std::fclose(g_log);
+  g_log = nullptr;
+}
+
+bool is_open() {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  return g_log != nullptr;
+}
+
+void message(const std::string& text) {
+  const std::string t = with_newline(text);
+  std::lock_guard<std::mutex> lock(g_mutex);
+  std::ostream& os = g_stream ? *g_stream : std::cerr;
+  os << t;
+  os.flush();
+  to_log(t);
+}
+
+void log_only(const std::string& text) {
+  const std::string t = with_newline(text);
+  std::lock_guard<std::mutex> lock(g_mutex);
+  to_log(t);
+}
+}  // namespace runlog
+
+// ---------------------------------------------------------------------------------------------
 // RunContext
 
 namespace {
@@ -126,65 +192,102 @@ std::string duration_text(double s) {
   return buf;
 }
 
-constexpr double kQuietStart_s = 2.0;     // no progress line for tasks shorter than this
-constexpr double kPrintInterval_s = 0.5;  // at most this often
+constexpr double kQuietStart_s = 2.0;     // no terminal line for tasks shorter than this
+constexpr double kPrintInterval_s = 0.5;  // the terminal line at most this often
 
 }  // namespace
 
-RunContext::RunContext(bool quiet, int threads)
-    : show_(!quiet && ::isatty(2) == 1),
+RunContext::RunContext(bool quiet, int threads, double interval_s)
+    : tty_(!quiet && ::isatty(2) == 1),
+      lines_(!quiet && !tty_),
+      interval_s_(interval_s > 0 ? interval_s : kDefaultProgressInterval_s),
       start_(Clock::now()),
       task_start_(start_),
-      last_print_(start_) {
+      last_print_(start_),
+      last_line_(start_) {
   threads_ = threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   threads_given_ = threads > 0;
 }
 
 void RunContext::begin(const std::string& task, double total, const std::string& unit) {
-  if (printed_) end();
+  end();
   task_ = task;
   total_ = total;
   unit_ = unit;
+  done_ = 0.0;
   task_start_ = Clock::now();
   last_print_ = task_start_;
+  last_line_ = task_start_;
   printed_ = false;
+  line_written_ = false;
 }
 
+namespace {
+/// "45.0 % (45 of 100 points) | 1.2 points/s | ETA 1 min 20 s", or without a total
+/// "45 points | 1.2 points/s".
+std::string progress_text(double done, double total, const std::string& unit, double run_s) {
+  const double rate = run_s > 0 ? done / run_s : 0.0;
+  char line[256];
+  if (total > 0) {
+    const double pct = std::clamp(100.0 * done / total, 0.0, 100.0);
+    const double eta = rate > 0 ? (total - done) / rate : NAN;
+    std::snprintf(line, sizeof line, "%.1f %% (%.4g of %.4g %s) | %.3g %s/s | ETA %s", pct, done,
+                  total, unit.c_str(), rate, unit.c_str(), duration_text(eta).c_str());
+  } else {
+    std::snprintf(line, sizeof line, "%.4g %s | %.3g %s/s", done, unit.c_str(), rate, unit.c_str());
+  }
+  return line;
+}
+}  // namespace
+
 bool RunContext::update(double done) {
-  if (show_) {
-    const auto now = Clock::now();
-    const double run_s = seconds(now - task_start_);
-    if (run_s > kQuietStart_s && seconds(now - last_print_) >= kPrintInterval_s) {
-      last_print_ = now;
-      printed_ = true;
-      const double rate = run_s > 0 ? done / run_s : 0.0;
-      char line[256];
-      if (total_ > 0) {
-        const double pct = std::clamp(100.0 * done / total_, 0.0, 100.0);
-        const double eta = rate > 0 ? (total_ - done) / rate : NAN;
-        std::snprintf(line, sizeof line, "\r[%s] %.1f %% | %.3g %s/s | ETA %s\033[K",
-                      task_.c_str(), pct, rate, unit_.c_str(), duration_text(eta).c_str());
-      } else {
-        std::snprintf(line, sizeof line, "\r[%s] %.3g %s | %.3g %s/s\033[K", task_.c_str(),
-                      done, unit_.c_str(), rate, unit_.c_str());
-      }
-      std::fputs(line, stderr);
-      std::fflush(stderr);
-    }
+  return update([done] { return done; });
+}
+
+bool RunContext::update(const std::function<double()>& done_fn) {
+  const auto now = Clock::now();
+  const double run_s = seconds(now - task_start_);
+  const bool line_due = seconds(now - last_line_) >= interval_s_;
+  const bool tty_due = tty_ && run_s > kQuietStart_s && seconds(now - last_print_) >= kPrintInterval_s;
+  if (!line_due && !tty_due) return !interrupt_requested();
+  done_ = done_fn();
+  const std::string text = progress_text(done_, total_, unit_, run_s);
+  if (tty_due) {
+    last_print_ = now;
+    printed_ = true;
+    const std::string line = "\r[" + task_ + "] " + text + "\033[K";
+    std::fputs(line.c_str(), stderr);
+    std::fflush(stderr);
+  }
+  if (line_due) {
+    last_line_ = now;
+    line_written_ = true;
+    const std::string line = "drillsim: [" + task_ + "] " + text + " | " + duration_text(elapsed_s()) + " into the run";
+    if (lines_)
+      runlog::message(line);
+    else
+      runlog::log_only(line);
   }
   return !interrupt_requested();
 }
 
 void RunContext::end() {
-  if (show_ && printed_) {
-    char line[256];
-    std::snprintf(line, sizeof line, "\r[%s] %s after %s\033[K\n", task_.c_str(),
-                  interrupt_requested() ? "interrupted" : "done",
-                  duration_text(seconds(Clock::now() - task_start_)).c_str());
-    std::fputs(line, stderr);
+  const std::string how = interrupt_requested() ? "interrupted" : "done";
+  const std::string after = duration_text(seconds(Clock::now() - task_start_));
+  if (tty_ && printed_) {
+    const std::string line = "\r[" + task_ + "] " + how + " after " + after + "\033[K\n";
+    std::fputs(line.c_str(), stderr);
     std::fflush(stderr);
   }
+  if (line_written_) {
+    const std::string line = "drillsim: [" + task_ + "] " + how + " after " + after;
+    if (lines_)
+      runlog::message(line);
+    else
+      runlog::log_only(line);
+  }
   printed_ = false;
+  line_written_ = false;
 }
 
 bool RunContext::interrupted() const { return interrupt_requested(); }

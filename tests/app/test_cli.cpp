@@ -18,6 +18,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
 
 using namespace drillsim::app;
 using Catch::Matchers::Contains;
@@ -74,7 +75,8 @@ void register_test_scenes() {
                                 {"ok", "run_error", "integration_error", "input_error",
                                  "interrupt"},
                                 "how the run ends"),
-                         real("limit", "-", 1.0, 0.0, 10.0, "checked by validate()")}});
+                         real("limit", "-", 1.0, 0.0, 10.0, "checked by validate()"),
+                         real("row_sleep_s", "s", 0.0, 0.0, 1.0, "pause per row (progress tests)")}});
   registry().add_scene({"cli_test", "in-process CLI test scene", {"cli_test"}});
   registry().add_scene({"cli_test_no_impl", "a schema without an implementation", {}});
   Scene s;
@@ -88,12 +90,15 @@ void register_test_scenes() {
     SeriesWriter w = out.series("/cli_test/series", {"i"}, {"-"}, "row index");
     const long rows = t.integer("rows");
     ctx.begin("cli_test", static_cast<double>(rows), "rows");
+    const auto pause = std::chrono::duration<double>(t.real("row_sleep_s"));
     for (long i = 0; i < rows; ++i) {
       w.append({static_cast<double>(i)});
+      if (pause.count() > 0) std::this_thread::sleep_for(pause);
       if (!ctx.update(static_cast<double>(i))) break;
     }
     ctx.end();
-    out.summary("cli_test.rows", static_cast<double>(w.rows()));
+    out.summary("cli_test.rows", w.rows());
+    if (t.real("limit") > 2.0) out.warning("cli_test", "limit above 2");
     const std::string& outcome = t.str("outcome");
     if (outcome == "run_error") throw RunError("the test scene gave up");
     if (outcome == "integration_error")
@@ -277,8 +282,12 @@ TEST_CASE("cli run writes the HDF5 file and summary.json", "[app]") {
   const Result r = cli({"run", file, "--out", out_dir.string(), "--set", "cli_test.rows=5"});
   INFO(r.err);
   REQUIRE(r.code == 0);
-  CHECK(r.err.empty());
-  CHECK_THAT(r.out, Contains("drillsim: wrote " + (out_dir / "ok.h5").string()));
+  CHECK(r.out.empty());
+  // The end-of-run report: status first, then the files.
+  CHECK(r.err.rfind("drillsim: complete: " + file + " (cli_test) in ", 0) == 0);
+  CHECK_THAT(r.err, Contains("files: " + (out_dir / "ok.h5").string() + " " + (out_dir / "summary.json").string() +
+                             " " + (out_dir / "run.log").string() + "\n"));
+  CHECK_THAT(r.err, Contains("plots: drillsim plot " + out_dir.string() + "\n"));
   CHECK(fs::exists(out_dir / "ok.h5"));
   CHECK_FALSE(fs::exists(out_dir / "ok.h5.tmp"));
   CHECK(root_status(out_dir / "ok.h5") == "complete");
@@ -286,7 +295,8 @@ TEST_CASE("cli run writes the HDF5 file and summary.json", "[app]") {
   CHECK(j["status"] == "complete");
   CHECK(j["case"] == file);
   CHECK(j["title"] == "t");
-  CHECK(j["cli_test"]["rows"] == 5.0);
+  CHECK(j["cli_test"]["rows"].is_number_integer());
+  CHECK(j["cli_test"]["rows"] == 5);
   CHECK(j["drillsim_version"] == version_string());
   CHECK(j["wall_time_s"].get<double>() >= 0.0);
 
@@ -302,10 +312,17 @@ TEST_CASE("cli run writes the HDF5 file and summary.json", "[app]") {
     CHECK(H5Aexists_by_name(f, "/", a, H5P_DEFAULT) > 0);
   H5Fclose(f);
 
-  // Quiet: nothing on stdout.
+  // The same report ends run.log, after the run's first line (version and command line).
+  const std::string log = slurp(out_dir / "run.log");
+  CHECK(log.rfind("drillsim " + version_string() + ": drillsim run ", 0) == 0);
+  CHECK_THAT(log, Contains(r.err));
+
+  // Quiet: nothing on stdout or stderr, the report still in run.log.
   const Result q = cli({"run", file, "--out", out_dir.string(), "--quiet"});
   CHECK(q.code == 0);
   CHECK(q.out.empty());
+  CHECK(q.err.empty());
+  CHECK_THAT(slurp(out_dir / "run.log"), Contains("drillsim: complete: "));
 }
 
 TEST_CASE("cli run uses out/<case stem> by default", "[app]") {
@@ -363,7 +380,7 @@ TEST_CASE("cli run: failures exit 1 and keep the file marked failed", "[app]") {
 
   const Result run_error = cli({"run", file, "--out", o.string(), "--set", "cli_test.outcome=run_error"});
   CHECK(run_error.code == 1);
-  CHECK(run_error.err == "drillsim: run failed: the test scene gave up\n");
+  CHECK(run_error.err.rfind("drillsim: failed: the test scene gave up\n", 0) == 0);
   CHECK(root_status(o / "f.h5") == "failed");
   const nlohmann::json j = nlohmann::json::parse(slurp(o / "summary.json"));
   CHECK(j["status"] == "failed");
@@ -372,7 +389,7 @@ TEST_CASE("cli run: failures exit 1 and keep the file marked failed", "[app]") {
 
   const Result ie = cli({"run", file, "--out", o.string(), "--set", "cli_test.outcome=integration_error"});
   CHECK(ie.code == 1);
-  CHECK_THAT(ie.err, Contains("drillsim: run failed: too much work (integrator gave up at t = 0.5 s)"));
+  CHECK_THAT(ie.err, Contains("drillsim: failed: too much work (integrator gave up at t = 0.5 s)"));
   CHECK(root_status(o / "f.h5") == "failed");
 
   const Result in = cli({"run", file, "--out", o.string(), "--set", "cli_test.outcome=input_error"});
@@ -391,4 +408,123 @@ TEST_CASE("cli run: an interrupt keeps the results marked interrupted", "[app]")
   CHECK_THAT(r.err, Contains("drillsim: interrupted"));
   CHECK(root_status(o / "i.h5") == "interrupted");
   CHECK(nlohmann::json::parse(slurp(o / "summary.json"))["status"] == "interrupted");
+}
+
+TEST_CASE("cli run: progress lines off a terminal, in stderr and run.log", "[app]") {
+  register_test_scenes();
+  TempDir tmp;
+  // 12 rows x 50 ms with a line every 0.1 s: stderr is not a terminal here (a string stream),
+  // so the lines go to it; several must appear, each with percent and ETA, then "done after".
+  const std::string file = write_case(tmp.path, "p.toml",
+                                      "scene = \"cli_test\"\n[cli_test]\nrows = 12\nrow_sleep_s = 0.05\n");
+  const fs::path o = tmp.path / "o";
+  const Result r = cli({"run", file, "--out", o.string(), "--progress", "0.1"});
+  REQUIRE(r.code == 0);
+  std::size_t lines = 0;
+  for (std::size_t p = r.err.find("drillsim: [cli_test] "); p != std::string::npos;
+       p = r.err.find("drillsim: [cli_test] ", p + 1))
+    ++lines;
+  CHECK(lines >= 3);  // ~0.6 s of rows: about five progress lines and the closing one
+  CHECK_THAT(r.err, Contains(" % ("));
+  CHECK_THAT(r.err, Contains(" of 12 rows) | "));
+  CHECK_THAT(r.err, Contains("| ETA "));
+  CHECK_THAT(r.err, Contains("drillsim: [cli_test] done after "));
+  // The progress lines come before the report, and run.log has them too.
+  CHECK(r.err.find("drillsim: [cli_test] ") < r.err.find("drillsim: complete: "));
+  const std::string log = slurp(o / "run.log");
+  CHECK_THAT(log, Contains("| ETA "));
+  CHECK_THAT(log, Contains("drillsim: [cli_test] done after "));
+  // --quiet: nothing on stderr, the progress still in run.log.
+  const Result q = cli({"run", file, "--out", o.string(), "--progress", "0.1", "--quiet"});
+  REQUIRE(q.code == 0);
+  CHECK(q.err.empty());
+  CHECK_THAT(slurp(o / "run.log"), Contains("| ETA "));
+  // Bad intervals are bad input.
+  CHECK(cli({"run", file, "--progress", "0"}).code == 2);
+  CHECK(cli({"run", file, "--progress", "x"}).code == 2);
+}
+
+TEST_CASE("cli run: warnings are repeated in the end-of-run report", "[app]") {
+  register_test_scenes();
+  TempDir tmp;
+  const std::string file = write_case(tmp.path, "w.toml", "scene = \"cli_test\"\n[cli_test]\nlimit = 3\n");
+  const fs::path o = tmp.path / "o";
+  const Result r = cli({"run", file, "--out", o.string()});
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.err, Contains("\nwarnings (1):\n  cli_test: limit above 2\nfiles: "));
+  // A failed run reports what it had and where the files are, status first.
+  const Result f = cli({"run", file, "--out", o.string(), "--set", "cli_test.outcome=run_error"});
+  CHECK(f.code == 1);
+  CHECK(f.err.rfind("drillsim: failed: the test scene gave up\n", 0) == 0);
+  CHECK_THAT(f.err, Contains("warnings (1):"));
+  CHECK_THAT(f.err, Contains("files: " + (o / "w.h5").string()));
+  CHECK_THAT(slurp(o / "run.log"), Contains("drillsim: failed: the test scene gave up\n"));
+}
+
+TEST_CASE("cli check reports every error of the case, in file order", "[app]") {
+  register_test_scenes();
+  TempDir tmp;
+  // Three errors; TOML tables iterate their keys alphabetically, the report must not.
+  const std::string file = write_case(tmp.path, "e.toml",
+                                      "scene = \"cli_test\"\n"
+                                      "[cli_test]\n"
+                                      "rows = -1\n"              // line 3: out of range
+                                      "outcome = \"maybe\"\n"    // line 4: not a choice
+                                      "limmit = 2\n"             // line 5: unknown key
+                                      "limit = \"high\"\n");     // line 6: wrong type
+  const Result r = cli({"check", file, "--set", "cli_test.row_sleep_s=5"});
+  CHECK(r.code == 2);
+  INFO(r.err);
+  const auto p1 = r.err.find("'cli_test.rows' = -1");
+  const auto p2 = r.err.find("'cli_test.outcome' = \"maybe\"");
+  const auto p3 = r.err.find("unknown key 'cli_test.limmit'");
+  const auto p4 = r.err.find("field 'cli_test.limit'");
+  const auto p5 = r.err.find("--set: field 'cli_test.row_sleep_s' = 5");
+  REQUIRE(p1 != std::string::npos);
+  REQUIRE(p2 != std::string::npos);
+  REQUIRE(p3 != std::string::npos);
+  REQUIRE(p4 != std::string::npos);
+  REQUIRE(p5 != std::string::npos);
+  CHECK(p1 < p2);
+  CHECK(p2 < p3);
+  CHECK(p3 < p4);
+  CHECK(p4 < p5);  // the command line's after the file's
+  // One "drillsim: error: " line per error.
+  std::size_t n = 0;
+  for (std::size_t p = r.err.find("drillsim: error: "); p != std::string::npos; p = r.err.find("drillsim: error: ", p + 1)) ++n;
+  CHECK(n == 5);
+}
+
+TEST_CASE("cli show prints the resolved case, which loads back to the same case", "[app]") {
+  register_test_scenes();
+  TempDir tmp;
+  const std::string file = write_case(tmp.path, "s.toml", "scene = \"cli_test\"\ntitle = \"t\"\n[cli_test]\nrows = 3\n");
+  const Result r = cli({"show", file, "--set", "cli_test.limit=2.5"});
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.out, Contains("scene = [\"cli_test\"]\n"));
+  CHECK_THAT(r.out, Contains("[cli_test]\nrows = 3\noutcome = \"ok\"  # default\nlimit = 2.5  # --set\n"));
+  const Case back = load_case_text(r.out, "shown.toml", {});
+  const Case orig = load_case(file, {"cli_test.limit=2.5"});
+  CHECK(back.table("cli_test").values_ == orig.table("cli_test").values_);
+  CHECK(back.title() == "t");
+  // show writes nothing and validates like check.
+  CHECK_FALSE(fs::exists(fs::path("out") / "s"));
+  CHECK(cli({"show", file, "--set", "cli_test.rows=-3"}).code == 2);
+}
+
+TEST_CASE("cli per-command help", "[app]") {
+  const Result run = cli({"run", "--help"});
+  CHECK(run.code == 0);
+  CHECK(run.out.rfind("usage: drillsim run CASE.toml", 0) == 0);
+  CHECK_THAT(run.out, Contains("--progress S"));
+  CHECK(cli({"help", "plot"}).out.rfind("usage: drillsim plot OUT", 0) == 0);
+  CHECK(cli({"show", "--help"}).out.rfind("usage: drillsim show CASE.toml", 0) == 0);
+  CHECK(cli({"check", "--help"}).out != cli({"--help"}).out);
+  // An option of another command is refused, naming the command.
+  const Result t = cli({"check", "x.toml", "--threads", "2"});
+  CHECK(t.code == 2);
+  CHECK_THAT(t.err, Contains("--threads is not an option of 'check'"));
+  const Result p = cli({"plot", (fs::temp_directory_path() / "no_such_run_dir_drillsim").string()});
+  CHECK(p.code == 2);
+  CHECK_THAT(p.err, Contains("not a run directory"));
 }

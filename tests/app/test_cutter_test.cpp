@@ -489,13 +489,13 @@ TEST_CASE("drillsim run cutter_test recovers DS, SE and the rate hardening, flag
     CHECK(std::fabs(t["specific_energy_Pa"].get<double>() - 120e6) <=
           t["specific_energy_ci_Pa"].get<double>());
     CHECK(t["drilling_strength_ci_Pa"].get<double>() < 0.02 * ds_true);
-    CHECK(t["noise_normal"] == "yes");
+    CHECK(t["noise_normal"] == true);
     if (rpms[k] == 60) {
-      CHECK(t["tone"] == "yes");
+      CHECK(t["tone"] == true);
       CHECK(t["tone_channel"] == "fn");
       CHECK(t["tone_frequency_Hz"].get<double>() == Approx(37.0).margin(400.0 / 256));
     } else {
-      CHECK(t["tone"] == "no");
+      CHECK(t["tone"] == false);
     }
   }
   const auto& rate = j["rate"];

@@ -68,7 +68,7 @@ TEST_CASE("dem_cut quick case: positive steady forces with errors, SE and DS con
   CHECK(rel(ds, fn / (d * 1.0)) <= 1e-12);
   CHECK(static_cast<double>(u["particle_steps"]) > 0);
   CHECK(static_cast<double>(u["particle_steps_per_s"]) > 0);
-  CHECK(u["window_usable"] == "yes");
+  CHECK(u["window_usable"] == true);
 
   // Against the stored reference run (tests/data/dem_cut_quick_reference.json; how to
   // regenerate it is in the file): within 3 combined standard errors, errors within 3x.
@@ -143,7 +143,7 @@ TEST_CASE("force_map with the dem_cut point runner: every point finite, the rate
   const auto s = nlohmann::json::parse(slurp(t.path / "run" / "summary.json"));
   const auto& m = s["force_map"];
   CHECK(m["runner"] == "dem_cut");
-  CHECK(m["complete"] == "yes");
+  CHECK(m["complete"] == true);
   CHECK(static_cast<double>(m["points_done"]) == 4.0);
   CHECK(std::isfinite(static_cast<double>(m["max_relative_se"])));
   CHECK_THAT(drillsim::test::h5_string_attr(t.path / "run" / "map.h5", "/force_map", "runner_doc"),

@@ -116,7 +116,7 @@ TEST_CASE("string_stability reports every mode up to the unstable HFTO mode; the
   bool hfto_reported = false;
   for (std::size_t k = 0; k < f.size(); ++k) hfto_reported = hfto_reported || (std::abs(f[k] - 62.0) < 0.5 && g[k] > 0);
   CHECK(hfto_reported);
-  CHECK(summary(o)["string_stability"]["point"]["hohl_stable"] == "no");
+  CHECK(summary(o)["string_stability"]["point"]["hohl_stable"] == false);
   const auto G = h5_doubles(h5, "/string_stability/map/max_growth_rate_1_s");
   const auto H = h5_doubles(h5, "/string_stability/map/hohl_max_growth_1_s");
   REQUIRE(G.size() == H.size());

@@ -29,7 +29,7 @@ TEST_CASE("regenerative case: the rule chooses the delay cells, the run is resol
   for (const char* scene : {"string_stability", "string_time"}) {
     const auto& d = j[scene]["delay_resolution"];
     INFO(scene << ": " << d.dump());
-    CHECK(d["under_resolved"] == "no");
+    CHECK(d["under_resolved"] == false);
     CHECK(d["cells"] == d["cells_needed"]);
     CHECK(d["cells_per_wavelength"].get<double>() >= 40.0);
   }
@@ -50,7 +50,7 @@ TEST_CASE("regenerative case: a fixed cell count that under-resolves the delay w
   const nlohmann::json j = nlohmann::json::parse(slurp(fs::path(tmp / "o") / "summary.json"));
   for (const char* scene : {"string_stability", "string_time"}) {
     INFO(scene);
-    CHECK(j[scene]["delay_resolution"]["under_resolved"] == "yes");
+    CHECK(j[scene]["delay_resolution"]["under_resolved"] == true);
     CHECK(j[scene]["delay_resolution"]["cells"] == 100.0);
     CHECK_THAT(j[scene]["warnings"].get<std::string>(), Contains("under-resolved"));
   }

@@ -219,7 +219,7 @@ TEST_CASE("force_map on 2 MPI ranks gives the map of one process", "[coupling][c
   CHECK(s0["ranks"] == 2.0);
   CHECK(s0["points_this_rank"] == 12.0);
   CHECK(s1["points_this_rank"] == 12.0);
-  CHECK(s0["complete"] == "yes");
+  CHECK(s0["complete"] == true);
   same_map(app::read_map_file(t / "one/one.h5", "test"), app::read_map_file(t / "two/two.h5", "test"));
 }
 

@@ -12,7 +12,14 @@ namespace drillsim::app {
 /// Bad input: names the file, the field, the value and what is allowed. Exit code 2.
 class InputError : public std::runtime_error {
  public:
-  explicit InputError(const std::string& msg) : std::runtime_error(msg) {}
+  explicit InputError(const std::string& msg) : std::runtime_error(msg), all_{msg} {}
+  /// Several errors at once (a case checked to the end), in file order; what() joins them
+  /// with newlines.
+  explicit InputError(const std::vector<std::string>& msgs);
+  const std::vector<std::string>& all() const { return all_; }
+
+ private:
+  std::vector<std::string> all_;
 };
 
 /// Build the standard message
@@ -82,12 +89,18 @@ class Case {
   std::map<std::string, std::vector<CaseTable>> arrays_;
 };
 
+/// The case as the scenes see it, as TOML: scene, title, then every table the scenes read in
+/// schema order with every field (the defaults marked "# default", --set values
+/// "# --set"). Loading the text again gives the same case.
+std::string resolved_case_toml(const Case& c, const SchemaRegistry& reg = registry());
+
 /// Parse and validate. overrides are "key=value" with dotted keys ("bit.radius_m=0.1",
 /// "string.section.2.length_m=300" (0-based item index; the item must exist),
 /// "scene=string_time"); values are parsed as TOML values, and a value that is not valid TOML
 /// is taken as a string ("solver.method=adams").
 /// Errors: TOML syntax (with line/column), unknown keys (naming the closest valid key), wrong
-/// types, values out of range, array sizes, unknown scene names.
+/// types, values out of range, array sizes, unknown scene names. Every key of the file is
+/// checked: an InputError lists all errors found, in file order (then those of --set).
 Case load_case(const std::string& path, const std::vector<std::string>& overrides,
                const SchemaRegistry& reg = registry());
 Case load_case_text(const std::string& text, const std::string& name,

@@ -20,5 +20,7 @@ int cli_main(int argc, char** argv);
 int cli_main(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
 std::string usage_text();  ///< the --help text
+/// The help of one command (run, check, show, plot, schema); usage_text() for others.
+std::string command_help(const std::string& cmd);
 
 }  // namespace drillsim::app

@@ -130,7 +130,27 @@ class Output {
   /// entry into an object (or the reverse) is a logic_error.
   void summary(const std::string& key, double value);
   void summary(const std::string& key, const std::string& value);
+  void summary(const std::string& key, const char* value) { summary(key, std::string(value)); }
+  /// Counts are JSON integers (12, not 12.0).
+  void summary(const std::string& key, long long value);
+  void summary(const std::string& key, int value) { summary(key, static_cast<long long>(value)); }
+  void summary(const std::string& key, long value) { summary(key, static_cast<long long>(value)); }
+  void summary(const std::string& key, unsigned value) { summary(key, static_cast<long long>(value)); }
+  void summary(const std::string& key, unsigned long value) { summary(key, static_cast<long long>(value)); }
+  void summary(const std::string& key, unsigned long long value) {
+    summary(key, static_cast<long long>(value));
+  }
   void summary_bool(const std::string& key, bool value);  ///< a JSON true/false
+  /// summary.json as it stands (without the keys close() adds), for the end-of-run report.
+  std::string summary_text() const;
+
+  /// A warning about the numbers of a scene, collected for the end-of-run report (the scene
+  /// also keeps it in its own /<scene>/warnings dataset). In order of arrival.
+  void warning(const std::string& scene, const std::string& text);
+  struct Note {
+    std::string scene, text;
+  };
+  std::vector<Note> warnings() const;
 
   /// Close the file and write summary.json. status: "complete", "interrupted" or "failed".
   /// Root attributes written here: status, wall_time_s. A file that closed cleanly is renamed

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <functional>
+#include <iosfwd>
 #include <string>
 #include <vector>
 
@@ -16,19 +17,43 @@ class RunError : public std::runtime_error {
   explicit RunError(const std::string& msg) : std::runtime_error(msg) {}
 };
 
-/// Progress on stderr (percent, rate, ETA) for runs longer than a few seconds; silent when
-/// quiet or when stderr is not a terminal. Also carries the SIGINT flag.
+/// The messages of a run: warnings, progress lines and the end-of-run report go to the message
+/// stream (the CLI's stderr) and, while a run log is open, also to OUT/run.log (line by line,
+/// flushed, so a killed run keeps what it said). Thread-safe.
+namespace runlog {
+/// nullptr: std::cerr.
+void set_stream(std::ostream* s);
+/// Open (truncate) the run log; "" or the reason it could not be opened (the run goes on:
+/// the log is a copy of what the terminal shows).
+std::string open(const std::string& path);
+void close();
+bool is_open();
+/// A message: one or more lines (a missing final newline is added), to the stream and the log.
+void message(const std::string& text);
+/// Only into the log (progress lines while the terminal shows its own).
+void log_only(const std::string& text);
+}  // namespace runlog
+
+/// Progress of the running task (percent, rate, ETA) for tasks longer than a few seconds: on a
+/// terminal as one line redrawn in place; otherwise (a pipe, a batch job, mpirun) a line every
+/// `interval_s` seconds through runlog::message; the run log gets a line every interval in
+/// both cases, also when quiet. Also carries the SIGINT flag.
 class RunContext {
  public:
   /// threads: worker threads scenes may use (≥ 1; 0 = the machine's hardware threads).
   /// Results never depend on it (scenes parallelise over independent points or reduce in a
   /// fixed order); it is stored in the output for provenance.
-  explicit RunContext(bool quiet, int threads = 1);
+  /// interval_s: seconds between progress lines off a terminal and in the run log.
+  explicit RunContext(bool quiet, int threads = 1, double interval_s = kDefaultProgressInterval_s);
+  static constexpr double kDefaultProgressInterval_s = 15.0;
   /// Start a named task whose progress goes from 0 to total (in `unit`, e.g. "s simulated").
   void begin(const std::string& task, double total, const std::string& unit);
   /// Report progress; returns false when the user pressed Ctrl-C (the caller stops, writes
   /// what it has and returns normally; the run is then marked "interrupted").
   bool update(double done);
+  /// The same, with the progress computed only when a line is due (a sweep's totals over
+  /// several ranks read from files, say).
+  bool update(const std::function<double()>& done);
   void end();
   bool interrupted() const;
   int threads() const { return threads_; }
@@ -37,13 +62,17 @@ class RunContext {
   double elapsed_s() const;
 
  private:
-  bool show_;
+  bool tty_;    ///< redraw one line on the terminal
+  bool lines_;  ///< progress lines on the message stream (not a terminal, not quiet)
+  double interval_s_;
   int threads_ = 1;
   bool threads_given_ = false;
   std::string task_, unit_;
   double total_ = 0.0;
-  std::chrono::steady_clock::time_point start_, task_start_, last_print_;
-  bool printed_ = false;
+  std::chrono::steady_clock::time_point start_, task_start_, last_print_, last_line_;
+  bool printed_ = false;      ///< the terminal line is showing
+  bool line_written_ = false; ///< a progress line of this task went to the stream or log
+  double done_ = 0.0;
 };
 
 /// Install the SIGINT/SIGTERM handler that sets the interrupt flag (a second signal: default
