@@ -317,7 +317,10 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
   std::string failure;
   std::vector<std::optional<cp::PointResult>> res;
   // Every failure on this rank is caught so that all ranks reach the gather below.
-  ctx.begin("force_map sweep", static_cast<double>(mine.size()), "points");
+  // Progress: rank 0 reports the whole sweep, counting the points every rank has written to
+  // its results file (read only when a line is due); the other ranks log their own share.
+  ctx.begin(w.size > 1 && w.rank == 0 ? "force_map sweep, " + std::to_string(w.size) + " ranks" : "force_map sweep",
+            static_cast<double>(w.rank == 0 ? todo_idx.size() : mine.size()), "points");
   try {
     ResultsFile file(map_path + ".points/rank" + std::to_string(w.rank) + ".txt", fp);
     cp::SweepRunOptions o;
@@ -325,7 +328,19 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
     std::size_t shown = 0;
     o.on_done = [&](const cp::SweepPoint& p, const cp::PointResult& r) {
       file.put(point_line(p, r));
-      if (w.rank == 0) ctx.update(static_cast<double>(++shown));
+      ++shown;
+      if (w.rank != 0 || w.size == 1) {
+        ctx.update(static_cast<double>(shown));
+        return;
+      }
+      ctx.update([&] {
+        try {
+          const Loaded now = read_results(map_path + ".points", fp, pts, c.file());
+          return static_cast<double>(now.results.size() - std::min(now.results.size(), loaded.results.size()));
+        } catch (const std::exception&) {
+          return static_cast<double>(shown);  // a file being written: this rank's count
+        }
+      });
     };
     o.keep_going = [](std::size_t) { return !interrupt_requested(); };
     (void)cp::run_points(mine, runner, o, res);  // fills res as points finish, also on failure

@@ -73,10 +73,11 @@ Lines string_stability(const Json& s) {
   Lines l;
   if (has(s, "point.max_growth_rate_1_s")) {
     const bool stable = s["point"].value("stable", true);
+    const double g = num(s, "point.max_growth_rate_1_s");
     std::string t = "at " + point_text(num(s, "point.rpm"), num(s, "point.wob_N")) + ": " +
                     (stable ? "stable" : "UNSTABLE") + ", least-stable mode " +
-                    g3(num(s, "point.frequency_Hz")) + " Hz grows at " +
-                    g3(num(s, "point.max_growth_rate_1_s")) + " 1/s";
+                    g3(num(s, "point.frequency_Hz")) + " Hz " + (g > 0 ? "grows" : "decays") + " at " +
+                    g3(std::fabs(g)) + " 1/s";
     const std::string um = str(s["point"], "unstable_modes");
     if (!um.empty() && um != "none") t += "; unstable modes: " + um;
     l.push_back(t);
@@ -101,10 +102,16 @@ Lines string_stability(const Json& s) {
 Lines string_time(const Json& s) {
   Lines l;
   if (!has(s, "simulated_s")) return l;
-  std::string t = g3(num(s, "simulated_s")) + " s simulated: bit speed amplitude " +
-                  g3(num(s, "amplitude_rpm")) + " rpm at " + g3(num(s, "dominant_frequency_Hz")) +
-                  " Hz, stick fraction " + g3(num(s, "stick_fraction"));
-  l.push_back(t);
+  // Below 0.1 rpm the "dominant frequency" is that of a decayed kick or of numerical noise.
+  constexpr double kOscillating_rpm = 0.1;
+  const double amp = num(s, "amplitude_rpm");
+  if (has(s, "growth_rate_fit_1_s") || amp >= kOscillating_rpm)
+    l.push_back(g3(num(s, "simulated_s")) + " s simulated: bit speed oscillates at " +
+                g3(num(s, "dominant_frequency_Hz")) + " Hz with amplitude " + g3(amp) + " rpm, stick fraction " +
+                g3(num(s, "stick_fraction")));
+  else
+    l.push_back(g3(num(s, "simulated_s")) + " s simulated: no sustained oscillation (bit speed amplitude " + g3(amp) +
+                " rpm)");
   std::string g = "growth rate " +
                   (has(s, "growth_rate_fit_1_s") ? "fitted " + g3(num(s, "growth_rate_fit_1_s")) + " 1/s"
                                                  : std::string("not fitted (no growing oscillation)")) +

@@ -204,17 +204,24 @@ TEST_CASE("force_map on 2 MPI ranks gives the map of one process", "[coupling][c
     return;
   }
   TempDir t;
-  const std::string c = t.file("m.toml", map_case("one.h5"));
+  const std::string c = t.file("m.toml", map_case("one.h5") + "point_cost_s = 0.05\n");
   REQUIRE(exe({"run", c, "--out", t / "one", "--quiet"}).code == 0);
   // Plain `mpirun -np 2 drillsim run CASE --out DIR`: rank 0 writes DIR (and the map), rank 1
   // its run record in DIR/rank1.
   const std::string root = ::geteuid() == 0 ? " --allow-run-as-root" : "";
   const std::string cmd = quoted(mpiexec) + " -np 2 --oversubscribe" + root + " " + quoted(DRILLSIM_EXE) +
                           " run " + quoted(c) + " --out " + quoted(t / "two") +
-                          " --quiet --threads 1 --set force_map.map_file=two.h5";
+                          " --progress 0.1 --threads 1 --set force_map.map_file=two.h5";
   const Result r = shell(cmd);
   INFO(r.err);
   REQUIRE(r.code == 0);
+  // Rank 0 alone speaks: progress of the whole sweep (both ranks' points, 12 x 0.05 s each)
+  // and one end-of-run report; rank 1 keeps its log in DIR/rank1/run.log.
+  CHECK_THAT(r.err, Contains("drillsim: [force_map sweep, 2 ranks] "));
+  CHECK_THAT(r.err, Contains(" of 24 points) | "));
+  CHECK(r.err.find("drillsim: complete: ") == r.err.rfind("drillsim: complete: "));
+  CHECK(fs::exists(t / "two/rank1/run.log"));
+  CHECK_THAT(slurp(t / "two/rank1/run.log"), Contains("drillsim: complete: "));
   const auto s0 = summary(t / "two")["force_map"], s1 = summary(t / "two/rank1")["force_map"];
   CHECK(s0["ranks"] == 2.0);
   CHECK(s0["points_this_rank"] == 12.0);
