@@ -1,5 +1,5 @@
 // PDC cutter profile: chamfer, back rake, sharp and dull variants, exact to round-off; bad
-// cutter input gets a clear message (issue 4).
+// cutter input gets a clear message.
 #include "drillsim/dem/cutting_cutter.hpp"
 
 #include "drillsim/dem/error.hpp"

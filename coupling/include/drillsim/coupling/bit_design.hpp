@@ -1,6 +1,6 @@
 #pragma once
 // PDC bit design: the cutter layout that scales single-cutter forces per unit length to the
-// bit's torque and weight (DESIGN §4).
+// bit's torque and weight (docs/DESIGN.md §4).
 //
 // Assumptions (stated because the bit law depends on them):
 //  - Cutter faces lie in planes through the bit axis, on a flat bottom profile: the cutting

@@ -123,7 +123,7 @@ struct CuttingParams {
   std::size_t pressure_redetect_every = 200;
   double depth_of_cut_m = 1.5e-3;              ///< constant DOC, or the start of a force run
   /// A depth of cut below two mean particle diameters is refused unless this is set; then it
-  /// runs with a resolution warning (DESIGN §5).
+  /// runs with a resolution warning (docs/DESIGN.md §5).
   bool allow_shallow_cut = false;
   double start_gap_m = 0.0;                    ///< cutter to left surface at the start; 0 = R̄
   double cut_length_m = 10e-3;                 ///< travel at which finished() turns true
@@ -213,7 +213,7 @@ struct CuttingSummary {
   std::vector<std::string> warnings;
 };
 
-/// One coupling interval (DESIGN §4 inline co-simulation): hold the speed for duration_s and
+/// One coupling interval (docs/DESIGN.md §4 inline co-simulation): hold the speed for duration_s and
 /// either ramp the depth of cut linearly to depth_of_cut_m or servo the axial force.
 struct IntervalCommand {
   double duration_s = 0.0;

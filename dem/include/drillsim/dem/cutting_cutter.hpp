@@ -1,5 +1,5 @@
 #pragma once
-// PDC cutter profile in the 2D cutting plane (seed §2.2, §3.1 Fig. 6; DESIGN §2 "Cutter").
+// PDC cutter profile in the 2D cutting plane (seed §2.2, §3.1 Fig. 6; docs/DESIGN.md §2 "Cutter").
 //
 // The 2D section is the plane through the cutter axis that contains the cutting direction. The
 // cutter is a cylinder of diameter D and length L; in the section it is a D × L rectangle whose

@@ -1,5 +1,5 @@
 #pragma once
-// Statistics of the cutting time series and chip detection (DESIGN §2 outputs, §5 accuracy).
+// Statistics of the cutting time series and chip detection (docs/DESIGN.md §2 outputs, §5 accuracy).
 //
 // Means of correlated samples: a DEM force signal is strongly autocorrelated (chips form over
 // many samples), so σ/√n would understate the error. Two estimators are computed:

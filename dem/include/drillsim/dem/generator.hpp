@@ -1,5 +1,5 @@
 #pragma once
-// Specimen generator (DESIGN §2): seeded, reproducible dense packing of disks in a rectangle,
+// Specimen generator (docs/DESIGN.md §2): seeded, reproducible dense packing of disks in a rectangle,
 // bonds installed between touching particles, relaxed under a confining pressure.
 //
 // Method (radius expansion with stress installation, as PFC's): N disks are drawn from the

@@ -25,7 +25,7 @@ namespace drillsim::dem {
 
 // ───────────────────────────── particle portion: normal ─────────────────────────────
 
-/// Linear particle stiffness (DESIGN §2): kₙ = E_c·t·2R̄/(R_A+R_B), R̄ = min(R_A,R_B);
+/// Linear particle stiffness (docs/DESIGN.md §2): kₙ = E_c·t·2R̄/(R_A+R_B), R̄ = min(R_A,R_B);
 /// for equal radii kₙ = E_c·t. Never exceeds E_c·t (used for the critical time step).
 inline double contact_normal_stiffness(double modulus_Pa, double ra_m, double rb_m) {
   return modulus_Pa * kDepth_m * 2.0 * std::min(ra_m, rb_m) / (ra_m + rb_m);
@@ -103,7 +103,7 @@ inline TangentialResult coulomb_tangential(double ks, double mu, double fn_parti
 // ───────────────────────────── particle portion: rolling ────────────────────────────
 
 /// Rolling resistance Mᵖ (seed Eq. 2; the seed cites Tergeist et al. [27]).
-///  - Tergeist (the seed's model, as DESIGN §2 fixes it): elastic–perfectly-plastic in the
+///  - Tergeist (the seed's model, as docs/DESIGN.md §2 fixes it): elastic–perfectly-plastic in the
 ///    relative rotation θ_r = ∫(ω_B − ω_A)dt since the contact formed: Mᵖ = −k_r θ_r elastic
 ///    up to the initial free-rolling angle α_f, then |Mᵖ| = M̃ (plastic plateau); unloading
 ///    elastic with k_r = M̃/α_f. α_f is drawn per contact (Table 1: 0.25 ± 0.05°), M̃ is an
@@ -171,7 +171,7 @@ inline double damping_ratio_from_restitution(double e) {
 
 // ───────────────────────────────── parallel bond ────────────────────────────────────
 
-/// Potyondy & Cundall (2004) parallel bond, 2D (DESIGN §2).
+/// Potyondy & Cundall (2004) parallel bond, 2D (docs/DESIGN.md §2).
 struct BondParams {
   bool enabled = false;
   double modulus_Pa = 62e9;        ///< Ē: k̄ₙ = Ē/(R_A+R_B) [Pa/m]; > 0

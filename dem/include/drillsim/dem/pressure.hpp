@@ -1,5 +1,5 @@
 #pragma once
-// Hydrostatic pressure boundary (DESIGN §2; seed §3.1 after Tergeist [20]): the outer surface
+// Hydrostatic pressure boundary (docs/DESIGN.md §2; seed §3.1 after Tergeist [20]): the outer surface
 // chain of the specimen is detected, and each chain segment between consecutive chain particles
 // carries the force p·ℓ·t along its inward normal, split half to each of its two particles.
 // Refinement (documented deviation): ℓ and the normal are those of the outer tangent line of
