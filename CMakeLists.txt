@@ -12,6 +12,7 @@ option(DRILLSIM_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 option(DRILLSIM_BUILD_TESTS "Build the test suite" ON)
 option(DRILLSIM_BUILD_BENCH "Build the benchmarks" ON)
 
+include(GNUInstallDirs)
 include(cmake/options.cmake)
 include(cmake/version.cmake)
 
@@ -30,6 +31,25 @@ add_subdirectory(dem)
 add_subdirectory(drillstring)
 add_subdirectory(coupling)
 add_subdirectory(app)
+
+# Install: the physics libraries for other CMake projects (find_package(drillsim): targets
+# drillsim::dem, drillsim::drillstring, drillsim::coupling, drillsim::labtest), the drillsim
+# executable, and the analysis scripts `drillsim plot` runs.
+include(CMakePackageConfigHelpers)
+install(TARGETS drillsim_dem drillsim_drillstring drillsim_coupling drillsim_labtest drillsim_options
+        EXPORT drillsimTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY dem/include/ drillstring/include/ coupling/include/ app/labtest/include/
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT drillsimTargets NAMESPACE drillsim:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/drillsim)
+configure_package_config_file(cmake/drillsimConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/drillsimConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/drillsim)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/drillsimConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/drillsimConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/drillsimConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/drillsim)
+install(TARGETS drillsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY analysis/ DESTINATION ${CMAKE_INSTALL_DATADIR}/drillsim/analysis FILES_MATCHING PATTERN "*.py")
 
 if(DRILLSIM_BUILD_TESTS)
   enable_testing()

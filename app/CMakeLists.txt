@@ -4,34 +4,46 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus 3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
-find_package(GSL 2.5 REQUIRED)
 
-# Lab-test evaluation (single-cutter tests: filtering, noise statistics, area of cut, regression);
-# no dependency on the case/output layer so that other tools can use it.
-file(GLOB LABTEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/labtest/src/*.cpp)
-add_library(drillsim_labtest ${LABTEST_SOURCES})
-add_library(drillsim::labtest ALIAS drillsim_labtest)
-target_include_directories(drillsim_labtest PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/labtest/include
-                           PRIVATE ${HDF5_INCLUDE_DIRS})
-target_compile_definitions(drillsim_labtest PRIVATE ${HDF5_DEFINITIONS})
-target_link_libraries(drillsim_labtest PUBLIC Eigen3::Eigen
-                      PRIVATE GSL::gsl ${HDF5_C_LIBRARIES} drillsim::options)
+add_subdirectory(labtest)
 
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
 
-file(GLOB APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/scenes/*.cpp)
-list(REMOVE_ITEM APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/main.cpp)
+set(APP_SOURCES
+  src/case.cpp
+  src/cli.cpp
+  src/output.cpp
+  src/report.cpp
+  src/run.cpp
+  src/schema.cpp
+  scenes/coupling_files.cpp
+  scenes/coupling_force_map.cpp
+  scenes/coupling_law.cpp
+  scenes/coupling_mpi.cpp
+  scenes/coupling_resolution.cpp
+  scenes/coupling_scenes.cpp
+  scenes/cutter_test.cpp
+  scenes/dem_compression.cpp
+  scenes/dem_cut.cpp
+  scenes/dem_cut_series.cpp
+  scenes/dem_h5.cpp
+  scenes/dem_lab.cpp
+  scenes/dem_snapshots.cpp
+  scenes/dem_specimen.cpp
+  scenes/dem_tables.cpp
+  scenes/register.cpp
+  scenes/string_scenes.cpp
+  scenes/string_tables.cpp)
 add_library(drillsim_app ${APP_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 add_library(drillsim::app ALIAS drillsim_app)
-# HDF5 and nlohmann_json are PUBLIC so that tests (and tools) can read the outputs back with the
-# HDF5 C API and parse summary.json; the app headers themselves do not include them.
+# The app headers include neither HDF5 nor nlohmann_json: both are PRIVATE (tests that read
+# the outputs back link them themselves).
 target_include_directories(drillsim_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
-                           ${HDF5_INCLUDE_DIRS})
-target_compile_definitions(drillsim_app PUBLIC ${HDF5_DEFINITIONS})
+                           PRIVATE ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(drillsim_app PRIVATE ${HDF5_DEFINITIONS})
 target_link_libraries(drillsim_app
-  PUBLIC drillsim::drillstring drillsim::dem drillsim::coupling drillsim::labtest Eigen3::Eigen ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json
-  PRIVATE drillsim::options tomlplusplus::tomlplusplus Threads::Threads)
+  PUBLIC drillsim::drillstring drillsim::dem drillsim::coupling drillsim::labtest Eigen3::Eigen
+  PRIVATE drillsim::options ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus Threads::Threads)
 # force_map sweeps across MPI ranks (app/scenes/coupling_mpi.cpp); one process without MPI.
 if(MPI_C_FOUND)
   target_link_libraries(drillsim_app PRIVATE MPI::MPI_C)

@@ -1,8 +1,22 @@
 # dem: 2D bonded-particle DEM physics (no file parsing, no HDF5, never includes drillstring).
-file(GLOB DEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(drillsim_dem ${DEM_SOURCES})
-add_library(drillsim::dem ALIAS drillsim_dem)
-target_include_directories(drillsim_dem PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+set(DEM_SOURCES
+  src/cutting_control.cpp
+  src/cutting_cutter.cpp
+  src/cutting_domain.cpp
+  src/cutting_fields.cpp
+  src/cutting_run.cpp
+  src/cutting_stats.cpp
+  src/error.cpp
+  src/forces.cpp
+  src/generator.cpp
+  src/laws.cpp
+  src/outputs.cpp
+  src/pressure.cpp
+  src/random.cpp
+  src/removal.cpp
+  src/simulation.cpp
+  src/specimen.cpp)
+drillsim_add_library(dem ${DEM_SOURCES})
 find_package(Threads REQUIRED)
 # OpenMP parallelises the per-contact and per-particle loops; the reduction order is fixed, so
 # results do not depend on the thread count. Without OpenMP the library runs serially.

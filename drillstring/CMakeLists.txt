@@ -1,8 +1,15 @@
 # drillstring: torsional–axial lumped drill-string physics (no file parsing, no HDF5).
-file(GLOB DRILLSTRING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(drillsim_drillstring ${DRILLSTRING_SOURCES})
-add_library(drillsim::drillstring ALIAS drillsim_drillstring)
-target_include_directories(drillsim_drillstring PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+set(DRILLSTRING_SOURCES
+  src/bit_rock.cpp
+  src/cvode_integrator.cpp
+  src/dopri_integrator.cpp
+  src/integrator.cpp
+  src/metrics.cpp
+  src/stability.cpp
+  src/string_model.cpp
+  src/system.cpp
+  src/time_domain.cpp)
+drillsim_add_library(drillstring ${DRILLSTRING_SOURCES})
 target_link_libraries(drillsim_drillstring
   PUBLIC Eigen3::Eigen
   PRIVATE drillsim::options Spectra::Spectra SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared

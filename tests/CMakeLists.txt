@@ -1,39 +1,91 @@
 find_package(Catch2 2.13 REQUIRED)
 include(Catch)
+# Tests that read the outputs back use the HDF5 C API and nlohmann_json themselves.
+set(HDF5_PREFER_PARALLEL OFF)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(nlohmann_json 3 REQUIRED)
+add_library(drillsim_test_outputs INTERFACE)
+target_include_directories(drillsim_test_outputs INTERFACE ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(drillsim_test_outputs INTERFACE ${HDF5_DEFINITIONS})
+target_link_libraries(drillsim_test_outputs INTERFACE ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json)
 
 add_library(drillsim_test_main STATIC main.cpp)
 target_link_libraries(drillsim_test_main PUBLIC Catch2::Catch2)
 
-# One test executable per module; every TEST_CASE becomes a CTest test.
-file(GLOB TEST_DRILLSTRING CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/drillstring/*.cpp)
-add_executable(test_drillstring ${TEST_DRILLSTRING})
-target_link_libraries(test_drillstring PRIVATE drillsim_test_main drillsim::drillstring drillsim::options)
-catch_discover_tests(test_drillstring TEST_PREFIX "drillstring/")
+# One test executable per library; every TEST_CASE becomes a CTest test named <prefix>/<name>.
+# Executables that run drillsim (CLI tests) know its path and the source tree.
+function(drillsim_test_executable name prefix)
+  cmake_parse_arguments(T "CLI" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE drillsim_test_main ${T_LIBS} drillsim::options)
+  if(T_CLI)
+    target_compile_definitions(${name} PRIVATE DRILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                               DRILLSIM_EXE="$<TARGET_FILE:drillsim>")
+    add_dependencies(${name} drillsim)
+  endif()
+  catch_discover_tests(${name} TEST_PREFIX "${prefix}/")
+endfunction()
+set(TEST_DRILLSTRING
+  drillstring/test_integrators.cpp
+  drillstring/test_large_string.cpp
+  drillstring/test_modes.cpp
+  drillstring/test_regenerative.cpp
+  drillstring/test_stability.cpp
+  drillstring/test_time_domain.cpp)
+drillsim_test_executable(test_drillstring drillstring SOURCES ${TEST_DRILLSTRING} LIBS drillsim::drillstring)
 
-file(GLOB TEST_DEM CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dem/*.cpp)
-add_executable(test_dem ${TEST_DEM})
-target_link_libraries(test_dem PRIVATE drillsim_test_main drillsim::dem drillsim::options)
-catch_discover_tests(test_dem TEST_PREFIX "dem/")
+set(TEST_DEM
+  dem/test_bonds.cpp
+  dem/test_contact.cpp
+  dem/test_cutting_control.cpp
+  dem/test_cutting_cutter.cpp
+  dem/test_cutting_run.cpp
+  dem/test_cutting_stats.cpp
+  dem/test_engine.cpp
+  dem/test_generator.cpp
+  dem/test_laws.cpp
+  dem/test_pressure.cpp
+  dem/test_rolling_substeps.cpp
+  dem/test_steady_domain.cpp)
+drillsim_test_executable(test_dem dem SOURCES ${TEST_DEM} LIBS drillsim::dem)
+
+set(TEST_LABTEST
+  labtest/test_labtest.cpp)
+drillsim_test_executable(test_labtest labtest SOURCES ${TEST_LABTEST} LIBS drillsim::labtest)
 
 # Coupling: unit tests of coupling/ plus CLI tests of its scenes (map files, force_map sweeps).
-file(GLOB TEST_COUPLING CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/coupling/*.cpp)
-add_executable(test_coupling ${TEST_COUPLING})
-target_link_libraries(test_coupling PRIVATE drillsim_test_main drillsim::coupling drillsim::app drillsim::options)
+set(TEST_COUPLING
+  coupling/test_bit_law.cpp
+  coupling/test_coupling_cli.cpp
+  coupling/test_errors_cli.cpp
+  coupling/test_interp.cpp
+  coupling/test_operating_point.cpp
+  coupling/test_sweep.cpp
+  coupling/test_uncertainty.cpp)
+drillsim_test_executable(test_coupling coupling CLI SOURCES ${TEST_COUPLING}
+                         LIBS drillsim::coupling drillsim::app drillsim_test_outputs)
 set(DRILLSIM_TEST_MPIEXEC "")
 if(MPI_C_FOUND AND MPIEXEC_EXECUTABLE)
   set(DRILLSIM_TEST_MPIEXEC "${MPIEXEC_EXECUTABLE}")  # the 2-rank sweep test runs only with it
 endif()
-target_compile_definitions(test_coupling PRIVATE DRILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-                           DRILLSIM_EXE="$<TARGET_FILE:drillsim>" DRILLSIM_MPIEXEC="${DRILLSIM_TEST_MPIEXEC}")
-add_dependencies(test_coupling drillsim)
-catch_discover_tests(test_coupling TEST_PREFIX "coupling/")
+target_compile_definitions(test_coupling PRIVATE DRILLSIM_MPIEXEC="${DRILLSIM_TEST_MPIEXEC}")
 
-file(GLOB TEST_APP CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
-if(TEST_APP)
-  add_executable(test_app ${TEST_APP})
-  target_link_libraries(test_app PRIVATE drillsim_test_main drillsim::app drillsim::options)
-  target_compile_definitions(test_app PRIVATE DRILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-                             DRILLSIM_EXE="$<TARGET_FILE:drillsim>")
-  add_dependencies(test_app drillsim)
-  catch_discover_tests(test_app TEST_PREFIX "app/")
-endif()
+set(TEST_APP
+  app/test_cli.cpp
+  app/test_cli_reliability.cpp
+  app/test_cutter_test.cpp
+  app/test_dem_cut.cpp
+  app/test_dem_cut_series.cpp
+  app/test_dem_cut_steady.cpp
+  app/test_dem_lab.cpp
+  app/test_honesty.cpp
+  app/test_output.cpp
+  app/test_report.cpp
+  app/test_schema_case.cpp
+  app/test_string_large.cpp
+  app/test_string_regenerative.cpp)
+drillsim_test_executable(test_app app CLI SOURCES ${TEST_APP} LIBS drillsim::app drillsim_test_outputs)
+
+# The installed libraries from another CMake project (find_package(drillsim)).
+add_test(NAME "install/find_package(drillsim): a consumer project builds and gets the closed forms"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})

@@ -1,6 +1,8 @@
 // The end-of-run report: headline numbers per scene read from the scene's summary.json object.
 #include "drillsim/app/report.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -237,7 +239,13 @@ Lines cutter_test(const Json& s) {
 
 }  // namespace
 
-std::vector<std::string> scene_headlines(const std::string& scene, const Json& s) {
+std::vector<std::string> scene_headlines(const std::string& scene, const std::string& text) {
+  Json s;
+  try {
+    s = Json::parse(text);
+  } catch (const std::exception&) {
+    return {};
+  }
   static const std::map<std::string, std::function<Lines(const Json&)>> by_scene = {
       {"string_modes", string_modes},   {"string_stability", string_stability},
       {"string_time", string_time},     {"torque_curve", torque_curve},
@@ -260,7 +268,7 @@ std::string format_report(const RunReport& r) {
   for (const std::string& scene : r.scenes) {
     auto it = all.find(scene);
     if (it == all.end()) continue;
-    for (const std::string& line : scene_headlines(scene, *it)) out += "  " + scene + ": " + line + "\n";
+    for (const std::string& line : scene_headlines(scene, it->dump())) out += "  " + scene + ": " + line + "\n";
   }
   if (!r.warnings.empty()) {
     constexpr std::size_t kShown = 20;  // the rest are in summary.json and the scenes' /warnings

@@ -7,6 +7,7 @@
 
 #include <catch2/catch.hpp>
 #include <hdf5.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <filesystem>
@@ -52,7 +53,7 @@ TEST_CASE("report: string_stability headline names the verdict, the mode and the
       "frequency_Hz": 62.05, "stable": false, "torque_slope_N_m_s": -537.0, "slope_se_N_m_s": 0.0,
       "p_unstable": 1.0, "critical_slope_N_m_s": null, "unstable_modes": "62.05 Hz (+3.1 1/s)"},
       "map": {"points": 200, "unstable_fraction": 0.555, "p_unstable_max": 1.0, "p_unstable_mean": 0.555}})j");
-  const std::string t = lines(scene_headlines("string_stability", s));
+  const std::string t = lines(scene_headlines("string_stability", s.dump()));
   CHECK_THAT(t, Contains("at 60 rpm / 100 kN: UNSTABLE, least-stable mode 62 Hz grows at 3.1 1/s; unstable modes: 62.05 Hz (+3.1 1/s)"));
   CHECK_THAT(t, Contains("torque slope dTOB/dOmega -537 N m s\n"));  // an exact law: no error, no P
   CHECK_THAT(t, Contains("map of 200 points: 55.5 % unstable\n"));
@@ -62,7 +63,7 @@ TEST_CASE("report: string_stability headline names the verdict, the mode and the
   s["point"]["p_unstable"] = 0.0025;
   s["point"]["stable"] = true;
   s["point"]["max_growth_rate_1_s"] = -0.601;
-  const std::string u = lines(scene_headlines("string_stability", s));
+  const std::string u = lines(scene_headlines("string_stability", s.dump()));
   CHECK_THAT(u, Contains(": stable, least-stable mode 62 Hz decays at 0.601 1/s"));
   CHECK_THAT(u, Contains("-537 ± 80.3 N m s, critical -240 N m s: P(unstable) 0.0025"));
   CHECK_THAT(u, Contains("P(unstable) up to 1 (mean 0.555)"));
@@ -72,28 +73,28 @@ TEST_CASE("report: time run, torque curve and DEM cut headlines", "[app][report]
   const Json st = Json::parse(R"j({"simulated_s": 3.0, "amplitude_rpm": 58.2, "dominant_frequency_Hz": 62.0,
       "stick_fraction": 0.027, "growth_rate_fit_1_s": 3.11, "growth_rate_predicted_1_s": 3.1, "steps": 36954,
       "method": "CVODE BDF"})j");
-  const std::string t = lines(scene_headlines("string_time", st));
+  const std::string t = lines(scene_headlines("string_time", st.dump()));
   CHECK_THAT(t, Contains("3 s simulated: bit speed oscillates at 62 Hz with amplitude 58.2 rpm, stick fraction 0.027"));
   CHECK_THAT(t, Contains("growth rate fitted 3.11 1/s, predicted 3.1 1/s"));
   Json quiet = st;
   quiet["amplitude_rpm"] = 4e-4;
   quiet["growth_rate_fit_1_s"] = nullptr;
-  CHECK_THAT(lines(scene_headlines("string_time", quiet)), Contains("no sustained oscillation (bit speed amplitude 0.0004 rpm)"));
-  CHECK_THAT(lines(scene_headlines("string_time", quiet)), Contains("growth rate not fitted"));
+  CHECK_THAT(lines(scene_headlines("string_time", quiet.dump())), Contains("no sustained oscillation (bit speed amplitude 0.0004 rpm)"));
+  CHECK_THAT(lines(scene_headlines("string_time", quiet.dump())), Contains("growth rate not fitted"));
 
   const Json tc = Json::parse(R"j({"point_rpm": 100.0, "point_wob_N": 100000.0, "tob_N_m": 8599.9, "tob_se_N_m": 427.7,
       "slope_N_m_s": -10.3, "slope_se_N_m_s": 80.3, "coverage_outside_map": 0.0206})j");
-  CHECK_THAT(lines(scene_headlines("torque_curve", tc)),
+  CHECK_THAT(lines(scene_headlines("torque_curve", tc.dump())),
              Contains("at 100 rpm / 100 kN: TOB 8.6 ± 0.428 kN m, dTOB/dOmega -10.3 ± 80.3 N m s, 2.06 % of the torque outside the map's data"));
 
   Json cut = Json::parse(R"j({"ft_mean_N_m": 1234.0, "ft_mean_N_m_se": 21.0, "fn_mean_N_m": 2345.0, "fn_mean_N_m_se": 50.0,
       "speed_m_s": 0.5, "doc_m": 0.001, "specific_energy_Pa": 1.2e9, "specific_energy_Pa_se": 2e7,
       "window_start_m": 0.005, "window_end_m": 0.02, "travel_m": 0.02, "window_usable": true, "window_settled": false})j");
-  const std::string c = lines(scene_headlines("dem_cut", cut));
+  const std::string c = lines(scene_headlines("dem_cut", cut.dump()));
   CHECK_THAT(c, Contains("Ft 1234 ± 21 N/m, Fn 2345 ± 50 N/m at 0.5 m/s, depth 1 mm; specific energy 1200 ± 20 MPa"));
   CHECK_THAT(c, Contains("steady window 5–20 mm of 20 mm travel: NOT settled"));
-  CHECK(scene_headlines("no_such_scene", cut).empty());
-  CHECK(scene_headlines("dem_cut", Json::object()).empty());  // interrupted before its summary
+  CHECK(scene_headlines("no_such_scene", cut.dump()).empty());
+  CHECK(scene_headlines("dem_cut", "{}").empty());  // interrupted before its summary
 }
 
 TEST_CASE("report: status line first, headlines per scene, every warning, files", "[app][report]") {

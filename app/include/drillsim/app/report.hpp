@@ -4,16 +4,15 @@
 // scenes put in summary.json, so a scene reports by writing its summary and warnings.
 #include "drillsim/app/output.hpp"
 
-#include <nlohmann/json.hpp>
-
 #include <string>
 #include <vector>
 
 namespace drillsim::app {
 
-/// Headline lines of one scene from its summary.json object (empty for a scene that wrote
-/// nothing, e.g. an interrupted one). Numbers carry their units.
-std::vector<std::string> scene_headlines(const std::string& scene, const nlohmann::ordered_json& s);
+/// Headline lines of one scene from its summary.json object, as JSON text (empty for a scene
+/// that wrote nothing, e.g. an interrupted one, or text that is not a JSON object). Numbers
+/// carry their units.
+std::vector<std::string> scene_headlines(const std::string& scene, const std::string& summary_object_json);
 
 struct RunReport {
   std::string status_line;  ///< "drillsim: complete: …" (the first line, status first)
