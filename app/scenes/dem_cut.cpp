@@ -437,6 +437,7 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
     const fs::path h5(out.h5_path());
     const std::string stem = h5.stem().string() + "_dem_cut";
     snaps.emplace((h5.parent_path() / (stem + "_snapshots.h5")).string(), cs.dem.snapshot_bonds);
+    snaps->add_outline("cutter", run->cutter_wall(), true);  // the profile is a closed mesh (cutter_mesh)
     snaps->begin_test("cut", (h5.parent_path() / (stem + "_cut.xmf")).string(), run->simulation());
     snaps->write(run->simulation(), spec.info.porosity, 0);
   }

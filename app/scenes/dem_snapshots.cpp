@@ -22,6 +22,10 @@ SnapshotWriter::SnapshotWriter(std::string h5_path, bool bonds)
   h5::attr(file_.get(), "/", "doc", "DEM particle snapshots; open the .xmf files beside this file in ParaView");
 }
 
+void SnapshotWriter::add_outline(const std::string& name, std::size_t wall, bool closed) {
+  outlines_.push_back({name, wall, closed});
+}
+
 void SnapshotWriter::begin_test(const std::string& test, const std::string& xmf_path, const dem::Simulation& sim) {
   test_ = test;
   xmf_ = xmf_path;
@@ -44,6 +48,14 @@ void SnapshotWriter::begin_test(const std::string& test, const std::string& xmf_
       conn[2 * k + 1] = static_cast<std::int32_t>(bonds[k].j);
     }
     h5::write(file_.get(), "/" + test + "/bond_connectivity", conn, {nb_, 2}, "-", "particle indices of each bond");
+  }
+  drawn_ = outlines_;
+  for (Outline& o : drawn_) {
+    o.vertices = sim.wall_geometry(o.wall).size() / 2;
+    std::vector<std::int32_t> conn(o.vertices);
+    for (std::size_t k = 0; k < o.vertices; ++k) conn[k] = static_cast<std::int32_t>(k);
+    h5::write(file_.get(), "/" + test + "/" + o.name + "_connectivity", conn, {o.vertices}, "-",
+              std::string("vertex order of the ") + (o.closed ? "polygon " : "polyline ") + o.name);
   }
 }
 
@@ -105,6 +117,14 @@ void SnapshotWriter::write(const dem::Simulation& sim, double porosity, long ste
             "Love-Weber stress per particle (xx, xy, 0, yx, yy, 0, 0, 0, 0), V = pi R^2 t/(1 - porosity), compression negative");
   h5::write(f, g + "/mean_stress", mean, {n}, "Pa", "(sxx + syy)/2");
   if (nb > 0) h5::write(f, g + "/bond_state", bst, {nb}, "-", "0 intact, 1 broken in tension, 2 broken in shear");
+  for (const Outline& o : drawn_) {
+    const std::vector<double> xy = sim.wall_geometry(o.wall);
+    if (xy.size() != 2 * o.vertices)
+      throw std::runtime_error("snapshot: wall '" + o.name + "' changed its vertex count");
+    std::vector<double> v(3 * o.vertices, 0.0);
+    for (std::size_t k = 0; k < o.vertices; ++k) v[3 * k] = xy[2 * k], v[3 * k + 1] = xy[2 * k + 1];
+    h5::write(f, g + "/" + o.name + "_position", v, {o.vertices, 3}, "m", o.name + " vertices (x, y, 0) at this time");
+  }
   h5::attr(f, g, "time_s", sim.time());
   H5Fflush(f, H5F_SCOPE_GLOBAL);
   steps_.push_back({g, sim.time(), n, nb, own});
@@ -149,6 +169,16 @@ void SnapshotWriter::write_xmf() const {
         << "          <Topology TopologyType=\"Polyline\" NumberOfElements=\"" << NB << "\" NodesPerElement=\"2\">\n"
         << "            " << item(NB + " 2", "Int", 4, topo + "/bond_connectivity") << "\n          </Topology>\n"
         << geo << attribute("bond_state", "Scalar", "Cell", item(NB, "Int", 4, s.group + "/bond_state"))
+        << "        </Grid>\n";
+    }
+    for (const Outline& w : drawn_) {
+      const std::string NV = std::to_string(w.vertices);
+      o << "        <Grid Name=\"" << w.name << "\" GridType=\"Uniform\">\n"
+        << "          <Topology TopologyType=\"" << (w.closed ? "Polygon" : "Polyline")
+        << "\" NumberOfElements=\"1\" NodesPerElement=\"" << NV << "\">\n"
+        << "            " << item(NV, "Int", 4, "/" + test_ + "/" + w.name + "_connectivity") << "\n          </Topology>\n"
+        << "          <Geometry GeometryType=\"XYZ\">\n            "
+        << item(NV + " 3", "Float", 8, s.group + "/" + w.name + "_position") << "\n          </Geometry>\n"
         << "        </Grid>\n";
     }
     o << "      </Grid>\n";

@@ -5,7 +5,9 @@
 //   particles: Polyvertex cells with radius, velocity, angular_velocity, broken_bonds,
 //              Love–Weber stress (tensor, compression negative) and mean_stress;
 //   bonds (optional): Polyline cells of 2 nodes with bond_state 0 intact, 1 broken in
-//              tension, 2 broken in shear.
+//              tension, 2 broken in shear;
+//   outlines (optional, e.g. the cutter): one Polygon (closed mesh wall) or Polyline cell
+//              through the wall's vertices at the snapshot time, in a grid of its own name.
 // The .xmf is rewritten (atomically) after every snapshot, so an interrupted run leaves a file
 // ParaView opens with every snapshot written so far. When the grains or bonds change (the
 // steady-state cutting domain removes and adds grains), every later snapshot carries its own
@@ -22,6 +24,10 @@ class SnapshotWriter {
  public:
   /// Creates (truncates) h5_path; xmf files go beside it.
   SnapshotWriter(std::string h5_path, bool bonds);
+  /// Draw mesh wall `wall` of the simulation (e.g. the cutter) as the grid `name` in every
+  /// snapshot of the tests begun after this call: its vertices where the wall is at the time of
+  /// the snapshot, as one polygon (closed) or one polyline.
+  void add_outline(const std::string& name, std::size_t wall, bool closed);
   /// Start the time series of one test: its .xmf path and title. Writes the constant data
   /// (radius, bond connectivity) of the simulation as it is now.
   void begin_test(const std::string& test, const std::string& xmf_path, const dem::Simulation& sim);
@@ -46,6 +52,14 @@ class SnapshotWriter {
     bool own;  ///< radius, cells and bonds in the step's group (else the test's)
   };
   std::vector<Step> steps_;
+  struct Outline {
+    std::string name;
+    std::size_t wall;
+    bool closed;
+    std::size_t vertices = 0;  ///< of the wall at begin_test
+  };
+  std::vector<Outline> outlines_;  ///< added so far
+  std::vector<Outline> drawn_;     ///< those of the current test (added before it began)
   std::vector<std::string> xmf_paths_;
 };
 

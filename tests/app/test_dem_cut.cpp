@@ -1,7 +1,7 @@
 // dem_cut scene through the CLI on cases/dem_cut_quick.toml: finite positive steady forces with
 // finite standard errors within the bands of a stored reference run, SE = Ft/(d 1 m) and
-// DS = Fn/(d 1 m) consistent with the reported means, the HDF5 groups, and bad [cut] input
-// (exit code 2 naming the field).
+// DS = Fn/(d 1 m) consistent with the reported means, the HDF5 groups, bad [cut] input
+// (exit code 2 naming the field), and the cutter in the ParaView snapshots.
 #include "../support/cli_harness.hpp"
 #include "../support/h5_read.hpp"
 
@@ -11,10 +11,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -148,4 +150,96 @@ TEST_CASE("force_map with the dem_cut point runner: every point finite, the rate
   CHECK(std::isfinite(static_cast<double>(m["max_relative_se"])));
   CHECK_THAT(drillsim::test::h5_string_attr(t.path / "run" / "map.h5", "/force_map", "runner_doc"),
              Contains("rate model C: sigma_c(v) = sigma_c [1 + 0.5 s/m (v - 2.75 m/s)]"));
+}
+
+namespace {
+
+// Distance from (x, y) to the closed polygon (vx, vy), negative inside (even-odd rule).
+double signed_distance(const std::vector<double>& vx, const std::vector<double>& vy, double x, double y) {
+  double d = 1e300;
+  bool inside = false;
+  for (std::size_t k = 0, n = vx.size(); k < n; ++k) {
+    const std::size_t j = (k + 1) % n;
+    const double ex = vx[j] - vx[k], ey = vy[j] - vy[k];
+    const double s = std::clamp(((x - vx[k]) * ex + (y - vy[k]) * ey) / (ex * ex + ey * ey), 0.0, 1.0);
+    d = std::min(d, std::hypot(x - vx[k] - s * ex, y - vy[k] - s * ey));
+    if ((vy[k] > y) != (vy[j] > y) && x < vx[k] + (y - vy[k]) * ex / ey) inside = !inside;
+  }
+  return inside ? -d : d;
+}
+
+}  // namespace
+
+TEST_CASE("dem_cut snapshots: the cutter is an XDMF polygon that moves with the cut and bounds the grains",
+          "[app][dem_cut]") {
+  CutTmp t;
+  const CliResult r = run_quick(t.path, {"dem.snapshot_every_steps=4000"});
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const fs::path run = t.path / "run";
+  const auto s = nlohmann::json::parse(slurp(run / "summary.json"));
+  const std::string h5_name = s["dem_cut"]["snapshots_h5"];
+  const fs::path h5 = run / h5_name;
+  const std::string stem = h5_name.substr(0, h5_name.size() - std::string("_snapshots.h5").size());
+  const std::string xmf = slurp(run / (stem + "_cut.xmf"));
+
+  // One cutter grid per time step; every DataItem it names exists with the stated shape.
+  const std::regex step_re("<Time Value=\"([^\"]+)\"/>");
+  std::vector<double> times;
+  for (auto it = std::sregex_iterator(xmf.begin(), xmf.end(), step_re); it != std::sregex_iterator(); ++it)
+    times.push_back(std::stod((*it)[1]));
+  REQUIRE(times.size() >= 3);
+  const std::regex grid_re("<Grid Name=\"cutter\" GridType=\"Uniform\">\\s*<Topology TopologyType=\"Polygon\" "
+                           "NumberOfElements=\"1\" NodesPerElement=\"([0-9]+)\">\\s*<DataItem Dimensions=\"([0-9]+)\"[^>]*>"
+                           "[^:<]+:([^<]+)</DataItem>\\s*</Topology>\\s*<Geometry GeometryType=\"XYZ\">\\s*"
+                           "<DataItem Dimensions=\"([0-9]+) 3\"[^>]*>[^:<]+:([^<]+)</DataItem>");
+  std::vector<std::string> positions;
+  std::size_t nv = 0;
+  for (auto it = std::sregex_iterator(xmf.begin(), xmf.end(), grid_re); it != std::sregex_iterator(); ++it) {
+    nv = std::stoul((*it)[1]);
+    CHECK(std::stoul((*it)[2]) == nv);
+    CHECK(std::stoul((*it)[4]) == nv);
+    std::vector<hsize_t> dims;
+    CHECK(drillsim::test::h5_doubles(h5, (*it)[3], &dims).size() == nv);
+    CHECK(drillsim::test::h5_doubles(h5, (*it)[5], &dims).size() == 3 * nv);
+    positions.push_back((*it)[5]);
+  }
+  REQUIRE(positions.size() == times.size());
+  REQUIRE(nv >= 3);
+
+  // A rigid translation at the cutting speed (constant DOC: horizontal), exact to rounding.
+  const double speed = drillsim::test::h5_doubles(run / std::string(s["h5_file"]), "/dem_cut/setup/speed_m_s").at(0);
+  const std::vector<double> p0 = drillsim::test::h5_doubles(h5, positions.front());
+  for (std::size_t k = 1; k < positions.size(); ++k) {
+    const std::vector<double> p = drillsim::test::h5_doubles(h5, positions[k]);
+    REQUIRE(p.size() == 3 * nv);
+    const double dx = speed * (times[k] - times[0]);
+    for (std::size_t v = 0; v < nv; ++v) {
+      INFO("snapshot " << k << " vertex " << v);
+      CHECK(std::abs(p[3 * v] - p0[3 * v] - dx) <= 1e-12 + 1e-9 * dx);
+      CHECK(std::abs(p[3 * v + 1] - p0[3 * v + 1]) <= 1e-12);
+    }
+  }
+
+  // The polygon is the contact geometry: at the last snapshot, mid-cut, grains touch it, and by no
+  // more than the overlap of a stiff wall contact (a few % of the radius; 25 % allowed): a
+  // polygon off by a grain size would hold grains inside it or touch none.
+  const std::string last = positions.back().substr(0, positions.back().rfind('/'));
+  const std::vector<double> p = drillsim::test::h5_doubles(h5, positions.back());
+  std::vector<double> vx(nv), vy(nv);
+  for (std::size_t v = 0; v < nv; ++v) vx[v] = p[3 * v], vy[v] = p[3 * v + 1];
+  const std::vector<double> xy = drillsim::test::h5_doubles(h5, last + "/position");
+  std::vector<double> radius = drillsim::test::h5_doubles(h5, last + "/radius");
+  if (radius.empty()) radius = drillsim::test::h5_doubles(h5, "/cut/radius");
+  REQUIRE(radius.size() * 3 == xy.size());
+  std::size_t touching = 0;
+  double min_gap_ratio = 1e300;
+  for (std::size_t i = 0; i < radius.size(); ++i) {
+    const double gap = signed_distance(vx, vy, xy[3 * i], xy[3 * i + 1]) - radius[i];
+    min_gap_ratio = std::min(min_gap_ratio, gap / radius[i]);
+    if (gap < 0.0) ++touching;
+  }
+  INFO("grains overlapping the cutter: " << touching << ", smallest gap / radius " << min_gap_ratio);
+  CHECK(touching >= 1);
+  CHECK(min_gap_ratio > -0.25);
 }
