@@ -34,7 +34,7 @@ except ImportError:  # pragma: no cover - depends on the interpreter
 
 import matplotlib
 import matplotlib.colors
-from runfiles import find_h5
+from runfiles import FigureDir, case_title, find_h5
 
 DPI = 150
 plt = None
@@ -70,27 +70,28 @@ def suffix(f):
     return "" if status == "complete" else " (incomplete run: %s)" % status
 
 
-def save(fig, out_dir, name, fmt):
-    path = os.path.join(out_dir, name + "." + fmt)
-    fig.savefig(path, dpi=DPI, bbox_inches="tight")
-    plt.close(fig)
-    print(path)
-
 
 # ---------------------------------------------------------------------------------------
 
 
-def plot_torque_curve(f, out_dir, fmt):
+def plot_torque_curve(f, out):
     g = f["torque_curve"]
     rpm = g["rpm"][()]
     wob = g["wob_N"][()]
     T = np.atleast_2d(g["tob_N_m"][()])
     S = np.atleast_2d(g["slope_N_m_s_rad"][()])
     Sfd = np.atleast_2d(g["slope_fd_N_m_s_rad"][()]) if "slope_fd_N_m_s_rad" in g else None
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    # One standard error from the force map's errors, where the run carried them.
+    Tse = np.atleast_2d(g["tob_se_N_m"][()]) if "tob_se_N_m" in g else None
+    Sse = np.atleast_2d(g["slope_se_N_m_s_rad"][()]) if "slope_se_N_m_s_rad" in g else None
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.4))
     for i, w in enumerate(wob):
         line, = a.plot(rpm, T[i] / 1e3, label="WOB %.0f kN" % (w / 1e3))
         b.plot(rpm, S[i], color=line.get_color(), label="WOB %.0f kN" % (w / 1e3))
+        if Tse is not None and Tse.shape == T.shape:
+            a.fill_between(rpm, (T[i] - Tse[i]) / 1e3, (T[i] + Tse[i]) / 1e3, color=line.get_color(), alpha=0.15, lw=0)
+        if Sse is not None and Sse.shape == S.shape:
+            b.fill_between(rpm, S[i] - Sse[i], S[i] + Sse[i], color=line.get_color(), alpha=0.15, lw=0)
         if Sfd is not None:
             b.plot(rpm, Sfd[i], "o", ms=3, mfc="none", color=line.get_color())
     if "rop" in g:
@@ -98,18 +99,47 @@ def plot_torque_curve(f, out_dir, fmt):
         for i, v in enumerate(r["rop_m_h"][()]):
             a.plot(rpm, np.atleast_2d(r["tob_N_m"][()])[i] / 1e3, "--", label="ROP %.0f m/h" % v)
             b.plot(rpm, np.atleast_2d(r["slope_N_m_s_rad"][()])[i], "--", label="ROP %.0f m/h" % v)
+    if "point" in g and "rpm" in g["point"].attrs:  # the operating point with its error bars
+        pt = g["point"]
+        r0, w0 = float(pt.attrs["rpm"]), float(pt.attrs.get("wob_N", math.nan))
+        val = lambda k: float(pt[k][()]) if k in pt else math.nan
+        lab = "operating point %.0f rpm, %.0f kN" % (r0, w0 / 1e3)
+        for ax, y, e, scale in ((a, val("tob_N_m"), val("tob_se_N_m"), 1e-3),
+                                (b, val("slope_N_m_s"), val("slope_se_N_m_s"), 1.0)):
+            if math.isfinite(y):
+                h = ax.errorbar([r0], [y * scale], yerr=[e * scale] if math.isfinite(e) else None, fmt="*", ms=13,
+                                color="gold", mec="k", ecolor="k", capsize=4, zorder=5, label=lab)
+                h[0].set_gid("operating_point")
+    # Bands far wider than the curves (a map's errors where its Fn hardly changes with depth) are
+    # cut at the axes rather than squashing every curve.
+    _band_ylim(a, T / 1e3, None if Tse is None else Tse / 1e3)
+    _band_ylim(b, S if Sfd is None else np.concatenate([S, Sfd]), Sse)
     a.set_xlabel("bit speed [rpm]")
-    a.set_ylabel("TOB [kN m]")
+    a.set_ylabel("TOB [kN\u00b7m]")
     b.set_xlabel("bit speed [rpm]")
-    b.set_ylabel("dTOB/dOmega [N m s/rad]")
+    b.set_ylabel("dTOB/d\u03a9 [N\u00b7m\u00b7s/rad]")
     b.axhline(0, color="k", lw=0.6)
     a.legend(fontsize=8)
     b.legend(fontsize=8, title="lines: implicit derivative, o: finite diff.", title_fontsize=7)
-    fig.suptitle("Torque vs RPM: %s%s" % (to_str(g.attrs.get("law", "")), suffix(f)))
-    save(fig, out_dir, "bit_torque_curve", fmt)
+    bands = " (bands: \u00b11 standard error from the force map)" if Tse is not None or Sse is not None else ""
+    fig.suptitle("Torque vs RPM: %s%s%s" % (to_str(g.attrs.get("law", "")), bands, suffix(f)))
+    out.save(fig, "bit_torque_curve")
 
 
-def plot_es(f, out_dir, fmt):
+def _band_ylim(ax, curves, se):
+    """y limits that show the curves and error bands of typical width (median), whatever the widest."""
+    c = np.asarray(curves, dtype=float)
+    c = c[np.isfinite(c)]
+    if c.size == 0 or se is None:
+        return
+    e = np.asarray(se, dtype=float)
+    e = e[np.isfinite(e)]
+    lo, hi = float(c.min()), float(c.max())
+    pad = max(0.08 * (hi - lo), 2.0 * float(np.median(e)) if e.size else 0.0, 1e-12)
+    ax.set_ylim(lo - pad, hi + pad)
+
+
+def plot_es(f, out):
     e = f["torque_curve/es"]
     rpm = e["rpm"][()]
     E = np.atleast_2d(e["E_Pa"][()])
@@ -127,10 +157,10 @@ def plot_es(f, out_dir, fmt):
     a.set_ylabel("specific energy E = 2 TOB/(a^2 d) [MPa]")
     a.legend(fontsize=7)
     a.set_title("E-S diagram" + suffix(f))
-    save(fig, out_dir, "es_diagram", fmt)
+    out.save(fig, "es_diagram")
 
 
-def plot_force_map(f, out_dir, fmt):
+def plot_force_map(f, out):
     g = f["force_map"]
     v = g["speed_m_s"][()]
     d = g["doc_m"][()] * 1e3
@@ -151,10 +181,10 @@ def plot_force_map(f, out_dir, fmt):
             a.set_ylabel("cutting speed [m/s]")
             a.set_title("%s, wear flat %.2f mm" % ("Ft" if row == 0 else "Fn", wear[k] * 1e3))
     fig.suptitle("Force map (%s runner)%s" % (to_str(g.attrs.get("runner", "?")), suffix(f)))
-    save(fig, out_dir, "force_map", fmt)
+    out.save(fig, "force_map")
 
 
-def plot_bit_compare(f, out_dir, fmt):
+def plot_bit_compare(f, out):
     g = f["bit_compare"]
     labels = strings(g["labels"])
     cols = strings(g["columns"])
@@ -196,10 +226,10 @@ def plot_bit_compare(f, out_dir, fmt):
     fig.suptitle("Bit comparison at %.0f rpm, %.0f kN%s" % (g.attrs.get("common_rpm", math.nan),
                                                           g.attrs.get("common_wob_N", math.nan) / 1e3, suffix(f)))
     fig.tight_layout()
-    save(fig, out_dir, "bit_compare", fmt)
+    out.save(fig, "bit_compare")
 
 
-def plot_resolution(f, out_dir, fmt):
+def plot_resolution(f, out):
     g = f["map_resolution"]
     cols = strings(g["columns"])
     t = np.atleast_2d(g["table"][()])
@@ -228,7 +258,7 @@ def plot_resolution(f, out_dir, fmt):
     b.set_ylabel("stability-boundary shift [rpm]")
     b.legend(fontsize=8)
     fig.suptitle("Force-map resolution against the exact law" + suffix(f))
-    save(fig, out_dir, "map_resolution", fmt)
+    out.save(fig, "map_resolution")
 
 
 PLOTS = [("bit_torque_curve", "torque_curve/rpm", plot_torque_curve),
@@ -236,6 +266,23 @@ PLOTS = [("bit_torque_curve", "torque_curve/rpm", plot_torque_curve),
          ("force_map", "force_map/speed_m_s", plot_force_map),
          ("bit_compare", "bit_compare/table", plot_bit_compare),
          ("map_resolution", "map_resolution/table", plot_resolution)]
+
+
+def write_figures(h5, out):
+    """Draw the coupling figures of an open file into out (a runfiles.FigureDir); returns True when
+    a figure failed."""
+    global plt
+    import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
+    failed = False
+    for name, needs, fn in PLOTS:
+        if needs not in h5:
+            continue
+        try:
+            fn(h5, out)
+        except Exception as e:  # keep drawing the others
+            note("%s failed: %s: %s" % (name, type(e).__name__, e))
+            failed = True
+    return failed
 
 
 def main(argv):
@@ -257,21 +304,14 @@ def main(argv):
         note("%s is not an HDF5 file: %s" % (h5, e))
         return 2
     setup(args.show)
-    out_dir = os.path.join(args.run_dir, "plots")
-    os.makedirs(out_dir, exist_ok=True)
-    code = 0
     with f:
-        for name, needs, fn in PLOTS:
-            if needs not in f:
-                continue
-            try:
-                fn(f, out_dir, args.format)
-            except Exception as e:  # keep drawing the others
-                note("%s failed: %s: %s" % (name, type(e).__name__, e))
-                code = 1
+        out = FigureDir(os.path.join(args.run_dir, "plots"), args.format, case_title(f, args.run_dir), DPI, args.show)
+        failed = write_figures(f, out)
+    for path in out.paths:
+        print(path)
     if args.show:
         plt.show()
-    return code
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

@@ -32,6 +32,7 @@ except ImportError:  # pragma: no cover - depends on the interpreter used
     sys.exit(2)
 
 import matplotlib
+from runfiles import FigureDir, case_title
 
 DPI = 150
 GROUP = "/cutter_test"
@@ -328,6 +329,21 @@ def build_figures(h5):
     return figs, failed
 
 
+def write_figures(h5, out):
+    """Draw the cutter_test figures of an open file into out (a runfiles.FigureDir); returns True
+    when a figure failed."""
+    global plt
+    import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
+    figs, failed = build_figures(h5)
+    for name, fig in figs:
+        try:
+            out.save(fig, name)
+        except Exception as exc:
+            failed = True
+            note("writing %s failed: %s: %s" % (out.path(name), type(exc).__name__, exc))
+    return failed
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="plot_cutter_test.py",
                                 description="Plot a drillsim cutter_test run into RUN_DIR/plots/.")
@@ -348,22 +364,11 @@ def main(argv=None):
         return 2
     setup_matplotlib(args.show)
     with h5py.File(path, "r") as h5:
-        figs, failed = build_figures(h5)
-    if not figs:
-        return 1 if failed else 0
-    out_dir = os.path.join(args.run_dir, "plots")
-    os.makedirs(out_dir, exist_ok=True)
-    for name, fig in figs:
-        out = os.path.join(out_dir, "%s.%s" % (name, args.format))
-        try:
-            fig.tight_layout()
-            fig.savefig(out, dpi=DPI)
-            print(out)
-        except Exception as exc:
-            failed = True
-            note("writing %s failed: %s: %s" % (out, type(exc).__name__, exc))
-        if not args.show:
-            plt.close(fig)
+        out = FigureDir(os.path.join(args.run_dir, "plots"), args.format, case_title(h5, args.run_dir), DPI,
+                        args.show)
+        failed = write_figures(h5, out)
+    for p in out.paths:
+        print(p)
     sys.stdout.flush()
     if args.show:
         if matplotlib.get_backend().lower() == "agg":

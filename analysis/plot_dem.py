@@ -32,7 +32,7 @@ except ImportError:  # pragma: no cover - depends on the interpreter used
     sys.exit(2)
 
 import matplotlib
-from runfiles import find_h5
+from runfiles import FigureDir, case_title, find_h5
 
 DPI = 150
 SCENES = ("dem_ucs", "dem_biaxial")
@@ -99,15 +99,9 @@ def label(s3):
     return "UCS" if s3 == 0 else "σ3 = %g MPa" % (s3 / 1e6)
 
 
-def save(fig, out_dir, name, fmt):
-    path = os.path.join(out_dir, name + "." + fmt)
-    fig.savefig(path, dpi=DPI, bbox_inches="tight")
-    plt.close(fig)
-    print(path)
-    return path
 
 
-def plot_stress_strain(scene, tests, out_dir, fmt):
+def plot_stress_strain(scene, tests, out):
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     for name, g, s3 in tests:
         s = Series(g["series"])
@@ -128,10 +122,10 @@ def plot_stress_strain(scene, tests, out_dir, fmt):
     ax.set_title("%s: stress–strain" % scene)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    return save(fig, out_dir, scene + "_stress_strain", fmt)
+    return out.save(fig, scene + "_stress_strain")
 
 
-def plot_volumetric(scene, tests, out_dir, fmt):
+def plot_volumetric(scene, tests, out):
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     for name, g, s3 in tests:
         s = Series(g["series"])
@@ -144,10 +138,10 @@ def plot_volumetric(scene, tests, out_dir, fmt):
     ax.set_title("%s: volumetric (area) and lateral strain" % scene)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    return save(fig, out_dir, scene + "_volumetric", fmt)
+    return out.save(fig, scene + "_volumetric")
 
 
-def plot_broken_bonds(scene, tests, out_dir, fmt):
+def plot_broken_bonds(scene, tests, out):
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     for name, g, s3 in tests:
         s = Series(g["series"])
@@ -159,10 +153,10 @@ def plot_broken_bonds(scene, tests, out_dir, fmt):
     ax.set_title("%s: bond breaks" % scene)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    return save(fig, out_dir, scene + "_broken_bonds", fmt)
+    return out.save(fig, scene + "_broken_bonds")
 
 
-def plot_breaks_map(scene, tests, out_dir, fmt):
+def plot_breaks_map(scene, tests, out):
     """Where the bonds broke (tension / shear), one panel per test: the crack pattern."""
     tests = [(n, g, s3) for n, g, s3 in tests if "breaks" in g]
     if not tests:
@@ -180,10 +174,10 @@ def plot_breaks_map(scene, tests, out_dir, fmt):
         ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, frameon=False)
     axes[0][0].set_ylabel("y [mm]")
     fig.suptitle("%s: bond breaks at the end of each test" % scene, fontsize=10)
-    return save(fig, out_dir, scene + "_breaks_map", fmt)
+    return out.save(fig, scene + "_breaks_map")
 
 
-def plot_mohr(g, out_dir, fmt):
+def plot_mohr(g, out):
     mc = g["mohr_coulomb"]
     s3 = np.asarray(mc["sigma3_Pa"][()], dtype=float).reshape(-1) / 1e6
     s1 = np.asarray(mc["sigma1_peak_Pa"][()], dtype=float).reshape(-1) / 1e6
@@ -208,7 +202,34 @@ def plot_mohr(g, out_dir, fmt):
     ax.set_title("dem_biaxial: Mohr circles at the peak and Mohr–Coulomb envelope")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left")
-    return save(fig, out_dir, "dem_biaxial_mohr", fmt)
+    return out.save(fig, "dem_biaxial_mohr")
+
+
+def write_figures(h5, out):
+    """Draw the DEM lab figures of an open file into out (a runfiles.FigureDir); returns True when a
+    figure failed."""
+    global plt
+    import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
+    failed = False
+    present = [s for s in SCENES if s in h5]
+    if not present:
+        note("%s has no DEM lab scene (%s)" % (h5.filename, ", ".join(SCENES)))
+    for scene in present:
+        tests = tests_of(h5[scene])
+        plots = [plot_stress_strain, plot_volumetric, plot_broken_bonds, plot_breaks_map]
+        for fn in plots:
+            try:
+                fn(scene, tests, out)
+            except (KeyError, ValueError, IndexError) as e:
+                note("%s: %s failed: %s" % (scene, fn.__name__, e))
+                failed = True
+        if scene == "dem_biaxial" and "mohr_coulomb" in h5[scene]:
+            try:
+                plot_mohr(h5[scene], out)
+            except (KeyError, ValueError, IndexError) as e:
+                note("dem_biaxial: plot_mohr failed: %s" % e)
+                failed = True
+    return failed
 
 
 def main(argv=None):
@@ -226,34 +247,16 @@ def main(argv=None):
         note("no HDF5 file in %s" % a.run_dir)
         return 2
     setup_matplotlib(a.show)
-    out_dir = a.out or os.path.join(a.run_dir, "plots")
     try:
         f = h5py.File(h5, "r")
     except OSError as e:
         note("%s is not an HDF5 file: %s" % (h5, e))
         return 2
-    failed = False
     with f:
-        present = [s for s in SCENES if s in f]
-        if not present:
-            note("%s has no DEM lab scene (%s)" % (h5, ", ".join(SCENES)))
-            return 0
-        os.makedirs(out_dir, exist_ok=True)
-        for scene in present:
-            tests = tests_of(f[scene])
-            plots = [plot_stress_strain, plot_volumetric, plot_broken_bonds, plot_breaks_map]
-            for fn in plots:
-                try:
-                    fn(scene, tests, out_dir, a.format)
-                except (KeyError, ValueError, IndexError) as e:
-                    note("%s: %s failed: %s" % (scene, fn.__name__, e))
-                    failed = True
-            if scene == "dem_biaxial" and "mohr_coulomb" in f[scene]:
-                try:
-                    plot_mohr(f[scene], out_dir, a.format)
-                except (KeyError, ValueError, IndexError) as e:
-                    note("dem_biaxial: plot_mohr failed: %s" % e)
-                    failed = True
+        out = FigureDir(a.out or os.path.join(a.run_dir, "plots"), a.format, case_title(f, a.run_dir), DPI, a.show)
+        failed = write_figures(f, out)
+    for path in out.paths:
+        print(path)
     if a.show:
         plt.show()
     return 1 if failed else 0

@@ -25,8 +25,7 @@ except ImportError:  # pragma: no cover
     sys.exit(2)
 
 import matplotlib
-from runfiles import columns
-from runfiles import find_h5
+from runfiles import FigureDir, case_title, columns, find_h5, text
 
 plt = None
 
@@ -44,6 +43,7 @@ def scalar(g, path):
 
 
 def plot_forces(g, out):
+    """Ft and Fn per unit length against travel, the steady window and its means +- SE."""
     s = series(g)
     x = s["travel_m"] * 1e3
     st = g["steady"]
@@ -60,24 +60,29 @@ def plot_forces(g, out):
     ax[1].set_xlabel("cutter travel [mm]")
     se_v, ds_v = scalar(st, "specific_energy_Pa"), scalar(st, "drilling_strength_Pa")
     ax[0].set_title("dem_cut: SE %.4g MPa, DS %.4g MPa, Ft/Fn %.3g" % (se_v / 1e6, ds_v / 1e6, scalar(st, "aggressiveness")))
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
-    return out
+    return out.save(fig, "dem_cut_forces")
+
+
+def unit_of(d, scale):
+    """The display unit of dataset d shown times scale (its "unit" attribute; Pa x 1e-6 -> MPa)."""
+    u = text(d.attrs.get("unit", "")) or "-"
+    return {("Pa", 1e-6): "MPa", ("N", 1e-3): "kN"}.get((u, scale), u)
 
 
 def plot_fields(g, out):
+    """Cutter-frame heat maps (seed Fig. 8, 13) with the cutter profile."""
     f = g["fields"]
     xc, yc = f["x_m"][()] * 1e3, f["y_m"][()] * 1e3
     dx = xc[1] - xc[0] if len(xc) > 1 else 1.0
     dy = yc[1] - yc[0] if len(yc) > 1 else 1.0
     ext = [xc[0] - dx / 2, xc[-1] + dx / 2, yc[0] - dy / 2, yc[-1] + dy / 2]
     px, py = f["cutter_x_m"][()] * 1e3, f["cutter_y_m"][()] * 1e3
-    maps = (("normal_force_N", "normal contact force [N per m]", 1.0, "viridis"),
-            ("relative_velocity_m_s", "relative velocity [m/s]", 1.0, "magma"),
-            ("volumetric_stress_Pa", "volumetric stress [MPa] (compression < 0)", 1e-6, "coolwarm"))
+    maps = (("normal_force_N", "mean normal force per contact", 1.0, "viridis"),
+            ("relative_velocity_m_s", "relative velocity", 1.0, "magma"),
+            ("volumetric_stress_Pa", "volumetric stress (compression < 0)", 1e-6, "coolwarm"))
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))
-    for a, (k, title, scale, cmap) in zip(ax, maps):
+    for a, (k, name, scale, cmap) in zip(ax, maps):
+        title = "%s [%s]" % (name, unit_of(f[k], scale))
         v = np.ma.masked_invalid(f[k][()] * scale)
         kw = {}
         if k == "volumetric_stress_Pa" and v.count():
@@ -91,10 +96,29 @@ def plot_fields(g, out):
         a.set_xlabel("x [mm] (cutting direction)")
         fig.colorbar(im, ax=a, shrink=0.8)
     ax[0].set_ylabel("y [mm]")
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
-    return out
+    return out.save(fig, "dem_cut_fields")
+
+
+def write_figures(h5, out):
+    """Draw the dem_cut figures of an open file into out (a runfiles.FigureDir); returns True when
+    a figure failed."""
+    global plt
+    import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
+    if "dem_cut" not in h5:
+        note("%s has no /dem_cut group" % h5.filename)
+        return False
+    g = h5["dem_cut"]
+    failed = False
+    for name, fn, need in (("dem_cut_forces", plot_forces, "series"), ("dem_cut_fields", plot_fields, "fields")):
+        if need not in g:
+            note("no /dem_cut/%s: %s skipped" % (need, name))
+            continue
+        try:
+            fn(g, out)
+        except Exception as e:  # noqa: BLE001 - report and go on with the other plot
+            note("%s failed: %s" % (name, e))
+            failed = True
+    return failed
 
 
 def main(argv=None):
@@ -117,24 +141,17 @@ def main(argv=None):
     except OSError as e:
         note("cannot open %s: %s" % (h5, e))
         return 2
-    if "dem_cut" not in f:
-        note("%s has no /dem_cut group" % h5)
-        return 2
-    g = f["dem_cut"]
-    os.makedirs(os.path.join(a.run_dir, "plots"), exist_ok=True)
-    rc = 0
-    for name, fn, need in (("dem_cut_forces", plot_forces, "series"), ("dem_cut_fields", plot_fields, "fields")):
-        if need not in g:
-            note("no /dem_cut/%s: %s skipped" % (need, name))
-            continue
-        try:
-            print(fn(g, os.path.join(a.run_dir, "plots", name + "." + a.format)))
-        except Exception as e:  # noqa: BLE001 - report and go on with the other plot
-            note("%s failed: %s" % (name, e))
-            rc = 1
+    with f:
+        if "dem_cut" not in f:
+            note("%s has no /dem_cut group" % h5)
+            return 2
+        out = FigureDir(os.path.join(a.run_dir, "plots"), a.format, case_title(f, a.run_dir), show=a.show)
+        failed = write_figures(f, out)
+    for path in out.paths:
+        print(path)
     if a.show:
         plt.show()
-    return rc
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

@@ -28,7 +28,7 @@ except ImportError:  # pragma: no cover
 
 import matplotlib
 from runfiles import columns as table
-from runfiles import find_h5
+from runfiles import FigureDir, case_title, find_h5
 from runfiles import text
 
 plt = None
@@ -85,9 +85,7 @@ def plot_trends(g, out, title):
         a.grid(alpha=0.3)
         a.legend(fontsize=7)
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    out.save(fig, "dem_cut_series_trends")
 
 
 def plot_forces(g, out, title):
@@ -117,9 +115,7 @@ def plot_forces(g, out, title):
     for a in ax:
         a.grid(alpha=0.3)
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    out.save(fig, "dem_cut_series_forces")
 
 
 def plot_fields(g, out, title):
@@ -157,10 +153,28 @@ def plot_fields(g, out, title):
             a.set_xlabel("x [mm] (cutter frame)")
             a.set_ylabel("y [mm]")
     fig.suptitle(title + " (first group)")
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
-    return True
+    out.save(fig, "dem_cut_series_fields")
+
+
+def write_figures(h5, out):
+    """Draw the dem_cut_series figures of an open file into out (a runfiles.FigureDir); returns True
+    when a figure failed."""
+    global plt
+    import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
+    if "dem_cut_series" not in h5:
+        note("%s has no /dem_cut_series group" % h5.filename)
+        return False
+    g = h5["dem_cut_series"]
+    fig = text(g.attrs.get("figure", b""))
+    title = "dem_cut_series" + (": " + fig if fig else "")
+    failed = False
+    for name, fn in (("trends", plot_trends), ("forces", plot_forces), ("fields", plot_fields)):
+        try:
+            fn(g, out, title)
+        except Exception as e:  # one failed plot does not stop the others
+            note("%s plot failed: %s" % (name, e))
+            failed = True
+    return failed
 
 
 def main(argv):
@@ -173,30 +187,17 @@ def main(argv):
     if not h5:
         note("no HDF5 file in %s" % a.run_dir)
         return 2
-    global plt
     if not a.show:
         matplotlib.use("Agg")
-    import matplotlib.pyplot as plt_mod
-    plt = plt_mod
-    plots = os.path.join(a.run_dir, "plots")
-    os.makedirs(plots, exist_ok=True)
-    rc = 0
     with h5py.File(h5, "r") as f:
         if "dem_cut_series" not in f:
             note("%s has no /dem_cut_series group" % h5)
             return 2
-        g = f["dem_cut_series"]
-        fig = text(g.attrs.get("figure", b""))
-        title = "dem_cut_series" + (": " + fig if fig else "")
-        for name, fn in (("trends", plot_trends), ("forces", plot_forces), ("fields", plot_fields)):
-            out = os.path.join(plots, "dem_cut_series_%s.%s" % (name, a.format))
-            try:
-                if fn(g, out, title) is not False:
-                    print(out)
-            except Exception as e:  # one failed plot does not stop the others
-                note("%s plot failed: %s" % (name, e))
-                rc = 1
-    return rc
+        out = FigureDir(os.path.join(a.run_dir, "plots"), a.format, case_title(f, a.run_dir), show=a.show)
+        failed = write_figures(f, out)
+    for path in out.paths:
+        print(path)
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

@@ -27,6 +27,7 @@ except ImportError:  # pragma: no cover - depends on the interpreter used
     sys.exit(2)
 
 import matplotlib
+from runfiles import FigureDir, case_title, operating_point, scene_names
 from runfiles import find_h5 as _find_h5
 
 H5_NAME = "drillsim.h5"
@@ -188,10 +189,11 @@ def pretty_unit(unit):
     if unit is None:
         return None
     nu = _norm_unit(unit)
-    return {"N m": "N\u00b7m", "kN m": "kN\u00b7m", "N m s/rad": "N\u00b7m\u00b7s/rad"}.get(nu, unit)
+    return {"N m": "N\u00b7m", "kN m": "kN\u00b7m", "N m s/rad": "N\u00b7m\u00b7s/rad", "rpm": "rpm"}.get(nu, unit)
 
 
 def label(quantity, unit):
+    unit = pretty_unit(unit)
     return "%s [%s]" % (quantity, unit) if unit else quantity
 
 
@@ -245,9 +247,29 @@ class Reader:
 
 
 class Context:
-    def __init__(self, status):
+    """What every figure of a run shares: its status and its operating point (rpm, WOB in N)."""
+
+    def __init__(self, status, point=(None, None), skip=()):
         self.status = status
         self.incomplete = status != "complete"
+        self.point = point
+        self.skip = set(skip)  # figure names not to draw
+        self.failed = False
+
+    def add(self, figs, name, func, *args):
+        """figs += (name, func(*args)) unless it returns None; a failure is noted (the run's
+        other figures are still drawn) and remembered."""
+        before = set(plt.get_fignums())
+        try:
+            fig = func(*args)
+        except Exception as exc:  # unexpected data must not take the other figures down
+            self.failed = True
+            note("%s plot failed: %s: %s" % (name, type(exc).__name__, exc))
+            for n in set(plt.get_fignums()) - before:  # the half-drawn figure
+                plt.close(n)
+            return
+        if fig is not None:
+            figs.append((name, fig))
 
     def title(self, text):
         if self.incomplete:
@@ -274,6 +296,74 @@ def check_shape(name, arr, shape):
     return True
 
 
+ROBUST_PERCENTILE = 90.0
+
+
+def growth_norm(values, q=ROBUST_PERCENTILE):
+    """A colour scale for growth rates, centred on 0, that an outlier cannot swamp: each side ends
+    at the q-th percentile of its own magnitudes, so the colours near the boundary stay apart;
+    values beyond are drawn in the end colour and the colour bar gets an arrow. A one-signed
+    field gets a symmetric scale (all stable reads as all blue). Returns (norm, extend)."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    pos, neg = v[v > 0], -v[v < 0]
+    hi = float(np.percentile(pos, q)) if pos.size else 0.0
+    lo = float(np.percentile(neg, q)) if neg.size else 0.0
+    if not (hi > 0 or lo > 0):
+        hi = lo = 1.0
+    hi, lo = (hi if hi > 0 else lo), (lo if lo > 0 else hi)
+    over = bool(pos.size) and float(pos.max()) > hi * (1 + 1e-9)
+    under = bool(neg.size) and float(neg.max()) > lo * (1 + 1e-9)
+    extend = {(True, True): "both", (True, False): "max", (False, True): "min"}.get((over, under), "neither")
+    return matplotlib.colors.TwoSlopeNorm(vmin=-lo, vcenter=0.0, vmax=hi), extend
+
+
+def growth_colorbar(fig, mappable, ax, extend, text):
+    cb = fig.colorbar(mappable, ax=ax, extend=extend)
+    cb.set_ticks(_two_slope_ticks(mappable.norm.vmin, mappable.norm.vmax))
+    cb.ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+    cb.set_label(text)
+    return cb
+
+
+def mark_operating_point(ax, ctx, wob_axis=True):
+    """The operating point as a star (WOB in kN on the y axis) or, without a WOB axis, a dashed
+    vertical line at its rpm. Returns the artist (gid "operating_point") or None."""
+    rpm, wob = ctx.point
+    if rpm is None or (wob_axis and wob is None):
+        return None
+    text = "operating point: %.4g rpm" % rpm + (", %.4g kN" % (wob / 1e3) if wob is not None else "")
+    if wob_axis:
+        (h,) = ax.plot([rpm], [wob / 1e3], marker="*", ms=16, color="gold", mec="k", mew=1.0, ls="none",
+                       label=text, zorder=6)
+    else:
+        h = ax.axvline(rpm, color="k", ls="--", lw=1.0, label=text, zorder=4)
+    h.set_gid("operating_point")
+    return h
+
+
+def unstable_point_modes(rd):
+    """(frequency_Hz, growth_rate_1_s) of the modes unstable at the operating point (may be empty)."""
+    f, _ = rd.array("/string_stability/point/modes/frequency_Hz", ndim=1, quiet=True)
+    g, _ = rd.array("/string_stability/point/modes/growth_rate_1_s", ndim=1, quiet=True)
+    if f is None or g is None or f.size != g.size:
+        return np.zeros(0), np.zeros(0)
+    u = np.isfinite(g) & (g > 0) & np.isfinite(f)
+    return f[u], g[u]
+
+
+def match_modes(freq, targets, rel_tol=0.03):
+    """Index into freq of the mode nearest each target frequency (within rel_tol), else -1."""
+    out = []
+    for ft in targets:
+        if freq.size == 0:
+            out.append(-1)
+            continue
+        k = int(np.argmin(np.abs(freq - ft)))
+        out.append(k if abs(freq[k] - ft) <= rel_tol * max(abs(ft), 1e-9) else -1)
+    return out
+
+
 def fmt_num(v, unit=""):
     s = "%.4g" % v
     return s + (" " + unit if unit else "")
@@ -288,17 +378,14 @@ def plot_string_modes(rd, ctx):
     g = rd.group("/string_modes")
     if g is None:
         return figs
-    fig = plot_mode_frequencies(rd, ctx)
-    if fig is not None:
-        figs.append(("modes", fig))
-    fig = plot_mode_shapes(rd, ctx)
-    if fig is not None:
-        figs.append(("mode_shapes", fig))
+    ctx.add(figs, "modes", plot_mode_frequencies, rd, ctx)
+    ctx.add(figs, "mode_shapes", plot_mode_shapes, rd, ctx)
     return figs
 
 
 def plot_mode_frequencies(rd, ctx):
     families = []
+    uf, ug = unstable_point_modes(rd)
     for kind, name in (("torsion", "torsional"), ("axial", "axial")):
         if rd.group("/string_modes/" + kind, quiet=True) is None:
             note("/string_modes/%s absent: no %s modes in modes plot" % (kind, name))
@@ -306,25 +393,44 @@ def plot_mode_frequencies(rd, ctx):
         f, unit = rd.array("/string_modes/%s/frequency_Hz" % kind, ndim=1)
         if f is None:
             continue
-        families.append((name, f[:N_MODES_BAR], unit or "Hz", f.size))
+        # Torsional: every mode up to the highest one unstable at the operating point.
+        hit = match_modes(f, uf) if kind == "torsion" else []
+        shown = max([min(N_MODES_BAR, f.size)] + [k + 1 + 2 for k in hit if k >= 0])
+        families.append((name, f[:min(shown, f.size)], unit or "Hz", f.size, hit))
     if not families:
         note("no mode frequencies: skipping modes plot")
         return None
     fig, axes = new_figure(ctx, "Drill-string natural frequencies", 1, len(families),
-                           figsize=(6 * len(families), 4.5))
+                           figsize=(6.5 * len(families), 4.8))
     colors = {"torsional": "tab:blue", "axial": "tab:orange"}
-    for ax, (name, f, unit, total) in zip(axes.flat, families):
+    for ax, (name, f, unit, total, hit) in zip(axes.flat, families):
         n = np.arange(1, f.size + 1)
         if f.size:
             markerline, stemlines, baseline = ax.stem(n, f, basefmt=" ")
-            plt.setp(markerline, color=colors[name])
-            plt.setp(stemlines, color=colors[name])
+            plt.setp(markerline, color=colors[name], ms=4 if f.size > 40 else 6)
+            plt.setp(stemlines, color=colors[name], lw=0.8 if f.size > 40 else 1.5)
             if f.size <= 12:
                 for i, fi in zip(n, f):
                     ax.annotate("%.3g" % fi, (i, fi), textcoords="offset points", xytext=(0, 5),
                                 ha="center", fontsize=7)
         else:
             no_data(ax, "no modes")
+        if name == "torsional" and uf.size:
+            first = True
+            for k, fu, gu in zip(hit, uf, ug):
+                lab = "unstable at the operating point" if first else None
+                if 0 <= k < f.size:
+                    h, = ax.plot([k + 1], [f[k]], "o", ms=9, mfc="none", mec="tab:red", mew=1.8, label=lab)
+                    ax.annotate("%.4g Hz\n+%.3g 1/s" % (fu, gu), (k + 1, f[k]), textcoords="offset points",
+                                xytext=(-8, 6), ha="right", fontsize=7, color="tab:red")
+                else:  # not among the written modes: a line at its frequency says so
+                    h = ax.axhline(fu, color="tab:red", ls="--", lw=1.0, label=lab)
+                    ax.annotate("%.4g Hz, +%.3g 1/s: above the %d written modes" % (fu, gu, total),
+                                (0.98, fu), xycoords=("axes fraction", "data"), textcoords="offset points",
+                                xytext=(0, 3), ha="right", fontsize=7, color="tab:red")
+                h.set_gid("unstable_mode")
+                first = False
+            ax.legend(fontsize=8, loc="upper left")
         shown = "first %d of %d" % (f.size, total) if total > f.size else "%d modes" % total
         ax.set_title("%s modes (%s)" % (name.capitalize(), shown))
         ax.set_xlabel("mode number [-]")
@@ -332,6 +438,19 @@ def plot_mode_frequencies(rd, ctx):
         ax.set_ylim(bottom=0)
         ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     return fig
+
+
+def _signed_shape(phi, z):
+    """Shape scaled to max|phi| = 1, positive at the deepest node (the bit) when it moves there;
+    None for a zero or invalid shape."""
+    peak = np.nanmax(np.abs(phi)) if phi.size else 0.0
+    if not np.isfinite(peak) or peak == 0.0:
+        return None
+    phi = phi / peak
+    deepest = int(np.nanargmax(z))
+    if phi[deepest] < -1e-12 or (abs(phi[deepest]) <= 1e-12 and phi[np.nanargmax(np.abs(phi))] < 0):
+        phi = -phi
+    return phi
 
 
 def plot_mode_shapes(rd, ctx):
@@ -352,35 +471,65 @@ def plot_mode_shapes(rd, ctx):
                  % (base, z.size, nfree))
         z = np.arange(nfree, dtype=float)
         depth_label = "free node index [-] (depth order)"
-    k = min(N_MODE_SHAPES, m)
-    if k == 0:
+    if m == 0:
         note("%s/shapes has no modes: skipping mode_shapes plot" % base)
         return None
-    fig, axes = new_figure(ctx, "First %d torsional mode shapes" % k, figsize=(6.5, 7))
-    ax = axes[0, 0]
-    for j in range(k):
-        phi = shapes[:, j].astype(float)
-        peak = np.nanmax(np.abs(phi)) if phi.size else 0.0
-        if not np.isfinite(peak) or peak == 0.0:
+    # The first modes, then every mode unstable at the operating point (thick).
+    uf, ug = unstable_point_modes(rd)
+    hit = match_modes(freq, uf) if freq is not None else [-1] * uf.size
+    unstable = {k: g for k, g in zip(hit, ug) if 0 <= k < m}
+    missing = [fu for k, fu in zip(hit, uf) if not 0 <= k < m]
+    first = min(N_MODE_SHAPES if not unstable else 3, m)
+    chosen = sorted(set(range(first)) | set(unstable))
+    drawn = []
+    for j in chosen:
+        phi = _signed_shape(shapes[:, j].astype(float), z)
+        if phi is None:
             note("torsional mode %d has a zero/invalid shape: skipped" % (j + 1))
             continue
-        phi = phi / peak
-        # Sign convention: positive at the deepest node (the bit) when it moves there.
-        deepest = int(np.nanargmax(z))
-        if phi[deepest] < -1e-12 or (abs(phi[deepest]) <= 1e-12 and phi[np.nanargmax(np.abs(phi))] < 0):
-            phi = -phi
-        lab = "mode %d" % (j + 1)
-        if freq is not None and j < freq.size:
-            lab += ": %.4g %s" % (freq[j], funit or "Hz")
-        ax.plot(phi, z, lw=1.6, label=lab)
-    ax.axvline(0.0, color="0.3", lw=0.8)
-    ax.set_xlim(-1.1, 1.1)
-    ax.invert_yaxis()  # depth increases downwards
-    ax.set_xlabel("normalised twist \u03c6 / max|\u03c6| [-]")
-    ax.set_ylabel(depth_label)
-    ax.set_title("surface at top, bit at bottom")
-    ax.legend(loc="best", fontsize=8)
+        drawn.append((j, phi))
+    # Unstable modes of a BHA are local: a second panel on the depths where they move.
+    zoom = None
+    moving = [np.abs(phi) > 0.05 for j, phi in drawn if j in unstable]
+    if moving:
+        sel = np.any(moving, axis=0)
+        z0, z1 = float(np.min(z[sel])), float(np.max(z[sel]))
+        if z1 - z0 < 0.5 * (np.max(z) - np.min(z)):
+            pad = 0.05 * (z1 - z0) + 1e-9
+            zoom = (max(z0 - pad, float(np.min(z))), min(z1 + pad, float(np.max(z))))
+    title = "Torsional mode shapes"
+    if unstable:
+        title += " (thick: unstable at the operating point)"
+    if missing:
+        title += "\nunstable mode%s at %s Hz not among the %d written shapes" % (
+            "s" if len(missing) > 1 else "", ", ".join("%.4g" % x for x in missing), m)
+    ncols = 2 if zoom else 1
+    fig, axes = new_figure(ctx, title, 1, ncols, figsize=(6.5 * ncols, 7.5))
+    for c, ax in enumerate(axes[0]):
+        for j, phi in drawn:
+            lab = "mode %d" % (j + 1)
+            if freq is not None and j < freq.size:
+                lab += ": %.4g %s" % (freq[j], funit or "Hz")
+            if j in unstable:
+                lab += ", +%.3g 1/s" % unstable[j]
+            h, = ax.plot(phi, z, lw=2.6 if j in unstable else 1.2, label=lab)
+            if j in unstable:
+                h.set_gid("unstable_mode")
+        ax.axvline(0.0, color="0.3", lw=0.8)
+        ax.set_xlim(-1.1, 1.1)
+        if c == 1:
+            ax.set_ylim(zoom[1], zoom[0])
+            ax.set_title("zoom on the unstable mode%s" % ("s" if len(unstable) > 1 else ""))
+        else:
+            ax.invert_yaxis()  # depth increases downwards
+            ax.set_title("surface at top, bit at bottom")
+            if zoom:
+                ax.axhspan(zoom[0], zoom[1], color="0.85", lw=0, zorder=0)
+        ax.set_xlabel("normalised twist \u03c6 / max|\u03c6| [-]")
+        ax.set_ylabel(depth_label)
+    axes[0, -1].legend(loc="best", fontsize=8)
     return fig
+
 
 
 # ---------------------------------------------------------------------------------------
@@ -392,15 +541,17 @@ def plot_string_stability(rd, ctx):
     if rd.group("/string_stability") is None:
         return figs
     for sub, name, func in (("torque_curve", "torque_curve", plot_torque_curve),
+                            ("campbell", "campbell", plot_campbell),
                             ("map", "stability_map", plot_stability_map),
                             ("map", "p_unstable", plot_p_unstable),
                             ("point", "stability_point", plot_stability_point)):
+        if name in ctx.skip:
+            note("%s: drawn from the torque_curve scene instead (the same law)" % name)
+            continue
         if rd.group("/string_stability/" + sub, quiet=True) is None:
             note("/string_stability/%s absent: skipping %s plot" % (sub, name))
             continue
-        fig = func(rd, ctx)
-        if fig is not None:
-            figs.append((name, fig))
+        ctx.add(figs, name, func, rd, ctx)
     return figs
 
 
@@ -424,6 +575,12 @@ def plot_torque_curve(rd, ctx):
     slope, slope_unit = rd.array(base + "/slope_N_m_s_rad", ndim=2)
     if slope is not None and not check_shape(base + "/slope_N_m_s_rad", slope, tob.shape):
         slope = None
+    tob_se, _ = rd.array(base + "/tob_se_N_m", ndim=2, quiet=True)
+    slope_se, _ = rd.array(base + "/slope_se_N_m_s_rad", ndim=2, quiet=True)
+    tob_se = tob_se if tob_se is not None and tob_se.shape == tob.shape else None
+    if tob_se is not None:
+        tob_se = convert(tob_se, tob_unit, "torque_kNm", base + "/tob_se_N_m")[0]
+    slope_se = slope_se if slope_se is not None and slope is not None and slope_se.shape == slope.shape else None
     wob_kN, wob_u = convert(wob, wob_unit, "force_kN", base + "/wob_N")
     tob_d, tob_u = convert(tob, tob_unit, "torque_kNm", base + "/tob_N_m")
     order = np.argsort(rpm)
@@ -436,9 +593,20 @@ def plot_torque_curve(rd, ctx):
         lab = "%.4g %s" % (wob_kN[i], wob_u)
         axes[0, 0].plot(x, tob_d[i, order], "-", marker="." if x.size < 40 else None,
                         color=colors[i], label=lab)
+        if tob_se is not None:  # one standard error from the force map's errors
+            se = tob_se[i, order]
+            axes[0, 0].fill_between(x, tob_d[i, order] - se, tob_d[i, order] + se, color=colors[i],
+                                    alpha=0.15, lw=0)
         if slope is not None:
             axes[0, 1].plot(x, slope[i, order], "-", color=colors[i], label=lab)
-    xlab = label("rotary speed", rpm_unit or "rpm")
+            if slope_se is not None:
+                axes[0, 1].fill_between(x, slope[i, order] - slope_se[i, order],
+                                        slope[i, order] + slope_se[i, order], color=colors[i], alpha=0.15, lw=0)
+    for ax in axes[0]:
+        mark_operating_point(ax, ctx, wob_axis=False)
+    if tob_se is not None or slope_se is not None:
+        fig.suptitle(fig._suptitle.get_text() + " (bands: \u00b11 standard error from the force map)")
+    xlab = label("bit speed", rpm_unit or "rpm")
     ax = axes[0, 0]
     ax.set_title("Torque on bit")
     ax.set_xlabel(xlab)
@@ -454,6 +622,8 @@ def plot_torque_curve(rd, ctx):
         ax.axhline(0.0, color="k", lw=0.8)
     if wob.size <= 12:
         axes[0, 0].legend(title="WOB", fontsize=8, title_fontsize=8, loc="best")
+    elif ctx.point[0] is not None:
+        axes[0, 0].legend(fontsize=8, loc="best")
     else:
         sm = matplotlib.cm.ScalarMappable(
             cmap=matplotlib.colors.ListedColormap(cmap(np.linspace(0.0, 0.9, 256))), norm=wnorm)
@@ -488,6 +658,86 @@ def _zero_contour(ax, x, y, field, style, name):
     return matplotlib.lines.Line2D([], [], color="k", linestyle=style, lw=1.6)
 
 
+def plot_campbell(rd, ctx):
+    """Campbell-type diagram: damped frequency and growth rate of each mode against rpm at one WOB,
+    the operating rpm and the modes unstable there marked."""
+    base = "/string_stability/campbell"
+    rpm, rpm_unit = rd.array(base + "/rpm", ndim=1)
+    fr, fr_unit = rd.array(base + "/frequency_Hz", ndim=2)
+    gr, gr_unit = rd.array(base + "/growth_rate_1_s", ndim=2)
+    if rpm is None or fr is None or gr is None:
+        note("skipping campbell plot")
+        return None
+    if not check_shape(base + "/frequency_Hz", fr, (rpm.size, fr.shape[1])) or \
+            not check_shape(base + "/growth_rate_1_s", gr, fr.shape):
+        return None
+    wob, _ = rd.scalar(base + "/wob_N")
+    order = np.argsort(rpm)
+    rpm, fr, gr = rpm[order], fr[order], gr[order]
+    n, m = fr.shape
+    ok = np.isfinite(fr) & np.isfinite(gr)
+    if not ok.any():
+        note("%s: no finite mode: skipping campbell plot" % base)
+        return None
+    unstable = ok & (gr > 0)
+    title = "Campbell diagram: damped frequency and growth rate of each mode"
+    if wob is not None:
+        title += " at WOB %.4g kN" % (wob / 1e3)
+    fig, axes = new_figure(ctx, title, 2, 1, figsize=(10, 9), sharex=True,
+                           gridspec_kw={"height_ratios": [3, 2]}, layout="constrained")
+    ax, bx = axes[0, 0], axes[1, 0]
+    R = np.broadcast_to(rpm[:, None], fr.shape)
+    for j in range(m):
+        ax.plot(rpm, fr[:, j], "-", color="0.8", lw=0.7, zorder=1)
+    norm, extend = growth_norm(gr[ok])
+    dense = ok.sum() > 1500
+    sc = ax.scatter(R[ok], fr[ok], c=gr[ok], cmap="RdBu_r", norm=norm, s=6 if dense else 14, lw=0, zorder=2)
+    growth_colorbar(fig, sc, [ax, bx], extend, label("growth rate (>0 unstable)", gr_unit or "1/s"))
+    if unstable.any():
+        ax.scatter(R[unstable], fr[unstable], s=30 if dense else 46, facecolors="none", edgecolors="k", lw=0.9,
+                   zorder=3, label="unstable (growth > 0)")
+    uf, ug = unstable_point_modes(rd)
+    rpm0 = ctx.point[0]
+    if rpm0 is not None and uf.size:
+        h, = ax.plot(np.full(uf.size, rpm0), uf, "*", ms=13, color="gold", mec="k", ls="none", zorder=5,
+                     label="unstable at the operating point")
+        for fu, gu in zip(uf, ug):
+            ax.annotate(" %.4g Hz, +%.3g 1/s" % (fu, gu), (rpm0, fu), fontsize=7, va="bottom")
+    ax.set_ylim(0, float(np.nanmax(fr[ok])) * 1.05)
+    ax.set_ylabel(label("damped frequency Im \u03bb / 2\u03c0", fr_unit or "Hz"))
+    ax.set_title("Frequency of each mode (colour: its growth rate)", fontsize=10)
+
+    # Growth of each mode: the modes unstable somewhere in colour, the others grey.
+    ever = [j for j in range(m) if unstable[:, j].any()]
+    for j in range(m):
+        if j not in ever:
+            bx.plot(rpm, gr[:, j], "-", color="0.75", lw=0.7)
+    for k, j in enumerate(ever):
+        fm = float(np.nanmedian(fr[:, j]))
+        bx.plot(rpm, gr[:, j], "-", lw=1.8, color="C%d" % (k % 10), label="mode at %.4g Hz" % fm)
+    bx.axhline(0.0, color="k", lw=0.9)
+    top = float(np.nanmax(gr[ok]))
+    lin = max(top, 0.0) * 1.2 or float(np.nanmedian(np.abs(gr[ok]))) or 1.0
+    if float(np.nanmin(gr[ok])) < -10.0 * lin:  # heavily damped modes would squash the unstable ones
+        bx.set_yscale("symlog", linthresh=lin)
+        bx.set_ylabel(label("growth rate Re \u03bb", gr_unit or "1/s") + " (symlog)")
+    else:
+        bx.set_ylabel(label("growth rate Re \u03bb", gr_unit or "1/s"))
+    y0, y1 = bx.get_ylim()
+    if y1 > 0:
+        bx.axhspan(0.0, y1, color="tab:red", alpha=0.07, lw=0)
+        bx.set_ylim(y0, y1)
+    bx.set_title("Growth rate of each mode (grey: stable over the whole range)", fontsize=10)
+    bx.set_xlabel(label("rotary speed", rpm_unit or "rpm"))
+    for a in (ax, bx):
+        mark_operating_point(a, ctx, wob_axis=False)
+    if len(ever) <= 12:
+        bx.legend(fontsize=7, loc="best", ncol=2 if len(ever) > 4 else 1)
+    ax.legend(fontsize=8, loc="best", framealpha=0.9)
+    ax.set_xlim(float(rpm[0]), float(rpm[-1]))
+    return fig
+
+
 def plot_stability_map(rd, ctx):
     base = "/string_stability/map"
     rpm, rpm_unit = rd.array(base + "/rpm", ndim=1)
@@ -505,78 +755,111 @@ def plot_stability_map(rd, ctx):
     hohl, _ = rd.array(base + "/hohl_max_growth_1_s", ndim=2)
     if hohl is not None and not check_shape(base + "/hohl_max_growth_1_s", hohl, shape):
         hohl = None
+    pun, _ = rd.array(base + "/p_unstable", ndim=2, quiet=True)
+    if pun is not None and pun.shape != shape:
+        pun = None
     wob_kN, wob_u = convert(wob, wob_unit, "force_kN", base + "/wob_N")
-    rpm_s, wob_s, (grow, freq, hohl) = _sorted_grid(rpm, wob_kN, grow, freq, hohl)
+    rpm_s, wob_s, (grow, freq, hohl, pun) = _sorted_grid(rpm, wob_kN, grow, freq, hohl, pun)
     grow_u = grow_unit or "1/s"
     freq_u = freq_unit or "Hz"
     xlab = label("rotary speed", rpm_unit or "rpm")
     ylab = label("WOB", wob_u)
+    unstable = np.isfinite(grow) & (grow > 0)
     if freq is not None:
-        unstable = np.isfinite(grow) & (grow > 0)
-        freq_unstable = np.ma.masked_where(~unstable | ~np.isfinite(freq), freq)
+        oscillating = np.isfinite(freq) & (freq > 0)
+        freq_unstable = np.ma.masked_where(~unstable | ~oscillating, freq)
+        real_unstable = unstable & np.isfinite(freq) & (freq == 0)
     else:
-        freq_unstable = None
+        freq_unstable, real_unstable = None, np.zeros_like(unstable)
 
     if rpm.size == 1 or wob.size == 1:
         return _stability_lines(ctx, rpm_s, wob_s, grow, hohl, freq_unstable, xlab, ylab,
                                 rpm_unit or "rpm", wob_u, grow_u, freq_u)
 
-    fig, axes = new_figure(ctx, "Stability map", 1, 2, figsize=(13, 5.2))
+    fig, axes = new_figure(ctx, "Stability map", 1, 2, figsize=(14, 5.6))
     for ax in axes.flat:
         ax.grid(False)  # a grid over a colour map hides it
     ax = axes[0, 0]
-    finite = grow[np.isfinite(grow)]
-    if finite.size == 0:
+    handles, names = [], []
+    if not np.isfinite(grow).any():
         no_data(ax, "growth rate is all NaN")
     else:
-        lo, hi = float(finite.min()), float(finite.max())
-        span = max(abs(lo), abs(hi), 1e-12)
-        if lo < 0.0 < hi:
-            vmin, vmax = lo, hi
-        else:  # one-signed map: symmetric scale, so "all stable" reads as all blue
-            vmin, vmax = -span, span
-        norm = matplotlib.colors.TwoSlopeNorm(vcenter=0.0, vmin=vmin, vmax=vmax)
-        pm = ax.pcolormesh(rpm_s, wob_s, np.ma.masked_invalid(grow), shading="nearest",
-                           cmap="RdBu_r", norm=norm)
-        cb = fig.colorbar(pm, ax=ax)
-        cb.set_ticks(_two_slope_ticks(vmin, vmax))
-        cb.ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
-        cb.set_label(label("max growth rate (>0 unstable)", grow_u))
-        handles, names = [], []
+        norm, extend = growth_norm(grow)
+        pm = ax.pcolormesh(rpm_s, wob_s, np.ma.masked_invalid(grow), shading="nearest", cmap="RdBu_r", norm=norm)
+        growth_colorbar(fig, pm, ax, extend, label("max growth rate (>0 unstable)", grow_u)
+                        + ("; arrows: beyond the %gth percentile" % ROBUST_PERCENTILE if extend != "neither" else ""))
         h = _zero_contour(ax, rpm_s, wob_s, grow, "solid", "eigenvalue")
         if h is not None:
             handles.append(h)
-            names.append("eigenvalues")
+            names.append("growth = 0 (eigenvalues)")
         if hohl is not None:
             h = _zero_contour(ax, rpm_s, wob_s, hohl, "dashed", "Hohl")
             if h is not None:
                 handles.append(h)
-                names.append("Hohl criterion")
-        if handles:
-            ax.legend(handles, names, title="growth = 0", fontsize=8, title_fontsize=8,
-                      loc="best", framealpha=0.85)
+                names.append("growth = 0 (Hohl criterion)")
+        h = _p_contours(ax, rpm_s, wob_s, pun)
+        if h is not None:
+            handles.append(h)
+            names.append("P(unstable) = 0.05, 0.5, 0.95")
+    h = mark_operating_point(ax, ctx)
+    if h is not None:
+        handles.append(h)
+        names.append(h.get_label())
+    if handles:
+        ax.legend(handles, names, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
     ax.set_title("Largest modal growth rate")
     ax.set_xlabel(xlab)
     ax.set_ylabel(ylab)
 
     ax = axes[0, 1]
+    handles = []
     if freq_unstable is None:
         no_data(ax, "frequency_Hz absent")
-    elif freq_unstable.count() == 0:
+    elif freq_unstable.count() == 0 and not real_unstable.any():
         no_data(ax, "no unstable operating point in the map")
     else:
-        pm = ax.pcolormesh(rpm_s, wob_s, freq_unstable, shading="nearest", cmap="viridis")
-        cb = fig.colorbar(pm, ax=ax)
-        cb.set_label(label("frequency of most unstable mode", freq_u))
+        if freq_unstable.count():
+            fpos = freq_unstable.compressed()
+            fnorm = (matplotlib.colors.LogNorm(vmin=float(fpos.min()), vmax=float(fpos.max()))
+                     if fpos.max() > 10 * fpos.min() else None)
+            pm = ax.pcolormesh(rpm_s, wob_s, freq_unstable, shading="nearest", cmap="viridis", norm=fnorm)
+            cb = fig.colorbar(pm, ax=ax)
+            cb.set_label(label("frequency of the most unstable mode", freq_u))
+        if real_unstable.any():
+            # The least stable eigenvalue is real there: a non-oscillatory divergence, 0 Hz.
+            ax.pcolormesh(rpm_s, wob_s, np.ma.masked_where(~real_unstable, np.ones_like(grow)), shading="nearest",
+                          cmap=matplotlib.colors.ListedColormap(["0.55"]))
+            handles.append(matplotlib.patches.Patch(facecolor="0.55",
+                                                    label="0 Hz: a real eigenvalue > 0 (non-oscillatory)"))
         data = np.ma.masked_invalid(grow)
         if data.count() and data.min() < 0.0 < data.max():
             ax.contour(rpm_s, wob_s, data, levels=[0.0], colors="k", linewidths=1.2)
+    handles.append(matplotlib.patches.Patch(facecolor="white", edgecolor="0.6", label="stable (growth < 0)"))
+    h = mark_operating_point(ax, ctx)
+    if h is not None:
+        handles.append(h)
+    ax.legend(handles=handles, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
     ax.set_xlim(axes[0, 0].get_xlim())
     ax.set_ylim(axes[0, 0].get_ylim())
     ax.set_title("Frequency of the most unstable mode (growth > 0 only)")
     ax.set_xlabel(xlab)
     ax.set_ylabel(ylab)
     return fig
+
+
+def _p_contours(ax, x, y, p, color="tab:purple"):
+    """P(unstable) = 0.05, 0.5, 0.95 as thin labelled contours; a legend handle or None."""
+    if p is None:
+        return None
+    data = np.ma.masked_invalid(p)
+    levels = [lv for lv in (0.05, 0.5, 0.95) if data.count() and data.min() < lv < data.max()]
+    if not levels:
+        return None
+    styles = {0.05: "dotted", 0.5: "solid", 0.95: "dashed"}
+    cs = ax.contour(x, y, data, levels=levels, colors=color, linewidths=1.0,
+                    linestyles=[styles[lv] for lv in levels])
+    ax.clabel(cs, fmt="p=%.2f", fontsize=7)
+    return matplotlib.lines.Line2D([], [], color=color, lw=1.0)
 
 
 def plot_p_unstable(rd, ctx):
@@ -600,20 +883,16 @@ def plot_p_unstable(rd, ctx):
     pm = ax.pcolormesh(rpm_s, wob_s, np.ma.masked_invalid(p), shading="nearest", cmap="RdBu_r", vmin=0.0, vmax=1.0)
     cb = fig.colorbar(pm, ax=ax)
     cb.set_label("p_unstable [-]")
-    data = np.ma.masked_invalid(p)
-    levels = [lv for lv in (0.05, 0.5, 0.95) if data.count() and data.min() < lv < data.max()]
-    if levels:
-        cs = ax.contour(rpm_s, wob_s, data, levels=levels, colors="k", linewidths=1.0,
-                        linestyles=["dotted", "solid", "dashed"][:len(levels)])
-        ax.clabel(cs, fmt="%.2f", fontsize=8)
-    pt = rd.group("/string_stability/point", quiet=True)
-    if pt is not None:
-        r0, w0, p0 = attr_float(pt, "rpm"), attr_float(pt, "wob_N"), attr_float(pt, "p_unstable")
-        if r0 is not None and w0 is not None:
-            w0_kN, _ = convert(np.array([w0]), "N", "force_kN", "/string_stability/point wob_N")
-            ax.plot([r0], [w0_kN[0]], marker="*", markersize=14, color="gold", markeredgecolor="k", linestyle="none",
-                    label="operating point" + ("" if p0 is None else " (p = %.2f)" % p0))
-            ax.legend(loc="best", fontsize=8, framealpha=0.85)
+    _p_contours(ax, rpm_s, wob_s, p, color="k")
+    h = mark_operating_point(ax, ctx)
+    if h is not None:
+        p0 = attr_float(rd.group("/string_stability/point", quiet=True), "p_unstable") \
+            if rd.group("/string_stability/point", quiet=True) is not None else None
+        if p0 is None:
+            p0, _ = rd.scalar("/string_stability/point/p_unstable")
+        if p0 is not None:
+            h.set_label(h.get_label() + " (p = %.2f)" % p0)
+        ax.legend(loc="best", fontsize=8, framealpha=0.85)
     ax.set_title("P(unstable) given the force map's errors")
     ax.set_xlabel(label("rotary speed", rpm_unit or "rpm"))
     ax.set_ylabel(label("WOB", wob_u))
@@ -638,6 +917,8 @@ def _stability_lines(ctx, rpm, wob_kN, grow, hohl, freq_unstable, xlab, ylab, rp
     if hohl is not None:
         ax.plot(x, take(hohl), "--", color="tab:red", label="Hohl criterion")
     ax.axhline(0.0, color="0.3", lw=0.8)
+    if wob_kN.size == 1:
+        mark_operating_point(ax, ctx, wob_axis=False)
     ax.set_title("Largest modal growth rate (>0 unstable)")
     ax.set_xlabel(xl)
     ax.set_ylabel(label("max growth rate", grow_u))
@@ -659,9 +940,8 @@ def _stability_lines(ctx, rpm, wob_kN, grow, hohl, freq_unstable, xlab, ylab, rp
 
 def plot_stability_point(rd, ctx):
     base = "/string_stability/point"
-    g = rd.group(base)
-    rpm = attr_float(g, "rpm")
-    wob = attr_float(g, "wob_N")
+    rd.group(base)
+    rpm, wob = ctx.point
     eig, eig_unit = rd.array(base + "/eigenvalues", ndim=2)
     if eig is not None and eig.shape[1] != 2:
         note("%s/eigenvalues has shape %s, expected (k, 2): ignored" % (base, eig.shape))
@@ -789,7 +1069,7 @@ def read_series(rd):
 
 def read_metrics(rd):
     names = ["dominant_frequency_Hz", "amplitude_rad_s", "stick_fraction", "growth_rate_fit_1_s",
-             "growth_rate_predicted_1_s", "metrics_start_s"]
+             "growth_rate_predicted_1_s", "metrics_start_s", "growth_start_s", "growth_end_s"]
     out = {}
     if rd.group("/string_time/metrics", quiet=True) is None:
         note("/string_time/metrics absent: plots without metrics")
@@ -808,15 +1088,10 @@ def plot_string_time(rd, ctx):
     metrics = read_metrics(rd)
     series = read_series(rd)
     if series is not None:
-        fig = plot_time_series(series, metrics, ctx)
-        if fig is not None:
-            figs.append(("time_series", fig))
-        fig = plot_time_zoom(series, metrics, ctx)
-        if fig is not None:
-            figs.append(("time_zoom", fig))
-    fig = plot_spectrum(rd, metrics, ctx)
-    if fig is not None:
-        figs.append(("spectrum", fig))
+        for name, func in (("time_series", plot_time_series), ("time_zoom", plot_time_zoom),
+                           ("torque_time", plot_torque_time), ("spectrogram", plot_spectrogram)):
+            ctx.add(figs, name, func, series, metrics, ctx)
+    ctx.add(figs, "spectrum", plot_spectrum, rd, metrics, ctx)
     return figs
 
 
@@ -846,8 +1121,8 @@ def plot_time_series(s, metrics, ctx):
 
     if s.has("omega_bit_rad_s") or s.has("omega_top_rad_s"):
         u = s.get("omega_bit_rad_s")[1] if s.has("omega_bit_rad_s") else s.get("omega_top_rad_s")[1]
-        panels.append((speed_panel, label("rotary speed", convert([0.0], u, "rpm", "speed")[1]),
-                       "Rotary speed at bit and top"))
+        panels.append((speed_panel, label("speed", convert([0.0], u, "rpm", "speed")[1]),
+                       "Bit and top-drive speed"))
     else:
         note("series has no omega columns: no speed panel")
 
@@ -863,7 +1138,20 @@ def plot_time_series(s, metrics, ctx):
         panels.append((lambda ax: ax.plot(t, vv, lw=1.0, color=color),
                        label(quantity, du), title))
 
-    simple_panel("tob_N_m", "torque_kNm", "TOB", "Torque on bit", "tab:green")
+    def torque_panel(ax):
+        for col, name, style, color in (("tob_N_m", "bit (TOB)", "-", "tab:green"),
+                                        ("top_torque_N_m", "surface", "--", "tab:olive")):
+            v, u = s.get(col)
+            if v is not None:
+                ax.plot(t, convert(v, u, "torque_kNm", "series column " + col)[0], style, lw=1.0,
+                        color=color, label=name)
+
+    if s.has("tob_N_m") or s.has("top_torque_N_m"):
+        u = s.get("tob_N_m")[1] if s.has("tob_N_m") else s.get("top_torque_N_m")[1]
+        panels.append((torque_panel, label("torque", convert([0.0], u, "torque_kNm", "torque")[1]),
+                       "Torque at the bit and at the surface"))
+    else:
+        note("series has no tob_N_m column: no torque panel")
     v, u = s.get("doc_m")
     if v is not None:
         vv, du = convert(v, u, "mm", "series column doc_m")
@@ -925,9 +1213,135 @@ def plot_time_zoom(s, metrics, ctx):
     ax.axhline(0.0, color="0.3", lw=0.6)
     ax.set_xlim(t[sel][0], t[sel][-1])
     ax.set_xlabel(label("time", t_unit or "s"))
-    ax.set_ylabel(label("rotary speed", vu))
+    ax.set_ylabel(label("speed", vu))
     ax.set_title("period 1/f = %.4g s" % (1.0 / f), fontsize=10)
     ax.legend(fontsize=8, loc="upper right")
+    return fig
+
+
+def plot_torque_time(s, metrics, ctx):
+    """Surface (top-drive) and bit torque against time: the whole run, and its last periods."""
+    t, t_unit = s.get("t_s")
+    tob, tob_u = s.get("tob_N_m")
+    top, top_u = s.get("top_torque_N_m")
+    if t is None or top is None or tob is None:
+        note("series lacks t_s, tob_N_m or top_torque_N_m: skipping torque_time plot")
+        return None
+    tob_d, unit = convert(tob, tob_u, "torque_kNm", "series column tob_N_m")
+    top_d, _ = convert(top, top_u, "torque_kNm", "series column top_torque_N_m")
+    f = metrics.get("dominant_frequency_Hz", (None, None))[0]
+    zoom = f is not None and f > 0 and t[-1] - 2 * N_ZOOM_PERIODS / f > t[0]
+    fig, axes = new_figure(ctx, "Surface and bit torque", 2 if zoom else 1, 1,
+                           figsize=(10, 7.5 if zoom else 4.5))
+    spans = [(t[0], t[-1], "whole run")]
+    if zoom:
+        spans.append((t[-1] - 2 * N_ZOOM_PERIODS / f, t[-1], "last %d periods of f = %.4g Hz" % (2 * N_ZOOM_PERIODS, f)))
+    for ax, (t0, t1, what) in zip(axes[:, 0], spans):
+        sel = (t >= t0) & (t <= t1)
+        ax.plot(t[sel], tob_d[sel], lw=1.0, color="tab:green", label="bit (TOB)")
+        ax.plot(t[sel], top_d[sel], lw=1.4, color="tab:olive", ls="--", label="surface (top drive)")
+        ax.set_xlim(t0, t1)
+        ax.set_ylabel(label("torque", unit))
+        ax.set_xlabel(label("time", t_unit or "s"))
+        rng = lambda v: float(np.ptp(v[sel])) if sel.any() else 0.0
+        ax.set_title("%s: peak-to-peak bit %.3g, surface %.3g %s" % (what, rng(tob_d), rng(top_d), unit), fontsize=10)
+        ax.legend(fontsize=8, loc="best")
+    return fig
+
+
+def stft_amplitude(x, fs, nper, step, pad=4):
+    """Short-time amplitude spectrum of x: Hann windows of nper samples every step samples, each
+    segment's straight-line trend removed (a drifting or growing mean would leak into the low
+    frequencies), zero-padded to pad*nper. Returns window centres [samples], frequencies [Hz],
+    amplitude (unit of x; a sinusoid of amplitude A reads A)."""
+    w = np.hanning(nper)
+    starts = np.arange(0, x.size - nper + 1, step)
+    seg = np.lib.stride_tricks.sliding_window_view(x, nper)[starts]
+    u = np.linspace(-1.0, 1.0, nper)
+    seg = seg - seg.mean(axis=1, keepdims=True)
+    seg = seg - np.outer(seg @ u / (u @ u), u)
+    amp = 2.0 * np.abs(np.fft.rfft(seg * w, n=pad * nper, axis=1)) / w.sum()
+    return starts + nper / 2.0, np.fft.rfftfreq(pad * nper, 1.0 / fs), amp
+
+
+def plot_spectrogram(s, metrics, ctx):
+    """Spectrogram of the bit speed (HFTO onset), and the amplitude at the dominant frequency on a
+    log scale against time with the predicted growth rate as a slope."""
+    t, t_unit = s.get("t_s")
+    wb, wb_u = s.get("omega_bit_rad_s")
+    if t is None or wb is None:
+        note("series lacks t_s or omega_bit_rad_s: skipping spectrogram plot")
+        return None
+    v, v_u = convert(wb, wb_u, "rpm", "series column omega_bit_rad_s")
+    ok = np.isfinite(t) & np.isfinite(v)
+    t, v = t[ok], v[ok]
+    if t.size < 64:
+        note("fewer than 64 samples: skipping spectrogram plot")
+        return None
+    dt = float(np.median(np.diff(t)))
+    if not dt > 0:
+        note("time column not increasing: skipping spectrogram plot")
+        return None
+    tu = np.arange(t[0], t[-1] + 0.5 * dt, dt)
+    v = np.interp(tu, t, v)  # a uniform grid (the solver's output times are uniform already)
+    fs = 1.0 / dt
+    fd = metrics.get("dominant_frequency_Hz", (None, None))[0]
+    if fd is None or not fd > 0:
+        a = np.abs(np.fft.rfft(v - v.mean()))
+        ff = np.fft.rfftfreq(v.size, dt)
+        fd = float(ff[1:][np.argmax(a[1:])]) if a.size > 1 else None
+    # About 16 periods of the dominant frequency per window (1/16 of it as resolution).
+    want = 16.0 * fs / fd if fd else v.size / 16.0
+    nper = int(2 ** np.floor(np.log2(max(32.0, min(want, v.size / 4.0)))))
+    cs, f, amp = stft_amplitude(v, fs, nper, max(1, nper // 4))
+    tc = tu[0] + cs * dt
+    fig, axes = new_figure(ctx, "Bit speed spectrogram", 2, 1, figsize=(10, 8), sharex=True,
+                           gridspec_kw={"height_ratios": [3, 2]}, layout="constrained")
+    ax, bx = axes[0, 0], axes[1, 0]
+    ax.grid(False)
+    top = float(np.max(amp)) if amp.size else 0.0
+    if not top > 0:
+        no_data(ax, "bit speed is constant")
+        return fig
+    fmax = min(3.0 * fd, fs / 2.0) if fd else fs / 2.0
+    keep = f <= fmax * 1.001
+    floor = top * 1e-4
+    norm = matplotlib.colors.LogNorm(vmin=floor, vmax=top)
+    pm = ax.pcolormesh(tc, f[keep], np.maximum(amp[:, keep].T, floor), shading="nearest", cmap="magma",
+                       norm=norm)
+    fig.colorbar(pm, ax=[ax, bx], label=label("bit speed amplitude", v_u))
+    ax.set_ylim(0, fmax)
+    ax.set_ylabel(label("frequency", "Hz"))
+    ax.set_title("window %.3g s (%d samples), resolution %.3g Hz; shown up to 3\u00d7 the dominant frequency"
+                 % (nper * dt, nper, fs / nper), fontsize=9)
+    if fd:
+        ax.axhline(fd, color="w", ls=":", lw=1.0)
+        ax.annotate("dominant %.4g Hz" % fd, (tc[0], fd), xytext=(4, 4), textcoords="offset points",
+                    color="w", fontsize=8)
+        band = np.abs(f - fd) <= max(fs / nper, 0.05 * fd)
+        env = amp[:, band].max(axis=1)
+        bx.semilogy(tc, env, color="tab:blue", lw=1.4, label="amplitude at %.4g Hz" % fd)
+        g0, g1 = metrics.get("growth_start_s", (None,))[0], metrics.get("growth_end_s", (None,))[0]
+        if g0 is not None and g1 is not None and g1 > g0:
+            bx.axvspan(g0, g1, color="0.9", lw=0, label="growth-rate fit window")
+            for key, style, name in (("growth_rate_predicted_1_s", "--", "predicted"),
+                                     ("growth_rate_fit_1_s", ":", "fitted")):
+                sig = metrics.get(key, (None,))[0]
+                if sig is None:
+                    continue
+                tm = 0.5 * (g0 + g1)
+                a0 = float(np.interp(tm, tc, env))
+                tt = np.array([g0, g1])
+                bx.semilogy(tt, a0 * np.exp(sig * (tt - tm)), style, color="k", lw=1.2,
+                            label="%s growth %.3g 1/s" % (name, sig))
+        bx.set_ylim(bottom=max(float(env.min()), float(env.max()) * 1e-6) * 0.5)
+        bx.legend(fontsize=8, loc="best")
+    else:
+        no_data(bx, "no dominant frequency")
+    bx.set_ylabel(label("amplitude", v_u))
+    bx.set_xlabel(label("time", t_unit or "s"))
+    bx.set_xlim(tc[0], tc[-1])
+    bx.grid(True, which="both", alpha=0.3)
     return fig
 
 
@@ -945,7 +1359,8 @@ def plot_spectrum(rd, metrics, ctx):
         note("%s: frequency_Hz (%d) and amplitude_rad_s (%d) differ or are empty: skipping"
              % (base, f.size, a.size))
         return None
-    title = "Bit angular-velocity spectrum"
+    a, a_unit = convert(a, a_unit, "rpm", base + "/amplitude_rad_s")
+    title = "Bit speed spectrum"
     bits = []
     if "growth_rate_predicted_1_s" in metrics:
         v, u = metrics["growth_rate_predicted_1_s"]
@@ -980,7 +1395,8 @@ def plot_spectrum(rd, metrics, ctx):
             fy = float(np.interp(fd, f[positive][order], a[positive][order]))
             text = "%s\n%.4g Hz" % (src, fd)
             if "amplitude_rad_s" in metrics:
-                text += "\namplitude %.3g rad/s" % metrics["amplitude_rad_s"][0]
+                v, u = metrics["amplitude_rad_s"]
+                text += "\namplitude %.3g rpm" % convert([v], u or "rad/s", "rpm", "amplitude_rad_s")[0][0]
             ax.annotate(text, (fd, fy), xytext=(20, -10), textcoords="offset points",
                         fontsize=8, color="tab:red", va="top",
                         bbox=dict(boxstyle="round", fc="white", ec="tab:red", alpha=0.9),
@@ -994,7 +1410,7 @@ def plot_spectrum(rd, metrics, ctx):
                 transform=ax.transAxes, ha="right", va="top", fontsize=8,
                 bbox=dict(boxstyle="round", fc="white", ec="0.7"))
     ax.set_xlabel(label("frequency", f_unit or "Hz"))
-    ax.set_ylabel(label("bit speed amplitude", a_unit or "rad/s"))
+    ax.set_ylabel(label("bit speed amplitude", a_unit))
     ax.grid(True, which="both", alpha=0.3)
     return fig
 
@@ -1007,15 +1423,19 @@ SCENES = (("string_modes", plot_string_modes),
           ("string_time", plot_string_time))
 
 
-def build_figures(h5):
-    """All figures for an open drillsim file: list of (basename, figure), and a failure flag."""
+def build_figures(h5, run_dir=None, skip=()):
+    """All figures for an open drillsim file: list of (basename, figure), and a failure flag.
+    run_dir: where summary.json is (the operating point of older files); skip: figure names
+    not to draw."""
+    global plt
+    import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
     status = attr_str(h5, "status", None)
     if status is None:
         note("root attribute 'status' absent: treating the run as incomplete (unknown)")
         status = "unknown"
-    ctx = Context(status)
+    ctx = Context(status, operating_point(h5, run_dir), skip)
     rd = Reader(h5)
-    figs, failed = [], False
+    figs = []
     for name, func in SCENES:
         if name not in h5:
             note("/%s absent: skipping its plots" % name)
@@ -1023,66 +1443,82 @@ def build_figures(h5):
         try:
             figs.extend(func(rd, ctx))
         except Exception as exc:  # unexpected data must not take the other scenes down
-            failed = True
+            ctx.failed = True
             note("plotting /%s failed: %s: %s" % (name, type(exc).__name__, exc))
-    return figs, failed
+    return figs, ctx.failed
+
+
+def write_figures(h5, out, run_dir=None, skip=()):
+    """Draw the drill-string figures of an open file into out (a runfiles.FigureDir); returns
+    True when a figure failed."""
+    figs, failed = build_figures(h5, run_dir, skip)
+    for name, fig in figs:
+        try:
+            out.save(fig, name)
+        except Exception as exc:
+            failed = True
+            note("writing %s failed: %s: %s" % (out.path(name), type(exc).__name__, exc))
+    return failed
 
 
 def parse_args(argv):
     p = argparse.ArgumentParser(prog="plot_run.py",
-                                description="Plot RUN_DIR/%s into RUN_DIR/plots/." % H5_NAME)
+                                description="Plot the drill-string scenes of RUN_DIR into RUN_DIR/plots/.")
     p.add_argument("run_dir", metavar="RUN_DIR", help="drillsim output directory")
     p.add_argument("--format", choices=("png", "pdf"), default="png", help="file format (png)")
     p.add_argument("--show", action="store_true", help="also open the figures in a window")
     return p.parse_args(argv)
 
 
-def main(argv=None):
-    args = parse_args(sys.argv[1:] if argv is None else argv)
-    path = find_h5(args.run_dir)
+def open_run(path, prog):
+    """The open HDF5 file at path, or None after an error message (missing, not HDF5)."""
     if not os.path.isfile(path):
         msg = "error: %s not found" % path
         if os.path.isfile(path + ".tmp"):
             msg += " (%s.tmp exists: the run is still going or was killed before closing)" % path
-        sys.stderr.write("plot_run.py: " + msg + "\n")
-        return 2
+        sys.stderr.write("%s: %s\n" % (prog, msg))
+        return None
     try:
         is_h5 = h5py.is_hdf5(path)
     except OSError:
         is_h5 = False
     if not is_h5:
-        sys.stderr.write("plot_run.py: error: %s is not an HDF5 file\n" % path)
-        return 2
-    setup_matplotlib(args.show)
+        sys.stderr.write("%s: error: %s is not an HDF5 file\n" % (prog, path))
+        return None
     try:
-        h5 = h5py.File(path, "r")
+        return h5py.File(path, "r")
     except OSError as exc:
-        sys.stderr.write("plot_run.py: error: cannot open %s as HDF5: %s\n" % (path, exc))
+        sys.stderr.write("%s: error: cannot open %s as HDF5: %s\n" % (prog, path, exc))
+        return None
+
+
+def show_figures():
+    if matplotlib.get_backend().lower() == "agg":
+        note("--show: no interactive display available; figures were only saved")
+    else:
+        plt.show()
+
+
+def main(argv=None):
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    path = find_h5(args.run_dir)
+    setup_matplotlib(args.show)
+    h5 = open_run(path, "plot_run.py")
+    if h5 is None:
         return 2
     with h5:
-        figs, failed = build_figures(h5)
-    if not figs:
-        note("nothing to plot in %s" % path)
-        return 1 if failed else 0
-    out_dir = os.path.join(args.run_dir, "plots")
-    os.makedirs(out_dir, exist_ok=True)
-    for name, fig in figs:
-        out = os.path.join(out_dir, "%s.%s" % (name, args.format))
-        try:
-            fig.tight_layout()
-            fig.savefig(out, dpi=DPI)
-            print(out)
-        except Exception as exc:
-            failed = True
-            note("writing %s failed: %s: %s" % (out, type(exc).__name__, exc))
-        if not args.show:
-            plt.close(fig)
+        if not any(name in h5 for name, _ in SCENES):
+            note("no drill-string scene in %s (scenes: %s); analysis/plot.py draws every scene"
+                 % (path, ", ".join(scene_names(h5)) or "none"))
+            return 0
+        out = FigureDir(os.path.join(args.run_dir, "plots"), args.format, case_title(h5, args.run_dir), DPI,
+                        args.show)
+        failed = write_figures(h5, out, args.run_dir)
+    for p in out.paths:
+        print(p)
     sys.stdout.flush()
     if args.show:
-        if matplotlib.get_backend().lower() == "agg":
-            note("--show: no interactive display available; figures were only saved")
-        else:
-            plt.show()
+        show_figures()
     return 1 if failed else 0
 
 

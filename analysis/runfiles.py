@@ -30,3 +30,110 @@ def columns(d):
     import numpy as np
     a = np.atleast_2d(d[()])
     return {text(c): a[:, k] for k, c in enumerate(d.attrs["columns"])}
+
+
+def _summary(run_dir):
+    try:
+        with open(os.path.join(run_dir, "summary.json")) as f:
+            return json.load(f)
+    except (OSError, ValueError, TypeError):
+        return {}
+
+
+def case_title(h5, run_dir=None):
+    """What a figure calls the run: the case's title (root attribute), else its case file's name,
+    else the run directory's name."""
+    for key in ("title", "case_file"):
+        v = text(h5.attrs[key]).strip() if key in h5.attrs else ""
+        if v:
+            return v if key == "title" else os.path.basename(v)
+    s = _summary(run_dir) if run_dir else {}
+    if s.get("title") or s.get("case"):
+        return s.get("title") or os.path.basename(str(s["case"]))
+    return os.path.basename(os.path.normpath(run_dir)) if run_dir else ""
+
+
+def scene_names(h5):
+    """The scenes of a run: root attribute "scenes" (comma-separated), else its top-level groups."""
+    if "scenes" in h5.attrs:
+        names = [s.strip() for s in text(h5.attrs["scenes"]).split(",") if s.strip()]
+        if names:
+            return names
+    return [k for k in h5 if k != "case" and hasattr(h5[k], "keys")]
+
+
+def operating_point(h5, run_dir=None):
+    """(rpm, WOB [N]) of string_stability's operating point, or (None, None): the scalar datasets
+    /string_stability/point/{rpm,wob_N}, else that group's attributes, else summary.json."""
+    import numpy as np
+
+    def num(v):
+        try:
+            x = float(np.asarray(v, dtype=float).reshape(-1)[0])
+        except (TypeError, ValueError, IndexError):
+            return None
+        return x if np.isfinite(x) else None
+
+    g = h5.get("/string_stability/point")
+    out = [None, None]
+    for k, key in enumerate(("rpm", "wob_N")):
+        if g is not None and key in g and not hasattr(g[key], "keys"):
+            out[k] = num(g[key][()])
+        elif g is not None and key in g.attrs:
+            out[k] = num(g.attrs[key])
+    if None in out and run_dir:
+        pt = (_summary(run_dir).get("string_stability") or {}).get("point") or {}
+        out = [out[0] if out[0] is not None else num(pt.get("rpm")),
+               out[1] if out[1] is not None else num(pt.get("wob_N"))]
+    return tuple(out)
+
+
+def stamp(fig, case):
+    """Put the case in the figure's title: its first line above the figure's own title."""
+    if not case:
+        return
+    sup = getattr(fig, "_suptitle", None)
+    own = sup.get_text() if sup is not None else ""
+    if own.startswith(case):
+        return
+    fig.suptitle(case + ("\n" + own if own else ""), fontsize=11 if own else 12)
+
+
+def save_figure(fig, path, case=None, dpi=150, close=True):
+    """Title the figure with the case, lay it out and write it to path (then close it unless
+    close is False, for --show)."""
+    import warnings
+    import matplotlib.pyplot as plt
+    stamp(fig, case)
+    constrained = fig.get_constrained_layout()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # tight_layout cannot always fit colour bars: keep going
+        try:
+            if not constrained:
+                fig.tight_layout()
+        except Exception:  # noqa: BLE001 - the figure is still written, only less tidy
+            pass
+    try:
+        fig.savefig(path, dpi=dpi, bbox_inches="tight")
+    finally:
+        if close:
+            plt.close(fig)
+    return path
+
+
+class FigureDir:
+    """Where a plot module writes its figures: the directory, the format, the case for the titles;
+    keeps the paths written (in order)."""
+
+    def __init__(self, out_dir, fmt="png", case=None, dpi=150, show=False):
+        self.out_dir, self.fmt, self.case, self.dpi, self.show = out_dir, fmt, case, dpi, show
+        self.paths = []
+
+    def path(self, name, ext=None):
+        os.makedirs(self.out_dir, exist_ok=True)
+        return os.path.join(self.out_dir, "%s.%s" % (name, ext or self.fmt))
+
+    def save(self, fig, name):
+        p = save_figure(fig, self.path(name), self.case, self.dpi, close=not self.show)
+        self.paths.append(p)
+        return p

@@ -23,9 +23,9 @@ SCRIPT = os.path.join(HERE, "plot_run.py")
 PYTHON = "/usr/bin/python3"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
-ALL_PLOTS = ["modes", "mode_shapes", "torque_curve", "stability_map", "p_unstable", "stability_point",
-             "time_series", "time_zoom", "spectrum"]
-TIME_PLOTS = ["time_series", "time_zoom", "spectrum"]
+ALL_PLOTS = ["modes", "mode_shapes", "torque_curve", "campbell", "stability_map", "p_unstable", "stability_point",
+             "time_series", "time_zoom", "torque_time", "spectrogram", "spectrum"]
+TIME_PLOTS = ["time_series", "time_zoom", "torque_time", "spectrogram", "spectrum"]
 
 
 # ---------------------------------------------------------------------------------------
@@ -61,7 +61,24 @@ def write_string_modes(f, axial=True, shapes=True):
         put(s, "z_m", zf, "m")
 
 
-def write_string_stability(f, single_wob=False, point=True):
+def write_campbell(g, rpm, wob_N=150e3, modes=10):
+    """/string_stability/campbell: mode j at 0.25 (2j - 1) Hz stiffening slightly with rpm; the first
+    unstable below ~147 rpm, the others damped more with frequency; mode 9 absent above 180 rpm."""
+    c = g.create_group("campbell")
+    k = np.arange(1, modes + 1)
+    fr = np.outer(1.0 + 1e-4 * rpm, 0.25 * (2 * k - 1))
+    gr = -0.05 * k[None, :] - 0.001 * rpm[:, None]
+    gr[:, 0] = 0.35 - 0.004 * (rpm - 60.0)
+    fr[rpm > 180.0, 8] = np.nan
+    gr[rpm > 180.0, 8] = np.nan
+    put(c, "rpm", rpm, "rev/min")
+    put(c, "wob_N", wob_N, "N")
+    put(c, "frequency_Hz", fr, "Hz")
+    put(c, "growth_rate_1_s", gr, "1/s")
+    return c
+
+
+def write_string_stability(f, single_wob=False, point=True, campbell=True):
     g = f.create_group("string_stability")
     rpm = np.linspace(20.0, 200.0, 30)
     omega = rpm * 2 * math.pi / 60
@@ -74,6 +91,9 @@ def write_string_stability(f, single_wob=False, point=True):
     put(tc, "tob_N_m", tob, "N m")
     put(tc, "slope_N_m_s_rad", np.gradient(tob, omega, axis=1), "N m s/rad")
     put(tc, "doc_m", np.outer(wob / 1e8, 1.0 / (1.0 + omega)), "m")
+
+    if campbell:
+        write_campbell(g, rpm)
 
     mp = g.create_group("map")
     w_map = np.array([120e3]) if single_wob else np.linspace(20e3, 250e3, 20)
@@ -117,9 +137,9 @@ def write_string_time(f, v_bit=True, varying_wob=False, metrics=True):
     tob = 8000.0 + 3000.0 * grow * np.cos(2 * math.pi * f0 * t)
     wob = 120e3 + (20e3 * np.sin(0.1 * t) if varying_wob else 0.0 * t)
     doc = 2e-3 * (1 + 0.5 * grow * np.sin(2 * math.pi * f0 * t))
-    cols = ["t_s", "omega_top_rad_s", "omega_bit_rad_s", "tob_N_m", "wob_N", "doc_m"]
-    units = ["s", "rad/s", "rad/s", "N m", "N", "m"]
-    data = [t, omega_top, omega_bit, tob, wob, doc]
+    cols = ["t_s", "omega_top_rad_s", "omega_bit_rad_s", "tob_N_m", "wob_N", "doc_m", "top_torque_N_m"]
+    units = ["s", "rad/s", "rad/s", "N m", "N", "m", "N m"]
+    data = [t, omega_top, omega_bit, tob, wob, doc, 8500.0 + 50.0 * np.sin(0.4 * t)]
     if v_bit:
         cols.append("v_bit_m_s")
         units.append("m/s")

@@ -7,7 +7,7 @@ build="${1:-$here/build}"
 type="${2:-Release}"
 pkgs=(build-essential cmake pkg-config libeigen3-dev libsundials-dev libhdf5-dev libboost-dev
       catch2 libspectra-dev libtomlplusplus-dev nlohmann-json3-dev libgsl-dev python3-numpy python3-h5py
-      python3-matplotlib libopenmpi-dev openmpi-bin)
+      python3-matplotlib libopenmpi-dev openmpi-bin ffmpeg)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
