@@ -268,9 +268,10 @@ PLOTS = [("bit_torque_curve", "torque_curve/rpm", plot_torque_curve),
          ("map_resolution", "map_resolution/table", plot_resolution)]
 
 
-def write_figures(h5, out):
+def write_figures(h5, out, run_dir=None):
     """Draw the coupling figures of an open file into out (a runfiles.FigureDir); returns True when
-    a figure failed."""
+    a figure failed.
+    (run_dir: where the file is; not needed here.)"""
     global plt
     import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
     failed = False

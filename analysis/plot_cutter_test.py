@@ -329,9 +329,10 @@ def build_figures(h5):
     return figs, failed
 
 
-def write_figures(h5, out):
+def write_figures(h5, out, run_dir=None):
     """Draw the cutter_test figures of an open file into out (a runfiles.FigureDir); returns True
-    when a figure failed."""
+    when a figure failed.
+    (run_dir: where the file is; not needed here.)"""
     global plt
     import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
     figs, failed = build_figures(h5)

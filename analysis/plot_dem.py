@@ -205,9 +205,10 @@ def plot_mohr(g, out):
     return out.save(fig, "dem_biaxial_mohr")
 
 
-def write_figures(h5, out):
+def write_figures(h5, out, run_dir=None):
     """Draw the DEM lab figures of an open file into out (a runfiles.FigureDir); returns True when a
-    figure failed."""
+    figure failed.
+    (run_dir: where the file is; not needed here.)"""
     global plt
     import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
     failed = False

@@ -99,9 +99,10 @@ def plot_fields(g, out):
     return out.save(fig, "dem_cut_fields")
 
 
-def write_figures(h5, out):
+def write_figures(h5, out, run_dir=None):
     """Draw the dem_cut figures of an open file into out (a runfiles.FigureDir); returns True when
-    a figure failed."""
+    a figure failed.
+    (run_dir: where the file is; not needed here.)"""
     global plt
     import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
     if "dem_cut" not in h5:

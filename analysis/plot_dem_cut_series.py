@@ -156,9 +156,10 @@ def plot_fields(g, out, title):
     out.save(fig, "dem_cut_series_fields")
 
 
-def write_figures(h5, out):
+def write_figures(h5, out, run_dir=None):
     """Draw the dem_cut_series figures of an open file into out (a runfiles.FigureDir); returns True
-    when a figure failed."""
+    when a figure failed.
+    (run_dir: where the file is; not needed here.)"""
     global plt
     import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
     if "dem_cut_series" not in h5:

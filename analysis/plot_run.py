@@ -425,7 +425,8 @@ def plot_mode_frequencies(rd, ctx):
                                 xytext=(-8, 6), ha="right", fontsize=7, color="tab:red")
                 else:  # not among the written modes: a line at its frequency says so
                     h = ax.axhline(fu, color="tab:red", ls="--", lw=1.0, label=lab)
-                    ax.annotate("%.4g Hz, +%.3g 1/s: above the %d written modes" % (fu, gu, total),
+                    where = "above the %d written modes" % total if fu > np.max(f) else "no written mode there"
+                    ax.annotate("%.4g Hz, +%.3g 1/s: %s" % (fu, gu, where),
                                 (0.98, fu), xycoords=("axes fraction", "data"), textcoords="offset points",
                                 xytext=(0, 3), ha="right", fontsize=7, color="tab:red")
                 h.set_gid("unstable_mode")
@@ -786,8 +787,10 @@ def plot_stability_map(rd, ctx):
     else:
         norm, extend = growth_norm(grow)
         pm = ax.pcolormesh(rpm_s, wob_s, np.ma.masked_invalid(grow), shading="nearest", cmap="RdBu_r", norm=norm)
-        growth_colorbar(fig, pm, ax, extend, label("max growth rate (>0 unstable)", grow_u)
-                        + ("; arrows: beyond the %gth percentile" % ROBUST_PERCENTILE if extend != "neither" else ""))
+        growth_colorbar(fig, pm, ax, extend, label("max growth rate", grow_u))
+        if extend != "neither":
+            ax.text(0.5, 1.01, "colours end at the %gth percentile of each sign (arrows)" % ROBUST_PERCENTILE,
+                    transform=ax.transAxes, ha="center", va="bottom", fontsize=7, color="0.3")
         h = _zero_contour(ax, rpm_s, wob_s, grow, "solid", "eigenvalue")
         if h is not None:
             handles.append(h)
@@ -807,7 +810,7 @@ def plot_stability_map(rd, ctx):
         names.append(h.get_label())
     if handles:
         ax.legend(handles, names, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
-    ax.set_title("Largest modal growth rate")
+    ax.set_title("Largest modal growth rate (> 0: unstable)", pad=14)
     ax.set_xlabel(xlab)
     ax.set_ylabel(ylab)
 
@@ -820,8 +823,11 @@ def plot_stability_map(rd, ctx):
     else:
         if freq_unstable.count():
             fpos = freq_unstable.compressed()
-            fnorm = (matplotlib.colors.LogNorm(vmin=float(fpos.min()), vmax=float(fpos.max()))
-                     if fpos.max() > 10 * fpos.min() else None)
+            lo, hi, mid = float(fpos.min()), float(fpos.max()), float(np.median(fpos))
+            if hi > 10 * lo:
+                fnorm = matplotlib.colors.LogNorm(vmin=lo, vmax=hi)
+            else:  # one mode whose frequency hardly moves: do not stretch 0.1 % over the whole scale
+                fnorm = matplotlib.colors.Normalize(vmin=min(lo, 0.95 * mid), vmax=max(hi, 1.05 * mid))
             pm = ax.pcolormesh(rpm_s, wob_s, freq_unstable, shading="nearest", cmap="viridis", norm=fnorm)
             cb = fig.colorbar(pm, ax=ax)
             cb.set_label(label("frequency of the most unstable mode", freq_u))
@@ -841,7 +847,7 @@ def plot_stability_map(rd, ctx):
     ax.legend(handles=handles, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
     ax.set_xlim(axes[0, 0].get_xlim())
     ax.set_ylim(axes[0, 0].get_ylim())
-    ax.set_title("Frequency of the most unstable mode (growth > 0 only)")
+    ax.set_title("Frequency of the most unstable mode (growth > 0 only)", pad=14)
     ax.set_xlabel(xlab)
     ax.set_ylabel(ylab)
     return fig
@@ -853,8 +859,8 @@ def _p_contours(ax, x, y, p, color="tab:purple"):
         return None
     data = np.ma.masked_invalid(p)
     levels = [lv for lv in (0.05, 0.5, 0.95) if data.count() and data.min() < lv < data.max()]
-    if not levels:
-        return None
+    if not levels or np.all((data.compressed() == 0) | (data.compressed() == 1)):
+        return None  # no errors carried (an exact law): P is the verdict itself, the zero contour
     styles = {0.05: "dotted", 0.5: "solid", 0.95: "dashed"}
     cs = ax.contour(x, y, data, levels=levels, colors=color, linewidths=1.0,
                     linestyles=[styles[lv] for lv in levels])
@@ -1450,7 +1456,8 @@ def build_figures(h5, run_dir=None, skip=()):
 
 def write_figures(h5, out, run_dir=None, skip=()):
     """Draw the drill-string figures of an open file into out (a runfiles.FigureDir); returns
-    True when a figure failed."""
+    True when a figure failed. run_dir: where summary.json is (the operating point of older
+    files); skip: figure names not to draw."""
     figs, failed = build_figures(h5, run_dir, skip)
     for name, fig in figs:
         try:

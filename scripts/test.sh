@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Install, build and run the whole test suite through CTest (plus the analysis self-test).
+# Install, build and run the whole test suite through CTest (plus the analysis self-tests).
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 "$here/scripts/setup.sh" "$here/build" Release
 ctest --test-dir "$here/build" --output-on-failure -j"$(nproc)"
+/usr/bin/python3 "$here/analysis/test_plot.py"
 /usr/bin/python3 "$here/analysis/test_plot_run.py"
 /usr/bin/python3 "$here/analysis/test_plot_dem.py"
 /usr/bin/python3 "$here/analysis/test_plot_cutter_test.py"
