@@ -129,7 +129,7 @@ def plot_runs(data, clip):
     """The displacement map figure of [(label, last_and_first(...))]."""
     import matplotlib.pyplot as plt
     cmap = displacement_cmap()
-    fig, axes = plt.subplots(len(data), 1, figsize=(8, 2.6 * len(data) + 0.6), squeeze=False)
+    fig, axes = plt.subplots(len(data), 1, figsize=(8, 2.6 * len(data) + 0.8), squeeze=False, layout="constrained")
     pc = None
     for ax, (lab, (r, disp, p1, broken, cutter)) in zip(axes[:, 0], data):
         disp_mm = disp * 1e3
@@ -160,6 +160,13 @@ def cutter_from_series(h5, t0):
     return lambda t: prof + [np.interp(t - t0, s["time_s"], s["tip_x_m"]), np.interp(t - t0, s["time_s"], s["tip_y_m"])]
 
 
+def depth_mm(h5):
+    """The requested depth of cut [mm] of a dem_cut file (the colour scale's end), or None."""
+    if h5 is None or "dem_cut/setup/depth_of_cut_m" not in h5:
+        return None
+    return float(h5["dem_cut/setup/depth_of_cut_m"][()]) * 1e3
+
+
 def animate(path, out_base, h5=None, case=None, clip_mm=None):
     """The cut as a movie: out_base + ".mp4" through ffmpeg, else out_base + ".gif" (said on stderr).
     Returns the path written, or None without two snapshots."""
@@ -182,9 +189,7 @@ def animate(path, out_base, h5=None, case=None, clip_mm=None):
         if fr["cutter"] is None and fallback is not None:
             fr["cutter"] = fallback(fr["t"])
     dmax = max(float(np.nanmax(fr["d"])) for fr in frames) if frames else 0.0
-    depth = None
-    if h5 is not None and "dem_cut/setup/depth_of_cut_m" in h5:
-        depth = float(h5["dem_cut/setup/depth_of_cut_m"][()]) * 1e3
+    depth = depth_mm(h5)
     clip = clip_mm or min(dmax, depth if depth else dmax) or 1.0
     pts = np.concatenate([fr["p"] for fr in frames]) * 1e3
     x0, x1 = float(np.nanmin(pts[:, 0])) - 1.0, float(np.nanmax(pts[:, 0])) + 1.0
@@ -247,7 +252,8 @@ def write_figures(h5, out, run_dir=None):
     try:
         snap = last_and_first(run_dir)
         if snap is not None:
-            out.save(plot_runs([(os.path.basename(os.path.normpath(run_dir)), snap)], 0.3), "cut_displacement")
+            out.save(plot_runs([(os.path.basename(os.path.normpath(run_dir)), snap)], depth_mm(h5) or 0.3),
+                     "cut_displacement")
     except Exception as e:  # noqa: BLE001 - the animation is still tried
         note("cut_displacement failed: %s: %s" % (type(e).__name__, e))
         failed = True

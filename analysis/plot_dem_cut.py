@@ -77,7 +77,7 @@ def plot_fields(g, out):
     dy = yc[1] - yc[0] if len(yc) > 1 else 1.0
     ext = [xc[0] - dx / 2, xc[-1] + dx / 2, yc[0] - dy / 2, yc[-1] + dy / 2]
     px, py = f["cutter_x_m"][()] * 1e3, f["cutter_y_m"][()] * 1e3
-    maps = (("normal_force_N", "mean normal force per contact", 1.0, "viridis"),
+    maps = (("normal_force_N", "mean normal force per contact", 1e-3, "viridis"),
             ("relative_velocity_m_s", "relative velocity", 1.0, "magma"),
             ("volumetric_stress_Pa", "volumetric stress (compression < 0)", 1e-6, "coolwarm"))
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))
@@ -85,8 +85,8 @@ def plot_fields(g, out):
         title = "%s [%s]" % (name, unit_of(f[k], scale))
         v = np.ma.masked_invalid(f[k][()] * scale)
         kw = {}
-        if k == "volumetric_stress_Pa" and v.count():
-            lim = float(np.max(np.abs(v)))
+        if k == "volumetric_stress_Pa" and v.count():  # symmetric, a few hot cells cut (arrows)
+            lim = float(np.percentile(np.abs(v.compressed()), 98)) or 1.0
             kw = {"vmin": -lim, "vmax": lim}
         im = a.imshow(v, origin="lower", extent=ext, cmap=cmap, aspect="equal", **kw)
         a.fill(px, py, facecolor="0.6", edgecolor="k", lw=0.8)
@@ -94,7 +94,7 @@ def plot_fields(g, out):
         a.set_ylim(ext[2], ext[3])
         a.set_title(title, fontsize=9)
         a.set_xlabel("x [mm] (cutting direction)")
-        fig.colorbar(im, ax=a, shrink=0.8)
+        fig.colorbar(im, ax=a, shrink=0.8, extend="both" if k == "volumetric_stress_Pa" else "neither")
     ax[0].set_ylabel("y [mm]")
     return out.save(fig, "dem_cut_fields")
 

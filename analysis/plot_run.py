@@ -255,6 +255,7 @@ class Context:
         self.point = point
         self.skip = set(skip)  # figure names not to draw
         self.failed = False
+        self.point_modes = (np.zeros(0), np.zeros(0))  # (frequency_Hz, growth_rate_1_s) at the point
 
     def add(self, figs, name, func, *args):
         """figs += (name, func(*args)) unless it returns None; a failure is noted (the run's
@@ -342,12 +343,9 @@ def mark_operating_point(ax, ctx, wob_axis=True):
     return h
 
 
-def unstable_point_modes(rd):
+def unstable_point_modes(ctx):
     """(frequency_Hz, growth_rate_1_s) of the modes unstable at the operating point (may be empty)."""
-    f, _ = rd.array("/string_stability/point/modes/frequency_Hz", ndim=1, quiet=True)
-    g, _ = rd.array("/string_stability/point/modes/growth_rate_1_s", ndim=1, quiet=True)
-    if f is None or g is None or f.size != g.size:
-        return np.zeros(0), np.zeros(0)
+    f, g = ctx.point_modes
     u = np.isfinite(g) & (g > 0) & np.isfinite(f)
     return f[u], g[u]
 
@@ -385,7 +383,7 @@ def plot_string_modes(rd, ctx):
 
 def plot_mode_frequencies(rd, ctx):
     families = []
-    uf, ug = unstable_point_modes(rd)
+    uf, ug = unstable_point_modes(ctx)
     for kind, name in (("torsion", "torsional"), ("axial", "axial")):
         if rd.group("/string_modes/" + kind, quiet=True) is None:
             note("/string_modes/%s absent: no %s modes in modes plot" % (kind, name))
@@ -476,7 +474,7 @@ def plot_mode_shapes(rd, ctx):
         note("%s/shapes has no modes: skipping mode_shapes plot" % base)
         return None
     # The first modes, then every mode unstable at the operating point (thick).
-    uf, ug = unstable_point_modes(rd)
+    uf, ug = unstable_point_modes(ctx)
     hit = match_modes(freq, uf) if freq is not None else [-1] * uf.size
     unstable = {k: g for k, g in zip(hit, ug) if 0 <= k < m}
     missing = [fu for k, fu in zip(hit, uf) if not 0 <= k < m]
@@ -697,7 +695,7 @@ def plot_campbell(rd, ctx):
     if unstable.any():
         ax.scatter(R[unstable], fr[unstable], s=30 if dense else 46, facecolors="none", edgecolors="k", lw=0.9,
                    zorder=3, label="unstable (growth > 0)")
-    uf, ug = unstable_point_modes(rd)
+    uf, ug = unstable_point_modes(ctx)
     rpm0 = ctx.point[0]
     if rpm0 is not None and uf.size:
         h, = ax.plot(np.full(uf.size, rpm0), uf, "*", ms=13, color="gold", mec="k", ls="none", zorder=5,
@@ -1012,6 +1010,9 @@ def plot_stability_point(rd, ctx):
         elif mh is not None:
             note("%s/modes/hohl_growth_rate_1_s length differs: not plotted" % base)
         ax.axhline(0.0, color="0.3", lw=0.8)
+        up = np.flatnonzero(np.isfinite(mg) & (mg > 0))
+        for k in up[np.argsort(-mg[up])][:8]:  # the unstable modes named, the fastest first
+            ax.annotate("%.4g Hz" % mf[k], (mf[k], mg[k]), textcoords="offset points", xytext=(5, 4), fontsize=7)
         y0, y1 = ax.get_ylim()
         if y1 > 0:
             ax.axhspan(0.0, y1, color="tab:red", alpha=0.08, lw=0, label="unstable (> 0)")
@@ -1182,6 +1183,7 @@ def plot_time_series(s, metrics, ctx):
         draw(ax)
         ax.set_ylabel(ylab)
         ax.set_title(title, fontsize=10)
+        _flat_panel(ax, ylab)
         if mark:
             ax.axvline(t0, color="tab:gray", ls=":", lw=1.2,
                        label="analysis window start" if i == 0 else None)
@@ -1190,6 +1192,33 @@ def plot_time_series(s, metrics, ctx):
     axes[-1, 0].set_xlabel(t_lab)
     axes[-1, 0].set_xlim(t[0], t[-1])
     return fig
+
+
+def _flat_panel(ax, ylab):
+    """Each curve's peak-to-peak variation in its legend entry; a panel whose curves hardly move
+    reads flat (no axis offset stretching 1e-4 over the height) and says so."""
+    ax.ticklabel_format(axis="y", useOffset=False)
+    unit = ylab[ylab.find("[") + 1:-1] if ylab.endswith("]") else ""
+    lines = [ln for ln in ax.get_lines() if len(ln.get_ydata()) > 2]
+    flat = bool(lines)
+    lo, hi, level = np.inf, -np.inf, 0.0
+    for ln in lines:
+        y = np.asarray(ln.get_ydata(), dtype=float)
+        y = y[np.isfinite(y)]
+        if y.size == 0:
+            continue
+        ptp, mid = float(np.ptp(y)), float(np.median(y))
+        lo, hi, level = min(lo, float(y.min())), max(hi, float(y.max())), max(level, abs(mid))
+        flat &= ptp < 1e-3 * abs(mid)
+        if not ln.get_label().startswith("_"):
+            ln.set_label("%s (peak-to-peak %.3g %s)" % (ln.get_label(), ptp, unit))
+    if flat and level > 0 and np.isfinite(lo):
+        text = "flat: every curve varies by less than 0.1 % of its level"
+        if len(lines) == 1:  # (several curves: their levels set the scale already)
+            ax.set_ylim(lo - 0.02 * level, hi + 0.02 * level)
+            text = "flat: peak-to-peak %.3g %s" % (hi - lo, unit)
+        ax.text(0.01, 0.5, text, transform=ax.transAxes, fontsize=8, va="center", color="0.3",
+                bbox=dict(boxstyle="round", fc="white", ec="0.8", alpha=0.85))
 
 
 def plot_time_zoom(s, metrics, ctx):
@@ -1309,7 +1338,15 @@ def plot_spectrogram(s, metrics, ctx):
     if not top > 0:
         no_data(ax, "bit speed is constant")
         return fig
-    fmax = min(3.0 * fd, fs / 2.0) if fd else fs / 2.0
+    # The frequency followed: the dominant one when a window resolves it, else the strongest
+    # line of the windows (a dominant frequency below the resolution is no line here).
+    res = fs / nper
+    track, what = fd, "dominant"
+    if not (fd and fd >= 2.0 * res):
+        usable = f >= 2.0 * res
+        track = float(f[usable][np.argmax(amp[:, usable].mean(axis=0))]) if usable.any() else None
+        what = "strongest"
+    fmax = min(3.0 * max(track or 0.0, fd or 0.0), fs / 2.0) if track else fs / 2.0
     keep = f <= fmax * 1.001
     floor = top * 1e-4
     norm = matplotlib.colors.LogNorm(vmin=floor, vmax=top)
@@ -1318,17 +1355,22 @@ def plot_spectrogram(s, metrics, ctx):
     fig.colorbar(pm, ax=[ax, bx], label=label("bit speed amplitude", v_u))
     ax.set_ylim(0, fmax)
     ax.set_ylabel(label("frequency", "Hz"))
-    ax.set_title("window %.3g s (%d samples), resolution %.3g Hz; shown up to 3\u00d7 the dominant frequency"
-                 % (nper * dt, nper, fs / nper), fontsize=9)
-    if fd:
-        ax.axhline(fd, color="w", ls=":", lw=1.0)
-        ax.annotate("dominant %.4g Hz" % fd, (tc[0], fd), xytext=(4, 4), textcoords="offset points",
-                    color="w", fontsize=8)
-        band = np.abs(f - fd) <= max(fs / nper, 0.05 * fd)
+    sub = "window %.3g s (%d samples), resolution %.3g Hz; shown up to 3\u00d7 the %s frequency" % (
+        nper * dt, nper, res, what)
+    if what == "strongest" and fd:
+        sub += "\n(the dominant %.4g Hz of the whole run is below the resolution of a window)" % fd
+    ax.set_title(sub, fontsize=9)
+    for fl, name in ((fd, "dominant"), (track if what == "strongest" else None, "strongest")):
+        if fl and fl <= fmax:
+            ax.axhline(fl, color="w", ls=":", lw=1.0)
+            ax.annotate("%s %.4g Hz" % (name, fl), (tc[0], fl), xytext=(4, 4), textcoords="offset points",
+                        color="w", fontsize=8)
+    if track:
+        band = np.abs(f - track) <= max(res, 0.05 * track)
         env = amp[:, band].max(axis=1)
-        bx.semilogy(tc, env, color="tab:blue", lw=1.4, label="amplitude at %.4g Hz" % fd)
+        bx.semilogy(tc, env, color="tab:blue", lw=1.4, label="amplitude at %.4g Hz" % track)
         g0, g1 = metrics.get("growth_start_s", (None,))[0], metrics.get("growth_end_s", (None,))[0]
-        if g0 is not None and g1 is not None and g1 > g0:
+        if g0 is not None and g1 is not None and g1 > g0 and what == "dominant":
             bx.axvspan(g0, g1, color="0.9", lw=0, label="growth-rate fit window")
             for key, style, name in (("growth_rate_predicted_1_s", "--", "predicted"),
                                      ("growth_rate_fit_1_s", ":", "fitted")):
@@ -1340,10 +1382,18 @@ def plot_spectrogram(s, metrics, ctx):
                 tt = np.array([g0, g1])
                 bx.semilogy(tt, a0 * np.exp(sig * (tt - tm)), style, color="k", lw=1.2,
                             label="%s growth %.3g 1/s" % (name, sig))
+        else:  # the eigenvalue of that mode at the operating point, as a slope through the middle
+            pf, pg = ctx.point_modes
+            k = match_modes(pf, [track], rel_tol=0.05)[0]
+            if k >= 0 and np.isfinite(pg[k]):
+                tm = 0.5 * (tc[0] + tc[-1])
+                a0 = float(np.interp(tm, tc, env))
+                bx.semilogy(tc, a0 * np.exp(pg[k] * (tc - tm)), "--", color="k", lw=1.2,
+                            label="eigenvalue growth of the %.4g Hz mode: %.3g 1/s" % (pf[k], pg[k]))
         bx.set_ylim(bottom=max(float(env.min()), float(env.max()) * 1e-6) * 0.5)
         bx.legend(fontsize=8, loc="best")
     else:
-        no_data(bx, "no dominant frequency")
+        no_data(bx, "no frequency to follow")
     bx.set_ylabel(label("amplitude", v_u))
     bx.set_xlabel(label("time", t_unit or "s"))
     bx.set_xlim(tc[0], tc[-1])
@@ -1441,6 +1491,10 @@ def build_figures(h5, run_dir=None, skip=()):
         status = "unknown"
     ctx = Context(status, operating_point(h5, run_dir), skip)
     rd = Reader(h5)
+    pf, _ = rd.array("/string_stability/point/modes/frequency_Hz", ndim=1, quiet=True)
+    pg, _ = rd.array("/string_stability/point/modes/growth_rate_1_s", ndim=1, quiet=True)
+    if pf is not None and pg is not None and pf.size == pg.size:
+        ctx.point_modes = (pf, pg)
     figs = []
     for name, func in SCENES:
         if name not in h5:

@@ -366,7 +366,7 @@ class PlotEntryPoint(unittest.TestCase):
             plot_dem_cut.plt = plt
             plot_dem_cut.plot_fields(f["dem_cut"], cap)
         titles = [ax.get_title() for ax in cap.fig.axes if ax.get_title()]
-        self.assertEqual(titles[0], "mean normal force per contact [N]")
+        self.assertEqual(titles[0], "mean normal force per contact [kN]")  # the dataset's N, shown in kN
         self.assertFalse(any("per m" in t for t in titles), titles)
 
     def test_cutter_in_the_cut_figures(self):
