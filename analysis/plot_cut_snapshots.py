@@ -6,7 +6,7 @@ usage: /usr/bin/python3 analysis/plot_cut_snapshots.py OUT.png RUN_DIR[=LABEL] [
 
 Each RUN_DIR is a dem_cut run with snapshots (dem.snapshot_every_steps > 0). One panel per run:
 every grain at the last snapshot, coloured by its displacement since the first snapshot (the
-start of the cut), clipped at --clip-mm; grains with a broken bond outlined; the cutter drawn. It
+start of the cut), clipped at --clip-mm; grains with a broken bond outlined in red; the cutter drawn. It
 shows how the rock failed: chips, a slab sliding off along a wall, a block split through or
 thrown off. Exit codes: 0 ok, 2 a run without snapshots / bad usage.
 
@@ -103,7 +103,7 @@ def grains(ax, p, r, colour, cmap, clim, broken):
     from matplotlib.collections import EllipseCollection
     ec = EllipseCollection(2e3 * r, 2e3 * r, np.zeros(len(r)), units="xy", offsets=p * 1e3,
                            offset_transform=ax.transData, cmap=cmap, clim=clim,
-                           edgecolors=[(1, 1, 1, 0.9) if b > 0 else (0, 0, 0, 0) for b in broken], linewidths=0.4)
+                           edgecolors=[(0.9, 0.1, 0.1, 1.0) if b > 0 else (0, 0, 0, 0) for b in broken], linewidths=1.0)
     ec.set_array(np.ma.masked_invalid(colour))
     ax.add_collection(ec)
     return ec
@@ -206,7 +206,7 @@ def animate(path, out_base, h5=None, case=None, clip_mm=None):
     ax.set_ylabel("y [mm]")
     cmap = displacement_cmap()
     ec = grains(ax, first["p"], first["r"], np.minimum(first["d"], clip), cmap, (0, clip), first["broken"])
-    fig.colorbar(ec, ax=ax, shrink=0.9, label="displacement since the cut start [mm]\n(white rim: a broken bond)")
+    fig.colorbar(ec, ax=ax, shrink=0.9, label="displacement since the cut start [mm]\n(red rim: a broken bond)")
     state = {"ec": ec, "cutter": draw_cutter(ax, first["cutter"])}
     title = ax.set_title("")
     if case:

@@ -487,46 +487,60 @@ def plot_mode_shapes(rd, ctx):
             note("torsional mode %d has a zero/invalid shape: skipped" % (j + 1))
             continue
         drawn.append((j, phi))
-    # Unstable modes of a BHA are local: a second panel on the depths where they move.
-    zoom = None
-    moving = [np.abs(phi) > 0.05 for j, phi in drawn if j in unstable]
-    if moving:
-        sel = np.any(moving, axis=0)
-        z0, z1 = float(np.min(z[sel])), float(np.max(z[sel]))
-        if z1 - z0 < 0.5 * (np.max(z) - np.min(z)):
-            pad = 0.05 * (z1 - z0) + 1e-9
-            zoom = (max(z0 - pad, float(np.min(z))), min(z1 + pad, float(np.max(z))))
+    # Unstable modes of a BHA are local: each gets a panel of its own on the depths where it moves
+    # (|phi| > 5 % of its peak); the overview has the first modes and the unstable ones that span
+    # the string.
+    zmin, zmax = float(np.min(z)), float(np.max(z))
+    local = []
+    for j, phi in drawn:
+        if j in unstable:
+            moving = z[np.abs(phi) > 0.05]
+            z0, z1 = float(moving.min()), float(moving.max())
+            if z1 - z0 < 0.5 * (zmax - zmin):
+                pad = 0.05 * (z1 - z0) + 1e-9
+                local.append((j, max(z0 - pad, zmin), min(z1 + pad, zmax)))
+    local = local[:4]
     title = "Torsional mode shapes"
     if unstable:
         title += " (thick: unstable at the operating point)"
     if missing:
         title += "\nunstable mode%s at %s Hz not among the %d written shapes" % (
             "s" if len(missing) > 1 else "", ", ".join("%.4g" % x for x in missing), m)
-    ncols = 2 if zoom else 1
-    fig, axes = new_figure(ctx, title, 1, ncols, figsize=(6.5 * ncols, 7.5))
-    for c, ax in enumerate(axes[0]):
-        for j, phi in drawn:
-            lab = "mode %d" % (j + 1)
-            if freq is not None and j < freq.size:
-                lab += ": %.4g %s" % (freq[j], funit or "Hz")
-            if j in unstable:
-                lab += ", +%.3g 1/s" % unstable[j]
-            h, = ax.plot(phi, z, lw=2.6 if j in unstable else 1.2, label=lab)
-            if j in unstable:
-                h.set_gid("unstable_mode")
+    ncols = 1 + len(local)
+    fig, axes = new_figure(ctx, title, 1, ncols, figsize=(6.5 + 3.4 * len(local), 7.5),
+                           gridspec_kw={"width_ratios": [2] + [1] * len(local)})
+
+    colour = {j: "C%d" % (k % 10) for k, (j, _) in enumerate(drawn)}
+
+    def curve(ax, j, phi):
+        lab = "mode %d" % (j + 1)
+        if freq is not None and j < freq.size:
+            lab += ": %.4g %s" % (freq[j], funit or "Hz")
+        if j in unstable:
+            lab += ", +%.3g 1/s" % unstable[j]
+        h, = ax.plot(phi, z, lw=2.4 if j in unstable else 1.2, label=lab, color=colour[j])
+        if j in unstable:
+            h.set_gid("unstable_mode")
+
+    ax = axes[0, 0]
+    in_zoom = {j for j, _, _ in local}
+    for j, phi in drawn:
+        if j not in in_zoom:
+            curve(ax, j, phi)
+    for j, z0, z1 in local:
+        ax.axhspan(z0, z1, color="0.88", lw=0, zorder=0)
+    ax.invert_yaxis()  # depth increases downwards
+    ax.set_title("surface at top, bit at bottom" + ("; shaded: zoomed at the right" if local else ""), fontsize=10)
+    ax.legend(loc="best", fontsize=8)
+    for ax, (j, z0, z1) in zip(axes[0, 1:], local):
+        curve(ax, j, dict(drawn)[j])
+        ax.set_ylim(z1, z0)
+        ax.set_title(ax.get_lines()[0].get_label(), fontsize=9)
+    for ax in axes[0]:
         ax.axvline(0.0, color="0.3", lw=0.8)
         ax.set_xlim(-1.1, 1.1)
-        if c == 1:
-            ax.set_ylim(zoom[1], zoom[0])
-            ax.set_title("zoom on the unstable mode%s" % ("s" if len(unstable) > 1 else ""))
-        else:
-            ax.invert_yaxis()  # depth increases downwards
-            ax.set_title("surface at top, bit at bottom")
-            if zoom:
-                ax.axhspan(zoom[0], zoom[1], color="0.85", lw=0, zorder=0)
         ax.set_xlabel("normalised twist \u03c6 / max|\u03c6| [-]")
-        ax.set_ylabel(depth_label)
-    axes[0, -1].legend(loc="best", fontsize=8)
+    axes[0, 0].set_ylabel(depth_label)
     return fig
 
 
@@ -657,6 +671,39 @@ def _zero_contour(ax, x, y, field, style, name):
     return matplotlib.lines.Line2D([], [], color="k", linestyle=style, lw=1.6)
 
 
+def track_modes(fr, gr, rel_tol=0.05, abs_tol_Hz=0.05):
+    """Follow each mode across the rows (rpm) of a Campbell table by frequency: a mode's index
+    among those ordered by frequency shifts when one appears or goes (a real eigenvalue at 0 Hz, a
+    mode beyond the reported range), so rows are joined nearest frequency first within
+    rel_tol*f + abs_tol_Hz. Returns (F, G) with one column per track, NaN where it is absent."""
+    n = fr.shape[0]
+    tracks = []  # lists of (row, column) per track
+    last = {}    # track -> frequency in the previous row
+    for i in range(n):
+        cols = [j for j in range(fr.shape[1]) if np.isfinite(fr[i, j]) and np.isfinite(gr[i, j])]
+        pairs = sorted((abs(fr[i, j] - f0), t, j) for t, f0 in last.items() for j in cols
+                       if abs(fr[i, j] - f0) <= rel_tol * abs(f0) + abs_tol_Hz)
+        now, used = {}, set()
+        for _, t, j in pairs:
+            if t in now or j in used:
+                continue
+            now[t] = fr[i, j]
+            used.add(j)
+            tracks[t].append((i, j))
+        for j in cols:
+            if j not in used:
+                tracks.append([(i, j)])
+                now[len(tracks) - 1] = fr[i, j]
+        last = now
+    F = np.full((n, len(tracks)), np.nan)
+    G = np.full((n, len(tracks)), np.nan)
+    for t, members in enumerate(tracks):
+        for i, j in members:
+            F[i, t], G[i, t] = fr[i, j], gr[i, j]
+    order = np.argsort([np.nanmedian(F[:, t]) for t in range(len(tracks))]) if tracks else []
+    return F[:, order], G[:, order]
+
+
 def plot_campbell(rd, ctx):
     """Campbell-type diagram: damped frequency and growth rate of each mode against rpm at one WOB,
     the operating rpm and the modes unstable there marked."""
@@ -679,6 +726,7 @@ def plot_campbell(rd, ctx):
         note("%s: no finite mode: skipping campbell plot" % base)
         return None
     unstable = ok & (gr > 0)
+    TF, TG = track_modes(fr, gr)
     title = "Campbell diagram: damped frequency and growth rate of each mode"
     if wob is not None:
         title += " at WOB %.4g kN" % (wob / 1e3)
@@ -686,8 +734,8 @@ def plot_campbell(rd, ctx):
                            gridspec_kw={"height_ratios": [3, 2]}, layout="constrained")
     ax, bx = axes[0, 0], axes[1, 0]
     R = np.broadcast_to(rpm[:, None], fr.shape)
-    for j in range(m):
-        ax.plot(rpm, fr[:, j], "-", color="0.8", lw=0.7, zorder=1)
+    for j in range(TF.shape[1]):
+        ax.plot(rpm, TF[:, j], "-", color="0.8", lw=0.7, zorder=1)
     norm, extend = growth_norm(gr[ok])
     dense = ok.sum() > 1500
     sc = ax.scatter(R[ok], fr[ok], c=gr[ok], cmap="RdBu_r", norm=norm, s=6 if dense else 14, lw=0, zorder=2)
@@ -704,16 +752,18 @@ def plot_campbell(rd, ctx):
             ax.annotate(" %.4g Hz, +%.3g 1/s" % (fu, gu), (rpm0, fu), fontsize=7, va="bottom")
     ax.set_ylim(0, float(np.nanmax(fr[ok])) * 1.05)
     ax.set_ylabel(label("damped frequency Im \u03bb / 2\u03c0", fr_unit or "Hz"))
-    ax.set_title("Frequency of each mode (colour: its growth rate)", fontsize=10)
+    ax.set_title("Frequency of each mode (colour: its growth rate)"
+                 + ("; blank: a mode the run did not report at that rpm" if not ok.all() else ""), fontsize=10)
 
     # Growth of each mode: the modes unstable somewhere in colour, the others grey.
-    ever = [j for j in range(m) if unstable[:, j].any()]
-    for j in range(m):
+    ever = [j for j in range(TF.shape[1]) if np.any(TG[:, j] > 0)]
+    for j in range(TF.shape[1]):
         if j not in ever:
-            bx.plot(rpm, gr[:, j], "-", color="0.75", lw=0.7)
+            bx.plot(rpm, TG[:, j], "-", color="0.75", lw=0.7)
     for k, j in enumerate(ever):
-        fm = float(np.nanmedian(fr[:, j]))
-        bx.plot(rpm, gr[:, j], "-", lw=1.8, color="C%d" % (k % 10), label="mode at %.4g Hz" % fm)
+        fm = float(np.nanmedian(TF[:, j]))
+        bx.plot(rpm, TG[:, j], "-", marker="." if np.sum(np.isfinite(TG[:, j])) < 3 else None, lw=1.8,
+                color="C%d" % (k % 10), label="mode at %.4g Hz" % fm)
     bx.axhline(0.0, color="k", lw=0.9)
     top = float(np.nanmax(gr[ok]))
     lin = max(top, 0.0) * 1.2 or float(np.nanmedian(np.abs(gr[ok]))) or 1.0
