@@ -28,7 +28,7 @@ except ImportError:  # pragma: no cover - depends on the interpreter used
 import matplotlib
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from runfiles import FigureDir, case_title, find_h5, scene_names  # noqa: E402
+from runfiles import FigureDir, case_title, find_h5, scene_names, show_figures  # noqa: E402
 
 # (module, the scenes it draws), in drawing order.
 MODULES = (("plot_run", ("string_modes", "string_stability", "string_time")),
@@ -107,7 +107,6 @@ def main(argv=None):
         return 2
     if not a.show:
         matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     with h5:
         out = FigureDir(os.path.join(a.run_dir, "plots"), a.format, case_title(h5, a.run_dir), show=a.show)
         failed = draw(h5, a.run_dir, out)
@@ -116,10 +115,7 @@ def main(argv=None):
         note("no figure drawn from %s (scenes: %s)" % (path, ", ".join(scenes) or "none"))
         return 1
     if a.show:
-        if matplotlib.get_backend().lower() == "agg":
-            note("--show: no interactive display available; figures were only saved")
-        else:
-            plt.show()
+        show_figures(note)
     return 1 if failed else 0
 
 

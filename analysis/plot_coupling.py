@@ -21,7 +21,6 @@ HDF5 file in RUN_DIR or a bad command line.
 
 import argparse
 import math
-import os
 import sys
 
 import numpy as np
@@ -34,7 +33,7 @@ except ImportError:  # pragma: no cover - depends on the interpreter
 
 import matplotlib
 import matplotlib.colors
-from runfiles import FigureDir, case_title, find_h5
+from runfiles import draw_each, find_h5, write_and_print
 
 DPI = 150
 plt = None
@@ -274,16 +273,7 @@ def write_figures(h5, out, run_dir=None):
     (run_dir: where the file is; not needed here.)"""
     global plt
     import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
-    failed = False
-    for name, needs, fn in PLOTS:
-        if needs not in h5:
-            continue
-        try:
-            fn(h5, out)
-        except Exception as e:  # keep drawing the others
-            note("%s failed: %s: %s" % (name, type(e).__name__, e))
-            failed = True
-    return failed
+    return draw_each([(name, lambda fn=fn: fn(h5, out)) for name, needs, fn in PLOTS if needs in h5], note)
 
 
 def main(argv):
@@ -306,13 +296,7 @@ def main(argv):
         return 2
     setup(args.show)
     with f:
-        out = FigureDir(os.path.join(args.run_dir, "plots"), args.format, case_title(f, args.run_dir), DPI, args.show)
-        failed = write_figures(f, out)
-    for path in out.paths:
-        print(path)
-    if args.show:
-        plt.show()
-    return 1 if failed else 0
+        return write_and_print(write_figures, f, args.run_dir, args.format, args.show, note, DPI)
 
 
 if __name__ == "__main__":

@@ -242,7 +242,6 @@ def animate(path, out_base, h5=None, case=None, clip_mm=None):
 def write_figures(h5, out, run_dir=None):
     """The snapshot figures of a dem_cut run into out (a runfiles.FigureDir): cut_displacement and
     the animation cut.mp4 (or cut.gif). Returns True when one failed; nothing without snapshots."""
-    import matplotlib.pyplot  # noqa: F401 - the caller (plot.py) has chosen the backend
     run_dir = run_dir or os.path.dirname(os.path.abspath(h5.filename))
     path = snapshot_file(run_dir)
     if path is None:

@@ -32,7 +32,7 @@ except ImportError:  # pragma: no cover - depends on the interpreter used
     sys.exit(2)
 
 import matplotlib
-from runfiles import FigureDir, case_title
+from runfiles import write_and_print
 
 DPI = 150
 GROUP = "/cutter_test"
@@ -336,13 +336,7 @@ def write_figures(h5, out, run_dir=None):
     global plt
     import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
     figs, failed = build_figures(h5)
-    for name, fig in figs:
-        try:
-            out.save(fig, name)
-        except Exception as exc:
-            failed = True
-            note("writing %s failed: %s: %s" % (out.path(name), type(exc).__name__, exc))
-    return failed
+    return out.save_all(figs, note) or failed
 
 
 def main(argv=None):
@@ -365,18 +359,7 @@ def main(argv=None):
         return 2
     setup_matplotlib(args.show)
     with h5py.File(path, "r") as h5:
-        out = FigureDir(os.path.join(args.run_dir, "plots"), args.format, case_title(h5, args.run_dir), DPI,
-                        args.show)
-        failed = write_figures(h5, out)
-    for p in out.paths:
-        print(p)
-    sys.stdout.flush()
-    if args.show:
-        if matplotlib.get_backend().lower() == "agg":
-            note("--show: no interactive display available; figures were only saved")
-        else:
-            plt.show()
-    return 1 if failed else 0
+        return write_and_print(write_figures, h5, args.run_dir, args.format, args.show, note, DPI)
 
 
 if __name__ == "__main__":

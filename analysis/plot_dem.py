@@ -20,7 +20,6 @@ others are still written), 2 no HDF5 file or a bad command line.
 
 import argparse
 import math
-import os
 import sys
 
 import numpy as np
@@ -32,7 +31,7 @@ except ImportError:  # pragma: no cover - depends on the interpreter used
     sys.exit(2)
 
 import matplotlib
-from runfiles import FigureDir, case_title, find_h5
+from runfiles import find_h5, write_and_print
 
 DPI = 150
 SCENES = ("dem_ucs", "dem_biaxial")
@@ -254,13 +253,7 @@ def main(argv=None):
         note("%s is not an HDF5 file: %s" % (h5, e))
         return 2
     with f:
-        out = FigureDir(a.out or os.path.join(a.run_dir, "plots"), a.format, case_title(f, a.run_dir), DPI, a.show)
-        failed = write_figures(f, out)
-    for path in out.paths:
-        print(path)
-    if a.show:
-        plt.show()
-    return 1 if failed else 0
+        return write_and_print(write_figures, f, a.run_dir, a.format, a.show, note, DPI, a.out)
 
 
 if __name__ == "__main__":

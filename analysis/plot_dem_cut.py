@@ -13,7 +13,6 @@ Prints the path of every file written. Exit codes: 0 ok, 1 a plot failed, 2 no h
 """
 
 import argparse
-import os
 import sys
 
 import numpy as np
@@ -25,7 +24,7 @@ except ImportError:  # pragma: no cover
     sys.exit(2)
 
 import matplotlib
-from runfiles import FigureDir, case_title, columns, find_h5, text
+from runfiles import columns, draw_each, find_h5, scene_group, text, write_and_print
 
 plt = None
 
@@ -105,21 +104,16 @@ def write_figures(h5, out, run_dir=None):
     (run_dir: where the file is; not needed here.)"""
     global plt
     import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
-    if "dem_cut" not in h5:
-        note("%s has no /dem_cut group" % h5.filename)
+    g = scene_group(h5, "dem_cut", note)
+    if g is None:
         return False
-    g = h5["dem_cut"]
-    failed = False
+    steps = []
     for name, fn, need in (("dem_cut_forces", plot_forces, "series"), ("dem_cut_fields", plot_fields, "fields")):
         if need not in g:
             note("no /dem_cut/%s: %s skipped" % (need, name))
-            continue
-        try:
-            fn(g, out)
-        except Exception as e:  # noqa: BLE001 - report and go on with the other plot
-            note("%s failed: %s" % (name, e))
-            failed = True
-    return failed
+        else:
+            steps.append((name, lambda fn=fn: fn(g, out)))
+    return draw_each(steps, note)
 
 
 def main(argv=None):
@@ -146,13 +140,7 @@ def main(argv=None):
         if "dem_cut" not in f:
             note("%s has no /dem_cut group" % h5)
             return 2
-        out = FigureDir(os.path.join(a.run_dir, "plots"), a.format, case_title(f, a.run_dir), show=a.show)
-        failed = write_figures(f, out)
-    for path in out.paths:
-        print(path)
-    if a.show:
-        plt.show()
-    return 1 if failed else 0
+        return write_and_print(write_figures, f, a.run_dir, a.format, a.show, note)
 
 
 if __name__ == "__main__":

@@ -15,7 +15,6 @@ Prints the path of every file written. Exit codes: 0 ok, 1 a plot failed, 2 no h
 """
 
 import argparse
-import os
 import sys
 
 import numpy as np
@@ -28,7 +27,7 @@ except ImportError:  # pragma: no cover
 
 import matplotlib
 from runfiles import columns as table
-from runfiles import FigureDir, case_title, find_h5
+from runfiles import draw_each, find_h5, scene_group, write_and_print
 from runfiles import text
 
 plt = None
@@ -162,20 +161,14 @@ def write_figures(h5, out, run_dir=None):
     (run_dir: where the file is; not needed here.)"""
     global plt
     import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
-    if "dem_cut_series" not in h5:
-        note("%s has no /dem_cut_series group" % h5.filename)
+    g = scene_group(h5, "dem_cut_series", note)
+    if g is None:
         return False
-    g = h5["dem_cut_series"]
     fig = text(g.attrs.get("figure", b""))
     title = "dem_cut_series" + (": " + fig if fig else "")
-    failed = False
-    for name, fn in (("trends", plot_trends), ("forces", plot_forces), ("fields", plot_fields)):
-        try:
-            fn(g, out, title)
-        except Exception as e:  # one failed plot does not stop the others
-            note("%s plot failed: %s" % (name, e))
-            failed = True
-    return failed
+    return draw_each([(name, lambda fn=fn: fn(g, out, title))
+                      for name, fn in (("trends", plot_trends), ("forces", plot_forces), ("fields", plot_fields))],
+                     note, "%s plot")
 
 
 def main(argv):
@@ -194,11 +187,7 @@ def main(argv):
         if "dem_cut_series" not in f:
             note("%s has no /dem_cut_series group" % h5)
             return 2
-        out = FigureDir(os.path.join(a.run_dir, "plots"), a.format, case_title(f, a.run_dir), show=a.show)
-        failed = write_figures(f, out)
-    for path in out.paths:
-        print(path)
-    return 1 if failed else 0
+        return write_and_print(write_figures, f, a.run_dir, a.format, a.show, note)
 
 
 if __name__ == "__main__":

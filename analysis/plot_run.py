@@ -27,7 +27,7 @@ except ImportError:  # pragma: no cover - depends on the interpreter used
     sys.exit(2)
 
 import matplotlib
-from runfiles import FigureDir, case_title, operating_point, scene_names
+from runfiles import operating_point, scene_names, write_and_print
 from runfiles import find_h5 as _find_h5
 
 H5_NAME = "drillsim.h5"
@@ -1563,13 +1563,7 @@ def write_figures(h5, out, run_dir=None, skip=()):
     True when a figure failed. run_dir: where summary.json is (the operating point of older
     files); skip: figure names not to draw."""
     figs, failed = build_figures(h5, run_dir, skip)
-    for name, fig in figs:
-        try:
-            out.save(fig, name)
-        except Exception as exc:
-            failed = True
-            note("writing %s failed: %s: %s" % (out.path(name), type(exc).__name__, exc))
-    return failed
+    return out.save_all(figs, note) or failed
 
 
 def parse_args(argv):
@@ -1603,13 +1597,6 @@ def open_run(path, prog):
         return None
 
 
-def show_figures():
-    if matplotlib.get_backend().lower() == "agg":
-        note("--show: no interactive display available; figures were only saved")
-    else:
-        plt.show()
-
-
 def main(argv=None):
     args = parse_args(sys.argv[1:] if argv is None else argv)
     path = find_h5(args.run_dir)
@@ -1622,15 +1609,7 @@ def main(argv=None):
             note("no drill-string scene in %s (scenes: %s); analysis/plot.py draws every scene"
                  % (path, ", ".join(scene_names(h5)) or "none"))
             return 0
-        out = FigureDir(os.path.join(args.run_dir, "plots"), args.format, case_title(h5, args.run_dir), DPI,
-                        args.show)
-        failed = write_figures(h5, out, args.run_dir)
-    for p in out.paths:
-        print(p)
-    sys.stdout.flush()
-    if args.show:
-        show_figures()
-    return 1 if failed else 0
+        return write_and_print(write_figures, h5, args.run_dir, args.format, args.show, note, DPI)
 
 
 if __name__ == "__main__":

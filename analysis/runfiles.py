@@ -137,3 +137,55 @@ class FigureDir:
         p = save_figure(fig, self.path(name), self.case, self.dpi, close=not self.show)
         self.paths.append(p)
         return p
+
+    def save_all(self, figs, note):
+        """Save each (name, figure); a failure is noted and the others still saved. Returns True
+        when one failed."""
+        return draw_each([(name, lambda fig=fig, name=name: self.save(fig, name)) for name, fig in figs], note,
+                         "writing %s")
+
+
+def draw_each(steps, note, what="%s"):
+    """Run each (name, callable) in turn; one that raises is noted (what % name) and the others still
+    run. Returns True when one failed."""
+    failed = False
+    for name, step in steps:
+        try:
+            step()
+        except Exception as e:  # noqa: BLE001 - unexpected data must not take the other figures down
+            note("%s failed: %s: %s" % (what % name, type(e).__name__, e))
+            failed = True
+    return failed
+
+
+def write_and_print(write_figures, h5, run_dir, fmt, show, note, dpi=150, out_dir=None):
+    """A plot module's command line: write_figures(h5, FigureDir, run_dir) into out_dir (default
+    RUN_DIR/plots), each path printed, the windows opened with --show. Returns the exit code
+    (1 when a figure failed)."""
+    import sys
+    out = FigureDir(out_dir or os.path.join(run_dir, "plots"), fmt, case_title(h5, run_dir), dpi, show)
+    failed = write_figures(h5, out, run_dir=run_dir)
+    for p in out.paths:
+        print(p)
+    sys.stdout.flush()
+    if show:
+        show_figures(note)
+    return 1 if failed else 0
+
+
+def scene_group(h5, name, note):
+    """The group /name of an open file, or None (noted) when the file has none."""
+    if name not in h5:
+        note("%s has no /%s group" % (h5.filename, name))
+        return None
+    return h5[name]
+
+
+def show_figures(note):
+    """--show: open the figures' windows, or say that there is no display."""
+    import matplotlib
+    import matplotlib.pyplot as plt
+    if matplotlib.get_backend().lower() == "agg":
+        note("--show: no interactive display available; figures were only saved")
+    else:
+        plt.show()

@@ -166,23 +166,25 @@ class PlotEntryPoint(unittest.TestCase):
             self.assertGreater(os.path.getsize(p), 5000, p)
             self.assertIn(p, printed, "%s written but not printed" % p)
 
+    def plotted(self, name, make, **kw):
+        """(run dir, plot.py's result) of a synthetic run made by make, asserting exit 0."""
+        d = os.path.join(self.tmp, name)
+        make(d, **kw)
+        proc = run_plot(d)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        return d, proc
+
     # -- through the command line ---------------------------------------------------------
 
     def test_string_run_every_figure(self):
-        d = os.path.join(self.tmp, "string")
-        string_run(d)
-        proc = run_plot(d)
-        self.assertEqual(proc.returncode, 0, proc.stderr)
+        d, proc = self.plotted("string", string_run)
         self.assertIn("campbell", STRING_PLOTS)
         self.assert_png(d, STRING_PLOTS, proc)
         self.assertEqual(len(proc.stdout.split()), len(STRING_PLOTS), proc.stdout)
         self.assertNotIn("Traceback", proc.stderr)
 
     def test_dem_cut_run_figures_and_movie(self):
-        d = os.path.join(self.tmp, "cut")
-        dem_cut_run(d)
-        proc = run_plot(d)
-        self.assertEqual(proc.returncode, 0, proc.stderr)
+        d, proc = self.plotted("cut", dem_cut_run)
         self.assertNotIn("nothing to plot", proc.stdout + proc.stderr)
         self.assert_png(d, DEM_PLOTS, proc)
         mp4, gif = (os.path.join(d, "plots", "cut." + e) for e in ("mp4", "gif"))
@@ -196,10 +198,7 @@ class PlotEntryPoint(unittest.TestCase):
             self.assertIn("ffmpeg not found", proc.stderr)
 
     def test_coupling_run_one_torque_curve(self):
-        d = os.path.join(self.tmp, "coupling")
-        coupling_run(d)
-        proc = run_plot(d)
-        self.assertEqual(proc.returncode, 0, proc.stderr)
+        d, proc = self.plotted("coupling", coupling_run)
         self.assert_png(d, ["bit_torque_curve", "es_diagram", "campbell", "stability_map", "time_series"], proc)
         # the same law's curve is not drawn a second time from /string_stability/torque_curve
         self.assertFalse(os.path.exists(os.path.join(d, "plots", "torque_curve.png")))
@@ -324,10 +323,7 @@ class PlotEntryPoint(unittest.TestCase):
         self.assertIn("99 Hz not among the 40 written shapes", figs["mode_shapes"]._suptitle.get_text())
 
     def test_titles_say_the_case(self):
-        d = os.path.join(self.tmp, "titles")
-        string_run(d, title=None)  # no title: the case file's name
-        proc = run_plot(d)
-        self.assertEqual(proc.returncode, 0, proc.stderr)
+        d, _ = self.plotted("titles", string_run, title=None)  # no title: the case file's name
         path = os.path.join(d, "case_a.h5")
         with h5py.File(path, "r") as f:
             self.assertEqual(runfiles.case_title(f, d), "case_a.toml")
