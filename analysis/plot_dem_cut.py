@@ -58,7 +58,11 @@ def plot_forces(g, out):
         a.legend(loc="best", fontsize=8)
     ax[1].set_xlabel("cutter travel [mm]")
     se_v, ds_v = scalar(st, "specific_energy_Pa"), scalar(st, "drilling_strength_Pa")
-    ax[0].set_title("dem_cut: SE %.4g MPa, DS %.4g MPa, Ft/Fn %.3g" % (se_v / 1e6, ds_v / 1e6, scalar(st, "aggressiveness")))
+    title = "dem_cut: SE %.4g MPa, DS %.4g MPa, Ft/Fn %.3g" % (se_v / 1e6, ds_v / 1e6, scalar(st, "aggressiveness"))
+    settled = scalar(st, "settled")
+    if settled == settled:  # the window's verdict: its halves agree within 2 standard errors
+        title += "\nsteady window settled" if settled else "\nsteady window NOT settled (its halves differ)"
+    ax[0].set_title(title)
     return out.save(fig, "dem_cut_forces")
 
 

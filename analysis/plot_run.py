@@ -936,7 +936,7 @@ def plot_p_unstable(rd, ctx):
     ax.grid(False)
     pm = ax.pcolormesh(rpm_s, wob_s, np.ma.masked_invalid(p), shading="nearest", cmap="RdBu_r", vmin=0.0, vmax=1.0)
     cb = fig.colorbar(pm, ax=ax)
-    cb.set_label("p_unstable [-]")
+    cb.set_label("P(unstable) [-]")
     _p_contours(ax, rpm_s, wob_s, p, color="k")
     h = mark_operating_point(ax, ctx)
     if h is not None:
@@ -945,7 +945,7 @@ def plot_p_unstable(rd, ctx):
         if p0 is None:
             p0, _ = rd.scalar("/string_stability/point/p_unstable")
         if p0 is not None:
-            h.set_label(h.get_label() + " (p = %.2f)" % p0)
+            h.set_label(h.get_label() + " (P = %.2g)" % p0)
         ax.legend(loc="best", fontsize=8, framealpha=0.85)
     ax.set_title("P(unstable) given the force map's errors")
     ax.set_xlabel(label("rotary speed", rpm_unit or "rpm"))
