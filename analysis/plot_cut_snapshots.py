@@ -225,6 +225,7 @@ def animate(path, out_base, h5=None, case=None, clip_mm=None):
         return [state["ec"], title]
 
     anim = animation.FuncAnimation(fig, draw, frames=len(frames), blit=False)
+    os.makedirs(os.path.dirname(os.path.abspath(out_base)), exist_ok=True)
     if animation.writers.is_available("ffmpeg"):
         out = out_base + ".mp4"
         writer = animation.FFMpegWriter(fps=FPS, bitrate=2400)

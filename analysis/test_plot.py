@@ -381,6 +381,27 @@ class PlotEntryPoint(unittest.TestCase):
             for fr in frames:
                 np.testing.assert_allclose(place(fr["t"]), fr["cutter"], rtol=0, atol=1e-12)
 
+    def test_animation_without_ffmpeg_is_a_gif(self):
+        d = os.path.join(self.tmp, "gif")
+        h5 = dem_cut_run(d)
+        saved = matplotlib.rcParams["animation.ffmpeg_path"]
+        matplotlib.rcParams["animation.ffmpeg_path"] = os.path.join(self.tmp, "no_ffmpeg_here")
+        err = sys.stderr
+        try:
+            sys.stderr = captured = tempfile.TemporaryFile("w+")
+            with h5py.File(h5, "r") as f:
+                out = plot_cut_snapshots.animate(os.path.join(d, "cut_dem_cut_snapshots.h5"),
+                                                 os.path.join(d, "plots", "cut"), f)
+            captured.seek(0)
+            message = captured.read()
+        finally:
+            sys.stderr = err
+            matplotlib.rcParams["animation.ffmpeg_path"] = saved
+        self.assertEqual(out, os.path.join(d, "plots", "cut.gif"))
+        with open(out, "rb") as fh:
+            self.assertEqual(fh.read(4), b"GIF8")
+        self.assertIn("ffmpeg not found", message)
+
     def test_short_time_amplitude(self):
         """stft_amplitude: a 3 rpm sinusoid at 50 Hz reads 3 rpm there (Hann window, 1 %) on top of
         a ramp the per-window trend removal takes out."""
