@@ -32,6 +32,7 @@ except ImportError:  # pragma: no cover - depends on the interpreter used
     sys.exit(2)
 
 import matplotlib
+from runfiles import write_and_print
 
 DPI = 150
 GROUP = "/cutter_test"
@@ -328,6 +329,16 @@ def build_figures(h5):
     return figs, failed
 
 
+def write_figures(h5, out, run_dir=None):
+    """Draw the cutter_test figures of an open file into out (a runfiles.FigureDir); returns True
+    when a figure failed.
+    (run_dir: where the file is; not needed here.)"""
+    global plt
+    import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
+    figs, failed = build_figures(h5)
+    return out.save_all(figs, note) or failed
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="plot_cutter_test.py",
                                 description="Plot a drillsim cutter_test run into RUN_DIR/plots/.")
@@ -348,29 +359,7 @@ def main(argv=None):
         return 2
     setup_matplotlib(args.show)
     with h5py.File(path, "r") as h5:
-        figs, failed = build_figures(h5)
-    if not figs:
-        return 1 if failed else 0
-    out_dir = os.path.join(args.run_dir, "plots")
-    os.makedirs(out_dir, exist_ok=True)
-    for name, fig in figs:
-        out = os.path.join(out_dir, "%s.%s" % (name, args.format))
-        try:
-            fig.tight_layout()
-            fig.savefig(out, dpi=DPI)
-            print(out)
-        except Exception as exc:
-            failed = True
-            note("writing %s failed: %s: %s" % (out, type(exc).__name__, exc))
-        if not args.show:
-            plt.close(fig)
-    sys.stdout.flush()
-    if args.show:
-        if matplotlib.get_backend().lower() == "agg":
-            note("--show: no interactive display available; figures were only saved")
-        else:
-            plt.show()
-    return 1 if failed else 0
+        return write_and_print(write_figures, h5, args.run_dir, args.format, args.show, note, DPI)
 
 
 if __name__ == "__main__":

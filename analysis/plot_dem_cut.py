@@ -13,7 +13,6 @@ Prints the path of every file written. Exit codes: 0 ok, 1 a plot failed, 2 no h
 """
 
 import argparse
-import os
 import sys
 
 import numpy as np
@@ -25,8 +24,7 @@ except ImportError:  # pragma: no cover
     sys.exit(2)
 
 import matplotlib
-from runfiles import columns
-from runfiles import find_h5
+from runfiles import columns, draw_each, find_h5, scene_group, text, write_and_print
 
 plt = None
 
@@ -44,6 +42,7 @@ def scalar(g, path):
 
 
 def plot_forces(g, out):
+    """Ft and Fn per unit length against travel, the steady window and its means +- SE."""
     s = series(g)
     x = s["travel_m"] * 1e3
     st = g["steady"]
@@ -59,29 +58,38 @@ def plot_forces(g, out):
         a.legend(loc="best", fontsize=8)
     ax[1].set_xlabel("cutter travel [mm]")
     se_v, ds_v = scalar(st, "specific_energy_Pa"), scalar(st, "drilling_strength_Pa")
-    ax[0].set_title("dem_cut: SE %.4g MPa, DS %.4g MPa, Ft/Fn %.3g" % (se_v / 1e6, ds_v / 1e6, scalar(st, "aggressiveness")))
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
-    return out
+    title = "dem_cut: SE %.4g MPa, DS %.4g MPa, Ft/Fn %.3g" % (se_v / 1e6, ds_v / 1e6, scalar(st, "aggressiveness"))
+    settled = scalar(st, "settled")
+    if settled == settled:  # the window's verdict: its halves agree within 2 standard errors
+        title += "\nsteady window settled" if settled else "\nsteady window NOT settled (its halves differ)"
+    ax[0].set_title(title)
+    return out.save(fig, "dem_cut_forces")
+
+
+def unit_of(d, scale):
+    """The display unit of dataset d shown times scale (its "unit" attribute; Pa x 1e-6 -> MPa)."""
+    u = text(d.attrs.get("unit", "")) or "-"
+    return {("Pa", 1e-6): "MPa", ("N", 1e-3): "kN"}.get((u, scale), u)
 
 
 def plot_fields(g, out):
+    """Cutter-frame heat maps (seed Fig. 8, 13) with the cutter profile."""
     f = g["fields"]
     xc, yc = f["x_m"][()] * 1e3, f["y_m"][()] * 1e3
     dx = xc[1] - xc[0] if len(xc) > 1 else 1.0
     dy = yc[1] - yc[0] if len(yc) > 1 else 1.0
     ext = [xc[0] - dx / 2, xc[-1] + dx / 2, yc[0] - dy / 2, yc[-1] + dy / 2]
     px, py = f["cutter_x_m"][()] * 1e3, f["cutter_y_m"][()] * 1e3
-    maps = (("normal_force_N", "normal contact force [N per m]", 1.0, "viridis"),
-            ("relative_velocity_m_s", "relative velocity [m/s]", 1.0, "magma"),
-            ("volumetric_stress_Pa", "volumetric stress [MPa] (compression < 0)", 1e-6, "coolwarm"))
+    maps = (("normal_force_N", "mean normal force per contact", 1e-3, "viridis"),
+            ("relative_velocity_m_s", "relative velocity", 1.0, "magma"),
+            ("volumetric_stress_Pa", "volumetric stress (compression < 0)", 1e-6, "coolwarm"))
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))
-    for a, (k, title, scale, cmap) in zip(ax, maps):
+    for a, (k, name, scale, cmap) in zip(ax, maps):
+        title = "%s [%s]" % (name, unit_of(f[k], scale))
         v = np.ma.masked_invalid(f[k][()] * scale)
         kw = {}
-        if k == "volumetric_stress_Pa" and v.count():
-            lim = float(np.max(np.abs(v)))
+        if k == "volumetric_stress_Pa" and v.count():  # symmetric, a few hot cells cut (arrows)
+            lim = float(np.percentile(np.abs(v.compressed()), 98)) or 1.0
             kw = {"vmin": -lim, "vmax": lim}
         im = a.imshow(v, origin="lower", extent=ext, cmap=cmap, aspect="equal", **kw)
         a.fill(px, py, facecolor="0.6", edgecolor="k", lw=0.8)
@@ -89,12 +97,27 @@ def plot_fields(g, out):
         a.set_ylim(ext[2], ext[3])
         a.set_title(title, fontsize=9)
         a.set_xlabel("x [mm] (cutting direction)")
-        fig.colorbar(im, ax=a, shrink=0.8)
+        fig.colorbar(im, ax=a, shrink=0.8, extend="both" if k == "volumetric_stress_Pa" else "neither")
     ax[0].set_ylabel("y [mm]")
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
-    return out
+    return out.save(fig, "dem_cut_fields")
+
+
+def write_figures(h5, out, run_dir=None):
+    """Draw the dem_cut figures of an open file into out (a runfiles.FigureDir); returns True when
+    a figure failed.
+    (run_dir: where the file is; not needed here.)"""
+    global plt
+    import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
+    g = scene_group(h5, "dem_cut", note)
+    if g is None:
+        return False
+    steps = []
+    for name, fn, need in (("dem_cut_forces", plot_forces, "series"), ("dem_cut_fields", plot_fields, "fields")):
+        if need not in g:
+            note("no /dem_cut/%s: %s skipped" % (need, name))
+        else:
+            steps.append((name, lambda fn=fn: fn(g, out)))
+    return draw_each(steps, note)
 
 
 def main(argv=None):
@@ -117,24 +140,11 @@ def main(argv=None):
     except OSError as e:
         note("cannot open %s: %s" % (h5, e))
         return 2
-    if "dem_cut" not in f:
-        note("%s has no /dem_cut group" % h5)
-        return 2
-    g = f["dem_cut"]
-    os.makedirs(os.path.join(a.run_dir, "plots"), exist_ok=True)
-    rc = 0
-    for name, fn, need in (("dem_cut_forces", plot_forces, "series"), ("dem_cut_fields", plot_fields, "fields")):
-        if need not in g:
-            note("no /dem_cut/%s: %s skipped" % (need, name))
-            continue
-        try:
-            print(fn(g, os.path.join(a.run_dir, "plots", name + "." + a.format)))
-        except Exception as e:  # noqa: BLE001 - report and go on with the other plot
-            note("%s failed: %s" % (name, e))
-            rc = 1
-    if a.show:
-        plt.show()
-    return rc
+    with f:
+        if "dem_cut" not in f:
+            note("%s has no /dem_cut group" % h5)
+            return 2
+        return write_and_print(write_figures, f, a.run_dir, a.format, a.show, note)
 
 
 if __name__ == "__main__":

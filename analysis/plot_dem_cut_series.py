@@ -15,7 +15,6 @@ Prints the path of every file written. Exit codes: 0 ok, 1 a plot failed, 2 no h
 """
 
 import argparse
-import os
 import sys
 
 import numpy as np
@@ -28,7 +27,7 @@ except ImportError:  # pragma: no cover
 
 import matplotlib
 from runfiles import columns as table
-from runfiles import find_h5
+from runfiles import draw_each, find_h5, scene_group, write_and_print
 from runfiles import text
 
 plt = None
@@ -85,9 +84,7 @@ def plot_trends(g, out, title):
         a.grid(alpha=0.3)
         a.legend(fontsize=7)
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    out.save(fig, "dem_cut_series_trends")
 
 
 def plot_forces(g, out, title):
@@ -117,9 +114,7 @@ def plot_forces(g, out, title):
     for a in ax:
         a.grid(alpha=0.3)
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    out.save(fig, "dem_cut_series_forces")
 
 
 def plot_fields(g, out, title):
@@ -157,10 +152,23 @@ def plot_fields(g, out, title):
             a.set_xlabel("x [mm] (cutter frame)")
             a.set_ylabel("y [mm]")
     fig.suptitle(title + " (first group)")
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
-    return True
+    out.save(fig, "dem_cut_series_fields")
+
+
+def write_figures(h5, out, run_dir=None):
+    """Draw the dem_cut_series figures of an open file into out (a runfiles.FigureDir); returns True
+    when a figure failed.
+    (run_dir: where the file is; not needed here.)"""
+    global plt
+    import matplotlib.pyplot as plt  # the caller (main, or plot.py) has chosen the backend
+    g = scene_group(h5, "dem_cut_series", note)
+    if g is None:
+        return False
+    fig = text(g.attrs.get("figure", b""))
+    title = "dem_cut_series" + (": " + fig if fig else "")
+    return draw_each([(name, lambda fn=fn: fn(g, out, title))
+                      for name, fn in (("trends", plot_trends), ("forces", plot_forces), ("fields", plot_fields))],
+                     note, "%s plot")
 
 
 def main(argv):
@@ -173,30 +181,13 @@ def main(argv):
     if not h5:
         note("no HDF5 file in %s" % a.run_dir)
         return 2
-    global plt
     if not a.show:
         matplotlib.use("Agg")
-    import matplotlib.pyplot as plt_mod
-    plt = plt_mod
-    plots = os.path.join(a.run_dir, "plots")
-    os.makedirs(plots, exist_ok=True)
-    rc = 0
     with h5py.File(h5, "r") as f:
         if "dem_cut_series" not in f:
             note("%s has no /dem_cut_series group" % h5)
             return 2
-        g = f["dem_cut_series"]
-        fig = text(g.attrs.get("figure", b""))
-        title = "dem_cut_series" + (": " + fig if fig else "")
-        for name, fn in (("trends", plot_trends), ("forces", plot_forces), ("fields", plot_fields)):
-            out = os.path.join(plots, "dem_cut_series_%s.%s" % (name, a.format))
-            try:
-                if fn(g, out, title) is not False:
-                    print(out)
-            except Exception as e:  # one failed plot does not stop the others
-                note("%s plot failed: %s" % (name, e))
-                rc = 1
-    return rc
+        return write_and_print(write_figures, f, a.run_dir, a.format, a.show, note)
 
 
 if __name__ == "__main__":
