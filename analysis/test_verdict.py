@@ -31,6 +31,16 @@ class VerdictTest(unittest.TestCase):
         self.assertIn("2 % of the bit torque", text)
         self.assertIn("up to 0.46", text)
 
+    def test_time_run_oscillation_or_decay(self):
+        s = summary(0.01)
+        s["string_time"] = {"dominant_frequency_Hz": 0.61, "amplitude_rpm": 0.035, "growth_rate_fit_1_s": None,
+                            "growth_rate_predicted_1_s": -0.6}
+        text = "\n".join(verdict.verdict_lines(s))
+        self.assertIn("no sustained oscillation", text)
+        self.assertNotIn("0.61 Hz", text)  # the frequency of a decayed kick is noise
+        s["string_time"].update({"dominant_frequency_Hz": 62.0, "amplitude_rpm": 58.2, "growth_rate_fit_1_s": 3.11})
+        self.assertIn("oscillates at 62 Hz with amplitude 58.2 rpm", "\n".join(verdict.verdict_lines(s)))
+
     def test_exact_law_and_missing_file(self):
         s = summary(1.0, se=0.0)
         self.assertIn("no error carried", "\n".join(verdict.verdict_lines(s)))

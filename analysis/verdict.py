@@ -15,6 +15,10 @@ import os
 import sys
 
 
+# Below this the time run has no oscillation to speak of (the end-of-run report uses the same).
+OSCILLATING_RPM = 0.1
+
+
 def num(x, fmt="%.3g"):
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "n/a"
@@ -53,9 +57,17 @@ def verdict_lines(summary):
                         num(mp.get("unstable_fraction"), "%.2f")))
     tm = summary.get("string_time")
     if isinstance(tm, dict) and "dominant_frequency_Hz" in tm:
-        out.append("time run: dominant frequency %s Hz, growth fitted %s 1/s (predicted %s), amplitude %s rpm" %
-                   (num(tm.get("dominant_frequency_Hz")), num(tm.get("growth_rate_fit_1_s")),
-                    num(tm.get("growth_rate_predicted_1_s")), num(tm.get("amplitude_rpm"))))
+        amp = tm.get("amplitude_rpm")
+        if tm.get("growth_rate_fit_1_s") is None and isinstance(amp, (int, float)) and amp < OSCILLATING_RPM:
+            # The "dominant frequency" of a decayed kick is noise: not reported.
+            out.append("time run: the kick decays, no sustained oscillation (bit speed amplitude %s rpm "
+                       "in the analysis window; predicted growth %s 1/s)" %
+                       (num(amp), num(tm.get("growth_rate_predicted_1_s"))))
+        else:
+            out.append("time run: the bit speed oscillates at %s Hz with amplitude %s rpm, growth fitted %s 1/s "
+                       "(predicted %s)" %
+                       (num(tm.get("dominant_frequency_Hz")), num(amp), num(tm.get("growth_rate_fit_1_s")),
+                        num(tm.get("growth_rate_predicted_1_s"))))
     return out
 
 

@@ -7,8 +7,8 @@ set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 "$here/scripts/setup.sh" "$here/build" Release
 "$here/build/bin/drillsim" run "$here/cases/quickstart.toml" --out "$here/out/quickstart"
-/usr/bin/python3 "$here/analysis/plot.py" "$here/out/quickstart"
+"$here/build/bin/drillsim" plot "$here/out/quickstart" > /dev/null
 "$here/build/bin/drillsim" run "$here/cases/hfto_quick.toml" --out "$here/out/hfto_quick"
-/usr/bin/python3 "$here/analysis/plot.py" "$here/out/hfto_quick"
+"$here/build/bin/drillsim" plot "$here/out/hfto_quick" > /dev/null
 echo
 /usr/bin/python3 "$here/analysis/verdict.py" "$here/out/quickstart" "$here/out/hfto_quick"

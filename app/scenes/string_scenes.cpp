@@ -5,9 +5,11 @@
 #include "coupling_case.hpp"
 #include "string_case.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <complex>
 #include <exception>
 #include <memory>
 #include <mutex>
@@ -121,36 +123,50 @@ void run_modes(const Case& c, Output& out, RunContext& ctx) {
   if (std::isfinite(highest_unstable_Hz)) out.summary("string_modes.highest_unstable_Hz", highest_unstable_Hz);
 }
 
-/// Campbell-type diagram: each reported torsional mode's eigenvalue (damped frequency and growth
-/// rate) over the map's speeds at the operating WOB, one fresh solve per speed.
+/// Campbell-type diagram: the eigenvalues of the state matrix (damped frequency and growth
+/// rate) over the map's speeds at the operating WOB, one fresh solve per speed. Column k is the
+/// k-th oscillatory eigenvalue by frequency (no matching to undamped modes, which can pair two
+/// modes with one eigenvalue), up to the same ceiling at every speed: the higher of
+/// kCampbellMin_Hz and 1.2 x the fastest eigenvalue unstable at any speed.
+constexpr double kCampbellMin_Hz = 100.0;  // the lower HFTO band (50-400 Hz) with its first modes
+
 void write_campbell(Output& out, ds::StabilityAnalyzer& an, const Eigen::VectorXd& rpm, double wob_N,
                     RunContext& ctx) {
-  std::vector<ds::StabilityPoint> pts;
-  std::size_t modes = 0;
+  std::vector<Eigen::VectorXcd> ev;
   ctx.begin("string_stability Campbell diagram", static_cast<double>(rpm.size()), "speeds");
+  double f_cut = kCampbellMin_Hz;
   for (Eigen::Index j = 0; j < rpm.size(); ++j) {
     if (!ctx.update(static_cast<double>(j))) return;
-    pts.push_back(an.at(rpm[j], wob_N));
-    modes = std::max(modes, pts.back().modes.size());
+    ev.push_back(an.at(rpm[j], wob_N).eigenvalues);
+    for (const auto& l : ev.back())
+      if (l.real() > 0) f_cut = std::max(f_cut, 1.2 * l.imag() / (2 * M_PI));
   }
   ctx.end();
-  const auto n = static_cast<Eigen::Index>(pts.size()), m = static_cast<Eigen::Index>(modes);
-  Eigen::MatrixXd F = Eigen::MatrixXd::Constant(n, m, std::nan("")), G = F, H = F, U = F;
-  for (Eigen::Index j = 0; j < n; ++j)
-    for (Eigen::Index k = 0; k < static_cast<Eigen::Index>(pts[j].modes.size()); ++k) {
-      const ds::ModeStability& md = pts[j].modes[static_cast<std::size_t>(k)];
-      F(j, k) = md.eig_frequency_Hz;
-      G(j, k) = md.growth_rate;
-      H(j, k) = md.hohl_growth_rate;
-      U(j, k) = md.frequency_Hz;
+  auto oscillatory = [&](const Eigen::VectorXcd& e) {  // Im > 0 up to the ceiling, ascending
+    std::vector<std::complex<double>> v;
+    for (const auto& l : e)
+      if (l.imag() > 0 && l.imag() / (2 * M_PI) <= f_cut) v.push_back(l);
+    std::sort(v.begin(), v.end(), [](const auto& x, const auto& y) { return x.imag() < y.imag(); });
+    return v;
+  };
+  std::size_t m = 0;
+  for (const auto& e : ev) m = std::max(m, oscillatory(e).size());
+  const auto n = static_cast<Eigen::Index>(ev.size());
+  Eigen::MatrixXd F = Eigen::MatrixXd::Constant(n, static_cast<Eigen::Index>(m), std::nan("")), G = F;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const auto v = oscillatory(ev[static_cast<std::size_t>(j)]);
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      F(j, static_cast<Eigen::Index>(k)) = v[k].imag() / (2 * M_PI);
+      G(j, static_cast<Eigen::Index>(k)) = v[k].real();
     }
+  }
   const std::string g = "/string_stability/campbell";
   out.write(g + "/rpm", rpm, "rev/min", "bit speeds (the map's)");
   out.write_scalar(g + "/wob_N", wob_N, "N", "weight on bit of the diagram (axial.wob_N)");
-  out.write(g + "/frequency_Hz", F, "Hz", "Im(lambda)/2pi of each mode's eigenvalue (speed x mode, ascending modes; NaN: not reported)");
-  out.write(g + "/growth_rate_1_s", G, "1/s", "Re(lambda) of each mode's eigenvalue (speed x mode)");
-  out.write(g + "/hohl_growth_rate_1_s", H, "1/s", "first-order Hohl growth of each mode (speed x mode)");
-  out.write(g + "/undamped_frequency_Hz", U, "Hz", "undamped frequency of each mode (speed x mode)");
+  out.write(g + "/frequency_Hz", F, "Hz",
+            "Im(lambda)/2pi of the oscillatory eigenvalues (speed x eigenvalue, ascending frequency; NaN: none)");
+  out.write(g + "/growth_rate_1_s", G, "1/s", "Re(lambda) of those eigenvalues (speed x eigenvalue)");
+  out.write_scalar(g + "/frequency_ceiling_Hz", f_cut, "Hz", "highest frequency in the diagram");
 }
 
 // The slowest speed string_stability evaluates (the point, and the map's lowest speed).

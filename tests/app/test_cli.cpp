@@ -528,3 +528,24 @@ TEST_CASE("cli per-command help", "[app]") {
   CHECK(p.code == 2);
   CHECK_THAT(p.err, Contains("not a run directory"));
 }
+
+TEST_CASE("drillsim plot draws a run's figures, the Campbell diagram among them", "[app][plot]") {
+  // A small string_stability case (map 6 x 4): plot finds the scene in the file and draws its
+  // figures into OUT/plots through analysis/plot.py (Debian's python3 with matplotlib).
+  TempDir tmp;
+  const fs::path o = tmp.path / "o";
+  REQUIRE(exe({"run", data("stability_small.toml"), "--out", o.string(), "--quiet"}).code == 0);
+  const Result r = exe({"plot", o.string()});
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  for (const char* f : {"campbell.png", "stability_map.png", "stability_point.png"}) {
+    INFO(f);
+    const std::string png = slurp(o / "plots" / f);
+    REQUIRE(png.size() > 1000);
+    CHECK(png.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0);
+    CHECK_THAT(r.out, Contains((o / "plots" / f).string()));
+  }
+  // A directory without a run: bad input from plot.py, passed on as the exit code.
+  fs::create_directories(tmp.path / "empty");
+  CHECK(exe({"plot", (tmp.path / "empty").string()}).code == 2);
+}

@@ -9,6 +9,7 @@
 #include <hdf5.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <vector>
@@ -141,20 +142,32 @@ TEST_CASE("string_modes writes every unstable mode; the Campbell diagram agrees 
   CHECK(f_modes.back() <= 1.2 * f_unstable);
   CHECK(f_modes.size() >= 20);
   CHECK(f_modes.back() >= f_unstable);
-  // Campbell row of 60 rpm = the point's eigenvalues (the same solve, fresh), mode by mode.
+  // Campbell row of 60 rpm = the point's oscillatory eigenvalues (the same solve, fresh) up to
+  // the diagram's frequency ceiling, in ascending frequency; the unstable 62 Hz BHA mode in it.
   std::vector<hsize_t> shape;
   const auto G = read(h5, "/string_stability/campbell/growth_rate_1_s", &shape);
   const auto F = read(h5, "/string_stability/campbell/frequency_Hz");
   const auto rpm = read(h5, "/string_stability/campbell/rpm");
+  const double f_cut = read(h5, "/string_stability/campbell/frequency_ceiling_Hz")[0];
   REQUIRE(shape.size() == 2);
   REQUIRE(shape[0] == 5);
   REQUIRE(rpm[2] == Approx(60.0));
+  CHECK(f_cut >= 1.2 * f_unstable - 1e-9);
   const auto m = static_cast<std::size_t>(shape[1]);
-  REQUIRE(m >= g_pt.size());
-  for (std::size_t k = 0; k < g_pt.size(); ++k) CHECK(G[2 * m + k] == Approx(g_pt[k]).margin(1e-9));
-  // The mode nearest 62 Hz is the BHA mode, at its damped frequency.
-  std::size_t bha = 0;
-  for (std::size_t k = 0; k < g_pt.size(); ++k)
-    if (std::abs(f_pt[k] - 62.0) < std::abs(f_pt[bha] - 62.0)) bha = k;
-  CHECK(F[2 * m + bha] == Approx(62.0).margin(0.5));
+  std::vector<hsize_t> eshape;
+  const auto ev = read(h5, "/string_stability/point/eigenvalues", &eshape);  // [Re, Im] rows
+  std::vector<std::pair<double, double>> osc;  // (frequency, growth)
+  for (std::size_t i = 0; i < eshape[0]; ++i)
+    if (ev[2 * i + 1] > 0 && ev[2 * i + 1] / (2 * M_PI) <= f_cut) osc.emplace_back(ev[2 * i + 1] / (2 * M_PI), ev[2 * i]);
+  std::sort(osc.begin(), osc.end());
+  REQUIRE(osc.size() <= m);
+  bool bha = false;
+  for (std::size_t k = 0; k < osc.size(); ++k) {
+    CHECK(F[2 * m + k] == Approx(osc[k].first).margin(1e-9));
+    CHECK(G[2 * m + k] == Approx(osc[k].second).margin(1e-9));
+    bha = bha || (std::abs(F[2 * m + k] - 62.0) < 0.5 && G[2 * m + k] == Approx(3.1).margin(0.05));
+  }
+  CHECK(bha);
+  // No eigenvalue twice: the frequencies of a row strictly increase.
+  for (std::size_t k = 1; k < osc.size(); ++k) CHECK(F[2 * m + k] > F[2 * m + k - 1]);
 }
