@@ -9,7 +9,8 @@ set(COUPLING_SOURCES
   src/operating_point.cpp
   src/sweep.cpp
   src/synthetic.cpp
-  src/uncertainty.cpp)
+  src/uncertainty.cpp
+  src/worker_pool.cpp)
 drillsim_add_library(coupling ${COUPLING_SOURCES})
 find_package(Threads REQUIRED)
 target_link_libraries(drillsim_coupling PUBLIC drillsim::drillstring drillsim::dem Threads::Threads

@@ -61,7 +61,8 @@ set(TEST_COUPLING
   coupling/test_interp.cpp
   coupling/test_operating_point.cpp
   coupling/test_sweep.cpp
-  coupling/test_uncertainty.cpp)
+  coupling/test_uncertainty.cpp
+  coupling/test_worker_pool.cpp)
 drillsim_test_executable(test_coupling coupling CLI SOURCES ${TEST_COUPLING}
                          LIBS drillsim::coupling drillsim::app drillsim_test_outputs)
 set(DRILLSIM_TEST_MPIEXEC "")

@@ -12,6 +12,7 @@
 #include "string_case.hpp"
 
 #include "drillsim/app/run.hpp"
+#include "drillsim/coupling/worker_pool.hpp"
 #include "drillsim/coupling/operating_point.hpp"
 #include "drillsim/coupling/synthetic.hpp"
 #include "drillsim/drillstring/stability.hpp"
@@ -92,31 +93,22 @@ LawResult analyse(const Case& c, std::shared_ptr<cp::MapBitLaw> law, const Eigen
   R.crossings.resize(static_cast<std::size_t>(bwob.size()));
   // Jobs: the growth-rate rows (one per window WOB) and the boundaries (one per boundary WOB).
   const long jobs = wob.size() + bwob.size();
-  std::atomic<long> next{0};
-  std::exception_ptr err;
-  std::mutex mu;
-  auto work = [&]() {
-    try {
-      ds::StabilityAnalyzer an(sys, so, 1);
-      for (long k = next++; k < jobs; k = next++) {
-        if (interrupt_requested()) return;
-        if (k < wob.size()) {
-          for (long j = 0; j < rpm.size(); ++j) R.growth(k, j) = an.at(rpm[j], wob[k]).max_growth_rate;
-        } else {
-          const long b = k - wob.size();
-          R.crossings[static_cast<std::size_t>(b)] = boundary(an, rpm, bwob[b], tol);
-        }
+  cp::PoolOptions po;
+  po.threads = std::max(1, threads);
+  cp::run_tasks(static_cast<std::size_t>(jobs), po, [&](int) -> cp::PoolTask {
+    auto an = std::make_shared<ds::StabilityAnalyzer>(sys, so, 1);
+    return [&, an](std::size_t k0) {
+      if (interrupt_requested()) return false;
+      const auto k = static_cast<long>(k0);
+      if (k < wob.size()) {
+        for (long j = 0; j < rpm.size(); ++j) R.growth(k, j) = an->at(rpm[j], wob[k]).max_growth_rate;
+      } else {
+        const long b = k - wob.size();
+        R.crossings[static_cast<std::size_t>(b)] = boundary(*an, rpm, bwob[b], tol);
       }
-    } catch (...) {
-      std::lock_guard<std::mutex> l(mu);
-      if (!err) err = std::current_exception();
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int k = 1; k < std::max(1, threads); ++k) pool.emplace_back(work);
-  work();
-  for (auto& th : pool) th.join();
-  if (err) std::rethrow_exception(err);
+      return true;
+    };
+  });
   R.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return R;
 }

@@ -5,6 +5,7 @@
 #include "string_case.hpp"
 
 #include "drillsim/app/run.hpp"
+#include "drillsim/coupling/worker_pool.hpp"
 #include "drillsim/coupling/operating_point.hpp"
 #include "drillsim/drillstring/metrics.hpp"
 #include "drillsim/drillstring/stability.hpp"
@@ -430,10 +431,7 @@ GrowthMap growth_map(const Case& c, const std::shared_ptr<cp::MapBitLaw>& law, c
   M.G = Eigen::MatrixXd::Constant(wob.size(), rpm.size(), kNaN);
   M.P = M.Se = M.Dstar = M.G;
   const long total = static_cast<long>(M.G.size());
-  std::atomic<long> next{0}, done{0}, evals{0};
-  std::atomic<bool> stop{false};
-  std::exception_ptr err;
-  std::mutex mu;
+  std::atomic<long> done{0}, evals{0};
   const int n = static_cast<int>(std::max<long>(1, std::min<long>(threads, total)));
   std::vector<std::shared_ptr<cp::SlopeShiftLaw>> laws;
   std::vector<std::unique_ptr<ds::DrillStringSystem>> systems;
@@ -441,43 +439,29 @@ GrowthMap growth_map(const Case& c, const std::shared_ptr<cp::MapBitLaw>& law, c
     laws.push_back(std::make_shared<cp::SlopeShiftLaw>(law));
     systems.push_back(std::make_unique<ds::DrillStringSystem>(compare_system(c, laws.back())));
   }
-  auto work = [&](int w) {
-    try {
-      ds::StabilityAnalyzer an(*systems[static_cast<std::size_t>(w)], so, 1);
-      for (long k = next++; k < total && !stop; k = next++) {
-        const long i = k / rpm.size(), j = k % rpm.size();
-        const ds::StabilityPoint Q = an.at(rpm[j], wob[i]);
-        M.G(i, j) = Q.max_growth_rate;
-        const Verdict v = verdict(an, *laws[static_cast<std::size_t>(w)], errs, rpm[j], wob[i], Q.torque_slope,
-                                  Q.max_growth_rate, hint);  // the common point's critical slope first
-        M.P(i, j) = v.p_unstable;
-        M.Se(i, j) = v.slope_se;
-        M.Dstar(i, j) = v.monotone ? v.critical_shift : kNaN;
-        evals += v.evaluations;
-        ++done;
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> l(mu);
-      if (!err) err = std::current_exception();
-      stop = true;
-    }
-  };
   ctx.begin(task, static_cast<double>(total), "points");
-  std::vector<std::thread> pool;
-  for (int k = 1; k < n; ++k) pool.emplace_back(work, k);
-  std::thread watcher([&] {
-    while (done < total && !stop) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      if (interrupt_requested()) stop = true;
-    }
+  cp::PoolOptions po;
+  po.threads = n;
+  po.monitor = [&] { return ctx.update(static_cast<double>(done.load())); };  // false on Ctrl-C
+  cp::run_tasks(static_cast<std::size_t>(total), po, [&](int w) -> cp::PoolTask {
+    auto an = std::make_shared<ds::StabilityAnalyzer>(*systems[static_cast<std::size_t>(w)], so, 1);
+    return [&, an, w](std::size_t k0) {
+      const auto k = static_cast<long>(k0);
+      const long i = k / rpm.size(), j = k % rpm.size();
+      const ds::StabilityPoint Q = an->at(rpm[j], wob[i]);
+      M.G(i, j) = Q.max_growth_rate;
+      const Verdict v = verdict(*an, *laws[static_cast<std::size_t>(w)], errs, rpm[j], wob[i], Q.torque_slope,
+                                Q.max_growth_rate, hint);  // the common point's critical slope first
+      M.P(i, j) = v.p_unstable;
+      M.Se(i, j) = v.slope_se;
+      M.Dstar(i, j) = v.monotone ? v.critical_shift : kNaN;
+      evals += v.evaluations;
+      ++done;
+      return true;
+    };
   });
-  work(0);
-  for (auto& th : pool) th.join();
-  stop = true;
-  watcher.join();
   ctx.update(static_cast<double>(done.load()));
   ctx.end();
-  if (err) std::rethrow_exception(err);
   M.evaluations = evals.load();
   return M;
 }

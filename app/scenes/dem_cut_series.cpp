@@ -8,6 +8,7 @@
 #include "dem_cut_setup.hpp"
 #include "dem_specimen.hpp"
 #include "drillsim/app/run.hpp"
+#include "drillsim/coupling/worker_pool.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -16,7 +17,6 @@
 #include <limits>
 #include <mutex>
 #include <sstream>
-#include <thread>
 
 namespace drillsim::app {
 
@@ -274,14 +274,22 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
   // Workers: each takes the next point; results land in the point's own slot.
   const int dem_threads = std::max(1, cs.dem.sim.threads);
   const int workers = std::max(1, std::min<int>(static_cast<int>(pts.size()), ctx.threads() / dem_threads));
-  std::atomic<std::size_t> next{0}, finished{0};
-  std::atomic<bool> stop{false};
+  std::atomic<std::size_t> finished{0};
+  std::atomic<bool> stop{false};  // Ctrl-C: the running cuts stop at their next chunk
   std::mutex err_mu;
   std::string first_error;
-  auto work = [&] {
-    for (;;) {
-      const std::size_t k = next.fetch_add(1);
-      if (k >= pts.size() || stop.load()) return;
+  const auto t_run = Clock::now();
+  ctx.begin("dem_cut_series (" + std::to_string(workers) + " workers)", static_cast<double>(pts.size()), "cuts");
+  coupling::PoolOptions po;
+  po.threads = workers;
+  po.monitor_interval_ms = 200;
+  // Stop early only for user interrupts; a refused point is reported with the others.
+  po.monitor = [&] {
+    if (!ctx.update(static_cast<double>(finished.load()))) stop.store(true);
+    return !stop.load();
+  };
+  coupling::run_tasks(pts.size(), po, [&](int) -> coupling::PoolTask {
+    return [&](std::size_t k) {
       Point& p = pts[k];
       const auto t0 = Clock::now();
       try {
@@ -300,18 +308,9 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
       }
       p.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
       finished.fetch_add(1);
-    }
-  };
-  const auto t_run = Clock::now();
-  ctx.begin("dem_cut_series (" + std::to_string(workers) + " workers)", static_cast<double>(pts.size()), "cuts");
-  std::vector<std::thread> pool;
-  for (int w = 0; w < workers; ++w) pool.emplace_back(work);
-  while (finished.load() < pts.size() && !stop.load()) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    if (!ctx.update(static_cast<double>(finished.load()))) stop.store(true);
-    // Stop early only for user interrupts; a refused point is reported with the others.
-  }
-  for (auto& th : pool) th.join();
+      return true;
+    };
+  });
   ctx.end();
   const double wall = std::chrono::duration<double>(Clock::now() - t_run).count();
   const bool interrupted = stop.load();

@@ -1,5 +1,6 @@
 // Drill-string scenes: string_modes, string_stability (point, torque curve, map), string_time.
 #include "drillsim/app/run.hpp"
+#include "drillsim/coupling/worker_pool.hpp"
 #include "drillsim/drillstring/metrics.hpp"
 #include "drillsim/drillstring/stability.hpp"
 #include "coupling_case.hpp"
@@ -297,12 +298,9 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   // thread reports progress and watches for Ctrl-C.
   const long rows = static_cast<long>(wob.size());
   const int nthreads = static_cast<int>(std::min<long>(ctx.threads(), rows));
-  std::atomic<long> next{0}, done{0}, fallbacks{0}, cont_failures{0};
-  std::atomic<bool> stop{false};
+  std::atomic<long> done{0}, fallbacks{0}, cont_failures{0};
   const ds::StabilityOptions so = stability_options(c);
   const int report = static_cast<int>(st.integer("report_modes"));
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
   Eigen::MatrixXd Pu = G, Se = G, Cs = G;
   std::atomic<long> evaluations{0}, nonmonotone{0};
   // One slope-shifted law and system per extra worker (the shift is the worker's own state).
@@ -312,56 +310,49 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
     laws.push_back(std::make_shared<coupling::SlopeShiftLaw>(base));
     systems.push_back(std::make_unique<ds::DrillStringSystem>(make_system(c, stability_rpm_min(c), laws.back())));
   }
-  auto worker = [&](ds::StabilityAnalyzer* a, int w) {
-    try {
-      std::unique_ptr<ds::StabilityAnalyzer> own;
-      if (!a) { own = std::make_unique<ds::StabilityAnalyzer>(*systems[static_cast<std::size_t>(w - 1)], so, report); a = own.get(); }
+  // One analyzer per worker: worker 0 reuses the analyzer of the point above.
+  std::vector<std::unique_ptr<ds::StabilityAnalyzer>> own(static_cast<std::size_t>(nthreads));
+  coupling::PoolOptions po;
+  po.threads = nthreads;
+  po.monitor = [&] { return ctx.update(static_cast<double>(done.load())); };  // false on Ctrl-C
+  coupling::run_tasks(static_cast<std::size_t>(rows), po, [&](int w) -> coupling::PoolTask {
+    ds::StabilityAnalyzer* a = &an;
+    if (w > 0) {
+      own[static_cast<std::size_t>(w)] =
+          std::make_unique<ds::StabilityAnalyzer>(*systems[static_cast<std::size_t>(w - 1)], so, report);
+      a = own[static_cast<std::size_t>(w)].get();
+    }
+    return [&, a, w](std::size_t r) {
       const long f0 = a->dense_fallbacks(), c0 = a->continuation_failures();
       std::vector<double> slope_row(static_cast<std::size_t>(rpm.size()));
-      for (long r = next++; r < rows && !stop; r = next++) {
-        const auto i = static_cast<Eigen::Index>(r);
-        for (Eigen::Index j = 0; j < rpm.size() && !stop; ++j) {
-          const ds::StabilityPoint Q = j == 0 ? a->at(rpm[j], wob[i]) : a->next(rpm[j], wob[i]);
-          G(i, j) = Q.max_growth_rate;
-          F(i, j) = Q.max_growth_frequency_Hz;
-          H(i, j) = Q.hohl_max_growth_rate;  // every torsional mode, not only those reported
-          Y(i, j) = steady_yield_ratio(a->system(), Q.tob_N_m);
-          slope_row[static_cast<std::size_t>(j)] = Q.torque_slope;
-        }
-        // The verdicts after the row's walk (their solves at shifted slopes would interrupt its
-        // continuation). The operating point's critical slope is tried first: where the state
-        // matrix depends on the point only through the slope (torsional, constant WOB, no
-        // delay) it is the same.
-        for (Eigen::Index j = 0; j < rpm.size() && !stop; ++j) {
-          const Verdict v = verdict(*a, *laws[static_cast<std::size_t>(w)], errs.get(), rpm[j], wob[i],
-                                    slope_row[static_cast<std::size_t>(j)], G(i, j), V.critical_slope);
-          Pu(i, j) = v.p_unstable;
-          Se(i, j) = v.slope_se;
-          Cs(i, j) = v.coverage;
-          evaluations += v.evaluations;
-          nonmonotone += v.monotone ? 0 : 1;
-          ++done;
-        }
+      const auto i = static_cast<Eigen::Index>(r);
+      for (Eigen::Index j = 0; j < rpm.size(); ++j) {
+        const ds::StabilityPoint Q = j == 0 ? a->at(rpm[j], wob[i]) : a->next(rpm[j], wob[i]);
+        G(i, j) = Q.max_growth_rate;
+        F(i, j) = Q.max_growth_frequency_Hz;
+        H(i, j) = Q.hohl_max_growth_rate;  // every torsional mode, not only those reported
+        Y(i, j) = steady_yield_ratio(a->system(), Q.tob_N_m);
+        slope_row[static_cast<std::size_t>(j)] = Q.torque_slope;
+      }
+      // The verdicts after the row's walk (their solves at shifted slopes would interrupt its
+      // continuation). The operating point's critical slope is tried first: where the state
+      // matrix depends on the point only through the slope (torsional, constant WOB, no
+      // delay) it is the same.
+      for (Eigen::Index j = 0; j < rpm.size(); ++j) {
+        const Verdict v = verdict(*a, *laws[static_cast<std::size_t>(w)], errs.get(), rpm[j], wob[i],
+                                  slope_row[static_cast<std::size_t>(j)], G(i, j), V.critical_slope);
+        Pu(i, j) = v.p_unstable;
+        Se(i, j) = v.slope_se;
+        Cs(i, j) = v.coverage;
+        evaluations += v.evaluations;
+        nonmonotone += v.monotone ? 0 : 1;
+        ++done;
       }
       fallbacks += a->dense_fallbacks() - f0;
       cont_failures += a->continuation_failures() - c0;
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(failure_mutex);
-      if (!failure) failure = std::current_exception();
-      stop = true;
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int w = 1; w < nthreads; ++w) pool.emplace_back(worker, nullptr, w);
-  std::thread first(worker, &an, 0);  // reuses the analyzer of the point above
-  while (done < total && !stop) {
-    if (!ctx.update(static_cast<double>(done.load()))) stop = true;
-    if (next >= rows + nthreads) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  first.join();
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
+      return true;
+    };
+  });
   ctx.update(static_cast<double>(done.load()));
   const double map_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - map_start).count();
   long unstable = 0, yielded = 0;

@@ -1,11 +1,12 @@
 #include "drillsim/coupling/sweep.hpp"
 
+#include "drillsim/coupling/worker_pool.hpp"
+
 #include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <exception>
 #include <mutex>
-#include <thread>
 
 namespace drillsim::coupling {
 
@@ -53,58 +54,29 @@ SweepRunStats run_points(const std::vector<SweepPoint>& todo, const PointRunner&
   SweepRunStats st;
   const std::size_t limit = opt.max_points > 0 ? std::min(opt.max_points, todo.size()) : todo.size();
   st.threads = static_cast<int>(std::max<std::size_t>(1, std::min<std::size_t>(static_cast<std::size_t>(std::max(1, opt.threads)), limit)));
-  std::mutex mu;  // guards next, done, stop decisions, callbacks and the first error
-  std::size_t next = 0, done = 0;
-  bool stop = false;
-  std::exception_ptr error;
-  auto worker = [&]() {
-    for (;;) {
-      std::size_t k;
+  std::mutex mu;  // guards done, the stop decision and the callbacks
+  std::size_t done = 0;
+  PoolOptions po;
+  po.threads = st.threads;
+  run_tasks(limit, po, [&](int) -> PoolTask {
+    return [&](std::size_t k) {
       {
         std::lock_guard<std::mutex> lock(mu);
-        if (stop || next >= limit) return;
-        if (opt.keep_going && !opt.keep_going(done)) {
-          stop = true;
-          return;
-        }
-        k = next++;
+        if (opt.keep_going && !opt.keep_going(done)) return false;
       }
-      PointResult r;
-      try {
-        const auto p0 = std::chrono::steady_clock::now();
-        r = runner(todo[k]);
-        if (r.wall_s <= 0) r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - p0).count();
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mu);
-        if (!error) error = std::current_exception();
-        stop = true;
-        return;
-      }
+      const auto p0 = std::chrono::steady_clock::now();
+      PointResult r = runner(todo[k]);
+      if (r.wall_s <= 0) r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - p0).count();
       std::lock_guard<std::mutex> lock(mu);
       results[k] = r;
       ++done;
-      if (opt.on_done) {
-        try {
-          opt.on_done(todo[k], r);
-        } catch (...) {
-          if (!error) error = std::current_exception();
-          stop = true;
-          return;
-        }
-      }
-    }
-  };
-  if (st.threads == 1) {
-    worker();
-  } else {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < st.threads; ++t) pool.emplace_back(worker);
-    for (auto& t : pool) t.join();
-  }
+      if (opt.on_done) opt.on_done(todo[k], r);
+      return true;
+    };
+  });
   st.ran = done;
   st.stopped = done < todo.size();
   st.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (error) std::rethrow_exception(error);
   return st;
 }
 
