@@ -27,7 +27,6 @@ set(APP_SOURCES
   scenes/dem_cut.cpp
   scenes/dem_cut_series.cpp
   scenes/dem_h5.cpp
-  scenes/dem_lab.cpp
   scenes/dem_snapshots.cpp
   scenes/dem_specimen.cpp
   scenes/dem_tables.cpp

@@ -10,6 +10,7 @@ set(DEM_SOURCES
   src/forces.cpp
   src/generator.cpp
   src/laws.cpp
+  src/lab_fits.cpp
   src/outputs.cpp
   src/pressure.cpp
   src/random.cpp

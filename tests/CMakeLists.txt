@@ -35,7 +35,6 @@ set(TEST_DRILLSTRING
 drillsim_test_executable(test_drillstring drillstring SOURCES ${TEST_DRILLSTRING} LIBS drillsim::drillstring)
 
 set(TEST_DEM
-  dem/test_bonds.cpp
   dem/test_contact.cpp
   dem/test_cutting_control.cpp
   dem/test_cutting_cutter.cpp
@@ -43,10 +42,12 @@ set(TEST_DEM
   dem/test_cutting_stats.cpp
   dem/test_engine.cpp
   dem/test_generator.cpp
+  dem/test_lab_fits.cpp
   dem/test_laws.cpp
   dem/test_pressure.cpp
   dem/test_rolling_substeps.cpp
-  dem/test_steady_domain.cpp)
+  dem/test_steady_domain.cpp
+  dem/test_bonds.cpp)
 drillsim_test_executable(test_dem dem SOURCES ${TEST_DEM} LIBS drillsim::dem)
 
 set(TEST_LABTEST

@@ -8,7 +8,7 @@
 // specimen widens); ε_vol = 1 − WH/(W0H0) (area strain, negative = dilation). H0, W0 are taken
 // at the start of the deviatoric loading (after the consolidation under σ3).
 #include "dem_case.hpp"
-#include "dem_lab.hpp"
+#include "drillsim/dem/lab_fits.hpp"
 #include "dem_snapshots.hpp"
 #include "dem_specimen.hpp"
 #include "drillsim/app/run.hpp"
@@ -56,7 +56,7 @@ Loading loading(const Case& c, const DemSetup& s, bool biaxial) {
 
 struct TestResult {
   double sigma3 = 0.0;
-  CurveMetrics m;
+  dem::CurveMetrics m;
   double max_ke_ratio = 0.0;  ///< before the peak
   bool consolidated = true;
   long consolidation_steps = 0, steps = 0;
@@ -163,9 +163,9 @@ TestResult run_test(const Case& c, const DemSetup& s, const ObtainedSpecimen& sp
     const double gain = wave / (20.0 * s.model.linear.modulus_Pa);  // [m/s per Pa]: τ = H/(2 E gain) = 10 H/c
     int ok = 0;
     r.consolidated = false;
-    double w = specimen_width(p, L.probe_radius);
+    double w = dem::specimen_width(p, L.probe_radius);
     for (long it = 0; step < L.consolidation_max_steps; ++it) {
-      if (it % 10 == 0) w = specimen_width(p, L.probe_radius);  // the width changes slowly; detection costs
+      if (it % 10 == 0) w = dem::specimen_width(p, L.probe_radius);  // the width changes slowly; detection costs
       const double sb = pl.force_bottom(sim) / (w * depth), st = pl.force_top(sim) / (w * depth);
       const double vb = std::clamp(gain * (sigma3 - sb), -vmax, vmax), vt = std::clamp(gain * (sigma3 - st), -vmax, vmax);
       sim.set_wall_motion(pl.bottom, 0.0, vb);
@@ -188,7 +188,7 @@ TestResult run_test(const Case& c, const DemSetup& s, const ObtainedSpecimen& sp
   }
 
   // 2. Deviatoric loading at constant platen speed.
-  const double h0 = pl.gap(sim), w0 = specimen_width(p, L.probe_radius);
+  const double h0 = pl.gap(sim), w0 = dem::specimen_width(p, L.probe_radius);
   const double v = 0.5 * L.strain_rate * h0;
   sim.set_wall_motion(pl.bottom, 0.0, v);
   sim.set_wall_motion(pl.top, 0.0, -v);
@@ -204,7 +204,7 @@ TestResult run_test(const Case& c, const DemSetup& s, const ObtainedSpecimen& sp
   double q_peak = -std::numeric_limits<double>::infinity(), e_peak = 0.0;
   std::size_t rows = 0;
   auto sample = [&]() {
-    const double h = pl.gap(sim), w = specimen_width(p, L.probe_radius);
+    const double h = pl.gap(sim), w = dem::specimen_width(p, L.probe_radius);
     const double fb = pl.force_bottom(sim), ft = pl.force_top(sim);
     const double sa = 0.5 * (fb + ft) / (w * depth);
     const double e_a = (h0 - h) / h0, e_l = (w0 - w) / w0, e_v = 1.0 - (w * h) / (w0 * h0);
@@ -253,7 +253,7 @@ TestResult run_test(const Case& c, const DemSetup& s, const ObtainedSpecimen& sp
   r.steps = step;
   r.particle_steps = static_cast<double>(sim.counters().particle_steps);
   r.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
-  r.m = curve_metrics(ea, q, el);
+  r.m = dem::curve_metrics(ea, q, el);
   r.peak_reached = r.m.valid && r.m.peak_index + 1 < q.size() && !r.interrupted;
   // Quasi-static check over the loaded pre-peak curve (q ≥ 10 % of the peak): at the very start
   // the elastic energy is near zero and the ratio says nothing about inertia.
@@ -410,7 +410,7 @@ void run_compression(const Case& c, Output& out, RunContext& ctx, const std::str
     std::vector<double> s3, s1;
     for (const auto& t : tests)
       if (t.peak_reached) s3.push_back(t.sigma3), s1.push_back(t.m.peak_q_Pa + t.sigma3);
-    const MohrCoulombFit f = fit_mohr_coulomb(s3, s1);
+    const dem::MohrCoulombFit f = dem::fit_mohr_coulomb(s3, s1);
     const std::string m = "/dem_biaxial/mohr_coulomb/";
     out.write(m + "sigma3_Pa", s3, "Pa", "confining pressure of each test that reached its peak");
     out.write(m + "sigma1_peak_Pa", s1, "Pa", "peak axial stress of each test that reached its peak");

@@ -9,6 +9,7 @@
 #include "dem_specimen.hpp"
 #include "drillsim/app/run.hpp"
 #include "drillsim/coupling/worker_pool.hpp"
+#include "drillsim/dem/lab_fits.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -109,60 +110,6 @@ struct Group {
   double force_N_m = 0;
   std::vector<std::size_t> points;
 };
-
-/// Weighted least-squares line y = a + b x through (x_i, y_i ± s_i). The slope's standard error
-/// is scaled by sqrt(χ²/(n−2)) when that exceeds 1 (scatter beyond the stated errors).
-struct Trend {
-  double slope = kNaN, slope_se = kNaN, chi2_dof = kNaN;
-  double first = kNaN, first_se = kNaN, last = kNaN, last_se = kNaN;  ///< values at the lowest/highest x
-  double rel_change = kNaN, rel_change_se = kNaN;                      ///< (last − first)/first
-  double z = kNaN;                                                     ///< slope / slope_se
-  std::string verdict = "n/a";
-};
-
-Trend fit_trend(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& s, double zmin) {
-  Trend t;
-  const std::size_t n = x.size();
-  if (n < 2) return t;
-  double sw = 0, swx = 0, swy = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!(s[i] > 0) || !std::isfinite(y[i])) return t;
-    const double w = 1.0 / (s[i] * s[i]);
-    sw += w;
-    swx += w * x[i];
-    swy += w * y[i];
-  }
-  const double xm = swx / sw, ym = swy / sw;
-  double sxx = 0, sxy = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double w = 1.0 / (s[i] * s[i]);
-    sxx += w * (x[i] - xm) * (x[i] - xm);
-    sxy += w * (x[i] - xm) * (y[i] - ym);
-  }
-  if (!(sxx > 0)) return t;
-  t.slope = sxy / sxx;
-  t.slope_se = 1.0 / std::sqrt(sxx);
-  if (n > 2) {
-    double chi2 = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const double r = (y[i] - (ym + t.slope * (x[i] - xm))) / s[i];
-      chi2 += r * r;
-    }
-    t.chi2_dof = chi2 / static_cast<double>(n - 2);
-    if (t.chi2_dof > 1) t.slope_se *= std::sqrt(t.chi2_dof);
-  }
-  const auto lo = static_cast<std::size_t>(std::min_element(x.begin(), x.end()) - x.begin());
-  const auto hi = static_cast<std::size_t>(std::max_element(x.begin(), x.end()) - x.begin());
-  t.first = y[lo];
-  t.first_se = s[lo];
-  t.last = y[hi];
-  t.last_se = s[hi];
-  t.rel_change = (t.last - t.first) / t.first;
-  t.rel_change_se = std::abs(t.last / t.first) * std::hypot(t.last_se / t.last, t.first_se / t.first);
-  t.z = t.slope / t.slope_se;
-  t.verdict = t.z > zmin ? "rises" : t.z < -zmin ? "falls" : "no trend";
-  return t;
-}
 
 /// Every point of the series and its groups, built and checked before any work (the
 /// validation builds them too, so `drillsim check` refuses what the run would).
@@ -457,7 +404,7 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
         y.push_back(cl.m[q.q]);
         s.push_back(cl.se[q.q]);
       }
-      const Trend tr = fit_trend(x, y, s, zmin);
+      const dem::Trend tr = dem::fit_trend(x, y, s, zmin);
       const std::string qk = tg + "/" + q.key;
       out.write_scalar(qk + "/slope_per_rpm", tr.slope, std::string(q.unit) + " per rev/min", "weighted LS slope");
       out.write_scalar(qk + "/slope_se_per_rpm", tr.slope_se, std::string(q.unit) + " per rev/min",

@@ -1,9 +1,9 @@
 // DEM lab scenes (dem_ucs, dem_biaxial) through the CLI on a tiny specimen, the specimen file
 // round trip and cache, thread-count independence of the outputs, the ParaView snapshots, the
-// evaluation functions, and bad input (exit code 2 with a message naming the field).
+// and bad input (the evaluation functions: tests/dem/test_lab_fits.cpp) (exit code 2 with a message naming the field).
 #include "../../app/scenes/dem_h5.hpp"
-#include "../../app/scenes/dem_lab.hpp"
 #include "../../app/scenes/dem_specimen.hpp"
+#include "drillsim/dem/lab_fits.hpp"
 
 #include "../support/cli_harness.hpp"
 
@@ -142,7 +142,7 @@ TEST_CASE("dem_ucs tiny run: positive peak and modulus, the curve's initial slop
     for (std::size_t k = 0; k <= ipk; ++k)
       if (q[k] >= lo * q[ipk] && q[k] <= hi * q[ipk]) x.push_back(ea[k]), y.push_back(q[k]);
     REQUIRE(x.size() >= 10u);
-    return ls_slope(x, y);
+    return dem::ls_slope(x, y);
   };
   CHECK(window_slope(0.3, 0.7) == Approx(et).epsilon(1e-9));
   const double slope = window_slope(0.1, 0.5);
@@ -318,32 +318,6 @@ TEST_CASE("dem snapshots: the XDMF file references datasets that exist with the 
   CHECK(static_cast<double>(times) == snaps);
   CHECK(snaps >= 3);
   CHECK(items == static_cast<std::size_t>(times) * 12u);  // 10 particle (kinematic incl.) + 2 bond items per step
-}
-
-TEST_CASE("dem evaluation: moduli of a known curve and the Mohr-Coulomb fit", "[app][dem]") {
-  std::vector<double> ea, q, el;
-  for (int k = 0; k <= 100; ++k) {  // linear to 100 MPa at 2e-3 (E = 50 GPa, nu = 0.25), then softening
-    const double e = 2e-5 * k;
-    ea.push_back(e);
-    q.push_back(k <= 80 ? 50e9 * e : 50e9 * 1.6e-3 - 20e9 * (e - 1.6e-3));
-    el.push_back(-0.25 * e);
-  }
-  const CurveMetrics m = curve_metrics(ea, q, el);
-  REQUIRE(m.valid);
-  CHECK(m.peak_index == 80u);
-  CHECK(m.peak_q_Pa == Approx(80e6));
-  CHECK(m.secant_modulus_Pa == Approx(50e9).epsilon(1e-9));
-  CHECK(m.tangent_modulus_Pa == Approx(50e9).epsilon(1e-9));
-  CHECK(m.poisson_ratio == Approx(0.25).epsilon(1e-9));
-  // sigma1 = 100 MPa + 3 sigma3: phi = asin(1/2) = 30 deg, c = 100/(2 sqrt 3) MPa.
-  const MohrCoulombFit f = fit_mohr_coulomb({0, 10e6, 20e6}, {100e6, 130e6, 160e6});
-  REQUIRE(f.valid);
-  CHECK(f.friction_angle_deg == Approx(30.0).epsilon(1e-12));
-  CHECK(f.cohesion_Pa == Approx(100e6 / (2 * std::sqrt(3.0))).epsilon(1e-12));
-  CHECK(f.residual_rms_Pa < 1e-6);
-  const MohrCoulombFit g = fit_mohr_coulomb({0, 10e6, 20e6}, {100e6, 133e6, 160e6});
-  CHECK(g.residual_rms_Pa == Approx(std::sqrt((1.0 + 4.0 + 1.0) / 3.0) * 1e6).epsilon(1e-9));
-  CHECK_FALSE(fit_mohr_coulomb({10e6}, {100e6}).valid);
 }
 
 TEST_CASE("dem scenes reject bad input with exit code 2 naming the field", "[app][dem]") {

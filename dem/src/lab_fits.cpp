@@ -1,12 +1,13 @@
-// Evaluation of the DEM lab tests; see dem_lab.hpp.
-#include "dem_lab.hpp"
+// Evaluation of the DEM lab tests and cut series (drillsim/dem/lab_fits.hpp).
+#include "drillsim/dem/lab_fits.hpp"
+#include "drillsim/dem/pressure.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
 
-namespace drillsim::app {
+namespace drillsim::dem {
 
 double ls_slope(const std::vector<double>& x, const std::vector<double>& y) {
   const std::size_t n = std::min(x.size(), y.size());
@@ -77,7 +78,7 @@ MohrCoulombFit fit_mohr_coulomb(const std::vector<double>& s3, const std::vector
   return f;
 }
 
-double specimen_width(const dem::Particles& p, double probe_radius_m, double band) {
+double specimen_width(const Particles& p, double probe_radius_m, double band) {
   const std::size_t n = p.size();
   if (n == 0) return 0.0;
   double y0 = std::numeric_limits<double>::infinity(), y1 = -y0, x0 = y0, x1 = -y0;
@@ -86,10 +87,10 @@ double specimen_width(const dem::Particles& p, double probe_radius_m, double ban
     x0 = std::min(x0, p.x[i] - p.radius[i]), x1 = std::max(x1, p.x[i] + p.radius[i]);
   }
   const double ym = 0.5 * (y0 + y1), half = band * (y1 - y0), xm = 0.5 * (x0 + x1);
-  dem::SurfaceChainParams sp;
+  SurfaceChainParams sp;
   sp.probe_radius_m = probe_radius_m;
-  const auto chains = dem::detect_surface_chains(p.x, p.y, p.radius, sp);
-  const dem::SurfaceChain* best = nullptr;
+  const auto chains = detect_surface_chains(p.x, p.y, p.radius, sp);
+  const SurfaceChain* best = nullptr;
   for (const auto& c : chains)
     if (!best || c.particles.size() > best->particles.size()) best = &c;
   double sl = 0, sr = 0;
@@ -110,4 +111,48 @@ double specimen_width(const dem::Particles& p, double probe_radius_m, double ban
   return sr / static_cast<double>(nr) - sl / static_cast<double>(nl);
 }
 
-}  // namespace drillsim::app
+Trend fit_trend(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& s, double z_min) {
+  Trend t;
+  const std::size_t n = x.size();
+  if (n < 2) return t;
+  double sw = 0, swx = 0, swy = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(s[i] > 0) || !std::isfinite(y[i])) return t;
+    const double w = 1.0 / (s[i] * s[i]);
+    sw += w;
+    swx += w * x[i];
+    swy += w * y[i];
+  }
+  const double xm = swx / sw, ym = swy / sw;
+  double sxx = 0, sxy = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double w = 1.0 / (s[i] * s[i]);
+    sxx += w * (x[i] - xm) * (x[i] - xm);
+    sxy += w * (x[i] - xm) * (y[i] - ym);
+  }
+  if (!(sxx > 0)) return t;
+  t.slope = sxy / sxx;
+  t.slope_se = 1.0 / std::sqrt(sxx);
+  if (n > 2) {
+    double chi2 = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double r = (y[i] - (ym + t.slope * (x[i] - xm))) / s[i];
+      chi2 += r * r;
+    }
+    t.chi2_dof = chi2 / static_cast<double>(n - 2);
+    if (t.chi2_dof > 1) t.slope_se *= std::sqrt(t.chi2_dof);
+  }
+  const auto lo = static_cast<std::size_t>(std::min_element(x.begin(), x.end()) - x.begin());
+  const auto hi = static_cast<std::size_t>(std::max_element(x.begin(), x.end()) - x.begin());
+  t.first = y[lo];
+  t.first_se = s[lo];
+  t.last = y[hi];
+  t.last_se = s[hi];
+  t.rel_change = (t.last - t.first) / t.first;
+  t.rel_change_se = std::abs(t.last / t.first) * std::hypot(t.last_se / t.last, t.first_se / t.first);
+  t.z = t.slope / t.slope_se;
+  t.verdict = t.z > z_min ? "rises" : t.z < -z_min ? "falls" : "no trend";
+  return t;
+}
+
+}  // namespace drillsim::dem
