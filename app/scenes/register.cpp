@@ -7,6 +7,7 @@ namespace drillsim::app {
 void register_cutter_test();  // app/scenes/cutter_test.cpp
 void register_dem_cut();      // app/scenes/dem_cut.cpp
 void register_dem_cut_series();  // app/scenes/dem_cut_series.cpp
+void register_cosim();           // app/scenes/cosim.cpp
 coupling::PointRunner make_dem_cut_point_runner(const Case& c, std::string* doc);  // dem_cut.cpp
 
 void register_all_scenes() {
@@ -22,5 +23,6 @@ void register_all_scenes() {
   register_dem_cut();
   register_dem_cut_series();
   register_cutter_test();
+  register_cosim();
 }
 }  // namespace drillsim::app
