@@ -199,3 +199,41 @@ TEST_CASE("cosim refuses what it cannot do", "[cosim][errors]") {
   CHECK(coupling::whole_steps(1.04e-4, 1e-5) == Approx(1e-4).epsilon(1e-12));
   CHECK(coupling::whole_steps(1e-7, 1e-5) == Approx(1e-5).epsilon(1e-12));
 }
+
+TEST_CASE("cosim: a failing live cutter stops the run with the string history kept", "[cosim][errors]") {
+  // The stand-in, failing at its fifth coupled interval as a DEM domain whose grains run away.
+  struct Failing : coupling::AnalyticCutter {
+    using AnalyticCutter::AnalyticCutter;
+    int n = 0;
+    coupling::CutterResponse advance(const coupling::CutterCommand& c) override {
+      if (++n == 6) throw dem::DomainError("grain count beyond the limit");
+      return AnalyticCutter::advance(c);
+    }
+  };
+  Fixture f;
+  auto g = coupling::live_groups(*f.law, 1);
+  std::vector<std::unique_ptr<coupling::LiveCutter>> cut;
+  cut.push_back(std::make_unique<Failing>(f.model, 0.0, 0.0));
+  coupling::CosimOptions o;
+  o.interval_s = 1e-4;
+  o.duration_s = 1e-2;
+  o.integrator = f.tight();
+  coupling::CoSimulation c(f.sys, g, std::move(cut), o, f.y0());
+  c.start(0.0);  // the start interval is the first advance
+  std::string what;
+  try {
+    while (!c.done()) c.step();
+  } catch (const coupling::CutterFailure& e) {
+    what = e.what();
+    CHECK(e.cutter() == 0);
+  }
+  CHECK(what.find("grain count beyond the limit") != std::string::npos);
+  CHECK(what.find("live cutter 1") != std::string::npos);
+  REQUIRE(c.records().size() == 5u);  // four complete intervals and the failed one's string part
+  CHECK(std::isfinite(c.records()[3].tob_cutters_N_m));
+  CHECK(std::isnan(c.records()[4].tob_cutters_N_m));
+  CHECK(c.records()[4].t_end_s == Approx(5e-4).epsilon(1e-12));
+  double ws = 0;  // the energy account covers the completed intervals only
+  for (int k = 0; k < 4; ++k) ws += c.records()[k].work_string_torque_J + c.records()[k].work_string_axial_J;
+  CHECK(c.work_string_J() == Approx(ws).epsilon(1e-14));
+}
