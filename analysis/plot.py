@@ -37,7 +37,8 @@ MODULES = (("plot_run", ("string_modes", "string_stability", "string_time")),
            ("plot_dem_cut", ("dem_cut",)),
            ("plot_cut_snapshots", ("dem_cut",)),
            ("plot_dem_cut_series", ("dem_cut_series",)),
-           ("plot_cutter_test", ("cutter_test",)))
+           ("plot_cutter_test", ("cutter_test",)),
+           ("plot_cosim", ("cosim",)))
 
 
 def note(msg):

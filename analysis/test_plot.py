@@ -141,6 +141,36 @@ def coupling_run(d):
     return path
 
 
+def cosim_run(d, k=2, n=30):
+    """A cosim file in the scene's layout: series per coupling interval, k live cutters."""
+    os.makedirs(d, exist_ok=True)
+    path = os.path.join(d, "cs.h5")
+    t = 1e-4 * np.arange(1, n + 1)
+    cols = ["t_s", "omega_top_rad_s", "omega_bit_rad_s", "omega_bit_mean_rad_s", "tob_applied_N_m",
+            "wob_applied_N", "tob_cutters_N_m", "wob_cutters_N", "doc_m", "top_torque_N_m", "v_bit_m_s",
+            "work_string_J", "work_cutters_J"]
+    w = 10.47 + 0.3 * np.sin(2 * np.pi * 62 * t)
+    tob = 9e3 + 500 * np.cos(t * 3e3)
+    work = np.cumsum(tob * w * 1e-4)
+    data = np.column_stack([t, np.full(n, 10.47), w, w, tob, np.full(n, 1e5), tob * 1.01, np.full(n, 1e5),
+                            np.full(n, 2.5e-3), np.full(n, 9e3), np.full(n, 1e-3), work * 1.001, work])
+    with h5py.File(path, "w") as f:
+        f.attrs["scenes"] = "cosim"
+        f.attrs["title"] = "Synthetic cosim"
+        g = f.create_group("cosim")
+        s = g.create_dataset("series", data=data)
+        s.attrs["columns"] = np.array(cols, dtype=object)
+        g["scheme"] = "hold"
+        g["energy/balance_rel_error"] = 1e-3
+        c = g.create_group("cutters")
+        for name, base in (("ft_N_m", 4e5), ("fn_N_m", 8e5), ("ft_sd_N_m", 1e5), ("fn_sd_N_m", 2e5),
+                           ("mean_depth_m", 1.5e-3), ("speed_m_s", 0.8)):
+            c[name] = base * (1 + 0.1 * np.random.default_rng(1).standard_normal((n, k)))
+        c["radius_m"] = np.linspace(0.03, 0.1, k)
+    write_summary(d, "cs.h5")
+    return path
+
+
 def run_plot(run_dir, *extra):
     env = dict(os.environ, MPLCONFIGDIR=os.path.join(run_dir, ".mplconfig"))
     env.pop("DISPLAY", None)
@@ -196,6 +226,10 @@ class PlotEntryPoint(unittest.TestCase):
         else:
             self.assertTrue(os.path.isfile(gif), proc.stderr)
             self.assertIn("ffmpeg not found", proc.stderr)
+
+    def test_cosim_run_figures(self):
+        d, proc = self.plotted("cosim", cosim_run)
+        self.assert_png(d, ["cosim_string", "cosim_cutters", "cosim_energy"], proc)
 
     def test_coupling_run_one_torque_curve(self):
         d, proc = self.plotted("coupling", coupling_run)

@@ -16,6 +16,7 @@ set(APP_SOURCES
   src/report.cpp
   src/run.cpp
   src/schema.cpp
+  scenes/cosim.cpp
   scenes/coupling_files.cpp
   scenes/coupling_force_map.cpp
   scenes/coupling_law.cpp

@@ -3,6 +3,7 @@
 # and the results file of a sweep are read and written by the app layer).
 set(COUPLING_SOURCES
   src/bit_design.cpp
+  src/cosim.cpp
   src/force_map.cpp
   src/hermite.cpp
   src/map_bit_law.cpp

@@ -57,6 +57,7 @@ drillsim_test_executable(test_labtest labtest SOURCES ${TEST_LABTEST} LIBS drill
 # Coupling: unit tests of coupling/ plus CLI tests of its scenes (map files, force_map sweeps).
 set(TEST_COUPLING
   coupling/test_bit_law.cpp
+  coupling/test_cosim.cpp
   coupling/test_coupling_cli.cpp
   coupling/test_errors_cli.cpp
   coupling/test_interp.cpp
@@ -75,6 +76,7 @@ target_compile_definitions(test_coupling PRIVATE DRILLSIM_MPIEXEC="${DRILLSIM_TE
 set(TEST_APP
   app/test_cli.cpp
   app/test_cli_reliability.cpp
+  app/test_cosim_cli.cpp
   app/test_cutter_test.cpp
   app/test_dem_cut.cpp
   app/test_dem_cut_series.cpp

@@ -237,6 +237,18 @@ Lines cutter_test(const Json& s) {
   return l;
 }
 
+Lines cosim(const Json& s) {
+  Lines l;
+  if (!has(s, "intervals")) return l;
+  l.push_back(g3(num(s, "cutters")) + " live " + str(s, "cutter") + " cutter(s), " + g3(num(s, "intervals")) +
+              " intervals of " + g3(num(s, "coupling_interval_s") * 1e3) + " ms (" + str(s, "scheme") + "): " +
+              g3(num(s, "simulated_s") * 1e3) + " ms simulated, mean TOB " + g3(num(s, "tob_mean_N_m") * 1e-3) +
+              " kN m");
+  l.push_back("energy balance error " + pct(num(s, "energy_balance_rel_error")) + "; " +
+              g3(num(s, "wall_s_per_simulated_ms")) + " s per simulated ms, " + g3(num(s, "dem_steps")) + " DEM steps");
+  return l;
+}
+
 }  // namespace
 
 std::vector<std::string> scene_headlines(const std::string& scene, const std::string& text) {
@@ -252,7 +264,8 @@ std::vector<std::string> scene_headlines(const std::string& scene, const std::st
       {"bit_compare", bit_compare},     {"force_map", force_map},
       {"map_resolution", map_resolution}, {"dem_ucs", compression},
       {"dem_biaxial", compression},     {"dem_cut", dem_cut},
-      {"dem_cut_series", dem_cut_series}, {"cutter_test", cutter_test}};
+      {"dem_cut_series", dem_cut_series}, {"cutter_test", cutter_test},
+      {"cosim", cosim}};
   auto it = by_scene.find(scene);
   if (it == by_scene.end() || !s.is_object()) return {};
   return it->second(s);

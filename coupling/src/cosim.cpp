@@ -1,13 +1,13 @@
 // Inline co-simulation: live cutters and the drill string (cosim.hpp, docs/COUPLING.md §10).
 #include "drillsim/coupling/cosim.hpp"
 
+#include "drillsim/coupling/worker_pool.hpp"
+
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <exception>
 #include <numeric>
 #include <sstream>
-#include <thread>
 
 namespace drillsim::coupling {
 
@@ -299,18 +299,16 @@ void CoSimulation::advance_cutters(const std::vector<CutterCommand>& cmd, std::v
       err[k] = std::current_exception();
     }
   };
-  const std::size_t nt = std::min<std::size_t>(K, static_cast<std::size_t>(std::max(1, opt_.threads)));
-  if (nt <= 1) {
-    for (std::size_t k = 0; k < K; ++k) one(k);
-  } else {
-    std::atomic<std::size_t> next{0};
-    std::vector<std::thread> pool;
-    for (std::size_t i = 0; i < nt; ++i)
-      pool.emplace_back([&] {
-        for (std::size_t k; (k = next.fetch_add(1)) < K;) one(k);
-      });
-    for (auto& t : pool) t.join();
-  }
+  // Every cutter runs its interval (a failure is kept per cutter and reported below, so all
+  // cutters reach the interval's end and the failure names its cutter).
+  PoolOptions po;
+  po.threads = static_cast<int>(std::min<std::size_t>(K, static_cast<std::size_t>(std::max(1, opt_.threads))));
+  run_tasks(K, po, [&](int) -> PoolTask {
+    return [&](std::size_t k) {
+      one(k);
+      return true;
+    };
+  });
   for (std::size_t k = 0; k < K; ++k)
     if (err[k]) {
       try {
