@@ -172,13 +172,8 @@ const std::map<std::string, std::string>& cut_field_map() {
 }
 
 [[noreturn]] void throw_cut_error(const Case& c, const dem::ParameterError& e) {
-  const std::string what = e.what();
-  const std::string key = " is out of range: allowed ";
   const auto it = cut_field_map().find(e.field());
-  const auto pos = what.find(key);
-  if (it != cut_field_map().end()) {
-    c.table("cut").fail(it->second, pos != std::string::npos ? what.substr(pos + key.size()) : what);
-  }
+  if (it != cut_field_map().end()) c.table("cut").fail(it->second, e.allowed_text());
   throw_input_error(c, e);  // [rock]/[dem] fields, or the engine's message
 }
 

@@ -219,15 +219,10 @@ const std::map<std::string, Where>& field_map() {
 }  // namespace
 
 void throw_input_error(const Case& c, const dem::ParameterError& e) {
-  const std::string what = e.what();
-  const std::string key = " is out of range: allowed ";
-  const auto pos = what.find(key);
+  // The error carries its field and range as data: the case key replaces the library's name.
   const auto it = field_map().find(e.field());
-  if (it != field_map().end() && pos != std::string::npos) {
-    const CaseTable& t = c.table(it->second.table);
-    t.fail(it->second.field, what.substr(pos + key.size()));
-  }
-  throw InputError(c.file() + ": " + what);
+  if (it != field_map().end()) c.table(it->second.table).fail(it->second.field, e.allowed_text());
+  throw InputError(c.file() + ": " + e.what());
 }
 
 double dem_step_estimate_s(const DemSetup& s) {

@@ -18,7 +18,9 @@ ParameterError::ParameterError(std::string field, double value, const std::strin
                                const std::string& detail)
     : std::invalid_argument(parameter_message(field, value, allowed, detail)),
       field_(std::move(field)),
-      value_(value) {}
+      value_(value),
+      allowed_(allowed),
+      detail_(detail) {}
 
 void require_finite(const std::string& field, double value) {
   if (!std::isfinite(value)) throw ParameterError(field, value, "a finite number");

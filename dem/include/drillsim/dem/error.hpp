@@ -17,10 +17,15 @@ class ParameterError : public std::invalid_argument {
                  const std::string& detail = {});
   const std::string& field() const { return field_; }
   double value() const { return value_; }
+  const std::string& allowed() const { return allowed_; }  ///< "> 0", "[0, 1]", ...
+  const std::string& detail() const { return detail_; }    ///< "" or why
+  /// "allowed (detail)": what a case layer puts after its own field name.
+  std::string allowed_text() const { return detail_.empty() ? allowed_ : allowed_ + " (" + detail_ + ")"; }
 
  private:
   std::string field_;
   double value_;
+  std::string allowed_, detail_;
 };
 
 /// Message "dem: field 'bond.modulus_Pa' = -1 is out of range: allowed > 0 (detail)".
