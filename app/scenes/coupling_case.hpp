@@ -63,17 +63,6 @@ std::unique_ptr<coupling::SlopeErrors> slope_errors(const Case& c, const ds::Bit
 /// carried, or nullptr (with *note, or the InputError of map_errors = "require").
 const coupling::MapBitLaw* map_law_with_errors(const Case& c, const ds::BitRockLaw& law, std::string* note);
 
-/// A point's verdict with the map's errors: the slope's SE and the probability that the point is
-/// unstable (coupling/uncertainty.hpp), the growth rate evaluated by the analyzer (whose system
-/// holds `law`) at shifted slopes. Without errors (E null) p is the nominal verdict (0 or 1).
-struct Verdict {
-  double slope_se = 0, tob_se = 0, p_unstable = 0, critical_slope = 0, critical_shift = 0, coverage = 0;
-  int evaluations = 0;
-  bool monotone = true;
-};
-Verdict verdict(ds::StabilityAnalyzer& an, coupling::SlopeShiftLaw& law, const coupling::SlopeErrors* E, double rpm,
-                double wob, double slope, double g0, double critical_slope_hint = std::nan(""));
-
 // ── force_map point runners ──
 /// A named way to compute one sweep point. make() reads its tables from the case (listed in
 /// `tables`, which the force_map scene then accepts), validates them (InputError) and returns a

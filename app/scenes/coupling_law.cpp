@@ -145,32 +145,4 @@ std::unique_ptr<cp::SlopeErrors> slope_errors(const Case& c, const ds::BitRockLa
 }
 
 
-Verdict verdict(ds::StabilityAnalyzer& an, coupling::SlopeShiftLaw& law, const coupling::SlopeErrors* E, double rpm,
-                double wob, double slope, double g0, double critical_slope_hint) {
-  Verdict v;
-  v.p_unstable = g0 >= 0 ? 1.0 : 0.0;
-  v.critical_slope = std::nan("");
-  v.critical_shift = g0 >= 0 ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
-  if (!E) return v;
-  const auto a = E->at_wob(rpm * (2 * M_PI / 60), wob);
-  v.slope_se = a.slope_se;
-  v.tob_se = a.tob_se_N_m;
-  v.coverage = a.coverage.tob_outside;
-  auto g = [&](double d) {
-    law.set_shift(d);
-    const double r = an.at(rpm, wob).max_growth_rate;
-    law.set_shift(0.0);
-    return r;
-  };
-  coupling::InstabilityOptions o;
-  o.hint = critical_slope_hint - slope;  // tried first (two evaluations), NaN: none
-  const coupling::InstabilityProbability P = E->probability(a, g, g0, o);
-  v.p_unstable = P.p_unstable;
-  v.critical_slope = slope + P.critical_shift;
-  v.critical_shift = P.critical_shift;
-  v.evaluations = P.evaluations;
-  v.monotone = P.monotone;
-  return v;
-}
-
 }  // namespace drillsim::app

@@ -450,7 +450,7 @@ GrowthMap growth_map(const Case& c, const std::shared_ptr<cp::MapBitLaw>& law, c
       const long i = k / rpm.size(), j = k % rpm.size();
       const ds::StabilityPoint Q = an->at(rpm[j], wob[i]);
       M.G(i, j) = Q.max_growth_rate;
-      const Verdict v = verdict(*an, *laws[static_cast<std::size_t>(w)], errs, rpm[j], wob[i], Q.torque_slope,
+      const coupling::PointVerdict v = coupling::point_verdict(*an, *laws[static_cast<std::size_t>(w)], errs, rpm[j], wob[i], Q.torque_slope,
                                 Q.max_growth_rate, hint);  // the common point's critical slope first
       M.P(i, j) = v.p_unstable;
       M.Se(i, j) = v.slope_se;
@@ -545,7 +545,7 @@ void run_bit_compare(const Case& c, Output& out, RunContext& ctx) {
     // The common point's verdict first (its critical slope seeds the map's).
     ds::StabilityAnalyzer an(sys, stab_opts(c), 5);
     const ds::StabilityPoint Q = an.at(rpm0, wob0);
-    const Verdict V0 = verdict(an, *shifted, errs.get(), rpm0, wob0, Q.torque_slope, Q.max_growth_rate);
+    const coupling::PointVerdict V0 = coupling::point_verdict(an, *shifted, errs.get(), rpm0, wob0, Q.torque_slope, Q.max_growth_rate);
     // Stability map, p_unstable and the stable area.
     BitResult R;
     R.map_key = case_relative(c, e.map_file.empty() ? c.table("bit_rock").str("map_file") : e.map_file);

@@ -202,7 +202,7 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   const double rpm0 = c.table("top_drive").real("rpm"), wob0 = c.table("axial").real("wob_N");
   const ds::StabilityPoint P = an.at(rpm0, wob0);
   write_point(out, "/string_stability/point", P);
-  const Verdict V = verdict(an, *shifted, errs.get(), rpm0, wob0, P.torque_slope, P.max_growth_rate);
+  const coupling::PointVerdict V = coupling::point_verdict(an, *shifted, errs.get(), rpm0, wob0, P.torque_slope, P.max_growth_rate);
   {
     const std::string pg = "/string_stability/point";
     out.attr(pg, "error_model", error_model);
@@ -339,7 +339,7 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
       // matrix depends on the point only through the slope (torsional, constant WOB, no
       // delay) it is the same.
       for (Eigen::Index j = 0; j < rpm.size(); ++j) {
-        const Verdict v = verdict(*a, *laws[static_cast<std::size_t>(w)], errs.get(), rpm[j], wob[i],
+        const coupling::PointVerdict v = coupling::point_verdict(*a, *laws[static_cast<std::size_t>(w)], errs.get(), rpm[j], wob[i],
                                   slope_row[static_cast<std::size_t>(j)], G(i, j), V.critical_slope);
         Pu(i, j) = v.p_unstable;
         Se(i, j) = v.slope_se;

@@ -295,4 +295,33 @@ InstabilityProbability SlopeErrors::probability(const AtPoint& a, const std::fun
   return r;
 }
 
+PointVerdict point_verdict(ds::StabilityAnalyzer& an, SlopeShiftLaw& law, const SlopeErrors* E, double rpm, double wob,
+                           double slope, double g0, double critical_slope_hint) {
+  PointVerdict v;
+  v.p_unstable = g0 >= 0 ? 1.0 : 0.0;
+  v.critical_slope = std::nan("");
+  v.critical_shift = g0 >= 0 ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
+  if (!E) return v;
+  const auto a = E->at_wob(rpm * (2 * M_PI / 60), wob);
+  v.slope_se = a.slope_se;
+  v.tob_se = a.tob_se_N_m;
+  v.coverage = a.coverage.tob_outside;
+  auto g = [&](double d) {
+    law.set_shift(d);
+    const double r = an.at(rpm, wob).max_growth_rate;
+    law.set_shift(0.0);
+    return r;
+  };
+  InstabilityOptions o;
+  o.hint = critical_slope_hint - slope;  // tried first (two evaluations), NaN: none
+  const InstabilityProbability P = E->probability(a, g, g0, o);
+  v.p_unstable = P.p_unstable;
+  v.critical_slope = slope + P.critical_shift;
+  v.critical_shift = P.critical_shift;
+  v.evaluations = P.evaluations;
+  v.monotone = P.monotone;
+  return v;
+}
+
+
 }  // namespace drillsim::coupling

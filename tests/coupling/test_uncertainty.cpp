@@ -11,6 +11,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <limits>
 
 using namespace drillsim;
 using namespace drillsim::coupling;
@@ -249,6 +250,21 @@ TEST_CASE("one-DOF string: p_unstable from the slope error equals the exact thre
   REQUIRE(exact < 0.98);
   CHECK(P.p_unstable == Approx(exact).margin(1e-3));
   CHECK(P.critical_shift == Approx(-c - e.point.slope).margin(2e-3 * e.slope_se));
+  // The same through a map point's verdict (the stability map's path): p, SE and the critical
+  // slope; a hint at the critical slope is confirmed by two evaluations instead of a search;
+  // without errors the nominal verdict.
+  const SlopeErrors E(*mlaw, {});
+  const PointVerdict v = point_verdict(an, *shifted, &E, p.top.rpm, wob, e.point.slope, g0);
+  CHECK(v.p_unstable == Approx(exact).margin(1e-3));
+  CHECK(v.slope_se == Approx(e.slope_se).epsilon(1e-12));
+  CHECK(v.critical_slope == Approx(-c).margin(2e-3 * e.slope_se));
+  CHECK(v.evaluations > 2);
+  const PointVerdict h = point_verdict(an, *shifted, &E, p.top.rpm, wob, e.point.slope, g0, v.critical_slope);
+  CHECK(h.evaluations == 2);
+  CHECK(h.p_unstable == Approx(v.p_unstable).margin(1e-6));
+  const PointVerdict none = point_verdict(an, *shifted, nullptr, p.top.rpm, wob, e.point.slope, g0);
+  CHECK(none.p_unstable == 0.0);  // g0 < 0: stable
+  CHECK(none.critical_shift == -std::numeric_limits<double>::infinity());
   // Brute force: map realisations, each point's own slope and eigenvalues.
   shifted->set_shift(0);
   int unstable = 0;

@@ -16,6 +16,7 @@
 // them and the differences give the local gradient).
 #include "drillsim/coupling/map_bit_law.hpp"
 #include "drillsim/coupling/operating_point.hpp"
+#include "drillsim/drillstring/stability.hpp"
 
 #include <cstdint>
 #include <functional>
@@ -176,5 +177,20 @@ class SlopeErrors {
   SlopeErrorOptions opt_;
   std::vector<std::shared_ptr<MapBitLaw>> real_;
 };
+
+/// A stability-map point's verdict with the map's errors: the slope's SE and the probability that
+/// the point is unstable, the growth rate evaluated by the analyzer (whose system holds `law`)
+/// at shifted slopes (docs/COUPLING.md §9). Without errors (E null) p is the nominal verdict
+/// (0 or 1) and critical_shift is ±inf.
+struct PointVerdict {
+  double slope_se = 0, tob_se = 0, p_unstable = 0, critical_slope = 0, critical_shift = 0, coverage = 0;
+  int evaluations = 0;
+  bool monotone = true;
+};
+/// g0: the growth rate at the point (slope shift 0); critical_slope_hint: a critical slope tried
+/// first (another point's; NaN: none), which saves the root search where the state matrix
+/// depends on the point only through the slope.
+PointVerdict point_verdict(ds::StabilityAnalyzer& an, SlopeShiftLaw& law, const SlopeErrors* E, double rpm, double wob,
+                           double slope, double g0, double critical_slope_hint = std::numeric_limits<double>::quiet_NaN());
 
 }  // namespace drillsim::coupling
