@@ -33,7 +33,7 @@ from runfiles import FigureDir, case_title, find_h5, scene_names, show_figures  
 # (module, the scenes it draws), in drawing order.
 MODULES = (("plot_run", ("string_modes", "string_stability", "string_time")),
            ("plot_coupling", ("torque_curve", "bit_compare", "force_map", "map_resolution")),
-           ("plot_dem", ("dem_ucs", "dem_biaxial")),
+           ("plot_dem", ("dem_ucs", "dem_biaxial", "dem_brazilian")),
            ("plot_dem_cut", ("dem_cut",)),
            ("plot_cut_snapshots", ("dem_cut",)),
            ("plot_dem_cut_series", ("dem_cut_series",)),

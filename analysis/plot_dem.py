@@ -1,11 +1,12 @@
 #!/usr/bin/python3
-"""Plot the DEM lab tests of one drillsim run (scenes dem_ucs and dem_biaxial).
+"""Plot the DEM lab tests of one drillsim run (scenes dem_ucs, dem_biaxial and dem_brazilian).
 
 usage: /usr/bin/python3 analysis/plot_dem.py RUN_DIR [--format png|pdf] [--out DIR] [--show]
 
 Reads the run's HDF5 file (named by RUN_DIR/summary.json "h5_file"; else the only *.h5 in
 RUN_DIR) and, for each scene group present, writes into RUN_DIR/plots/ (or --out):
   <scene>_stress_strain   deviatoric stress q = sigma1 - sigma3 vs axial strain, peaks marked
+                          (dem_brazilian: 2F/(pi D t) vs platen approach / D; no _volumetric)
                           (dem_ucs: with the secant E50 and tangent moduli)
   <scene>_volumetric      volumetric and lateral strain vs axial strain
   <scene>_broken_bonds    bonds broken in tension and in shear vs axial strain
@@ -34,7 +35,7 @@ import matplotlib
 from runfiles import find_h5, write_and_print
 
 DPI = 150
-SCENES = ("dem_ucs", "dem_biaxial")
+SCENES = ("dem_ucs", "dem_biaxial", "dem_brazilian")
 plt = None
 
 
@@ -176,6 +177,24 @@ def plot_breaks_map(scene, tests, out):
     return out.save(fig, scene + "_breaks_map")
 
 
+def plot_brazilian(scene, tests, out):
+    """dem_brazilian: sigma_t = 2F/(pi D t) against the platen strain (approach / D), peak marked."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    for name, g, s3 in tests:
+        s = Series(g["series"])
+        e, st = s["axial_strain"], s["tensile_stress_Pa"] / 1e6
+        ax.plot(e * 1e3, st, label="Brazilian")
+        if len(st):
+            k = int(np.argmax(st))
+            ax.plot(e[k] * 1e3, st[k], "o", label="σ_t = %.1f MPa" % st[k])
+    ax.set_xlabel("platen approach / D [‰]")
+    ax.set_ylabel("2F/(πDt) [MPa]")
+    ax.set_title("%s: splitting tensile stress" % scene)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return out.save(fig, scene + "_stress_strain")
+
+
 def plot_mohr(g, out):
     mc = g["mohr_coulomb"]
     s3 = np.asarray(mc["sigma3_Pa"][()], dtype=float).reshape(-1) / 1e6
@@ -217,6 +236,8 @@ def write_figures(h5, out, run_dir=None):
     for scene in present:
         tests = tests_of(h5[scene])
         plots = [plot_stress_strain, plot_volumetric, plot_broken_bonds, plot_breaks_map]
+        if scene == "dem_brazilian":
+            plots = [plot_brazilian, plot_broken_bonds, plot_breaks_map]
         for fn in plots:
             try:
                 fn(scene, tests, out)

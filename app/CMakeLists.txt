@@ -4,6 +4,12 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus 3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+# dem_calibrate's optimisers (BOBYQA, COBYLA): Debian libnlopt-cxx-dev.
+find_package(NLopt REQUIRED CONFIG PATH_SUFFIXES nlopt_cxx NAMES NLopt)
+if(NOT TARGET NLopt::nlopt_cxx)  # the C package's config was found first
+  unset(NLopt_DIR CACHE)
+  find_package(NLopt REQUIRED CONFIG PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx NO_DEFAULT_PATH)
+endif()
 
 add_subdirectory(labtest)
 
@@ -24,6 +30,7 @@ set(APP_SOURCES
   scenes/coupling_resolution.cpp
   scenes/coupling_scenes.cpp
   scenes/cutter_test.cpp
+  scenes/dem_calibrate.cpp
   scenes/dem_compression.cpp
   scenes/dem_cut.cpp
   scenes/dem_cut_series.cpp
@@ -43,7 +50,7 @@ target_include_directories(drillsim_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_compile_definitions(drillsim_app PRIVATE ${HDF5_DEFINITIONS})
 target_link_libraries(drillsim_app
   PUBLIC drillsim::drillstring drillsim::dem drillsim::coupling drillsim::labtest Eigen3::Eigen
-  PRIVATE drillsim::options ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus Threads::Threads)
+  PRIVATE drillsim::options ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus Threads::Threads NLopt::nlopt_cxx)
 # force_map sweeps across MPI ranks (app/scenes/coupling_mpi.cpp); one process without MPI.
 if(MPI_C_FOUND)
   target_link_libraries(drillsim_app PRIVATE MPI::MPI_C)

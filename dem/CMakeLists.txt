@@ -11,6 +11,7 @@ set(DEM_SOURCES
   src/generator.cpp
   src/laws.cpp
   src/lab_fits.cpp
+  src/lab_tests.cpp
   src/outputs.cpp
   src/pressure.cpp
   src/random.cpp

@@ -6,7 +6,7 @@ here="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$here/build}"
 type="${2:-Release}"
 pkgs=(build-essential cmake pkg-config libeigen3-dev libsundials-dev libhdf5-dev libboost-dev
-      catch2 libspectra-dev libtomlplusplus-dev nlohmann-json3-dev libgsl-dev python3-numpy python3-h5py
+      catch2 libspectra-dev libtomlplusplus-dev nlohmann-json3-dev libgsl-dev libnlopt-cxx-dev python3-numpy python3-h5py
       python3-matplotlib libopenmpi-dev openmpi-bin ffmpeg)
 missing=()
 for p in "${pkgs[@]}"; do

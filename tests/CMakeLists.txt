@@ -43,6 +43,7 @@ set(TEST_DEM
   dem/test_engine.cpp
   dem/test_generator.cpp
   dem/test_lab_fits.cpp
+  dem/test_lab_tests.cpp
   dem/test_laws.cpp
   dem/test_pressure.cpp
   dem/test_rolling_substeps.cpp
@@ -81,6 +82,7 @@ set(TEST_APP
   app/test_dem_cut.cpp
   app/test_dem_cut_series.cpp
   app/test_dem_cut_steady.cpp
+  app/test_dem_calibrate.cpp
   app/test_dem_lab.cpp
   app/test_honesty.cpp
   app/test_output.cpp

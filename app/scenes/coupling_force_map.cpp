@@ -10,6 +10,7 @@
 // runner's tables and the sweep axes, exactly) is refused unless restart = "fresh".
 #include "coupling_case.hpp"
 #include "coupling_mpi.hpp"
+#include "dem_case.hpp"
 
 #include "drillsim/app/run.hpp"
 #include "drillsim/coupling/synthetic.hpp"
@@ -213,7 +214,10 @@ std::string fingerprint(const Case& c, const PointRunnerFactory& f) {
   for (const char* k : {"speed_m_s", "doc_m", "wear_m", "rate_model", "seed"})
     s += std::string(k) + "=" + format_value(t.values_.at(k)) + "\n";
   for (const std::string& tab : f.tables) {
-    for (const auto& [k, v] : c.table(tab).values_) {
+    // [rock] with the rock file it names read in (its values, not its name, key the points).
+    const CaseTable t_tab = tab == "rock" ? rock_table(c) : c.table(tab);
+    for (const auto& [k, v] : t_tab.values_) {
+      if (tab == "rock" && k == "file") continue;
       std::string val = format_value(v);
       if (const double* d = std::get_if<double>(&v)) val = hexf(*d);  // exact
       s += tab + "." + k + "=" + val + "\n";

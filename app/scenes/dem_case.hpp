@@ -6,6 +6,7 @@
 // the case file, the case field, its value and the allowed range (exit code 2).
 #include "drillsim/app/case.hpp"
 #include "drillsim/dem/dem.hpp"
+#include "drillsim/dem/lab_tests.hpp"
 
 #include <string>
 
@@ -15,6 +16,8 @@ namespace drillsim::app {
 void register_dem_tables(SchemaRegistry& r);
 /// Register the tables and the scenes dem_ucs and dem_biaxial.
 void register_dem_scenes();
+/// Register the scene dem_calibrate and its tables.
+void register_dem_calibrate();
 
 /// The tables every DEM scene reads.
 inline const std::vector<std::string> kDemTables{"rock", "specimen", "dem"};
@@ -69,6 +72,18 @@ void check_dem_output(const Case& c, const DemSetup& s, const std::string& scene
 /// The time step a DEM run will take at most as small as (time_step_s, or the factor times the
 /// critical step of the smallest particle): step counts from it are upper estimates.
 double dem_step_estimate_s(const DemSetup& s);
+
+/// The case's [rock] table over the rock file it names (rock.file): the file's fields are the
+/// defaults, the case's given fields override them. Without a file, the case's table.
+CaseTable rock_table(const Case& c);
+
+/// Platen loading of the lab rigs from [loading] ([biaxial] too when biaxial): platen modulus
+/// 0 = the rock's contact modulus, probe radius 0 = the mean particle radius.
+dem::PlatenLoading lab_loading(const Case& c, const DemSetup& s, bool biaxial);
+
+/// Disk diameter of the Brazilian test: brazilian.diameter_m, or (0) the smaller side of the
+/// specimen box; InputError above that side or below 8 mean radii.
+double brazilian_diameter(const Case& c, const DemSetup& s);
 
 /// Read and validate the shared DEM tables: schema-level ranges were checked by load_case; this
 /// adds the cross-field checks and the engine's own validation (incl. an explicit Δt against the

@@ -195,7 +195,7 @@ std::string CutRateChoice::describe() const {
 }
 
 CutRateChoice dem_cut_rate_choice(const Case& c, const DemSetup& s, const std::string& requested, const std::string& who) {
-  const CaseTable& rk = c.table("rock");
+  const CaseTable rk = rock_table(c);
   CutRateChoice r;
   r.name = requested.empty() ? s.rate_model : requested;
   if (r.name != "none" && r.name != "C" && r.name != "D")

@@ -7,6 +7,7 @@
 #include "drillsim/app/run.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <cstdlib>
 #include <limits>
 #include <map>
@@ -15,6 +16,7 @@
 namespace drillsim::app {
 
 namespace {
+namespace fs = std::filesystem;
 constexpr double inf = std::numeric_limits<double>::infinity();
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kTable1Radius_m = 300e-6, kTable1RadiusSpread_m = 75e-6;
@@ -36,7 +38,10 @@ void register_dem_tables(SchemaRegistry& r) {
        "Bonded-particle rock (2D disks, 1 m deep). Defaults: seed Table 1 (Danby marble); bond "
        "stiffness, bond radius and damping are not in Table 1 and are the engine defaults.",
        false, 0, 1,
-       {real("radius_m", "m", kTable1Radius_m, 0, 0.1,
+       {text("file", "",
+             "rock file (TOML with one [rock] table, e.g. cases/rocks/*.toml or the rock dem_calibrate writes): its "
+             "fields are the defaults of this table; fields given here override them; relative to the case file"),
+        real("radius_m", "m", kTable1Radius_m, 0, 0.1,
              "mean particle radius R (Table 1: 300 um); if not given, dem.fidelity scales it (draft: x2)", true),
         real("radius_spread_m", "m", kTable1RadiusSpread_m, 0, 0.1,
              "half-width (uniform) or standard deviation (normal) of R (Table 1: 75 um); scaled like radius_m"),
@@ -128,7 +133,7 @@ void register_dem_tables(SchemaRegistry& r) {
                 "ParaView snapshots (HDF5 + XDMF) every this many steps; 0 = off"),
         boolean("snapshot_bonds", true, "include the bonds as line cells with their state in the snapshots")}});
   r.add_table(
-      {"loading", "Platen loading of the lab tests (dem_ucs, dem_biaxial): rigid platens top and bottom under strain control.",
+      {"loading", "Platen loading of the lab tests (dem_ucs, dem_biaxial, dem_brazilian): rigid platens top and bottom under strain control.",
        false, 0, 1,
        {real("strain_rate_1_s", "1/s", 5.0, 0, 1e4,
              "axial strain rate (each platen moves at rate x H0/2); quasi-static check: kinetic/elastic energy", true),
@@ -152,6 +157,13 @@ void register_dem_tables(SchemaRegistry& r) {
                   "lateral pressures sigma_3, one test each (0 = unconfined); Mohr-Coulomb fit over >= 2"),
         real("probe_radius_m", "m", 0.0, 0, 0.1, "surface-chain probe radius (0: mean particle radius)"),
         integer("redetect_every_steps", 100, 1, 1000000, "steps between surface-chain detections")}});
+  r.add_table(
+      {"brazilian", "Disk of dem_brazilian, cut from the generated specimen (give a square specimen).", false, 0, 1,
+       {real("diameter_m", "m", 0.0, 0, 10.0,
+             "disk diameter D (0: the smaller side of the specimen); the particles lying entirely inside it are kept"),
+        real("platen_friction", "-", 0.5, 0, 10,
+             "platen-particle friction of the Brazilian test (steel jaws on rock ~0.5; frictionless platens let a "
+             "disk of few grains roll and slide between them: docs/DEM_CALIBRATION.md)")}});
 }
 
 namespace {
@@ -257,8 +269,36 @@ std::string specimen_cache_dir(const Case& c) {
   return c.output_path("specimens");
 }
 
-DemSetup dem_setup(const Case& c) {
+CaseTable rock_table(const Case& c) {
   const CaseTable& rk = c.table("rock");
+  const std::string f = rk.str("file");
+  if (f.empty()) return rk;
+  const fs::path base = fs::path(c.file()).parent_path();
+  const std::string path = fs::path(f).is_absolute() ? f : (base / f).lexically_normal().string();
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) rk.fail("file", "an existing rock file (TOML with a [rock] table)", path + " not found");
+  c.add_input(path);  // a run never writes it
+  // The rock file is read as a case of dem_ucs (the schema checks every key, type and range
+  // with the rock file's name and line), then only its [rock] table is taken.
+  const Case rc = load_case(path, {"scene=dem_ucs"});
+  for (const char* t : {"specimen", "dem", "loading"})
+    for (const auto& [k, v] : rc.table(t).values_)
+      if (rc.table(t).given(k))
+        throw InputError(path + ": [" + std::string(t) + "] " + k + ": a rock file holds only a [rock] table (named by " +
+                         c.file() + ")");
+  CaseTable merged = rc.table("rock");
+  if (merged.given("file"))
+    throw InputError(path + ": [rock] file: a rock file cannot name another rock file (named by " + c.file() + ")");
+  for (const auto& [k, v] : rk.values_)
+    if (rk.given(k) && k != "file") {
+      merged.values_[k] = v;
+      if (!merged.given(k)) merged.given_.push_back(k);
+    }
+  return merged;
+}
+
+DemSetup dem_setup(const Case& c) {
+  const CaseTable rk = rock_table(c);
   const CaseTable& sp = c.table("specimen");
   const CaseTable& dm = c.table("dem");
   DemSetup s;

@@ -20,6 +20,7 @@ void register_all_scenes() {
                     {"rock", "specimen", "dem", "cut"}, make_dem_cut_point_runner});
   register_coupling_scenes();  // coupling_scenes.cpp: force_map, torque_curve, bit_compare
   register_dem_scenes();
+  register_dem_calibrate();
   register_dem_cut();
   register_dem_cut_series();
   register_cutter_test();

@@ -736,6 +736,13 @@ void Output::summary_bool(const std::string& key, bool value) {
   summary_slot(impl_->summary, key) = value;
 }
 
+void Output::summary_json(const std::string& key, const std::string& json_text) {
+  if (impl_->closed) throw std::logic_error("output: summary() after close()");
+  nlohmann::ordered_json v = nlohmann::ordered_json::parse(json_text, nullptr, false);
+  if (v.is_discarded()) throw std::invalid_argument("output: summary_json(" + key + "): not JSON");
+  summary_slot(impl_->summary, key) = std::move(v);
+}
+
 void Output::summary(const std::string& key, const std::string& value) {
   if (impl_->closed) throw std::logic_error("output: summary() after close()");
   summary_slot(impl_->summary, key) = value;

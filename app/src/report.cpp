@@ -197,6 +197,34 @@ Lines compression(const Json& s) {
   return l;
 }
 
+Lines brazilian(const Json& s) {
+  Lines l;
+  if (!has(s, "tensile_strength_Pa")) return l;
+  std::string t = "Brazilian tensile strength " + g3(num(s, "tensile_strength_Pa") / 1e6) + " MPa (peak force " +
+                  g3(num(s, "peak_force_N") / 1e3) + " kN per m, D " + g3(num(s, "diameter_m") * 1e3) + " mm)";
+  if (s.contains("quasi_static") && s["quasi_static"].is_boolean())
+    t += s["quasi_static"].get<bool>() ? ", quasi-static" : ", NOT quasi-static";
+  l.push_back(t);
+  return l;
+}
+
+Lines calibrate(const Json& s) {
+  Lines l;
+  if (!has(s, "evaluations")) return l;
+  l.push_back(g3(num(s, "evaluations")) + " evaluations (" + g3(num(s, "specimens_per_evaluation")) +
+              " specimens each), " + str(s, "optimizer_result") +
+              (s.value("converged", false) ? ": every target within its tolerance" : ": NOT every target within its tolerance"));
+  if (s.contains("targets") && s["targets"].is_array())
+    for (const Json& t : s["targets"]) {
+      if (!t.is_object() || !t.contains("name")) continue;
+      const double a = t["achieved"].is_number() ? t["achieved"].get<double>() : std::nan("");
+      const double se = t["se"].is_number() ? t["se"].get<double>() : std::nan("");
+      l.push_back(t["name"].get<std::string>() + " " + pm(a, se) + " (target " + g3(t["target"].get<double>()) + " ± " +
+                  g3(t["tolerance"].get<double>()) + (t.value("within_tolerance", false) ? ", met)" : ", NOT met)"));
+    }
+  return l;
+}
+
 Lines dem_cut(const Json& s) {
   Lines l;
   if (!has(s, "ft_mean_N_m")) return l;
@@ -265,7 +293,8 @@ std::vector<std::string> scene_headlines(const std::string& scene, const std::st
       {"map_resolution", map_resolution}, {"dem_ucs", compression},
       {"dem_biaxial", compression},     {"dem_cut", dem_cut},
       {"dem_cut_series", dem_cut_series}, {"cutter_test", cutter_test},
-      {"cosim", cosim}};
+      {"cosim", cosim},                 {"dem_brazilian", brazilian},
+      {"dem_calibrate", calibrate}};
   auto it = by_scene.find(scene);
   if (it == by_scene.end() || !s.is_object()) return {};
   return it->second(s);

@@ -141,6 +141,8 @@ class Output {
     summary(key, static_cast<long long>(value));
   }
   void summary_bool(const std::string& key, bool value);  ///< a JSON true/false
+  /// A JSON value given as text (lists of records); std::invalid_argument if it does not parse.
+  void summary_json(const std::string& key, const std::string& json_text);
   /// summary.json as it stands (without the keys close() adds), for the end-of-run report.
   std::string summary_text() const;
 

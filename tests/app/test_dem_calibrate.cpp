@@ -1,0 +1,165 @@
+// dem_brazilian and dem_calibrate through the CLI on tiny specimens: the Brazilian outputs
+// (sigma_t = 2F/(pi D t) of the series' peak), a rock file read by [rock] file, the
+// calibration's prescribed summary and its restart from the evaluations file, and bad input
+// (exit code 2 naming the field, before any output).
+#include "../support/cli_harness.hpp"
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <string>
+
+namespace fs = std::filesystem;
+using Catch::Matchers::Contains;
+using drillsim::test::exe;
+using drillsim::test::Result;
+using drillsim::test::slurp;
+using drillsim::test::TempDir;
+
+namespace {
+
+const fs::path kCases = fs::path(DRILLSIM_SOURCE_DIR) / "cases";
+const fs::path kTiny = fs::path(DRILLSIM_SOURCE_DIR) / "tests" / "app" / "data" / "dem_tiny" / "ucs_tiny.toml";
+
+nlohmann::json summary(const fs::path& run) { return nlohmann::json::parse(slurp(run / "summary.json")); }
+
+Result run(const fs::path& kase, const fs::path& out, std::vector<std::string> sets) {
+  std::vector<std::string> a{"run", kase.string(), "--quiet", "--out", out.string()};
+  for (const auto& s : sets) a.insert(a.end(), {"--set", s});
+  return exe(a);
+}
+
+// The quick calibration cut to its design stage (3 evaluations x 3 seeds x 2 rigs on 4 x 8 mm
+// specimens): the machinery, in seconds.
+const std::vector<std::string> kQuick{"calibrate.max_evaluations=3", "calibrate.sensitivities=false"};
+
+}  // namespace
+
+TEST_CASE("dem_brazilian tiny run: sigma_t is 2F/(pi D t) at the series' peak", "[app][dem]") {
+  TempDir t;
+  const Result r = run(kTiny, t.path / "b",
+                       {"scene=dem_brazilian", "specimen.width_m=0.006", "specimen.height_m=0.006",
+                        "specimen.cache_dir=" + (t.path / "cache").string()});
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const auto s = summary(t.path / "b");
+  REQUIRE(s["status"] == "complete");
+  const auto& b = s["dem_brazilian"];
+  const double st = b["tensile_strength_Pa"], F = b["peak_force_N"], D = b["diameter_m"];
+  CHECK(st > 0);
+  CHECK(b["peak_reached"] == true);
+  CHECK(st == Approx(2.0 * F / (std::numbers::pi * D * 1.0)).epsilon(1e-12));
+  CHECK(D == Approx(0.006).epsilon(0.1));  // the disk's height: within a grain of the box
+  CHECK(static_cast<double>(b["particles"]) < static_cast<double>(b["specimen_particles"]));
+  CHECK_THAT(r.out + r.err, !Contains("error"));
+}
+
+TEST_CASE("rock files: [rock] file gives the defaults, the case's fields override them", "[app][dem]") {
+  TempDir t;
+  // table1.toml is the default rock: the same UCS as no file at all, bit for bit.
+  const std::string cache = "specimen.cache_dir=" + (t.path / "cache").string();
+  REQUIRE(run(kTiny, t.path / "a", {cache}).code == 0);
+  REQUIRE(run(kTiny, t.path / "b", {cache, "rock.file=" + (kCases / "rocks" / "table1.toml").string()}).code == 0);
+  CHECK(summary(t.path / "a")["dem_ucs"]["ucs_Pa"] == summary(t.path / "b")["dem_ucs"]["ucs_Pa"]);
+  // A rock file with a weaker bond: the case's own value wins over the file's.
+  const fs::path weak = t.path / "weak.toml";
+  std::ofstream(weak) << "[rock]\nbond_tensile_strength_Pa = 60e6\nbond_shear_strength_Pa = 60e6\n";
+  REQUIRE(run(kTiny, t.path / "c", {cache, "rock.file=" + weak.string()}).code == 0);
+  REQUIRE(run(kTiny, t.path / "d", {cache, "rock.file=" + weak.string(), "rock.bond_tensile_strength_Pa=125e6",
+                                    "rock.bond_shear_strength_Pa=125e6"})
+              .code == 0);
+  CHECK(static_cast<double>(summary(t.path / "c")["dem_ucs"]["ucs_Pa"]) <
+        0.8 * static_cast<double>(summary(t.path / "a")["dem_ucs"]["ucs_Pa"]));
+  CHECK(summary(t.path / "d")["dem_ucs"]["ucs_Pa"] == summary(t.path / "a")["dem_ucs"]["ucs_Pa"]);
+  // Bad rock files: unknown key (named with the file and line), other tables, missing file.
+  const fs::path bad = t.path / "bad.toml";
+  std::ofstream(bad) << "[rock]\nbond_strength = 1\n";
+  Result r = run(kTiny, t.path / "e", {cache, "rock.file=" + bad.string()});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("bad.toml") && Contains("bond_strength"));
+  std::ofstream(bad) << "[rock]\nfriction = 0.5\n[loading]\nmax_strain = 0.1\n";
+  r = run(kTiny, t.path / "e", {cache, "rock.file=" + bad.string()});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("only a [rock] table"));
+  r = run(kTiny, t.path / "e", {cache, "rock.file=" + (t.path / "none.toml").string()});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("'rock.file'") && Contains("not found"));
+  CHECK_FALSE(fs::exists(t.path / "e"));
+}
+
+TEST_CASE("dem_calibrate quick: the prescribed summary, the rock file, and a restart from the evaluations file",
+          "[app][dem]") {
+  TempDir t;
+  const fs::path kase = kCases / "dem_calibrate_quick.toml";
+  const Result r = run(kase, t.path / "c", kQuick);
+  INFO(r.err);
+  // Three design points rarely meet both targets: a failed run (exit 1) keeps its outputs.
+  REQUIRE((r.code == 0 || r.code == 1));
+  const auto s = summary(t.path / "c");
+  const auto& d = s["dem_calibrate"];
+  REQUIRE(d["evaluations"] == 3);
+  REQUIRE(d["targets"].is_array());
+  REQUIRE(d["targets"].size() == 2);
+  bool all = true;
+  for (const auto& x : d["targets"]) {
+    CHECK(x.contains("name"));
+    CHECK(x["achieved"].is_number());
+    CHECK(x["se"].is_number());
+    CHECK(static_cast<double>(x["se"]) > 0);  // 3 seeds scatter
+    const bool within = std::abs(static_cast<double>(x["achieved"]) - static_cast<double>(x["target"])) <=
+                        static_cast<double>(x["tolerance"]);
+    CHECK(x["within_tolerance"] == within);
+    all = all && within;
+  }
+  CHECK(d["converged"] == all);
+  CHECK(r.code == (all ? 0 : 1));
+  CHECK(s["status"] == (all ? "complete" : "failed"));
+  // The rock file loads as a rock of a case (UCS on the tiny specimen).
+  const std::string rock = d["rock_file"];
+  REQUIRE(fs::exists(rock));
+  CHECK_THAT(slurp(rock), Contains("[rock]") && Contains("bond_tensile_strength_Pa"));
+  const Result u = run(kTiny, t.path / "u", {"rock.file=" + rock});
+  INFO(u.err);
+  CHECK(u.code == 0);
+  // Restart: the same case into the same directory takes every evaluation from the file and
+  // gives the same best point.
+  const Result r2 = run(kase, t.path / "c", kQuick);
+  CHECK(r2.code == r.code);
+  const auto d2 = summary(t.path / "c")["dem_calibrate"];
+  CHECK(d2["evaluations_from_file"] == 3);
+  CHECK(d2["targets"] == d["targets"]);
+  CHECK(d2["particle_steps"] == 0.0);
+  // Another calibration into the same directory is refused (exit 2) unless restart = "fresh".
+  const Result r3 = run(kase, t.path / "c", {"calibrate.max_evaluations=3", "specimen.seed=2"});
+  CHECK(r3.code == 2);
+  CHECK_THAT(r3.err, Contains("different calibration") && Contains("restart"));
+}
+
+TEST_CASE("dem_calibrate rejects bad targets and parameters with exit code 2 naming the field", "[app][dem]") {
+  TempDir t;
+  const fs::path kase = kCases / "dem_calibrate_quick.toml";
+  struct Bad {
+    std::string set, text;
+  };
+  const std::vector<Bad> bad{
+      {"calibrate.target.0.name=strength", "one of: ucs_Pa"},
+      {"calibrate.parameter.0.name=stiffness", "one of: modulus_Pa"},
+      {"calibrate.parameter.0.min=300e6", "> min = 300000000"},
+      {"calibrate.parameter.1.min=-1", "'calibrate.parameter[1].min' = -1"},
+      {"calibrate.target.0.tolerance=0", "'calibrate.target[0].tolerance' = 0"},
+      {"calibrate.target.1.value=-3e6", "> 0 for tensile_strength_Pa"},
+      {"calibrate.specimens=2", "'calibrate.specimens' = 2"},
+      {"dem.time_step_s=1e-9", "0 in dem_calibrate"},
+  };
+  for (const Bad& b : bad) {
+    const Result r = run(kase, t.path / "bad", {b.set});
+    INFO("--set " << b.set << "\nstderr: " << r.err);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains(b.text));
+    CHECK_FALSE(fs::exists(t.path / "bad"));
+  }
+}
