@@ -179,6 +179,33 @@ void write_specimen_info(Output& out, const std::string& scene, const ObtainedSp
                    "wall time of the generation (when it was generated)");
 }
 
+/// Summary lines every lab scene writes about its setup: grain size, fidelity, where the
+/// specimen came from (with a warning when its file does not match the case), strain rate.
+void put_setup_summary(Output& out, const std::string& scene, const ObtainedSpecimen& spec, const DemSetup& s,
+                       const dem::PlatenLoading& L) {
+  const std::string S = scene + ".";
+  out.summary(S + "mean_radius_m", s.specimen.radius_m.mean);
+  out.summary(S + "fidelity", s.fidelity);
+  out.summary(S + "specimen_source", spec.source);
+  out.summary(S + "specimen_file", spec.path);
+  if (!spec.matches_case) {
+    const std::string w = "the specimen file was generated with other parameters than this case's";
+    out.summary(S + "warning", w);
+    out.warning(scene, w);
+  }
+  out.summary(S + "strain_rate_1_s", L.strain_rate_1_s);
+}
+
+/// Threads and the snapshot files of a lab scene.
+void put_threads_summary(Output& out, const std::string& S, const DemSetup& s, const SnapshotWriter* snaps) {
+  out.summary(S + "threads", s.sim.threads);
+  if (snaps) {
+    out.summary(S + "snapshots", snaps->snapshots());
+    out.summary(S + "snapshots_h5", fs::path(snaps->h5_path()).filename().string());
+    if (!snaps->xmf_paths().empty()) out.summary(S + "snapshots_xmf", fs::path(snaps->xmf_paths().front()).filename().string());
+  }
+}
+
 void put_test_summary(Output& out, const std::string& k, const TestResult& r, double max_ke) {
   out.summary(k + ".confining_pressure_Pa", r.lab.sigma3_Pa);
   out.summary(k + ".peak_deviatoric_stress_Pa", r.lab.metrics.peak_q_Pa);
@@ -228,16 +255,7 @@ void run_compression(const Case& c, Output& out, RunContext& ctx, const std::str
   out.summary(S + "porosity", spec.info.porosity);
   out.summary(S + "specimen_width_m", s.specimen.width_m);
   out.summary(S + "specimen_height_m", s.specimen.height_m);
-  out.summary(S + "mean_radius_m", s.specimen.radius_m.mean);
-  out.summary(S + "fidelity", s.fidelity);
-  out.summary(S + "specimen_source", spec.source);
-  out.summary(S + "specimen_file", spec.path);
-  if (!spec.matches_case) {
-    const std::string w = "the specimen file was generated with other parameters than this case's";
-    out.summary(S + "warning", w);
-    out.warning(scene, w);
-  }
-  out.summary(S + "strain_rate_1_s", L.strain_rate_1_s);
+  put_setup_summary(out, scene, spec, s, L);
   if (!tests.empty()) {
     const TestResult& u = tests.front();
     if (scene == "dem_ucs") {
@@ -298,12 +316,7 @@ void run_compression(const Case& c, Output& out, RunContext& ctx, const std::str
   double test_wall = 0;
   for (const auto& t : tests) test_wall += t.wall_s;
   out.summary(S + "particle_steps_per_s", psteps / std::max(test_wall, 1e-9));
-  out.summary(S + "threads", s.sim.threads);
-  if (snaps) {
-    out.summary(S + "snapshots", snaps->snapshots());
-    out.summary(S + "snapshots_h5", fs::path(snaps->h5_path()).filename().string());
-    if (!snaps->xmf_paths().empty()) out.summary(S + "snapshots_xmf", fs::path(snaps->xmf_paths().front()).filename().string());
-  }
+  put_threads_summary(out, S, s, snaps ? &*snaps : nullptr);
 }
 
 }  // namespace
@@ -382,16 +395,7 @@ void run_brazilian(const Case& c, Output& out, RunContext& ctx) {
   out.summary(S + "specimen_particles", spec.specimen.size());
   out.summary(S + "porosity", spec.info.porosity);
   out.summary(S + "diameter_m", D);
-  out.summary(S + "mean_radius_m", s.specimen.radius_m.mean);
-  out.summary(S + "fidelity", s.fidelity);
-  out.summary(S + "specimen_source", spec.source);
-  out.summary(S + "specimen_file", spec.path);
-  if (!spec.matches_case) {
-    const std::string w = "the specimen file was generated with other parameters than this case's";
-    out.summary(S + "warning", w);
-    out.warning(scene, w);
-  }
-  out.summary(S + "strain_rate_1_s", L.strain_rate_1_s);
+  put_setup_summary(out, scene, spec, s, L);
   out.summary(S + "tensile_strength_Pa", m.peak_q_Pa);
   out.summary(S + "peak_force_N", f_peak);
   out.summary(S + "peak_strain", m.peak_strain);
@@ -406,12 +410,7 @@ void run_brazilian(const Case& c, Output& out, RunContext& ctx) {
   out.summary(S + "wall_time_s", wall);
   out.summary(S + "specimen_generation_wall_s", spec.source == "generated" ? spec.info.generation_wall_s : 0.0);
   out.summary(S + "particle_steps_per_s", r.particle_steps / std::max(test_wall, 1e-9));
-  out.summary(S + "threads", s.sim.threads);
-  if (snaps) {
-    out.summary(S + "snapshots", snaps->snapshots());
-    out.summary(S + "snapshots_h5", fs::path(snaps->h5_path()).filename().string());
-    if (!snaps->xmf_paths().empty()) out.summary(S + "snapshots_xmf", fs::path(snaps->xmf_paths().front()).filename().string());
-  }
+  put_threads_summary(out, S, s, snaps ? &*snaps : nullptr);
 }
 
 void validate_brazilian(const Case& c) {
