@@ -310,7 +310,8 @@ struct Evaluation {
   std::vector<double> ucs, E, nu, st;  ///< per seed (NaN where the rig did not run)
   long failed_runs = 0;    ///< rigs that did not reach a quasi-static peak
   double wall_s = 0.0, particle_steps = 0.0;
-  bool cached = false;
+  bool cached = false;     ///< read from the evaluations file
+  bool repeat = false;     ///< requested again (taken from the history, not run)
   std::string stage;       ///< start, doe, optimizer, sensitivity
 };
 
@@ -495,8 +496,12 @@ class Evaluator {
     std::vector<std::size_t> todo;
     for (std::size_t k = 0; k < xs.size(); ++k) {
       auto it = cache_.find(key_of(xs[k]));
-      if (it != cache_.end()) out[k] = it->second;
-      else todo.push_back(k);
+      if (it != cache_.end()) {
+        out[k] = it->second;
+        out[k].repeat = true;
+      } else {
+        todo.push_back(k);
+      }
     }
     const int rigs = (S_.need_ucs ? 1 : 0) + (S_.need_brazilian ? 1 : 0);
     const std::size_t per = static_cast<std::size_t>(S_.specimens * rigs);
@@ -817,7 +822,10 @@ void run_calibrate(const Case& c, Output& out, RunContext& ctx) {
     pj += "}}";
   }
   out.summary_json(P + "parameters", pj + "]");
-  out.summary(P + "evaluations", static_cast<long>(H.size()));
+  out.summary(P + "evaluations", static_cast<long>(H.size()));  // requests, repeats and sensitivities included
+  out.summary(P + "evaluations_run", static_cast<long>(std::count_if(H.begin(), H.end(), [](const Evaluation& e) {
+                return !e.cached && !e.repeat;
+              })));
   out.summary(P + "evaluations_from_file", static_cast<long>(std::count_if(H.begin(), H.end(), [](const Evaluation& e) { return e.cached; })));
   out.summary(P + "evaluations_in_file_at_start", static_cast<long>(cached_at_start));
   out.summary(P + "specimens_per_evaluation", S.specimens);
@@ -828,7 +836,7 @@ void run_calibrate(const Case& c, Output& out, RunContext& ctx) {
   out.summary(P + "evaluations_file", fs::path(S.evaluations_path).filename().string());
   out.summary(P + "rock_file", best_x.empty() ? std::string() : S.rock_path);
   double psteps = 0;
-  for (const auto& e : H) psteps += e.cached ? 0.0 : e.particle_steps;
+  for (const auto& e : H) psteps += e.cached || e.repeat ? 0.0 : e.particle_steps;
   out.summary(P + "particle_steps", psteps);
   out.summary(P + "wall_time_s", std::chrono::duration<double>(Clock::now() - t0).count());
   out.summary(P + "threads", ctx.threads());
