@@ -53,7 +53,9 @@ TEST_CASE("dem_brazilian tiny run: sigma_t is 2F/(pi D t) at the series' peak", 
   CHECK(st > 0);
   CHECK(b["peak_reached"] == true);
   CHECK(st == Approx(2.0 * F / (std::numbers::pi * D * 1.0)).epsilon(1e-12));
-  CHECK(D == Approx(0.006).epsilon(0.1));  // the disk's height: within a grain of the box
+  // The disk's height: within two grain diameters of the box (whole grains, flats at R cos 10 deg).
+  CHECK(D <= 0.006);
+  CHECK(D >= 0.006 - 4 * 300e-6);
   CHECK(static_cast<double>(b["particles"]) < static_cast<double>(b["specimen_particles"]));
   CHECK_THAT(r.out + r.err, !Contains("error"));
 }
@@ -67,10 +69,12 @@ TEST_CASE("rock files: [rock] file gives the defaults, the case's fields overrid
   CHECK(summary(t.path / "a")["dem_ucs"]["ucs_Pa"] == summary(t.path / "b")["dem_ucs"]["ucs_Pa"]);
   // A rock file with a weaker bond: the case's own value wins over the file's.
   const fs::path weak = t.path / "weak.toml";
-  std::ofstream(weak) << "[rock]\nbond_tensile_strength_Pa = 60e6\nbond_shear_strength_Pa = 60e6\n";
+  std::ofstream(weak) << "[rock]\nbond_tensile_strength_Pa = 60e6\nbond_shear_strength_Pa = 60e6\n"
+                       "bond_tensile_strength_spread_Pa = 12e6\nbond_shear_strength_spread_Pa = 12e6\n";
   REQUIRE(run(kTiny, t.path / "c", {cache, "rock.file=" + weak.string()}).code == 0);
   REQUIRE(run(kTiny, t.path / "d", {cache, "rock.file=" + weak.string(), "rock.bond_tensile_strength_Pa=125e6",
-                                    "rock.bond_shear_strength_Pa=125e6"})
+                                    "rock.bond_shear_strength_Pa=125e6", "rock.bond_tensile_strength_spread_Pa=25e6",
+                                    "rock.bond_shear_strength_spread_Pa=25e6"})
               .code == 0);
   CHECK(static_cast<double>(summary(t.path / "c")["dem_ucs"]["ucs_Pa"]) <
         0.8 * static_cast<double>(summary(t.path / "a")["dem_ucs"]["ucs_Pa"]));
@@ -148,10 +152,10 @@ TEST_CASE("dem_calibrate rejects bad targets and parameters with exit code 2 nam
   const std::vector<Bad> bad{
       {"calibrate.target.0.name=strength", "one of: ucs_Pa"},
       {"calibrate.parameter.0.name=stiffness", "one of: modulus_Pa"},
-      {"calibrate.parameter.0.min=300e6", "> min = 300000000"},
+      {"calibrate.parameter.0.min=100e9", "> min = 100000000000"},
       {"calibrate.parameter.1.min=-1", "'calibrate.parameter[1].min' = -1"},
       {"calibrate.target.0.tolerance=0", "'calibrate.target[0].tolerance' = 0"},
-      {"calibrate.target.1.value=-3e6", "> 0 for tensile_strength_Pa"},
+      {"calibrate.target.1.value=-3e9", "> 0 for youngs_modulus_Pa"},
       {"calibrate.specimens=2", "'calibrate.specimens' = 2"},
       {"dem.time_step_s=1e-9", "0 in dem_calibrate"},
   };
