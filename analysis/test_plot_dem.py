@@ -101,6 +101,29 @@ class PlotDemTest(unittest.TestCase):
             self.check_png(os.path.join(d, "plots", "dem_ucs_%s.png" % name))
         self.assertEqual(len(r.stdout.split()), 4)
 
+    def test_brazilian(self):
+        d = os.path.join(self.tmp, "bz")
+        os.makedirs(d)
+        cols = ["axial_strain", "tensile_stress_Pa", "broken_tension", "broken_shear"]
+        e = np.linspace(0.0, 0.004, 100)
+        data = np.stack([e, np.where(e < 0.003, 1e10 * e, 3e7 - 3e10 * (e - 0.003)), np.cumsum(e > 0.002),
+                         np.cumsum(e > 0.0028)], axis=1)
+        with h5py.File(os.path.join(d, "case.h5"), "w") as f:
+            g = f.create_group("dem_brazilian").create_group("test_0")
+            ds = g.create_dataset("series", data=data)
+            ds.attrs["columns"] = np.array(cols, dtype=h5py.string_dtype())
+            br = np.zeros((20, 6))
+            br[:, 1:3] = np.random.default_rng(2).uniform(0, 0.01, (20, 2))
+            br[:, 3] = 1
+            g.create_dataset("breaks", data=br)
+        with open(os.path.join(d, "summary.json"), "w") as f:
+            json.dump({"status": "complete", "h5_file": "case.h5"}, f)
+        r = run(d)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        for name in ("stress_strain", "broken_bonds", "breaks_map"):
+            self.check_png(os.path.join(d, "plots", "dem_brazilian_%s.png" % name))
+        self.assertFalse(os.path.exists(os.path.join(d, "plots", "dem_brazilian_volumetric.png")))
+
     def test_biaxial_with_mohr(self):
         d = os.path.join(self.tmp, "bx")
         make_run(d, "dem_biaxial", [0.0, 5e6, 10e6, 20e6])
