@@ -312,6 +312,7 @@ struct Evaluation {
   double wall_s = 0.0, particle_steps = 0.0;
   bool cached = false;     ///< read from the evaluations file
   bool repeat = false;     ///< requested again (taken from the history, not run)
+  bool complete = false;   ///< every seed of every rig ran (an interrupted batch leaves some not)
   std::string stage;       ///< start, doe, optimizer, sensitivity
 };
 
@@ -448,7 +449,7 @@ std::map<std::string, Evaluation> read_evaluations(const std::string& path, cons
     const std::vector<double> tail = nums(parts[5]);
     if (e.x.size() != S.params.size() || tail.size() != 3) continue;
     e.failed_runs = static_cast<long>(tail[0]), e.wall_s = tail[1], e.particle_steps = tail[2];
-    e.cached = true;
+    e.cached = e.complete = true;
     m[key_of(e.x)] = e;
   }
   return m;
@@ -545,6 +546,7 @@ class Evaluator {
         ev.wall_s += u.wall_s, ev.particle_steps += u.particle_steps;
         if (++done_runs[e] == static_cast<int>(per)) {
           ev.stage = stage;
+          ev.complete = true;
           log_.append(ev);
           cache_[key_of(ev.x)] = ev;
         }
@@ -552,13 +554,16 @@ class Evaluator {
       };
     });
     ctx_.end();
-    for (std::size_t e = 0; e < todo.size(); ++e)
-      if (done_runs[e] != static_cast<int>(per)) return false;
+    bool all = true;
     for (auto& ev : out) {
+      if (!ev.complete) {
+        all = false;
+        continue;  // interrupted: neither in the history nor a candidate for the best point
+      }
       ev.stage = stage;
       history_.push_back(ev);
     }
-    return !stopped;
+    return all && !stopped;
   }
   const std::vector<Evaluation>& history() const { return history_; }
 
@@ -661,6 +666,7 @@ void run_calibrate(const Case& c, Output& out, RunContext& ctx) {
   Evaluation best;
   double best_j = std::numeric_limits<double>::infinity();
   auto consider = [&](const Evaluation& e) {
+    if (!e.complete) return;
     const double j = misfit(S, e);
     if (j < best_j) best_j = j, best = e, best_x = e.x;
   };

@@ -226,10 +226,14 @@ TEST_CASE("every shipped case file passes drillsim check", "[app][cases]") {
   // The README points users at cases/: each must stay valid as the schema evolves.
   int n = 0;
   for (const auto& e : fs::recursive_directory_iterator(fs::path(DRILLSIM_SOURCE_DIR) / "cases")) {
-    // Bit designs (cases/bits/) are data files read by cases, not cases.
+    // Bit designs (cases/bits/) and rock files (cases/rocks/) are data files read by cases, not
+    // cases: a rock file is checked as the rock of the quick UCS case.
     if (e.path().extension() != ".toml" || e.path().parent_path().filename() == "bits") continue;
     ++n;
-    const Result r = exe({"check", e.path().string()});
+    const bool rock = e.path().parent_path().filename() == "rocks";
+    const Result r = rock ? exe({"check", (fs::path(DRILLSIM_SOURCE_DIR) / "cases" / "dem_ucs_quick.toml").string(),
+                                 "--set", "rock.file=" + e.path().string()})
+                          : exe({"check", e.path().string()});
     INFO(e.path().string() << ": " << r.err);
     CHECK(r.code == 0);
   }
