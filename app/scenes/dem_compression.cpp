@@ -179,6 +179,25 @@ void write_specimen_info(Output& out, const std::string& scene, const ObtainedSp
                    "wall time of the generation (when it was generated)");
 }
 
+/// The lab scene's specimen (generated, cached or loaded), its description and the scene's
+/// attributes written.
+ObtainedSpecimen lab_specimen(const Case& c, const DemSetup& s, const std::string& scene, Output& out, RunContext& ctx) {
+  ctx.begin(scene + ": specimen", 0.0, "");
+  ObtainedSpecimen spec = obtain_specimen(c, s);
+  ctx.end();
+  write_specimen_info(out, scene, spec, s);
+  out.attr("/" + scene, "threads", static_cast<double>(s.sim.threads));
+  out.attr("/" + scene, "fidelity", s.fidelity);
+  out.attr("/" + scene, "rate_model", s.rate_model);
+  return spec;
+}
+
+/// OUT/<name>_<scene>_snapshots.h5 beside the run's HDF5 file.
+std::string snapshot_path(const Output& out, const std::string& scene) {
+  const fs::path h5(out.h5_path());
+  return (h5.parent_path() / (h5.stem().string() + "_" + scene + "_snapshots.h5")).string();
+}
+
 /// Summary lines every lab scene writes about its setup: grain size, fidelity, where the
 /// specimen came from (with a warning when its file does not match the case), strain rate.
 void put_setup_summary(Output& out, const std::string& scene, const ObtainedSpecimen& spec, const DemSetup& s,
@@ -228,18 +247,9 @@ void run_compression(const Case& c, Output& out, RunContext& ctx, const std::str
   s.use_run_threads(ctx.threads(), ctx.threads_given());
   const dem::PlatenLoading L = lab_loading(c, s, scene == "dem_biaxial");
   const auto t0 = Clock::now();
-  ctx.begin(scene + ": specimen", 0.0, "");
-  const ObtainedSpecimen spec = obtain_specimen(c, s);
-  ctx.end();
-  write_specimen_info(out, scene, spec, s);
-  out.attr("/" + scene, "threads", static_cast<double>(s.sim.threads));
-  out.attr("/" + scene, "fidelity", s.fidelity);
-  out.attr("/" + scene, "rate_model", s.rate_model);
+  const ObtainedSpecimen spec = lab_specimen(c, s, scene, out, ctx);
   std::optional<SnapshotWriter> snaps;
-  if (s.snapshot_every > 0) {
-    const fs::path h5(out.h5_path());
-    snaps.emplace((h5.parent_path() / (h5.stem().string() + "_" + scene + "_snapshots.h5")).string(), s.snapshot_bonds);
-  }
+  if (s.snapshot_every > 0) snaps.emplace(snapshot_path(out, scene), s.snapshot_bonds);
   std::vector<TestResult> tests;
   for (std::size_t k = 0; k < pressures.size(); ++k) {
     tests.push_back(run_test(c, s, spec, L, pressures[k], scene, k, pressures.size(), out, ctx, snaps ? &*snaps : nullptr));
@@ -343,13 +353,7 @@ void run_brazilian(const Case& c, Output& out, RunContext& ctx) {
   L.platen.friction = c.table("brazilian").real("platen_friction");
   const double diameter = brazilian_diameter(c, s);
   const auto t0 = Clock::now();
-  ctx.begin(scene + ": specimen", 0.0, "");
-  const ObtainedSpecimen spec = obtain_specimen(c, s);
-  ctx.end();
-  write_specimen_info(out, scene, spec, s);
-  out.attr("/" + scene, "threads", static_cast<double>(s.sim.threads));
-  out.attr("/" + scene, "fidelity", s.fidelity);
-  out.attr("/" + scene, "rate_model", s.rate_model);
+  const ObtainedSpecimen spec = lab_specimen(c, s, scene, out, ctx);
   dem::Specimen disk;
   try {
     disk = dem::brazilian_disk(spec.specimen, diameter);
@@ -357,10 +361,7 @@ void run_brazilian(const Case& c, Output& out, RunContext& ctx) {
     c.table("brazilian").fail("diameter_m", "a disk of >= 10 whole particles inside the generated specimen", e.what());
   }
   std::optional<SnapshotWriter> snaps;
-  if (s.snapshot_every > 0) {
-    const fs::path h5(out.h5_path());
-    snaps.emplace((h5.parent_path() / (h5.stem().string() + "_" + scene + "_snapshots.h5")).string(), s.snapshot_bonds);
-  }
+  if (s.snapshot_every > 0) snaps.emplace(snapshot_path(out, scene), s.snapshot_bonds);
   SeriesWriter ser = out.series(g + "/series", dem::kBrazilianColumns, dem::kBrazilianUnits,
                                 "diametral loading of the disk: platen approach, mean platen force per 1 m depth, "
                                 "sigma_t = 2F/(pi D t)");
