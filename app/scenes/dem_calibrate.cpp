@@ -406,10 +406,10 @@ std::string key_of(const std::vector<double>& x) {
 }
 
 std::string line_of(const Evaluation& e) {
-  std::string s = "E " + key_of(e.x);
+  std::string s = std::string("E ") + key_of(e.x);
   for (const auto* v : {&e.ucs, &e.E, &e.nu, &e.st}) {
     s += "|";
-    for (double d : *v) s += " " + hexf(d);
+    for (double d : *v) (s += " ") += hexf(d);
     s += " ";
   }
   s += "| " + std::to_string(e.failed_runs) + " " + hexf(e.wall_s) + " " + hexf(e.particle_steps);

@@ -127,7 +127,7 @@ TestResult run_test(const Case& c, const DemSetup& s, const ObtainedSpecimen& sp
   TestResult r;
   const std::string test = "test_" + std::to_string(index), g = "/" + scene + "/" + test;
   const auto t0 = Clock::now();
-  const std::string label = scene + (count > 1 ? " " + std::to_string(index + 1) + "/" + std::to_string(count) : "") +
+  const std::string label = scene + (count > 1 ? std::string(" ") + std::to_string(index + 1) + "/" + std::to_string(count) : "") +
                             (sigma3 > 0 ? " (sigma3 " + mpa(sigma3) + ")" : "");
   SeriesWriter ser = out.series(g + "/series", dem::kCompressionColumns, dem::kCompressionUnits,
                                 "deviatoric loading, compression positive; strains from the start of the loading");
