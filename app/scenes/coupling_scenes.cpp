@@ -412,7 +412,7 @@ void validate_bit_compare(const Case& c) {
     c.table("axial").fail("mode", "constant_wob for bit_compare", "the window is RPM x WOB");
   for (const BitEntry& e : bits) {
     const ds::DrillStringSystem sys = compare_system(c, entry_law(c, e));
-    (void)integrator_options(c, sys);
+    (void)time_run_options(c, sys);
   }
 }
 
@@ -601,10 +601,7 @@ void run_bit_compare(const Case& c, Output& out, RunContext& ctx) {
       sl->set_shift(shift);
       const ds::DrillStringSystem tsys = compare_system(c, sl);
       const CaseTable& tt = c.table("time");
-      ds::TimeRunOptions o;
-      o.duration_s = tt.real("duration_s");
-      o.sample_rate_Hz = tt.real("sample_rate_Hz");
-      o.integrator = integrator_options(c, tsys);
+      const ds::TimeRunOptions o = time_run_options(c, tsys);
       const int b = tsys.nodes() - 1;
       Eigen::VectorXd y0 = tsys.steady_state();
       y0[tsys.theta_index(b) + 1] += tt.real("perturbation_rad_s");

@@ -50,6 +50,8 @@ ds::DrillStringSystem make_system(const Case& c, double rpm_min = -1);
 /// The same with a given bit law (e.g. the slope-shifted law of the p_unstable analysis).
 ds::DrillStringSystem make_system(const Case& c, double rpm_min, std::shared_ptr<const ds::BitRockLaw> law);
 ds::IntegratorOptions integrator_options(const Case& c, const ds::DrillStringSystem& sys);
+/// [time] duration and sampling, [solver] options and the integrator switch (solver.switch_to).
+ds::TimeRunOptions time_run_options(const Case& c, const ds::DrillStringSystem& sys);
 /// Refuses (InputError) a scene that builds the string model ("string_modes",
 /// "string_stability", "string_time", "bit_compare", "map_resolution") when its estimated peak
 /// memory or output exceeds the limits (run.hpp resource_limits(); docs/FILE_SAFETY.md). Call it

@@ -367,10 +367,7 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
   SceneWarnings warn("string_time");
   report_delay_resolution(c, out, warn, "string_time");
   const CaseTable& tt = c.table("time");
-  ds::TimeRunOptions o;
-  o.duration_s = tt.real("duration_s");
-  o.sample_rate_Hz = tt.real("sample_rate_Hz");
-  o.integrator = integrator_options(c, sys);
+  const ds::TimeRunOptions o = time_run_options(c, sys);
   if (ctx.interrupted()) return;
   // Predicted growth rate at this operating point (for the fitted-vs-predicted check).
   ds::StabilityAnalyzer an(sys, stability_options(c), 5);
@@ -531,6 +528,9 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
            {"nonlinear_conv_fails", s.nonlinear_conv_fails}, {"error_test_fails", s.error_test_fails},
            {"roots_found", s.roots_found}, {"stick_events", r.stick_events}})
     out.write_int(std::string("/string_time/solver/") + name, v, "integrator statistic");
+  if (o.after_switch)
+    out.write_scalar("/string_time/solver/switch_time_s", r.switch_time_s, "s",
+                     "when solver.switch_to took over (-1: the bit speed never fell to the threshold)");
   // After the run: does what happened match what was predicted?
   if (unstable && t_end > 0 && (!std::isfinite(sigma) || std::abs(sigma - P.max_growth_rate) > kGrowthMismatch * P.max_growth_rate))
     warn.add("fitted and predicted growth disagree: fitted " + format_number(sigma) + " 1/s over [" + format_number(g0) + ", " +
@@ -756,7 +756,7 @@ void register_string_scenes() {
                check_string_resources(c, "string_time");
                validate_time(c);
                validate_string(c);
-               (void)integrator_options(c, make_system(c));
+               (void)time_run_options(c, make_system(c));
              }, run_time});
 }
 

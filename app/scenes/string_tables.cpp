@@ -125,7 +125,10 @@ void register_string_tables(SchemaRegistry& r) {
   r.add_table({"solver", "Time integration.", false, 0, 1,
                {choice("method", "bdf", {"bdf", "adams", "dopri5"},
                        "CVODE BDF (stiff), CVODE Adams, or Boost.odeint Dormand-Prince"),
-                choice("linear_solver", "auto", {"auto", "dense", "band"}, "BDF Newton linear solver"),
+                choice("linear_solver", "auto", {"auto", "dense", "band", "schur"},
+                       "BDF Newton linear solver: dense LU, band LU, or schur (the band system reduced to the "
+                       "velocities, the same solution; lumped mass without the regenerative delay); auto: schur where "
+                       "it applies, else dense (docs/PERFORMANCE.md)"),
                 real("rtol", "-", 1e-6, 1e-14, 1e-1, "relative tolerance"),
                 real("atol_angle_rad", "rad", 0.0, 0, 1.0,
                      "absolute tolerance on twist angles (0 = 1e-7; 1e-8 with the regenerative delay)"),
@@ -136,6 +139,13 @@ void register_string_tables(SchemaRegistry& r) {
                 real("atol_vel_m_s", "m/s", 0.0, 0, 10.0, "absolute tolerance on velocities (0 = 1e-6)"),
                 integer("max_order", 0, 0, 12,
                         "largest order (0 = 2 for BDF with the regenerative delay, else BDF 5 / Adams 12)"),
+                choice("switch_to", "none", {"none", "bdf", "adams", "dopri5"},
+                       "integrator switch: run `method` until the bit speed first falls to switch_bit_speed_fraction "
+                       "of the set speed, then this method from that state (e.g. dopri5 in the linear growth, bdf in "
+                       "a stiff stick-slip limit cycle; docs/PERFORMANCE.md); none: one method for the whole run"),
+                real("switch_bit_speed_fraction", "-", 0.1, 0, 1,
+                     "switch_to: the bit speed, as a fraction of the set speed, at which the integrator switches",
+                     true, true),
                 integer("max_steps", 10000000, 10, 2000000000, "step limit per output interval"),
                 real("max_step_s", "s", 0.0, 0, 10.0, "largest step (0 = unlimited)")}});
   r.add_table({"modes", "Modal analysis output.", false, 0, 1,
@@ -364,14 +374,29 @@ ds::DrillStringSystem make_system(const Case& c, double rpm_min) {
   }
 }
 
+namespace {
+ds::Method method_named(const std::string& m) {
+  return m == "bdf" ? ds::Method::BDF : m == "adams" ? ds::Method::Adams : ds::Method::DoPri5;
+}
+/// solver.max_order for method m (0: its default), checked against the method's range.
+int max_order_for(const CaseTable& s, const ds::DrillStringSystem& sys, ds::Method m, const char* which) {
+  const int k = static_cast<int>(s.integer("max_order"));
+  if (m == ds::Method::BDF && k > 5) s.fail("max_order", std::string("0..5 for ") + which + " = bdf");
+  return k == 0 ? ds::default_max_order(sys, m) : k;
+}
+}  // namespace
+
 ds::IntegratorOptions integrator_options(const Case& c, const ds::DrillStringSystem& sys) {
   const CaseTable& s = c.table("solver");
   ds::IntegratorOptions o;
-  const std::string m = s.str("method");
-  o.method = m == "bdf" ? ds::Method::BDF : m == "adams" ? ds::Method::Adams : ds::Method::DoPri5;
+  o.method = method_named(s.str("method"));
   const std::string l = s.str("linear_solver");
-  o.linear_solver = l == "dense" ? ds::LinearSolver::Dense : l == "band" ? ds::LinearSolver::Band : ds::LinearSolver::Auto;
-  if (o.linear_solver == ds::LinearSolver::Band && sys.bandwidth().first < 0)
+  o.linear_solver = l == "dense"   ? ds::LinearSolver::Dense
+                    : l == "band"  ? ds::LinearSolver::Band
+                    : l == "schur" ? ds::LinearSolver::Schur
+                                   : ds::LinearSolver::Auto;
+  if ((o.linear_solver == ds::LinearSolver::Band || o.linear_solver == ds::LinearSolver::Schur) &&
+      !sys.velocity_pairs())
     s.fail("linear_solver", "auto or dense for this model",
            "consistent mass and the regenerative delay give a dense Jacobian");
   o.rtol = s.real("rtol");
@@ -379,11 +404,30 @@ ds::IntegratorOptions integrator_options(const Case& c, const ds::DrillStringSys
   auto pick = [&](const char* name, double def) { return s.real(name) > 0 ? s.real(name) : def; };
   o.atol = ds::state_tolerances(sys, pick("atol_angle_rad", t.angle_rad), pick("atol_rate_rad_s", t.rate_rad_s),
                                 pick("atol_disp_m", t.disp_m), pick("atol_vel_m_s", t.vel_m_s));
-  o.max_order = static_cast<int>(s.integer("max_order"));
-  if (o.max_order == 0) o.max_order = ds::default_max_order(sys, o.method);
-  if (o.method == ds::Method::BDF && o.max_order > 5) s.fail("max_order", "0..5 for method = bdf");
+  o.max_order = max_order_for(s, sys, o.method, "method");
   o.max_steps = s.integer("max_steps");
   o.max_step = s.real("max_step_s");
+  return o;
+}
+
+ds::TimeRunOptions time_run_options(const Case& c, const ds::DrillStringSystem& sys) {
+  const CaseTable& tt = c.table("time");
+  const CaseTable& s = c.table("solver");
+  ds::TimeRunOptions o;
+  o.duration_s = tt.real("duration_s");
+  o.sample_rate_Hz = tt.real("sample_rate_Hz");
+  o.integrator = integrator_options(c, sys);
+  const std::string to = s.str("switch_to");
+  if (to != "none") {
+    if (to == s.str("method"))
+      s.fail("switch_to", "\"none\" or a method other than solver.method = \"" + s.str("method") + "\"",
+             "a switch to the same method would only restart it");
+    ds::IntegratorOptions a = o.integrator;
+    a.method = method_named(to);
+    a.max_order = max_order_for(s, sys, a.method, "switch_to");
+    o.after_switch = a;
+    o.switch_bit_speed_fraction = s.real("switch_bit_speed_fraction");
+  }
   return o;
 }
 

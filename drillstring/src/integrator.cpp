@@ -56,6 +56,11 @@ void validate_problem(const OdeSystem& sys, const IntegratorOptions& opt, double
   if (opt.method == Method::BDF && opt.linear_solver == LinearSolver::Band && dense) {
     fail("LinearSolver::Band requested but the system declares no bandwidth");
   }
+  if (opt.method == Method::BDF && opt.linear_solver == LinearSolver::Schur) {
+    if (dense) fail("LinearSolver::Schur requested but the system declares no bandwidth");
+    if (!sys.velocity_pairs() || n % 2 != 0)
+      fail("LinearSolver::Schur requested but the system's state is not (position, velocity) pairs");
+  }
   if (sys.num_events() < 0) fail("OdeSystem::num_events() must be >= 0");
 }
 

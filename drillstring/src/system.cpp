@@ -371,7 +371,7 @@ void DrillStringSystem::jacobian_impl(const double* y, Eigen::MatrixXd& J, bool 
 }
 
 bool DrillStringSystem::sparse_jacobian(double /*t*/, const double* y, std::vector<Eigen::Triplet<double>>& J) const {
-  if (!sparse_) return false;
+  if (!sparse_ && bandwidth().first < 0) return false;
   J.clear();
   jacobian_entries(y, true, false, [&J](int r, int c, double v) { J.emplace_back(r, c, v); });
   return true;
@@ -393,8 +393,9 @@ void DrillStringSystem::jacobian_entries(const double* y, bool with_bit, bool lo
     }
   // Acceleration rows = M⁻¹ × force Jacobian, with dF/dq = −K (− k_i at a PI top),
   // dF/dq̇ = −C − c ℓ (− k_p at a PI top) and the bit columns −∂(TOB or WOB)/∂y on the last row.
-  // C: dense modal matrix (dense path), or LowRankDamping (its sparse part always, its
-  // low-rank part U diag(c) Uᵀ when low_rank is set: a dense block).
+  // C: dense modal matrix (dense path; without low_rank only its entries next to the
+  // diagonal, the ones a band Newton matrix holds), or LowRankDamping (its sparse part always,
+  // its low-rank part U diag(c) Uᵀ when low_rank is set: a dense block).
   auto put_rows = [&](const std::vector<int>& idx, int first, int n, const SpMat& K, const Eigen::MatrixXd& Cd,
                       const LowRankDamping& Cl, const Eigen::VectorXd& visc, double kq0, double kqd0,
                       const std::vector<std::pair<int, double>>& dB, const Eigen::VectorXd& minv,
@@ -415,7 +416,8 @@ void DrillStringSystem::jacobian_entries(const double* y, bool with_bit, bool lo
         for (int j = std::max(0, i - 1); j <= std::min(n - 1, i + 1); ++j) add(r, idx[first + j], minv[i] * Fq(i, j));
         add(r, idx[first + i] + 1, minv[i] * Fqd_diag(i));
         if (!lr) {
-          for (int j = 0; j < n; ++j) add(r, idx[first + j] + 1, -minv[i] * Cd(i, j));
+          const int j0 = low_rank ? 0 : std::max(0, i - 1), j1 = low_rank ? n - 1 : std::min(n - 1, i + 1);
+          for (int j = j0; j <= j1; ++j) add(r, idx[first + j] + 1, -minv[i] * Cd(i, j));
         } else {
           for (SpMat::InnerIterator it(Cl.sparse, i); it; ++it)  // symmetric: column i = row i
             add(r, idx[first + static_cast<int>(it.row())] + 1, -minv[i] * it.value());

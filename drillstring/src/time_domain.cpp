@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
+#include <stdexcept>
 
 namespace drillsim::ds {
 
@@ -42,9 +44,17 @@ class ShiftedSystem : public OdeSystem {
     return sys_.sparse_jacobian(t, shift(z), J);
   }
   std::pair<int, int> bandwidth() const override { return sys_.bandwidth(); }
-  int num_events() const override { return sys_.num_events(); }
-  void events(double t, const double* z, double* g) const override { sys_.events(t, shift(z), g); }
+  bool velocity_pairs() const override { return sys_.velocity_pairs(); }
+  /// The system's events, then (while armed) the integrator switch Ω_bit − Ω_switch.
+  int num_events() const override { return sys_.num_events() + (armed_ ? 1 : 0); }
+  void events(double t, const double* z, double* g) const override {
+    const double* y = shift(z);
+    sys_.events(t, y, g);
+    if (armed_) g[sys_.num_events()] = sys_.node_omega(y, sys_.nodes() - 1) - switch_omega_;
+  }
   const Eigen::VectorXd& reference() const { return ref_; }
+  void arm_switch(double omega_rad_s) { armed_ = true; switch_omega_ = omega_rad_s; }
+  void disarm_switch() { armed_ = false; }
 
  private:
   const double* shift(const double* z) const {
@@ -54,7 +64,23 @@ class ShiftedSystem : public OdeSystem {
   const DrillStringSystem& sys_;
   Eigen::VectorXd ref_;
   mutable Eigen::VectorXd y_;  // one integrator calls one system from one thread
+  bool armed_ = false;
+  double switch_omega_ = 0.0;
 };
+
+void add_counters(IntegratorStats& a, const IntegratorStats& b) {
+  a.steps += b.steps;
+  a.rhs_evals += b.rhs_evals;
+  a.jac_evals += b.jac_evals;
+  a.linear_setups += b.linear_setups;
+  a.nonlinear_iters += b.nonlinear_iters;
+  a.nonlinear_conv_fails += b.nonlinear_conv_fails;
+  a.error_test_fails += b.error_test_fails;
+  a.root_evals += b.root_evals;
+  a.roots_found += b.roots_found;
+  a.resets += b.resets;
+  a.last_step = b.last_step;
+}
 
 Eigen::VectorXd reference_state(const DrillStringSystem& sys, StateOrigin origin) {
   const bool steady = origin == StateOrigin::SteadyState ||
@@ -102,12 +128,34 @@ TimeRunResult run_time(const DrillStringSystem& sys, Eigen::VectorXd y, const Ti
   const int b = sys.nodes() - 1;
   const int ib = sys.theta_index(b);
   if (ib >= 0) sys.set_sliding_direction(y[ib + 1] + sys.params().top.omega_rad_s() >= 0 ? 1 : -1);
-  const ShiftedSystem shifted(sys, reference_state(sys, opt.origin));
+  ShiftedSystem shifted(sys, reference_state(sys, opt.origin));
   const Eigen::VectorXd& ys = shifted.reference();
   Eigen::VectorXd z = y - ys;
-  auto integ = make_integrator(shifted, opt.integrator, 0.0, z);
+  // Integrator switch: armed while the bit speed is above the threshold.
+  bool pending = false;
+  if (opt.after_switch) {
+    const double f = opt.switch_bit_speed_fraction;
+    if (!(f > 0 && f < 1)) throw std::invalid_argument("run_time: switch_bit_speed_fraction must be in (0, 1)");
+    if (ib < 0) throw std::invalid_argument("run_time: an integrator switch needs a free bit node");
+    const double w_switch = f * sys.params().top.omega_rad_s();
+    pending = sys.node_omega(y.data(), b) > w_switch;
+    if (pending) shifted.arm_switch(w_switch);
+    else res.switch_time_s = 0.0, res.switch_state = y;
+  }
+  auto integ = make_integrator(shifted, pending || !opt.after_switch ? opt.integrator : *opt.after_switch, 0.0, z);
+  IntegratorStats before;  // the first integrator's counters after a switch
+  auto stats = [&] {
+    if (res.switch_time_s <= 0.0) return integ->stats();
+    IntegratorStats s = before;
+    const IntegratorStats a = integ->stats();
+    add_counters(s, a);
+    std::ostringstream m;
+    m << before.method << ", then " << a.method << " from t = " << res.switch_time_s << " s";
+    s.method = m.str();
+    return s;
+  };
   const long n_samples = static_cast<long>(std::floor(opt.duration_s * opt.sample_rate_Hz + 1e-9));
-  if (!sample(0.0, y)) { res.stopped = true; res.stats = integ->stats(); return res; }
+  if (!sample(0.0, y)) { res.stopped = true; res.stats = stats(); return res; }
   double t = 0.0;
   for (long k = 1; k <= n_samples; ++k) {
     const double t_out = static_cast<double>(k) / opt.sample_rate_Hz;
@@ -116,6 +164,17 @@ TimeRunResult run_time(const DrillStringSystem& sys, Eigen::VectorXd y, const Ti
       y = z + ys;
       t = r.t;
       if (!r.root) break;
+      const std::size_t ns = static_cast<std::size_t>(sys.num_events());
+      if (pending && r.root_dir[ns] != 0) {
+        // The switch: a new integrator from the root's state (z unchanged).
+        pending = false;
+        shifted.disarm_switch();
+        before = integ->stats();
+        res.switch_time_s = t;
+        res.switch_state = y;
+        integ = make_integrator(shifted, *opt.after_switch, t, z);
+        if (ns == 0 || r.root_dir[0] == 0) continue;
+      }
       // Event-driven stick: ω_bit reached 0 (stick, or a reversal when the string torque
       // exceeds the static limit) or, while stuck, the string torque reached the static limit
       // (slip in its direction). The mode changes and the integrator restarts (CVodeReInit).
@@ -140,7 +199,7 @@ TimeRunResult run_time(const DrillStringSystem& sys, Eigen::VectorXd y, const Ti
     if (!sample(t_out, y)) { res.stopped = true; t = t_out; break; }
   }
   res.t_end_s = t;
-  res.stats = integ->stats();
+  res.stats = stats();
   return res;
 }
 

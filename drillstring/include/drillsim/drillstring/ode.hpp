@@ -37,19 +37,30 @@ class OdeSystem {
   /// Half-bandwidths {upper, lower} of the Jacobian; {-1,-1} when dense. With the band solver
   /// only entries of jacobian() inside the band are used.
   virtual std::pair<int, int> bandwidth() const { return {-1, -1}; }
+  /// True when the state is pairs (q_0, v_0, q_1, v_1, ...) with q_k' = v_k exactly (row 2k of
+  /// the Jacobian is the unit row e_{2k+1}): a mechanical system in first-order form.
+  /// LinearSolver::Schur then solves the band Newton system on the velocities only.
+  virtual bool velocity_pairs() const { return false; }
   /// Event (root) functions g_k(t, y), k < num_events(). Integration stops at a sign change.
   virtual int num_events() const { return 0; }
   virtual void events(double /*t*/, const double* /*y*/, double* /*g*/) const {}
 };
 
 enum class Method { BDF, Adams, DoPri5 };
-enum class LinearSolver { Auto, Dense, Band };
+/// BDF Newton linear solver. Schur: the band matrix I − γJ of a system with velocity_pairs()
+/// reduced to its velocity rows, (I − γJ_vv − γ²J_vq) Δv = r_v + γ J_vq r_q, Δq = r_q + γ Δv
+/// (the Schur complement of the rows Δq − γΔv = r_q; half the size and about half the
+/// bandwidth, the same solution as Band to rounding); falls back to the full band LU when
+/// the rows q_k' = v_k are not exactly unit rows (e.g. a difference-quotient Jacobian).
+enum class LinearSolver { Auto, Dense, Band, Schur };
 
 /// make_integrator() throws std::invalid_argument for invalid options (see each member).
 struct IntegratorOptions {
   Method method = Method::BDF;
-  /// BDF only (Adams uses fixed-point iteration, DoPri5 is explicit). Auto: Band when
-  /// bandwidth() is given, else Dense. Band without a declared bandwidth is invalid.
+  /// BDF only (Adams uses fixed-point iteration, DoPri5 is explicit). Auto: Schur when
+  /// bandwidth() and velocity_pairs() are given, Band when only bandwidth() is, else Dense
+  /// (docs/PERFORMANCE.md: Schur saves ~20 % of a band run). Band or Schur without a declared
+  /// bandwidth, or Schur without velocity_pairs(), is invalid.
   LinearSolver linear_solver = LinearSolver::Auto;
   double rtol = 1e-6;                               ///< relative tolerance [-], >= 0
   /// Absolute tolerance [state units]: size 1 (all components) or n (per component); entries
@@ -76,8 +87,9 @@ struct IntegratorOptions {
 /// Counters a backend does not have stay 0 (DoPri5: jac_evals, linear_setups, nonlinear_*;
 /// Adams: jac_evals, linear_setups).
 struct IntegratorStats {
-  /// "CVODE BDF, dense Newton", "CVODE BDF, band Newton (mu=4, ml=4)", "CVODE Adams, fixed
-  /// point", "odeint runge_kutta_dopri5 (dense output)"
+  /// "CVODE BDF, dense Newton", "CVODE BDF, band Newton (mu=4, ml=4)", "CVODE BDF, band Newton
+  /// on the velocities (Schur, mu=4, ml=4)", "CVODE Adams, fixed point", "odeint
+  /// runge_kutta_dopri5 (dense output)"
   std::string method;
   long steps = 0;            ///< accepted internal steps
   long rhs_evals = 0;        ///< including those for difference-quotient Jacobians

@@ -73,10 +73,15 @@ class DrillStringSystem : public OdeSystem {
   int size() const override { return n_; }
   void rhs(double t, const double* y, double* ydot) const override;
   bool jacobian(double t, const double* y, Eigen::MatrixXd& J) const override;
-  /// Sparse path only: the Jacobian without the low-rank part of the modal damping (a Newton
-  /// matrix for the band solver; the low-rank damping is weak, ~2ζω); false on the dense path.
+  /// A Newton matrix for the band solver as entries, without an n×n matrix: on the sparse path
+  /// without the low-rank part of the modal damping (weak, ~2ζω), on the dense path with the
+  /// dense damping's entries next to the diagonal only (those inside the band: the same matrix
+  /// the band solver took from jacobian()). False when the Jacobian is not banded.
   bool sparse_jacobian(double t, const double* y, std::vector<Eigen::Triplet<double>>& J) const override;
   std::pair<int, int> bandwidth() const override;
+  /// Lumped mass without the regenerative delay: every state entry is an (angle, rate) or
+  /// (displacement, velocity) pair of a node (LinearSolver::Schur).
+  bool velocity_pairs() const override { return bandwidth().first >= 0; }
   int num_events() const override { return opt_.event_stick ? 1 : 0; }
   void events(double t, const double* y, double* g) const override;
 

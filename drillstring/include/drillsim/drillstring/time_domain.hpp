@@ -5,6 +5,7 @@
 #include "drillsim/drillstring/system.hpp"
 
 #include <functional>
+#include <optional>
 
 namespace drillsim::ds {
 
@@ -22,14 +23,27 @@ struct TimeRunOptions {
   double sample_rate_Hz = 2000.0;
   IntegratorOptions integrator;
   StateOrigin origin = StateOrigin::Auto;
+  /// Integrator switch (docs/PERFORMANCE.md, HFTO time run): when set, `integrator` runs until
+  /// the bit speed first falls to switch_bit_speed_fraction × the set speed (a root of
+  /// Ω_bit − f Ω_ref), and the run continues from that root with a new integrator built from
+  /// these options, started at the root's state unchanged. Meant for an explicit method in the
+  /// linear growth phase (cheapest while the bit speed stays away from 0) and BDF in the limit
+  /// cycle, where regularised friction near Ω_bit = 0 is stiff. A start at or below the
+  /// threshold starts with these options.
+  std::optional<IntegratorOptions> after_switch;
+  double switch_bit_speed_fraction = 0.5;  ///< f, in (0, 1)
 };
 
 struct TimeRunResult {
+  /// Both integrators' counters summed after a switch (method: "<first>, then <second> from
+  /// t = <switch_time_s> s").
   IntegratorStats stats;
   double t_end_s = 0.0;
   bool stopped = false;   ///< the sample callback asked to stop (e.g. Ctrl-C)
   long stick_events = 0;  ///< event mode: transitions slip → stick
   long slip_events = 0;   ///< event mode: transitions stick → slip
+  double switch_time_s = -1.0;  ///< when the integrator switched; −1 without a switch
+  Eigen::VectorXd switch_state; ///< the state the second integrator started from (empty without)
 };
 
 /// Called at t = 0, 1/fs, 2/fs, ...; return false to stop early.
