@@ -528,9 +528,11 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
            {"nonlinear_conv_fails", s.nonlinear_conv_fails}, {"error_test_fails", s.error_test_fails},
            {"roots_found", s.roots_found}, {"stick_events", r.stick_events}})
     out.write_int(std::string("/string_time/solver/") + name, v, "integrator statistic");
-  if (o.after_switch)
+  if (o.after_switch) {
     out.write_scalar("/string_time/solver/switch_time_s", r.switch_time_s, "s",
                      "when solver.switch_to took over (-1: the bit speed never fell to the threshold)");
+    out.summary("string_time.switch_time_s", r.switch_time_s);
+  }
   // After the run: does what happened match what was predicted?
   if (unstable && t_end > 0 && (!std::isfinite(sigma) || std::abs(sigma - P.max_growth_rate) > kGrowthMismatch * P.max_growth_rate))
     warn.add("fitted and predicted growth disagree: fitted " + format_number(sigma) + " 1/s over [" + format_number(g0) + ", " +

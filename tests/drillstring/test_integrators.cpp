@@ -3,6 +3,8 @@
 
 #include "drillsim/drillstring/ode.hpp"
 
+#include <Eigen/Eigenvalues>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -60,7 +62,9 @@ struct Chain final : OdeSystem {
   bool with_jacobian = false;
   std::pair<int, int> band{-1, -1};
   mutable long jac_calls = 0;
+  bool pairs = false;  ///< declare the (x, v) pairs (LinearSolver::Schur)
 
+  bool velocity_pairs() const override { return pairs; }
   int size() const override { return 6; }
   void rhs(double, const double* y, double* f) const override {
     for (int i = 0; i < 3; ++i) {
@@ -91,6 +95,31 @@ struct Chain final : OdeSystem {
     return true;
   }
   std::pair<int, int> bandwidth() const override { return band; }
+};
+
+/// y' = A y with a given matrix: analytic Jacobian, declared bandwidth and pairs; exact solution
+/// from the eigen decomposition of A.
+struct LinearOde final : OdeSystem {
+  Eigen::MatrixXd A;
+  std::pair<int, int> band{-1, -1};
+  bool pairs = false, with_jacobian = true;
+
+  int size() const override { return static_cast<int>(A.rows()); }
+  void rhs(double, const double* y, double* f) const override {
+    Eigen::Map<Eigen::VectorXd>(f, size()) = A * Eigen::Map<const Eigen::VectorXd>(y, size());
+  }
+  bool jacobian(double, const double*, Eigen::MatrixXd& J) const override {
+    if (with_jacobian) J = A;
+    return with_jacobian;
+  }
+  std::pair<int, int> bandwidth() const override { return band; }
+  bool velocity_pairs() const override { return pairs; }
+  Eigen::VectorXd exact(double t, const Eigen::VectorXd& y0) const {
+    const Eigen::EigenSolver<Eigen::MatrixXd> es(A);
+    const Eigen::VectorXcd e = (es.eigenvalues() * t).array().exp();
+    const Eigen::MatrixXcd V = es.eigenvectors();
+    return (V * e.asDiagonal() * V.inverse() * y0.cast<std::complex<double>>()).real();
+  }
 };
 
 /// y' = y^2, y(0) = 1: y = 1 / (1 - t) blows up at t = 1.
@@ -274,6 +303,69 @@ TEST_CASE("analytic Jacobian gives the same solution as the difference-quotient 
   osc.with_jacobian = true;
   const Errors e = oscillator_errors(osc, options(Method::BDF, 1e-8, 1e-12), 1e-3);
   CHECK(e.x <= 1e-9);
+}
+
+TEST_CASE("Schur Newton solve: the band LU's solution on a mass chain, exact, with a fallback off q' = v",
+          "[integrator]") {
+  Eigen::VectorXd y0(6);
+  y0 << 1e-3, 0.0, -5e-4, 0.02, 0.0, -0.01;
+  Chain chain;
+  chain.with_jacobian = true;
+  LinearOde sys;
+  sys.A = Eigen::MatrixXd::Zero(6, 6);
+  chain.jacobian(0.0, y0.data(), sys.A);
+  sys.band = {2, 3};
+  sys.pairs = true;
+  const double rtol = 1e-9, atol = 1e-13;
+  const double bound = 1e-7 * 1e-3 * 50.0;  // as for the analytic-Jacobian test above
+  auto run = [&](const LinearOde& s, LinearSolver ls, std::vector<Eigen::VectorXd>* path, std::string* method) {
+    IntegratorOptions o = options(Method::BDF, rtol, atol);
+    o.linear_solver = ls;
+    auto integ = make_integrator(s, o, 0.0, y0);
+    Eigen::VectorXd y;
+    double err = 0.0;
+    for (int i = 1; i <= 100; ++i) {
+      const double t = 0.005 * i;
+      integ->advance(t, y);
+      err = std::max(err, (y - s.exact(t, y0)).cwiseAbs().maxCoeff());
+      if (path) path->push_back(y);
+    }
+    if (method) *method = integ->stats().method;
+    return err;
+  };
+  std::vector<Eigen::VectorXd> pb, ps;
+  std::string mb, ms;
+  const double eb = run(sys, LinearSolver::Band, &pb, &mb), es = run(sys, LinearSolver::Schur, &ps, &ms);
+  CHECK(mb == "CVODE BDF, band Newton (mu=2, ml=3)");
+  CHECK(ms == "CVODE BDF, band Newton on the velocities (Schur, mu=2, ml=3)");
+  INFO("max error vs exact: band " << eb << ", Schur " << es);
+  CHECK(eb <= bound);
+  CHECK(es <= bound);
+  // The same Newton matrix, solved exactly either way: the runs differ by rounding only
+  // (a linear system with its exact Jacobian; step sizes follow the same error estimates),
+  // accumulated over the steps: 1e-11 of the largest state (0.05), measured 6e-14 absolute,
+  // four decades below the integration error.
+  double diff = 0.0;
+  for (std::size_t i = 0; i < pb.size(); ++i) diff = std::max(diff, (pb[i] - ps[i]).cwiseAbs().maxCoeff());
+  INFO("max |Schur - band| = " << diff);
+  CHECK(diff <= 1e-11 * 0.05);
+  // Auto picks Schur for a banded system with pairs.
+  std::string ma;
+  run(sys, LinearSolver::Auto, nullptr, &ma);
+  CHECK(ma == ms);
+
+  // Rows 2k that are not exactly (1, -γ) fall back to the full band LU: a system whose first
+  // row is not x' = v runs bit for bit as with LinearSolver::Band (and exactly), and so does
+  // CVODE's difference-quotient Jacobian within the bound.
+  LinearOde skew = sys;
+  skew.A(0, 0) = -1e4;  // x1' = v1 - 1e4 x1: declared as a pair, but it is not one
+  std::vector<Eigen::VectorXd> kb, ks;
+  CHECK(run(skew, LinearSolver::Band, &kb, nullptr) <= bound);
+  CHECK(run(skew, LinearSolver::Schur, &ks, nullptr) <= bound);
+  CHECK(kb == ks);
+  LinearOde dq = sys;
+  dq.with_jacobian = false;
+  CHECK(run(dq, LinearSolver::Schur, nullptr, nullptr) <= bound);
 }
 
 TEST_CASE("events stop at the zero crossing and integration continues after reset",
@@ -486,6 +578,12 @@ TEST_CASE("invalid options are rejected", "[integrator]") {
   IntegratorOptions band = options(Method::BDF, 1e-6, 1e-9);
   band.linear_solver = LinearSolver::Band;  // but the system declares no bandwidth
   CHECK_THROWS_AS(make_integrator(sys, band, 0.0, y0), std::invalid_argument);
+  IntegratorOptions schur = options(Method::BDF, 1e-6, 1e-9);
+  schur.linear_solver = LinearSolver::Schur;  // no bandwidth either
+  CHECK_THROWS_AS(make_integrator(sys, schur, 0.0, y0), std::invalid_argument);
+  Oscillator banded;
+  banded.band = {1, 1};  // a bandwidth, but no (position, velocity) pairs declared
+  CHECK_THROWS_AS(make_integrator(banded, schur, 0.0, y0), std::invalid_argument);
   CHECK(to_string(Method::BDF) == "bdf");
   CHECK(to_string(Method::Adams) == "adams");
   CHECK(to_string(Method::DoPri5) == "dopri5");
