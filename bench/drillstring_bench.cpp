@@ -2,10 +2,12 @@
 //  1. a 100 × 100 stability map (RPM × WOB) on a ~200-DOF torsional string, per method
 //     (full or modal projection, dense eigen-solve or rank-one update), with its error
 //     against the full dense map;
-//  2. a 10 s HFTO time run per integrator at matched accuracy: each integrator's rtol is
-//     tightened by decades until the limit-cycle amplitude and frequency are within 1 % of a
-//     tight BDF reference and the linear growth phase within 1 % pointwise; the table gives
-//     the errors, steps and wall time.
+//  2. a 10 s HFTO time run per integrator and option at matched accuracy: each integrator's
+//     rtol is tightened by decades until the limit-cycle amplitude and frequency are within 1 %
+//     of a tight BDF reference of the same model and the linear growth phase within 1 %
+//     pointwise (regularised stick: band LU and Schur Newton, the dopri5 -> BDF switch, CVODE
+//     options, low-rank damping, Adams, dopri5; event-driven stick: dopri5, BDF, Adams); the
+//     table gives the errors, steps, wall time and the machine load.
 //  3. the regenerative depth-of-cut model on a 1.2 km string (120 rpm, a 0.05 rad/s kick, 5 s):
 //     depth-of-cut and WOB errors against a tight Dormand–Prince reference and the cost, at
 //     the default solver settings and at the settings that were the default before (absolute
@@ -31,6 +33,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -125,38 +128,58 @@ void bench_map(bool quick) {
   std::printf("\n");
 }
 
-struct TimeCase {
-  std::string name;
-  ds::IntegratorOptions o;
-};
+double load_average() {
+  double l = -1;
+  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf", &l) != 1) l = -1;
+    std::fclose(f);
+  }
+  return l;
+}
 
 void bench_time(bool quick) {
   // The quickstart string (1 m collar elements, 422 states) at its unstable point: the 62 Hz
   // BHA mode grows (Re λ = 3.1 1/s) into an HFTO limit cycle with bit stick-slip.
-  const ds::DrillStringSystem sys(hfto_string(20.0, 1.0), hfto_law(), {});
+  auto make = [](bool event, int exact_modes) {
+    ds::CuttingFrictionParams b = hfto_law()->params();
+    ds::ModelOptions mo;
+    if (event) b.regularisation_rad_s = 0.0;  // the set-valued stick: roots and restarts
+    mo.event_stick = event;
+    if (exact_modes > 0) {
+      mo.matrices = ds::MatrixPath::Sparse;
+      mo.damping_modes = exact_modes;
+    }
+    return std::make_unique<ds::DrillStringSystem>(hfto_string(20.0, 1.0), std::make_shared<ds::CuttingFrictionLaw>(b), mo);
+  };
+  const auto reg = make(false, 0), ev = make(true, 0);
+  const ds::DrillStringSystem& sys = *reg;
   ds::TimeRunOptions run;
   run.duration_s = quick ? 2.0 : 10.0;
   run.sample_rate_Hz = 2000.0;
-  Eigen::VectorXd y0 = sys.steady_state();
   const int ib = sys.theta_index(sys.nodes() - 1);
-  y0[ib + 1] += 0.01;
   const double w_set = sys.params().top.omega_rad_s();
   struct Result {
     std::vector<double> w;
-    double wall = 0, amp = 0, freq = 0;
+    double wall = 0, amp = 0, freq = 0, t_switch = -1;
     ds::IntegratorStats st;
   };
-  auto integrate = [&](const ds::IntegratorOptions& o) {
+  auto integrate = [&](const ds::DrillStringSystem& s, const ds::IntegratorOptions& o,
+                       std::optional<ds::IntegratorOptions> after, double fraction) {
     ds::TimeRunOptions r = run;
     r.integrator = o;
+    r.after_switch = after;
+    r.switch_bit_speed_fraction = fraction;
+    Eigen::VectorXd y0 = s.steady_state();
+    y0[ib + 1] += 0.01;
     Result res;
     const double t0 = now_s();
-    const auto tr = ds::run_time(sys, y0, r, [&](double, const Eigen::VectorXd& y) {
+    const auto tr = ds::run_time(s, y0, r, [&](double, const Eigen::VectorXd& y) {
       res.w.push_back(y[ib + 1] + w_set);
       return true;
     });
     res.wall = now_s() - t0;
     res.st = tr.stats;
+    res.t_switch = tr.switch_time_s;
     // Limit-cycle metrics over the last 40 % of the run.
     const int i0 = static_cast<int>(0.6 * static_cast<double>(res.w.size()));
     const Eigen::VectorXd W = Eigen::Map<const Eigen::VectorXd>(res.w.data(), static_cast<Eigen::Index>(res.w.size()));
@@ -167,68 +190,148 @@ void bench_time(bool quick) {
   // Tolerance level τ: rtol = τ and the absolute tolerances of the case defaults ([solver]:
   // 1e-7 rad, 1e-5 rad/s, 1e-8 m, 1e-6 m/s at rtol 1e-6) scaled by τ/1e-6, since in the
   // relative coordinates the states are small and the absolute part governs the error test.
-  auto atol = [&](double tau) {
+  auto at_tau = [&](ds::IntegratorOptions o, double tau) {
     const double f = tau / 1e-6;
-    return ds::state_tolerances(sys, 1e-7 * f, 1e-5 * f, 1e-8 * f, 1e-6 * f);
+    o.rtol = tau;
+    o.atol = ds::state_tolerances(sys, 1e-7 * f, 1e-5 * f, 1e-8 * f, 1e-6 * f);
+    return o;
   };
-  ds::IntegratorOptions ref_o;
-  ref_o.rtol = 1e-11;
-  ref_o.atol = atol(1e-11);
-  const Result ref = integrate(ref_o);
-  // Linear phase: until the reference oscillation reaches 10 % of its final amplitude.
-  size_t n_lin = ref.w.size();
-  for (size_t i = 0; i < ref.w.size(); ++i)
-    if (std::abs(ref.w[i] - w_set) > 0.1 * ref.amp) { n_lin = i; break; }
-  double amp_lin = 0;
-  for (size_t i = 0; i < n_lin; ++i) amp_lin = std::max(amp_lin, std::abs(ref.w[i] - w_set));
+  // References: BDF with the full band LU at τ = 1e-11, one per stick model.
+  struct Reference {
+    Result r;
+    size_t n_lin = 0;
+    double amp_lin = 0;
+  };
+  auto reference = [&](const ds::DrillStringSystem& s) {
+    ds::IntegratorOptions o;
+    o.linear_solver = ds::LinearSolver::Band;
+    Reference R;
+    R.r = integrate(s, at_tau(o, 1e-11), std::nullopt, 0.5);
+    // Linear phase: until the reference oscillation reaches 10 % of its final amplitude.
+    R.n_lin = R.r.w.size();
+    for (size_t i = 0; i < R.r.w.size(); ++i)
+      if (std::abs(R.r.w[i] - w_set) > 0.1 * R.r.amp) { R.n_lin = i; break; }
+    for (size_t i = 0; i < R.n_lin; ++i) R.amp_lin = std::max(R.amp_lin, std::abs(R.r.w[i] - w_set));
+    return R;
+  };
+  const double load0 = load_average();
+  const Reference ref = reference(sys), ref_ev = reference(*ev);
   std::printf("## HFTO time run: %.0f s simulated, %d states\n\n", run.duration_s, sys.size());
   std::printf("Tolerance level tau: rtol = tau, absolute tolerances = case defaults x tau/1e-6 (the case default is tau = 1e-6).\n"
-              "Reference: CVODE BDF band, tau = 1e-11: %.1f s wall, %ld steps. Limit cycle (last 40 %%): "
-              "amplitude %.2f rad/s, %.2f Hz. Linear phase: first %.2f s.\n"
-              "Matched accuracy: limit-cycle amplitude and frequency within 1 %% of the reference, and the "
+              "References: CVODE BDF, band LU, tau = 1e-11. Regularised stick: %.1f s wall, %ld steps; limit cycle (last 40 %%) "
+              "amplitude %.4f rad/s, %.4f Hz; linear phase: first %.2f s. Event stick: %.1f s wall, %ld steps; amplitude %.4f rad/s, "
+              "%.4f Hz; linear phase %.2f s.\n"
+              "Matched accuracy: limit-cycle amplitude and frequency within 1 %% of the reference of the same model, and the "
               "bit speed within 1 %% of its amplitude at every sample of the linear phase.\n\n",
-              ref.wall, ref.st.steps, ref.amp, ref.freq, static_cast<double>(n_lin) / run.sample_rate_Hz);
-  std::printf("| integrator | tau | linear-phase error | amplitude error | frequency error | steps | RHS evals | Jacobians | wall [s] | real-time factor |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
-  auto row = [&](const char* name, ds::IntegratorOptions o, double rtol) {
-    o.rtol = rtol;
-    o.atol = atol(rtol);
+              ref.r.wall, ref.r.st.steps, ref.r.amp, ref.r.freq, static_cast<double>(ref.n_lin) / run.sample_rate_Hz,
+              ref_ev.r.wall, ref_ev.r.st.steps, ref_ev.r.amp, ref_ev.r.freq, static_cast<double>(ref_ev.n_lin) / run.sample_rate_Hz);
+  std::printf("| stick | integrator | tau | linear-phase error | amplitude error | frequency error | steps | RHS evals | Jacobians | wall [s] | real-time factor |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  struct Row {
+    const char* stick;
+    const char* name;
+    const ds::DrillStringSystem* s;
+    const Reference* ref;
+    ds::IntegratorOptions o;
+    std::optional<ds::IntegratorOptions> after;
+    double fraction = 0.1;
+  };
+  auto row = [&](const Row& w, double tau) {
     Result r;
     try {
-      r = integrate(o);
+      r = integrate(*w.s, at_tau(w.o, tau), w.after ? std::optional(at_tau(*w.after, tau)) : std::nullopt, w.fraction);
     } catch (const std::exception& e) {
-      std::printf("| %s | %.0e | failed: %s | | | | | | | |\n", name, rtol, e.what());
+      std::printf("| %s | %s | %.0e | failed: %s | | | | | | | |\n", w.stick, w.name, tau, e.what());
       return false;
     }
+    const Reference& R = *w.ref;
     double e_lin = 0;
-    for (size_t i = 0; i < std::min(n_lin, r.w.size()); ++i) e_lin = std::max(e_lin, std::abs(r.w[i] - ref.w[i]));
-    e_lin /= std::max(amp_lin, 1e-300);
-    const double e_amp = std::abs(r.amp / ref.amp - 1), e_f = std::abs(r.freq / ref.freq - 1);
+    for (size_t i = 0; i < std::min(R.n_lin, r.w.size()); ++i) e_lin = std::max(e_lin, std::abs(r.w[i] - R.r.w[i]));
+    e_lin /= std::max(R.amp_lin, 1e-300);
+    const double e_amp = std::abs(r.amp / R.r.amp - 1), e_f = std::abs(r.freq / R.r.freq - 1);
     const bool met = e_lin <= 0.01 && e_amp <= 0.01 && e_f <= 0.01;
-    std::printf("| %s | %.0e | %.1e | %.1e | %.1e%s | %ld | %ld | %ld | %.2f | %.2f |\n", name, rtol, e_lin, e_amp, e_f,
-                met ? " (met)" : "", r.st.steps, r.st.rhs_evals, r.st.jac_evals, r.wall, run.duration_s / r.wall);
+    char name[200];
+    if (r.t_switch > 0) std::snprintf(name, sizeof name, "%s (switch at %.2f s)", w.name, r.t_switch);
+    else std::snprintf(name, sizeof name, "%s", w.name);
+    std::printf("| %s | %s | %.0e | %.1e | %.1e | %.1e%s | %ld | %ld | %ld | %.2f | %.2f |\n", w.stick, name, tau, e_lin, e_amp,
+                e_f, met ? " (met)" : "", r.st.steps, r.st.rhs_evals, r.st.jac_evals, r.wall, run.duration_s / r.wall);
     std::fflush(stdout);
     return met;
   };
-  const std::vector<double> rtols{1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9};
-  ds::IntegratorOptions band;
+  // Each integrator's loosest matched τ (tightened by decades), then single rows at a τ.
+  auto loosest = [&](const Row& w, std::vector<double> taus) {
+    for (double tau : taus)
+      if (row(w, tau)) return tau;
+    return 0.0;
+  };
+  const std::vector<double> taus{1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9};
+  ds::IntegratorOptions band, schur, dense, adams, dopri;
   band.linear_solver = ds::LinearSolver::Band;
-  double band_met = 0;
-  for (double rt : rtols)
-    if (row("CVODE BDF, band Newton", band, rt)) { band_met = rt; break; }
-  // Dense Newton takes the same steps at ~30× the cost per linear solve: one run at the band's tolerance.
-  ds::IntegratorOptions dense = band;
+  schur.linear_solver = ds::LinearSolver::Schur;
   dense.linear_solver = ds::LinearSolver::Dense;
-  if (band_met > 0) row("CVODE BDF, dense Newton", dense, band_met);
-  ds::IntegratorOptions adams;
   adams.method = ds::Method::Adams;
-  for (double rt : rtols)
-    if (row("CVODE Adams (fixed point)", adams, rt)) break;
-  ds::IntegratorOptions dopri;
   dopri.method = ds::Method::DoPri5;
-  for (double rt : rtols)
-    if (row("odeint Dormand-Prince 5(4)", dopri, rt)) break;
-  std::printf("\n");
+  const char* R = "regularised";
+  const double band_met = loosest({R, "CVODE BDF, band LU Newton", &sys, &ref, band, {}}, taus);
+  const double schur_met = loosest({R, "CVODE BDF, Schur Newton (default)", &sys, &ref, schur, {}}, taus);
+  // The switch at two thresholds and two levels (at τ = 1e-5 the limit cycle is at the edge
+  // of the criterion for BDF: single rows, not the loosest passing one).
+  for (double f : {0.1, 0.5})
+    for (double tau : {1e-5, 1e-6}) {
+      char name[120];
+      std::snprintf(name, sizeof name, "dopri5 -> CVODE BDF Schur, switch at %.1f set speed", f);
+      row({R, name, &sys, &ref, dopri, schur, f}, tau);
+    }
+  if (schur_met > 0) {
+    // CVODE options and damping forms at the Schur row's tolerance.
+    ds::IntegratorOptions o = schur;
+    o.max_order = 4;
+    row({R, "CVODE BDF Schur, max order 4", &sys, &ref, o, {}}, schur_met);
+    o.max_order = 3;
+    row({R, "CVODE BDF Schur, max order 3", &sys, &ref, o, {}}, schur_met);
+    o.max_order = 0;
+    o.stability_limit_detection = true;
+    row({R, "CVODE BDF Schur, stability-limit detection", &sys, &ref, o, {}}, schur_met);
+    for (int m : {100, 130}) {
+      const auto lr = make(false, m);
+      char name[120];
+      std::snprintf(name, sizeof name, "CVODE BDF Schur, low-rank damping (sparse path, %d exact modes)", m);
+      row({R, name, lr.get(), &ref, schur, {}}, schur_met);
+    }
+  }
+  // Dense Newton takes the same steps at ~30× the cost per linear solve: one run at the band's tolerance.
+  if (band_met > 0) row({R, "CVODE BDF, dense Newton", &sys, &ref, dense, {}}, band_met);
+  loosest({R, "CVODE Adams (fixed point)", &sys, &ref, adams, {}}, taus);
+  loosest({R, "odeint Dormand-Prince 5(4)", &sys, &ref, dopri, {}}, taus);
+  const char* E = "event";
+  const double ev_dp = loosest({E, "odeint Dormand-Prince 5(4)", ev.get(), &ref_ev, dopri, {}}, taus);
+  loosest({E, "CVODE BDF, Schur Newton", ev.get(), &ref_ev, schur, {}}, taus);
+  loosest({E, "CVODE Adams (fixed point)", ev.get(), &ref_ev, adams, {}}, taus);
+  // The model change: event-stick dopri5 against the regularised reference.
+  if (ev_dp > 0) row({"event vs regularised reference", "odeint Dormand-Prince 5(4)", ev.get(), &ref, dopri, {}}, ev_dp);
+  std::printf("\nLoad average (1 min) at the start: %.2f, at the end: %.2f (2 cores).\n\n", load0, load_average());
+  // Wall-time repeats of the main options at τ = 1e-6, interleaved (the load of a shared machine
+  // drifts): the least and the median of three.
+  std::printf("Wall time of three interleaved repeats at tau = 1e-6 [s]:\n\n| stick | integrator | steps | least | median | real-time factor (least) |\n|---|---|---|---|---|---|\n");
+  const std::vector<Row> repeat{{R, "CVODE BDF, band LU Newton (the old default)", &sys, &ref, band, {}},
+                                {R, "CVODE BDF, Schur Newton (default)", &sys, &ref, schur, {}},
+                                {R, "dopri5 -> CVODE BDF Schur, switch at 0.1 set speed", &sys, &ref, dopri, schur, 0.1},
+                                {E, "odeint Dormand-Prince 5(4)", ev.get(), &ref_ev, dopri, {}}};
+  std::vector<std::vector<double>> walls(repeat.size());
+  std::vector<long> steps(repeat.size());
+  for (int k = 0; k < 3; ++k)
+    for (std::size_t i = 0; i < repeat.size(); ++i) {
+      const Row& w = repeat[i];
+      const Result r = integrate(*w.s, at_tau(w.o, 1e-6), w.after ? std::optional(at_tau(*w.after, 1e-6)) : std::nullopt, w.fraction);
+      walls[i].push_back(r.wall);
+      steps[i] = r.st.steps;
+    }
+  for (std::size_t i = 0; i < repeat.size(); ++i) {
+    std::sort(walls[i].begin(), walls[i].end());
+    std::printf("| %s | %s | %ld | %.2f | %.2f | %.2f |\n", repeat[i].stick, repeat[i].name, steps[i], walls[i][0], walls[i][1],
+                run.duration_s / walls[i][0]);
+  }
+  std::printf("\nLoad average (1 min) after the repeats: %.2f.\n\n", load_average());
 }
 
 }  // namespace

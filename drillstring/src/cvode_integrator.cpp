@@ -535,14 +535,7 @@ IntegratorStats CvodeIntegrator::stats() const {
   s.method = method_text_;
   if (!fresh_) {
     const IntegratorStats r = raw_counters();
-    s.steps += r.steps;
-    s.rhs_evals += r.rhs_evals;
-    s.jac_evals += r.jac_evals;
-    s.linear_setups += r.linear_setups;
-    s.nonlinear_iters += r.nonlinear_iters;
-    s.nonlinear_conv_fails += r.nonlinear_conv_fails;
-    s.error_test_fails += r.error_test_fails;
-    s.root_evals += r.root_evals;
+    accumulate(s, r);  // raw_counters() has no roots_found or resets: those are set below
     if (r.steps > 0) s.last_step = r.last_step;
   }
   s.roots_found = roots_found_;

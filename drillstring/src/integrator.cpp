@@ -86,6 +86,19 @@ std::unique_ptr<Integrator> make_integrator(const OdeSystem& sys, const Integrat
   throw std::invalid_argument("make_integrator: unknown Method");
 }
 
+void accumulate(IntegratorStats& a, const IntegratorStats& b) {
+  a.steps += b.steps;
+  a.rhs_evals += b.rhs_evals;
+  a.jac_evals += b.jac_evals;
+  a.linear_setups += b.linear_setups;
+  a.nonlinear_iters += b.nonlinear_iters;
+  a.nonlinear_conv_fails += b.nonlinear_conv_fails;
+  a.error_test_fails += b.error_test_fails;
+  a.root_evals += b.root_evals;
+  a.roots_found += b.roots_found;
+  a.resets += b.resets;
+}
+
 std::string to_string(Method m) {
   switch (m) {
     case Method::BDF:

@@ -68,19 +68,6 @@ class ShiftedSystem : public OdeSystem {
   double switch_omega_ = 0.0;
 };
 
-void add_counters(IntegratorStats& a, const IntegratorStats& b) {
-  a.steps += b.steps;
-  a.rhs_evals += b.rhs_evals;
-  a.jac_evals += b.jac_evals;
-  a.linear_setups += b.linear_setups;
-  a.nonlinear_iters += b.nonlinear_iters;
-  a.nonlinear_conv_fails += b.nonlinear_conv_fails;
-  a.error_test_fails += b.error_test_fails;
-  a.root_evals += b.root_evals;
-  a.roots_found += b.roots_found;
-  a.resets += b.resets;
-  a.last_step = b.last_step;
-}
 
 Eigen::VectorXd reference_state(const DrillStringSystem& sys, StateOrigin origin) {
   const bool steady = origin == StateOrigin::SteadyState ||
@@ -148,7 +135,8 @@ TimeRunResult run_time(const DrillStringSystem& sys, Eigen::VectorXd y, const Ti
     if (res.switch_time_s <= 0.0) return integ->stats();
     IntegratorStats s = before;
     const IntegratorStats a = integ->stats();
-    add_counters(s, a);
+    accumulate(s, a);
+    s.last_step = a.last_step;
     std::ostringstream m;
     m << before.method << ", then " << a.method << " from t = " << res.switch_time_s << " s";
     s.method = m.str();

@@ -106,3 +106,23 @@ inline ds::StringParams one_dof(double zeta, double wob_N) {
   return p;
 }
 }  // namespace drillsim::test
+
+namespace drillsim::test {
+/// The HFTO string of cases/hfto_quick.toml and bench/drillstring_bench (1800 m DP, 100 m HWDP,
+/// 100 m collars; PI top drive at 60 rpm, 100 kN constant WOB) with the given element lengths
+/// (HWDP: 5 × the collars').
+inline ds::StringParams hfto_string(double dp_elem_m, double bha_elem_m) {
+  ds::StringParams p;
+  p.sections = {{"drill pipe", 1800.0, 0.127, 0.1086, 210e9, 80.8e9, 7850.0, dp_elem_m, 517e6},
+                {"HWDP", 100.0, 0.127, 0.0762, 210e9, 80.8e9, 7850.0, 5.0 * bha_elem_m, 517e6},
+                {"collars", 100.0, 0.1715, 0.0714, 210e9, 80.8e9, 7850.0, bha_elem_m, 517e6}};
+  p.top.rpm = 60.0;
+  p.top.kp_N_m_s = 300.0;
+  p.top.ki_N_m = 1400.0;
+  p.axial.wob_N = 100e3;
+  p.bit.inertia_kg_m2 = 2.0;
+  p.damping.torsional_ratios = {0.005};
+  p.damping.torsional_viscous_N_m_s = 0.4;
+  return p;
+}
+}  // namespace drillsim::test

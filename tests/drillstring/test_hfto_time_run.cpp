@@ -17,28 +17,10 @@ using namespace drillsim;
 
 namespace {
 
-// The bench's 2000 m HFTO string (drillstring_bench: 5-in pipe, HWDP, 6¾-in collars, PI top
-// drive, rate-dependent bit at 100 kN, 60 rpm) on a coarse mesh (40 m pipe and 2 m collar
-// elements, 212 states): a 30.8 Hz BHA mode grows from a 1 rad/s kick into stick-slip HFTO
-// (the bit sticks every cycle from ~0.8 s).
-ds::StringParams coarse_hfto() {
-  ds::StringParams p;
-  p.sections = {{"drill pipe", 1800.0, 0.127, 0.1086, 210e9, 80.8e9, 7850.0, 40.0, 517e6},
-                {"HWDP", 100.0, 0.127, 0.0762, 210e9, 80.8e9, 7850.0, 10.0, 517e6},
-                {"collars", 100.0, 0.1715, 0.0714, 210e9, 80.8e9, 7850.0, 2.0, 517e6}};
-  p.top.mode = ds::TopMode::PI;
-  p.top.rpm = 60.0;
-  p.top.inertia_kg_m2 = 500.0;
-  p.top.kp_N_m_s = 300.0;
-  p.top.ki_N_m = 1400.0;
-  p.axial.mode = ds::AxialMode::ConstantWob;
-  p.axial.wob_N = 100e3;
-  p.bit.radius_m = 0.108;
-  p.bit.inertia_kg_m2 = 2.0;
-  p.damping.torsional_ratios = {0.005};
-  p.damping.torsional_viscous_N_m_s = 0.4;
-  return p;
-}
+// The bench's 2000 m HFTO string (rate-dependent bit, β = 0.5) on a coarse mesh (40 m pipe and
+// 2 m collar elements, 212 states): a 30.8 Hz BHA mode grows from a 1 rad/s kick into
+// stick-slip HFTO (the bit sticks every cycle from ~0.8 s).
+ds::StringParams coarse_hfto() { return test::hfto_string(40.0, 2.0); }
 
 ds::DrillStringSystem coarse_system(bool event) {
   ds::CuttingFrictionParams b = test::rate_law(0.5);
@@ -51,9 +33,17 @@ ds::DrillStringSystem coarse_system(bool event) {
 constexpr double kDuration = 1.5, kRate = 2000.0, kKick = 1.0;
 
 struct Run {
-  std::vector<double> w;  ///< bit speed per sample [rad/s]
+  std::vector<double> w;               ///< bit speed per sample [rad/s]
+  std::vector<Eigen::VectorXd> states;  ///< per sample, when asked for
   ds::TimeRunResult r;
 };
+
+/// Steady drilling with the bit-speed kick.
+Eigen::VectorXd kicked(const ds::DrillStringSystem& sys) {
+  Eigen::VectorXd y0 = sys.steady_state();
+  y0[sys.theta_index(sys.nodes() - 1) + 1] += kKick;
+  return y0;
+}
 
 /// Tolerance level τ as in the bench: rtol τ, the case-default absolute tolerances × τ/1e-6.
 ds::IntegratorOptions at_tau(const ds::DrillStringSystem& sys, ds::Method m, double tau) {
@@ -66,19 +56,19 @@ ds::IntegratorOptions at_tau(const ds::DrillStringSystem& sys, ds::Method m, dou
 }
 
 Run run(const ds::DrillStringSystem& sys, const ds::IntegratorOptions& o,
-        std::optional<ds::IntegratorOptions> after = std::nullopt, double fraction = 0.1) {
+        std::optional<ds::IntegratorOptions> after = std::nullopt, double fraction = 0.1,
+        double duration = kDuration, bool keep_states = false) {
   ds::TimeRunOptions t;
-  t.duration_s = kDuration;
+  t.duration_s = duration;
   t.sample_rate_Hz = kRate;
   t.integrator = o;
   t.after_switch = after;
   t.switch_bit_speed_fraction = fraction;
-  Eigen::VectorXd y0 = sys.steady_state();
   const int b = sys.nodes() - 1;
-  y0[sys.theta_index(b) + 1] += kKick;
   Run out;
-  out.r = ds::run_time(sys, y0, t, [&](double, const Eigen::VectorXd& y) {
+  out.r = ds::run_time(sys, kicked(sys), t, [&](double, const Eigen::VectorXd& y) {
     out.w.push_back(sys.node_omega(y.data(), b));
+    if (keep_states) out.states.push_back(y);
     return true;
   });
   return out;
@@ -191,20 +181,10 @@ TEST_CASE("integrator switch: the second integrator starts from the first one's 
   const ds::DrillStringSystem sys = coarse_system(false);
   const double f = 0.5, T = 0.8;
   const ds::IntegratorOptions first = at_tau(sys, ds::Method::DoPri5, 1e-6), second = at_tau(sys, ds::Method::BDF, 1e-6);
-  ds::TimeRunOptions t;
-  t.duration_s = T;
-  t.sample_rate_Hz = kRate;
-  t.integrator = first;
-  t.after_switch = second;
-  t.switch_bit_speed_fraction = f;
-  Eigen::VectorXd y = sys.steady_state();
-  const int ib = sys.theta_index(sys.nodes() - 1);
-  y[ib + 1] += kKick;
-  std::vector<Eigen::VectorXd> samples;
-  const ds::TimeRunResult r = ds::run_time(sys, y, t, [&](double, const Eigen::VectorXd& s) {
-    samples.push_back(s);
-    return true;
-  });
+  const Run by_run_time = run(sys, first, second, f, T, true);
+  const ds::TimeRunResult& r = by_run_time.r;
+  const std::vector<Eigen::VectorXd>& samples = by_run_time.states;
+  Eigen::VectorXd y = kicked(sys);
   REQUIRE(r.switch_time_s > 0);
   REQUIRE(r.switch_state.size() == sys.size());
   // Ω_bit = f Ω_ref at the root (to the root finder's resolution) and falling there.

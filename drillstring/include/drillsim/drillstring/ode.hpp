@@ -104,6 +104,9 @@ struct IntegratorStats {
   double last_step = 0.0;    ///< [s]
 };
 
+/// Adds b's counters (steps ... resets) to a; method and last_step are left to the caller.
+void accumulate(IntegratorStats& a, const IntegratorStats& b);
+
 /// Thrown when the integrator gives up (error test / convergence failures, too many steps, ...).
 class IntegrationError : public std::runtime_error {
  public:
