@@ -25,6 +25,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <sys/resource.h>
+#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -128,6 +129,14 @@ void bench_map(bool quick) {
   std::printf("\n");
 }
 
+// CPU time of this thread [s]: on a machine shared with other work the wall time of a run
+// grows with the load, its CPU time does not (it is the wall time on an idle core).
+double cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 double load_average() {
   double l = -1;
   if (FILE* f = std::fopen("/proc/loadavg", "r")) {
@@ -160,7 +169,7 @@ void bench_time(bool quick) {
   const double w_set = sys.params().top.omega_rad_s();
   struct Result {
     std::vector<double> w;
-    double wall = 0, amp = 0, freq = 0, t_switch = -1;
+    double wall = 0, cpu = 0, amp = 0, freq = 0, t_switch = -1;
     ds::IntegratorStats st;
   };
   auto integrate = [&](const ds::DrillStringSystem& s, const ds::IntegratorOptions& o,
@@ -172,12 +181,14 @@ void bench_time(bool quick) {
     Eigen::VectorXd y0 = s.steady_state();
     y0[ib + 1] += 0.01;
     Result res;
-    const double t0 = now_s();
+    res.w.reserve(static_cast<std::size_t>(run.duration_s * run.sample_rate_Hz) + 2);
+    const double t0 = now_s(), c0 = cpu_s();
     const auto tr = ds::run_time(s, y0, r, [&](double, const Eigen::VectorXd& y) {
       res.w.push_back(y[ib + 1] + w_set);
       return true;
     });
     res.wall = now_s() - t0;
+    res.cpu = cpu_s() - c0;
     res.st = tr.stats;
     res.t_switch = tr.switch_time_s;
     // Limit-cycle metrics over the last 40 % of the run.
@@ -225,8 +236,10 @@ void bench_time(bool quick) {
               "bit speed within 1 %% of its amplitude at every sample of the linear phase.\n\n",
               ref.r.wall, ref.r.st.steps, ref.r.amp, ref.r.freq, static_cast<double>(ref.n_lin) / run.sample_rate_Hz,
               ref_ev.r.wall, ref_ev.r.st.steps, ref_ev.r.amp, ref_ev.r.freq, static_cast<double>(ref_ev.n_lin) / run.sample_rate_Hz);
-  std::printf("| stick | integrator | tau | linear-phase error | amplitude error | frequency error | steps | RHS evals | Jacobians | wall [s] | real-time factor |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("Real-time factor: simulated time / CPU time of the run (one thread; the wall time on an idle core; the wall\n"
+              "time on this shared machine is given too).\n\n");
+  std::printf("| stick | integrator | tau | linear-phase error | amplitude error | frequency error | steps | RHS evals | Jacobians | CPU [s] | wall [s] | real-time factor |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   struct Row {
     const char* stick;
     const char* name;
@@ -241,7 +254,7 @@ void bench_time(bool quick) {
     try {
       r = integrate(*w.s, at_tau(w.o, tau), w.after ? std::optional(at_tau(*w.after, tau)) : std::nullopt, w.fraction);
     } catch (const std::exception& e) {
-      std::printf("| %s | %s | %.0e | failed: %s | | | | | | | |\n", w.stick, w.name, tau, e.what());
+      std::printf("| %s | %s | %.0e | failed: %s | | | | | | | | |\n", w.stick, w.name, tau, e.what());
       return false;
     }
     const Reference& R = *w.ref;
@@ -253,8 +266,8 @@ void bench_time(bool quick) {
     char name[200];
     if (r.t_switch > 0) std::snprintf(name, sizeof name, "%s (switch at %.2f s)", w.name, r.t_switch);
     else std::snprintf(name, sizeof name, "%s", w.name);
-    std::printf("| %s | %s | %.0e | %.1e | %.1e | %.1e%s | %ld | %ld | %ld | %.2f | %.2f |\n", w.stick, name, tau, e_lin, e_amp,
-                e_f, met ? " (met)" : "", r.st.steps, r.st.rhs_evals, r.st.jac_evals, r.wall, run.duration_s / r.wall);
+    std::printf("| %s | %s | %.0e | %.1e | %.1e | %.1e%s | %ld | %ld | %ld | %.2f | %.2f | %.2f |\n", w.stick, name, tau, e_lin,
+                e_amp, e_f, met ? " (met)" : "", r.st.steps, r.st.rhs_evals, r.st.jac_evals, r.cpu, r.wall, run.duration_s / r.cpu);
     std::fflush(stdout);
     return met;
   };
@@ -312,24 +325,26 @@ void bench_time(bool quick) {
   std::printf("\nLoad average (1 min) at the start: %.2f, at the end: %.2f (2 cores).\n\n", load0, load_average());
   // Wall-time repeats of the main options at τ = 1e-6, interleaved (the load of a shared machine
   // drifts): the least and the median of three.
-  std::printf("Wall time of three interleaved repeats at tau = 1e-6 [s]:\n\n| stick | integrator | steps | least | median | real-time factor (least) |\n|---|---|---|---|---|---|\n");
+  std::printf("CPU and wall time of three interleaved repeats at tau = 1e-6 [s]:\n\n| stick | integrator | steps | CPU least | CPU median | wall least | wall median | real-time factor (CPU least) |\n|---|---|---|---|---|---|---|---|\n");
   const std::vector<Row> repeat{{R, "CVODE BDF, band LU Newton (the old default)", &sys, &ref, band, {}},
                                 {R, "CVODE BDF, Schur Newton (default)", &sys, &ref, schur, {}},
                                 {R, "dopri5 -> CVODE BDF Schur, switch at 0.1 set speed", &sys, &ref, dopri, schur, 0.1},
                                 {E, "odeint Dormand-Prince 5(4)", ev.get(), &ref_ev, dopri, {}}};
-  std::vector<std::vector<double>> walls(repeat.size());
+  std::vector<std::vector<double>> walls(repeat.size()), cpus(repeat.size());
   std::vector<long> steps(repeat.size());
   for (int k = 0; k < 3; ++k)
     for (std::size_t i = 0; i < repeat.size(); ++i) {
       const Row& w = repeat[i];
       const Result r = integrate(*w.s, at_tau(w.o, 1e-6), w.after ? std::optional(at_tau(*w.after, 1e-6)) : std::nullopt, w.fraction);
       walls[i].push_back(r.wall);
+      cpus[i].push_back(r.cpu);
       steps[i] = r.st.steps;
     }
   for (std::size_t i = 0; i < repeat.size(); ++i) {
     std::sort(walls[i].begin(), walls[i].end());
-    std::printf("| %s | %s | %ld | %.2f | %.2f | %.2f |\n", repeat[i].stick, repeat[i].name, steps[i], walls[i][0], walls[i][1],
-                run.duration_s / walls[i][0]);
+    std::sort(cpus[i].begin(), cpus[i].end());
+    std::printf("| %s | %s | %ld | %.2f | %.2f | %.2f | %.2f | %.2f |\n", repeat[i].stick, repeat[i].name, steps[i], cpus[i][0],
+                cpus[i][1], walls[i][0], walls[i][1], run.duration_s / cpus[i][0]);
   }
   std::printf("\nLoad average (1 min) after the repeats: %.2f.\n\n", load_average());
 }

@@ -5,7 +5,7 @@
 // -> vectors -> SUNContext (the reverse of what depends on what).
 //
 // Vectors use the serial N_Vector's fused operations (N_VEnableFusedOps_Serial): CVODE's
-// multi-vector updates in one pass, bit-identical results, ~13 % less time on a band run.
+// multi-vector updates in one pass, bit-identical results and less time (docs/PERFORMANCE.md).
 //
 // C callbacks (rhs, Jacobian, roots, error handler) never let a C++ exception cross the C frames
 // of CVODE: an exception is stored, the callback returns -1 (unrecoverable), and it is rethrown

@@ -59,7 +59,7 @@ struct IntegratorOptions {
   Method method = Method::BDF;
   /// BDF only (Adams uses fixed-point iteration, DoPri5 is explicit). Auto: Schur when
   /// bandwidth() and velocity_pairs() are given, Band when only bandwidth() is, else Dense
-  /// (docs/PERFORMANCE.md: Schur saves ~20 % of a band run). Band or Schur without a declared
+  /// (docs/PERFORMANCE.md: Schur takes ~17 % less time than Band). Band or Schur without a declared
   /// bandwidth, or Schur without velocity_pairs(), is invalid.
   LinearSolver linear_solver = LinearSolver::Auto;
   double rtol = 1e-6;                               ///< relative tolerance [-], >= 0
