@@ -56,6 +56,11 @@ void validate_problem(const OdeSystem& sys, const IntegratorOptions& opt, double
   if (opt.method == Method::BDF && opt.linear_solver == LinearSolver::Band && dense) {
     fail("LinearSolver::Band requested but the system declares no bandwidth");
   }
+  if (opt.method == Method::BDF && opt.linear_solver == LinearSolver::Schur) {
+    if (dense) fail("LinearSolver::Schur requested but the system declares no bandwidth");
+    if (!sys.velocity_pairs() || n % 2 != 0)
+      fail("LinearSolver::Schur requested but the system's state is not (position, velocity) pairs");
+  }
   if (sys.num_events() < 0) fail("OdeSystem::num_events() must be >= 0");
 }
 
@@ -79,6 +84,19 @@ std::unique_ptr<Integrator> make_integrator(const OdeSystem& sys, const Integrat
       return detail::make_dopri_integrator(sys, opt, t0, y0);
   }
   throw std::invalid_argument("make_integrator: unknown Method");
+}
+
+void accumulate(IntegratorStats& a, const IntegratorStats& b) {
+  a.steps += b.steps;
+  a.rhs_evals += b.rhs_evals;
+  a.jac_evals += b.jac_evals;
+  a.linear_setups += b.linear_setups;
+  a.nonlinear_iters += b.nonlinear_iters;
+  a.nonlinear_conv_fails += b.nonlinear_conv_fails;
+  a.error_test_fails += b.error_test_fails;
+  a.root_evals += b.root_evals;
+  a.roots_found += b.roots_found;
+  a.resets += b.resets;
 }
 
 std::string to_string(Method m) {
