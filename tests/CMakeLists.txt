@@ -26,6 +26,7 @@ function(drillsim_test_executable name prefix)
   catch_discover_tests(${name} TEST_PREFIX "${prefix}/")
 endfunction()
 set(TEST_DRILLSTRING
+  drillstring/test_hfto_time_run.cpp
   drillstring/test_integrators.cpp
   drillstring/test_large_string.cpp
   drillstring/test_modes.cpp
@@ -79,17 +80,18 @@ set(TEST_APP
   app/test_cli_reliability.cpp
   app/test_cosim_cli.cpp
   app/test_cutter_test.cpp
+  app/test_dem_calibrate.cpp
   app/test_dem_cut.cpp
   app/test_dem_cut_series.cpp
   app/test_dem_cut_steady.cpp
-  app/test_dem_calibrate.cpp
   app/test_dem_lab.cpp
   app/test_honesty.cpp
   app/test_output.cpp
   app/test_report.cpp
   app/test_schema_case.cpp
   app/test_string_large.cpp
-  app/test_string_regenerative.cpp)
+  app/test_string_regenerative.cpp
+  app/test_string_solver.cpp)
 drillsim_test_executable(test_app app CLI SOURCES ${TEST_APP} LIBS drillsim::app drillsim_test_outputs)
 
 # The installed libraries from another CMake project (find_package(drillsim)).
