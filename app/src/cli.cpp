@@ -140,7 +140,7 @@ std::optional<Options> parse(const std::vector<std::string>& args, std::ostream&
       o.out_dir = value("--out");
       if (o.out_dir.empty()) throw UsageError{"--out needs a directory"};
     } else if (a == "--quiet" || a == "-q") {
-      only({"run"}, a);
+      only({"run", "check"}, a);  // check: accepted for scripts that pass it to both
       o.quiet = true;
     } else if (is("--progress")) {
       only({"run"}, "--progress");
