@@ -13,19 +13,17 @@ Writes into RUN_DIR/plots/:
 Exit codes: 0 ok, 1 a plot failed, 2 no h5 / bad usage.
 """
 
-import argparse
 import sys
 
 import numpy as np
 
 try:
-    import h5py
+    import h5py  # noqa: F401 - checked here for the message below; runfiles opens the file
 except ImportError:  # pragma: no cover
     sys.stderr.write("plot_cosim.py: h5py is not available; run it with /usr/bin/python3\n")
     sys.exit(2)
 
-import matplotlib
-from runfiles import columns, draw_each, find_h5, scene_group, text, write_and_print
+from runfiles import columns, draw_each, scene_group, scene_module_main, text
 
 plt = None
 RPM = 60.0 / (2 * np.pi)  # rad/s -> rpm
@@ -117,27 +115,7 @@ def write_figures(h5, out, run_dir=None):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description="plot a cosim run")
-    ap.add_argument("run_dir")
-    ap.add_argument("--format", default="png", choices=["png", "pdf"])
-    ap.add_argument("--show", action="store_true")
-    a = ap.parse_args(argv)
-    if not a.show:
-        matplotlib.use("Agg")
-    h5 = find_h5(a.run_dir)
-    if not h5:
-        note("no HDF5 file in " + a.run_dir)
-        return 2
-    try:
-        f = h5py.File(h5, "r")
-    except OSError as e:
-        note("cannot open %s: %s" % (h5, e))
-        return 2
-    with f:
-        if "cosim" not in f:
-            note("%s has no /cosim group" % h5)
-            return 2
-        return write_and_print(write_figures, f, a.run_dir, a.format, a.show, note)
+    return scene_module_main(argv, "plot a cosim run", "cosim", write_figures, note)
 
 
 if __name__ == "__main__":

@@ -189,3 +189,32 @@ def show_figures(note):
         note("--show: no interactive display available; figures were only saved")
     else:
         plt.show()
+
+
+def scene_module_main(argv, description, scene, write_figures, note):
+    """The command line of a one-scene plot module: RUN_DIR [--format png|pdf] [--show]; exit 2
+    without an HDF5 file or without the scene's group, else write_and_print's code."""
+    import argparse
+    import h5py
+    import matplotlib
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("run_dir")
+    ap.add_argument("--format", default="png", choices=["png", "pdf"])
+    ap.add_argument("--show", action="store_true")
+    a = ap.parse_args(argv)
+    if not a.show:
+        matplotlib.use("Agg")
+    h5 = find_h5(a.run_dir)
+    if not h5:
+        note("no HDF5 file in " + a.run_dir)
+        return 2
+    try:
+        f = h5py.File(h5, "r")
+    except OSError as e:
+        note("cannot open %s: %s" % (h5, e))
+        return 2
+    with f:
+        if scene not in f:
+            note("%s has no /%s group" % (h5, scene))
+            return 2
+        return write_and_print(write_figures, f, a.run_dir, a.format, a.show, note)

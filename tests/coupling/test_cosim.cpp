@@ -2,6 +2,7 @@
 // behind the coupling interface converges to the map-based string run as the coupling interval
 // h → 0 at the order of the scheme; the cutters' work equals the string's bit work; the result
 // does not depend on the thread count.
+#include "../drillstring/test_doubles.hpp"
 #include "coupling_fixtures.hpp"
 #include "drillsim/coupling/cosim.hpp"
 #include "drillsim/drillstring/time_domain.hpp"
@@ -18,21 +19,11 @@ namespace {
 // comes from the string's axial state (quasi-static d = 2πV/Ω), so the cutters are driven in
 // depth. Coarse elements keep the test fast; the BHA's modes lie at 2–40 Hz.
 ds::StringParams cosim_string() {
-  ds::StringParams p;
-  ds::Section dp{"drill pipe", 600.0, 0.127, 0.1086, 210e9, 80.8e9, 7850.0, 60.0, 517e6};
-  ds::Section dc{"collars", 100.0, 0.1715, 0.0714, 210e9, 80.8e9, 7850.0, 10.0, 517e6};
-  p.sections = {dp, dc};
-  p.top.mode = ds::TopMode::PI;
-  p.top.rpm = 100.0;
-  p.top.inertia_kg_m2 = 500.0;
-  p.top.kp_N_m_s = 500.0;
-  p.top.ki_N_m = 2000.0;
+  ds::StringParams p = test::short_string();  // the unit-test string of the drill-string tests
+  p.sections[0].max_element_m = 60.0;
+  p.sections[1].max_element_m = 10.0;
   p.axial.mode = ds::AxialMode::TopVelocity;
   p.axial.top_velocity_m_s = 0.004;
-  p.bit.radius_m = 0.108;
-  p.bit.inertia_kg_m2 = 1.0;
-  p.damping.torsional_ratios = {0.01};
-  p.damping.axial_ratios = {0.02};
   return p;
 }
 
