@@ -18,7 +18,7 @@ for sub in 0 1; do
   done
   for seed in 7 8 9; do
     "$bin" run "$here/cases/dem_cut.toml" --quiet --threads 1 --out "$out/cut_sub${sub}_seed${seed}" \
-      --set dem.rolling_substeps=$sub --set specimen.seed=$seed
+      --set dem.rolling_substeps=$sub --set specimen.seed=$seed --set cut.domain=finite_block --set cut.cuttings_removal=false
   done
 done
 /usr/bin/python3 - "$out" <<'PY'

@@ -66,13 +66,14 @@ void register_dem_cut_table(SchemaRegistry& r) {
         boolean("clamp_to_walls", false,
                 "hold the grains touching the right and bottom walls at rest (a block glued to the rig); needed at zero "
                 "pressure, where friction alone does not hold the block"),
-        choice("domain", "finite_block", {"finite_block", "conveyor"},
-               "finite_block: the seed's block, the cutter travels through it; conveyor: rock recycled (fresh tiles "
-               "ahead, slabs deleted behind), so a cut runs at constant grain count for any length "
-               "(docs/STEADY_CUTTING.md)"),
-        boolean("cuttings_removal", false,
+        choice("domain", "conveyor", {"conveyor", "finite_block"},
+               "conveyor (the default): rock recycled (fresh tiles ahead, slabs deleted behind), so a cut runs at "
+               "constant grain count for any length and reaches a steady state (docs/STEADY_CUTTING.md); "
+               "finite_block: the seed's block, the cutter travels through it (no steady state)"),
+        boolean("cuttings_removal", true,
                 "remove separated clusters (no intact-bond path to the block) once they rise cuttings_height_m above "
-                "the top surface or lie cuttings_behind_m behind the cutter in the groove"),
+                "the top surface or lie cuttings_behind_m behind the cutter in the groove; required with the conveyor; the "
+                "seed's block is domain = \"finite_block\" with cuttings_removal = false"),
         real("cuttings_height_m", "m", 0.0, 0, 1, "cuttings removal: height above the top surface (0 = one DOC)"),
         real("cuttings_behind_m", "m", 0.0, 0, 1,
              "cuttings removal: distance behind the cutter's rear at the surface (0 = two grain diameters)"),
@@ -307,11 +308,11 @@ CutSetup cut_setup(const Case& c) {
   p.min_chip_particles = static_cast<std::size_t>(t.integer("min_chip_particles"));
   p.settle_max_steps = static_cast<std::size_t>(t.integer("settle_max_steps"));
   p.settle_final_steps = static_cast<std::size_t>(t.integer("settle_final_steps"));
+  p.conveyor.enabled = t.str("domain") == "conveyor";
   p.cuttings.enabled = t.boolean("cuttings_removal");
   p.cuttings.height_above_surface_m = t.real("cuttings_height_m");
   p.cuttings.distance_behind_m = t.real("cuttings_behind_m");
   p.cuttings.check_every = static_cast<std::size_t>(t.integer("cuttings_check_every_steps"));
-  p.conveyor.enabled = t.str("domain") == "conveyor";
   p.conveyor.tile_length_m = t.real("conveyor_tile_m");
   p.conveyor.behind_m = t.real("conveyor_behind_m");
   p.conveyor.ahead_m = t.real("conveyor_ahead_m");
