@@ -804,7 +804,8 @@ void run_calibrate(const Case& c, Output& out, RunContext& ctx) {
     out.write(g + "/sensitivity/derivative_se", DS, "target unit / parameter unit", "SE of the derivative (seed scatter)");
     out.write(g + "/sensitivity/elasticity", EL, "-", "d ln target / d ln parameter at the best point");
   }
-  const std::string verdict = converged ? "every target within its tolerance" : "NOT every target within its tolerance";
+  const std::string verdict = std::string(interrupted ? "interrupted; best point so far: " : "") +
+                              (converged ? "every target within its tolerance" : "NOT every target within its tolerance");
   if (!best_x.empty()) write_rock_file(S, c, best_x, best, verdict);
 
   const std::string P = "dem_calibrate.";

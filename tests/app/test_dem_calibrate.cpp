@@ -126,6 +126,8 @@ TEST_CASE("dem_calibrate quick: the prescribed summary, the rock file, and a res
   const std::string rock = d["rock_file"];
   REQUIRE(fs::exists(rock));
   CHECK_THAT(slurp(rock), Contains("[rock]") && Contains("bond_tensile_strength_Pa"));
+  // Its header states the verdict of the run that wrote it.
+  CHECK_THAT(slurp(rock), Contains(all ? "(every target within its tolerance)" : "(NOT every target within its tolerance)"));
   const Result u = run(kTiny, t.path / "u", {"rock.file=" + rock});
   INFO(u.err);
   CHECK(u.code == 0);
