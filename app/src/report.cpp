@@ -208,6 +208,12 @@ Lines brazilian(const Json& s) {
   return l;
 }
 
+// A calibration target's display unit from its name: pascals in MPa, or in GPa from 1 GPa on.
+std::pair<double, std::string> target_unit(const std::string& name, double target) {
+  if (!name.ends_with("_Pa")) return {1.0, ""};
+  return std::fabs(target) >= 1e9 ? std::pair<double, std::string>{1e-9, " GPa"} : std::pair<double, std::string>{1e-6, " MPa"};
+}
+
 Lines calibrate(const Json& s) {
   Lines l;
   if (!has(s, "evaluations")) return l;
@@ -219,8 +225,12 @@ Lines calibrate(const Json& s) {
       if (!t.is_object() || !t.contains("name")) continue;
       const double a = t["achieved"].is_number() ? t["achieved"].get<double>() : std::nan("");
       const double se = t["se"].is_number() ? t["se"].get<double>() : std::nan("");
-      l.push_back(t["name"].get<std::string>() + " " + pm(a, se) + " (target " + g3(t["target"].get<double>()) + " ± " +
-                  g3(t["tolerance"].get<double>()) + (t.value("within_tolerance", false) ? ", met)" : ", NOT met)"));
+      const std::string name = t["name"].get<std::string>();
+      const double target = t["target"].get<double>();
+      const auto [k, unit] = target_unit(name, target);
+      l.push_back(name.substr(0, name.size() - (unit.empty() ? 0 : 3)) + " " + pm(a, se, k) + unit + " (target " +
+                  g3(target * k) + " ± " + g3(t["tolerance"].get<double>() * k) + unit +
+                  (t.value("within_tolerance", false) ? ", met)" : ", NOT met)"));
     }
   return l;
 }

@@ -79,6 +79,15 @@ TEST_CASE("rock files: [rock] file gives the defaults, the case's fields overrid
   CHECK(static_cast<double>(summary(t.path / "c")["dem_ucs"]["ucs_Pa"]) <
         0.8 * static_cast<double>(summary(t.path / "a")["dem_ucs"]["ucs_Pa"]));
   CHECK(summary(t.path / "d")["dem_ucs"]["ucs_Pa"] == summary(t.path / "a")["dem_ucs"]["ucs_Pa"]);
+  // The shipped marble keeps what its calibration measured at the standard size
+  // (docs/DEM_CALIBRATION.md: UCS 73.0 against Table 1's ~205 MPa, E50 51.9 against ~68 GPa):
+  // on the tiny specimen its strength and modulus relative to Table 1's are those ratios within
+  // 20 % and 10 % (size effect and seed scatter; measured 0.39 and 0.74).
+  REQUIRE(run(kTiny, t.path / "m", {cache, "rock.file=" + (kCases / "rocks" / "marble.toml").string()}).code == 0);
+  const nlohmann::json um = summary(t.path / "m")["dem_ucs"], ut = summary(t.path / "a")["dem_ucs"];
+  CHECK(static_cast<double>(um["ucs_Pa"]) / static_cast<double>(ut["ucs_Pa"]) == Approx(73.0 / 205.0).epsilon(0.2));
+  CHECK(static_cast<double>(um["youngs_modulus_secant_Pa"]) / static_cast<double>(ut["youngs_modulus_secant_Pa"]) ==
+        Approx(51.9 / 68.0).epsilon(0.1));
   // Bad rock files: unknown key (named with the file and line), other tables, missing file.
   const fs::path bad = t.path / "bad.toml";
   std::ofstream(bad) << "[rock]\nbond_strength = 1\n";

@@ -94,6 +94,16 @@ TEST_CASE("report: time run, torque curve and DEM cut headlines", "[app][report]
   const std::string c = lines(scene_headlines("dem_cut", cut.dump()));
   CHECK_THAT(c, Contains("Ft 1234 ± 21 N/m, Fn 2345 ± 50 N/m at 0.5 m/s, depth 1 mm; specific energy 1200 ± 20 MPa"));
   CHECK_THAT(c, Contains("steady window 5–20 mm of 20 mm travel: NOT settled"));
+  // A calibration's targets in MPa / GPa, plain numbers without a unit.
+  const Json cal = Json::parse(R"j({"evaluations": 21, "specimens_per_evaluation": 3, "optimizer_result": "targets met",
+      "converged": true, "targets": [
+      {"name": "ucs_Pa", "target": 8e7, "tolerance": 8e6, "achieved": 7.3027e7, "se": 3.1e5, "within_tolerance": true},
+      {"name": "youngs_modulus_Pa", "target": 5e10, "tolerance": 5e9, "achieved": 5.19e10, "se": 5.5e8, "within_tolerance": true},
+      {"name": "poisson_ratio", "target": 0.25, "tolerance": 0.04, "achieved": 0.3, "se": 0.001, "within_tolerance": false}]})j");
+  const std::string k = lines(scene_headlines("dem_calibrate", cal.dump()));
+  CHECK_THAT(k, Contains("ucs 73 ± 0.31 MPa (target 80 ± 8 MPa, met)"));
+  CHECK_THAT(k, Contains("youngs_modulus 51.9 ± 0.55 GPa (target 50 ± 5 GPa, met)"));
+  CHECK_THAT(k, Contains("poisson_ratio 0.3 ± 0.001 (target 0.25 ± 0.04, NOT met)"));
   CHECK(scene_headlines("no_such_scene", cut.dump()).empty());
   CHECK(scene_headlines("dem_cut", "{}").empty());  // interrupted before its summary
 }
