@@ -23,7 +23,7 @@ find_package(Threads REQUIRED)
 # OpenMP parallelises the per-contact and per-particle loops; the reduction order is fixed, so
 # results do not depend on the thread count. Without OpenMP the library runs serially.
 find_package(OpenMP COMPONENTS CXX)
-target_link_libraries(drillsim_dem PUBLIC Eigen3::Eigen Threads::Threads PRIVATE drillsim::options Boost::headers)
+target_link_libraries(drillsim_dem PUBLIC Eigen3::Eigen Threads::Threads drillsim::params PRIVATE drillsim::options Boost::headers)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(drillsim_dem PRIVATE OpenMP::OpenMP_CXX)
   target_compile_definitions(drillsim_dem PRIVATE DRILLSIM_DEM_OPENMP=1)

@@ -11,7 +11,7 @@ set(DRILLSTRING_SOURCES
   src/time_domain.cpp)
 drillsim_add_library(drillstring ${DRILLSTRING_SOURCES})
 target_link_libraries(drillsim_drillstring
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen drillsim::params
   PRIVATE drillsim::options Spectra::Spectra SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
           SUNDIALS::sunmatrixband_shared SUNDIALS::sunlinsoldense_shared SUNDIALS::sunlinsolband_shared
           SUNDIALS::sunnonlinsolfixedpoint_shared Boost::headers)

@@ -25,6 +25,10 @@ function(drillsim_test_executable name prefix)
   endif()
   catch_discover_tests(${name} TEST_PREFIX "${prefix}/")
 endfunction()
+set(TEST_PARAMS
+  params/test_descriptor.cpp)
+drillsim_test_executable(test_params params SOURCES ${TEST_PARAMS} LIBS drillsim::dem drillsim::drillstring)
+
 set(TEST_DRILLSTRING
   drillstring/test_hfto_time_run.cpp
   drillstring/test_integrators.cpp

@@ -376,7 +376,7 @@ Run run_rig(const Setup& S, const std::vector<double>& x, int seed_index, bool b
   if (brazilian) L.platen.friction = S.brazilian_friction;
   if (S.platen_follows_rock) L.platen.modulus_Pa = s.model.linear.modulus_Pa;  // platens as stiff as the grains
   std::optional<dem::RateFactors> rate;
-  if (s.rate_model != "none") rate = lab_rate_factors(s);
+  if (s.rate.kind != dem::RateModel::None) rate = lab_rate_factors(s);
   const auto t0 = Clock::now();
   Run r;
   const dem::Specimen spec = dem::generate_specimen(sp, s.model).specimen;

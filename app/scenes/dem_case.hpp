@@ -5,6 +5,7 @@
 // the case schema and the engine's structs; engine ParameterErrors become InputErrors that name
 // the case file, the case field, its value and the allowed range (exit code 2).
 #include "drillsim/app/case.hpp"
+#include "drillsim/dem/cutting_control.hpp"
 #include "drillsim/dem/dem.hpp"
 #include "drillsim/dem/lab_tests.hpp"
 
@@ -38,8 +39,8 @@ struct DemSetup {
   dem::ContactModel model;
   dem::SpecimenParams specimen;   ///< generating parameters (threads excluded from the hash)
   dem::SimulationParams sim;      ///< contact = model, seed = specimen.seed
-  std::string rate_model;         ///< none, C, D
-  dem::RateDependency rate;
+  /// [rock]'s rate model (kind and slopes; yield_overlap_ref_m = the contact's yield_overlap_m).
+  dem::CuttingRateModel rate;
   double rate_speed_m_s = 0.0;    ///< speed the lab scenes evaluate the rate model at
   std::string specimen_file;      ///< "" = cache by hash
   std::string cache_dir;           ///< specimen_cache_dir()

@@ -134,7 +134,7 @@ TestResult run_test(const Case& c, const DemSetup& s, const ObtainedSpecimen& sp
   std::size_t rows = 0;
   const dem::LabObserver obs = observer(s, spec, label, test, ctx, snaps, ser, rows);
   std::optional<dem::RateFactors> rate;
-  if (s.rate_model != "none") rate = lab_rate_factors(s);
+  if (s.rate.kind != dem::RateModel::None) rate = lab_rate_factors(s);
   try {
     r.lab = dem::compression_test(s.sim, spec.specimen, L, sigma3, rate, obs);
   } catch (const dem::ParameterError& e) {
@@ -188,7 +188,7 @@ ObtainedSpecimen lab_specimen(const Case& c, const DemSetup& s, const std::strin
   write_specimen_info(out, scene, spec, s);
   out.attr("/" + scene, "threads", static_cast<double>(s.sim.threads));
   out.attr("/" + scene, "fidelity", s.fidelity);
-  out.attr("/" + scene, "rate_model", s.rate_model);
+  out.attr("/" + scene, "rate_model", dem::rate_model_name(s.rate.kind));
   return spec;
 }
 
@@ -368,7 +368,7 @@ void run_brazilian(const Case& c, Output& out, RunContext& ctx) {
   std::size_t rows = 0;
   const dem::LabObserver obs = observer(s, spec, scene, "test_0", ctx, snaps ? &*snaps : nullptr, ser, rows);
   std::optional<dem::RateFactors> rate;
-  if (s.rate_model != "none") rate = lab_rate_factors(s);
+  if (s.rate.kind != dem::RateModel::None) rate = lab_rate_factors(s);
   const auto t1 = Clock::now();
   dem::LabResult r;
   try {

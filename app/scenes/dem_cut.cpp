@@ -180,35 +180,35 @@ const std::map<std::string, std::string>& cut_field_map() {
 }  // namespace
 
 std::string CutRateChoice::describe() const {
-  if (name == "C")
+  using RM = dem::RateModel;
+  if (model.kind == RM::BondStrength)
     return "C: sigma_c(v) = sigma_c [1 + " + format_number(model.bond_strength_slope_s_m) + " s/m (v - " +
            format_number(model.reference_speed_m_s) + " m/s)]";
-  if (name == "D")
+  if (model.kind == RM::YieldOverlap)
     return "D: delta_p(v) = " + format_number(model.yield_overlap_ref_m) + " m + " + format_number(model.yield_overlap_slope_s) +
            " s (v - " + format_number(model.reference_speed_m_s) + " m/s), elastoplastic contact";
   return "none (rate-independent)";
 }
 
 CutRateChoice dem_cut_rate_choice(const Case& c, const DemSetup& s, const std::string& requested, const std::string& who) {
-  const CaseTable rk = rock_table(c);
+  using RM = dem::RateModel;
   CutRateChoice r;
-  r.name = requested.empty() ? s.rate_model : requested;
-  if (r.name != "none" && r.name != "C" && r.name != "D")
-    throw InputError(c.file() + ": " + who + " = \"" + r.name + "\" is not a rate model of the DEM cut: allowed none, C, D");
-  dem::CuttingRateModel& m = r.model;
-  m.reference_speed_m_s = rk.real("rate_reference_speed_m_s");
-  m.yield_overlap_ref_m = rk.real("yield_overlap_m");
-  if (r.name == "C") {
-    m.kind = dem::CuttingRateModel::Kind::BondStrength;
-    m.bond_strength_slope_s_m = rk.real("rate_tensile_strength_slope_s_m");
-    if (m.bond_strength_slope_s_m == 0.0)
-      throw InputError(c.file() + ": " + who + " = \"C\" with rock.rate_tensile_strength_slope_s_m = 0 would cut "
-                       "rate-independent under the name C: set the slope (allowed != 0 [s/m]) or ask for \"none\"");
-  } else if (r.name == "D") {
-    m.kind = dem::CuttingRateModel::Kind::YieldOverlap;
-    m.yield_overlap_slope_s = rk.real("rate_yield_overlap_slope_s");
+  r.model = s.rate;  // [rock]'s slopes and reference speed, whatever [rock].rate_model says
+  if (!requested.empty()) {
+    try {
+      r.model.kind = dem::parse_rate_model(requested);
+    } catch (const dem::ParameterError& e) {
+      throw InputError(c.file() + ": " + who + " = \"" + requested + "\" is not a rate model of the DEM cut: allowed " +
+                       params::join_names(dem::CuttingRateModel::descriptor().find("rate_model")->names));
+    }
+  }
+  r.name = dem::rate_model_name(r.model.kind);
+  if (r.model.kind == RM::BondStrength && r.model.bond_strength_slope_s_m == 0.0)
+    throw InputError(c.file() + ": " + who + " = \"C\" with rock.rate_tensile_strength_slope_s_m = 0 would cut "
+                     "rate-independent under the name C: set the slope (allowed != 0 [s/m]) or ask for \"none\"");
+  if (r.model.kind == RM::YieldOverlap) {
     r.elastoplastic = true;
-    if (m.yield_overlap_slope_s == 0.0)
+    if (r.model.yield_overlap_slope_s == 0.0)
       throw InputError(c.file() + ": " + who + " = \"D\" with rock.rate_yield_overlap_slope_s = 0 would cut "
                        "rate-independent under the name D: set the slope (allowed != 0 [s]) or ask for \"none\"");
   }
@@ -544,7 +544,7 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
                 "grains held at rest on the right and bottom walls (cut.clamp_to_walls)");
   out.attr(G, "variant", cs.variant);
   out.attr(G, "mode", c.table("cut").str("mode"));
-  out.attr(G, "rate_model", cs.dem.rate_model);
+  out.attr(G, "rate_model", dem::rate_model_name(cs.dem.rate.kind));
   const double psteps = static_cast<double>(sum.cost.particle_steps);
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
   out.write_scalar(G + "/cost/wall_time_s", wall, "s", "wall time of the scene (specimen included)");
@@ -585,7 +585,7 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   out.summary(S + "specimen_file", spec.path);
   out.summary(S + "variant", cs.variant);
   out.summary(S + "mode", c.table("cut").str("mode"));
-  out.summary(S + "rate_model", cs.dem.rate_model);
+  out.summary(S + "rate_model", dem::rate_model_name(cs.dem.rate.kind));
   out.summary(S + "speed_m_s", p.speed.value());
   out.summary(S + "doc_m", p.depth_of_cut_m);
   out.summary(S + "pressure_Pa", p.pressure_Pa);

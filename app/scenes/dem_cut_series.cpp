@@ -65,7 +65,8 @@ SeriesLists check_series(const Case& c, const CutSetup& cs) {
   const CaseTable& t = c.table("cut_series");
   if (t.integer("replicates") > 1 && !c.table("specimen").str("file").empty())
     t.fail("replicates", "1 with a named specimen.file (replicates generate one specimen per seed)");
-  return {split_list(t, "rate_models", {"none", "C", "D"}, cs.dem.rate_model),
+  return {split_list(t, "rate_models", dem::CuttingRateModel::descriptor().find("rate_model")->names,
+                     dem::rate_model_name(cs.dem.rate.kind)),
           split_list(t, "variants", {"sharp", "chamfered", "dull"}, cs.variant)};
 }
 

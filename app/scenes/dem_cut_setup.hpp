@@ -34,7 +34,7 @@ dem::CutterGeometry dem_cut_geometry(const Case& c, const std::string& variant);
 /// contact (seed 3.4.2, whose yield overlap it varies). A C or D whose slope is zero would run
 /// rate-independent under the name C or D: refused (InputError naming `who` and the slope).
 struct CutRateChoice {
-  std::string name;              ///< none, C, D
+  std::string name;              ///< dem::rate_model_name(model.kind): none, C, D
   dem::CuttingRateModel model;   ///< evaluated at the cutting speed every step
   bool elastoplastic = false;    ///< the cut turns the elastoplastic contact on (D)
   std::string describe() const;  ///< e.g. "C: sigma_c [1 + 1 s/m (v - 0.6283 m/s)]"

@@ -1,6 +1,7 @@
 // Case-file tables of the drill-string scenes and their conversion to drillstring/ structs.
 #include "string_case.hpp"
 #include "coupling_case.hpp"
+#include "drillsim/app/described.hpp"
 #include "drillsim/app/run.hpp"
 #include "drillsim/drillstring/stability.hpp"
 
@@ -17,60 +18,24 @@ constexpr double inf = std::numeric_limits<double>::infinity();
 }
 
 void register_string_tables(SchemaRegistry& r) {
+  // The fields the drillstring/ structs describe come from their descriptors; the model and
+  // solver options (ds::ModelOptions, ds::IntegratorOptions) are still listed here.
   r.add_table({"string", "Drill-string discretisation.", false, 0, 1,
-               {choice("mass", "lumped", {"lumped", "consistent"},
-                       "element mass matrix: lumped (banded Jacobian) or consistent (dense)"),
-                choice("matrices", "auto", {"auto", "dense", "sparse"},
-                       "dense n x n matrices (every mode, the reference) or the sparse path for long strings "
-                       "(lumped mass; docs/STRING_NUMERICS.md); auto: sparse above 2000 free torsional DOFs")}});
+               join_fields({fields_of(ds::StringParams::descriptor()),
+                            {choice("matrices", "auto", {"auto", "dense", "sparse"},
+                                    "dense n x n matrices (every mode, the reference) or the sparse path for long strings "
+                                    "(lumped mass; docs/STRING_NUMERICS.md); auto: sparse above 2000 free torsional DOFs")}})});
   r.add_table({"string.section", "Sections from the top down ([[string.section]], one or more).", true, 1, 50,
-               {text("name", "section", "label, e.g. drill pipe, HWDP, collars"),
-                real("length_m", "m", 100.0, 0, 2e4, "section length", true),
-                real("od_m", "m", 0.127, 0, 1.0, "outer diameter", true),
-                real("id_m", "m", 0.1086, 0, 1.0, "inner diameter (must be < od_m)"),
-                real("youngs_modulus_Pa", "Pa", 210e9, 1e9, 1e12, "Young's modulus E"),
-                real("shear_modulus_Pa", "Pa", 80.8e9, 1e9, 1e12, "shear modulus G"),
-                real("density_kg_m3", "kg/m3", 7850.0, 0, 3e4, "material density", true),
-                real("max_element_m", "m", 10.0, 0, 1e3,
-                     "largest element length (HFTO: keep BHA elements <= 1 m)", true),
-                real("yield_strength_Pa", "Pa", 517e6, 1e6, 1e10,
-                     "minimum yield strength for the torsional yield check (default: API 5DP grade E-75, 517 MPa; "
-                     "S-135: 931 MPa)")}});
+               fields_of(ds::Section::descriptor())});
   r.add_table({"top_drive", "Top drive: PI speed controller or prescribed speed.", false, 0, 1,
-               {choice("mode", "pi", {"pi", "prescribed"}, "speed control at the top"),
-                real("rpm", "rev/min", 120.0, 0, 1000.0, "reference (set-point) speed", true),
-                real("inertia_kg_m2", "kg m2", 500.0, 0, 1e5, "rotor inertia (pi mode)"),
-                real("kp_N_m_s", "N m s/rad", 1000.0, 0, 1e7, "proportional gain (pi mode)"),
-                real("ki_N_m", "N m/rad", 5000.0, 0, 1e8, "integral gain (pi mode)", true)}});
-  r.add_table({"axial", "Axial boundary condition.", false, 0, 1,
-               {choice("mode", "constant_wob", {"constant_wob", "hook_load", "top_velocity"},
-                       "constant_wob: no axial DOFs; hook_load: force at the top set for wob_N; "
-                       "top_velocity: prescribed block speed"),
-                real("wob_N", "N", 100e3, 0, 2e6, "weight on bit in steady drilling"),
-                real("top_velocity_m_s", "m/s", 0.003, 0, 1.0, "block speed (top_velocity mode)"),
-                real("top_mass_kg", "kg", 10e3, 0, 1e6, "travelling block + top drive (hook_load)"),
-                real("gravity_m_s2", "m/s2", 9.81, 0, 20.0, "gravity (vertical well)"),
-                real("mud_density_kg_m3", "kg/m3", 1200.0, 0, 3000.0, "mud density (buoyancy)")}});
-  r.add_table({"bit", "Bit geometry and inertia.", false, 0, 1,
-               {real("radius_m", "m", 0.108, 0, 1.0, "bit radius (8.5 in bit: 0.108 m)", true),
-                real("inertia_kg_m2", "kg m2", 2.0, 0, 1e4, "bit inertia added at the bit node"),
-                real("mass_kg", "kg", 100.0, 0, 1e5, "bit mass added at the bit node"),
-                integer("blades", 5, 1, 20, "number of blades (regenerative delay 2pi/N)")}});
+               fields_of(ds::TopDrive::descriptor())});
+  r.add_table({"axial", "Axial boundary condition.", false, 0, 1, fields_of(ds::Axial::descriptor())});
+  r.add_table({"bit", "Bit geometry and inertia.", false, 0, 1, fields_of(ds::Bit::descriptor())});
   r.add_table({"bit_rock", "Bit-rock law (Detournay & Defourny 1992 with optional rate dependence, or a force map + bit design).", false, 0, 1,
-               {choice("law", "rate_dependent", {"detournay", "rate_dependent", "map"},
+               join_fields({{choice("law", "rate_dependent", {"detournay", "rate_dependent", "map"},
                        "detournay: rate-independent; rate_dependent: drilling strength rises with speed; "
-                       "map: single-cutter force map summed over a bit design (docs/COUPLING.md)"),
-                real("specific_energy_Pa", "Pa", 100e6, 0, 1e10, "intrinsic specific energy epsilon", true),
-                real("ds_ratio", "-", 0.8, 0, 10.0, "zeta = drilling strength / specific energy at reference speed", true),
-                real("contact_strength_Pa", "Pa", 60e6, 0, 1e10, "wear-flat contact strength sigma"),
-                real("wear_flat_m", "m", 0.0, 0, 0.05, "wear-flat length l (0 = sharp)"),
-                real("friction", "-", 0.6, 0, 2.0, "wear-flat friction coefficient mu"),
-                real("gamma", "-", 1.0, 0, 5.0, "bit geometry factor gamma"),
-                real("rate_sensitivity", "-", 0.3, 0, 1.0,
-                     "beta in zeta(W) = zeta_ref [1 + beta (|W|/W_ref - 1)] (rate_dependent)", false, true),
-                real("reference_rpm", "rev/min", 60.0, 0, 1000.0, "reference speed W_ref", true),
-                real("regularisation_rad_s", "rad/s", 0.01, 0, 10.0, "torque sign ~ tanh(W/W_eps); 0 = exact"),
-                real("mobilisation_doc_m", "m", 1e-4, 0, 0.01, "depth per rev over which loads ramp in"),
+                       "map: single-cutter force map summed over a bit design (docs/COUPLING.md)")},
+                fields_of(ds::CuttingFrictionParams::descriptor()), {
                 choice("stick", "regularised", {"regularised", "event"},
                        "stick at zero speed: regularised friction or event-driven (CVodeRootInit)"),
                 // law = "map" (coupling/): the files and how the map is interpolated and extended.
@@ -96,7 +61,7 @@ void register_string_tables(SchemaRegistry& r) {
                 integer("map_error_samples", 400, 20, 100000, "law = map, sampled: map realisations"),
                 integer("map_error_seed", 1, 0, 1000000000, "law = map, sampled: seed of the realisations"),
                 real("map_coverage_warn", "-", 0.05, 0, 1,
-                     "law = map: warn when this share of the bit torque comes from cutters outside the map's data")}});
+                     "law = map: warn when this share of the bit torque comes from cutters outside the map's data")}})});
   r.add_table({"depth_of_cut", "Depth-of-cut model (axial modes).", false, 0, 1,
                {choice("model", "quasi_static", {"quasi_static", "regenerative"},
                        "quasi_static: d = 2 pi V / W; regenerative: Richard-Germay-Detournay delay"),
@@ -110,19 +75,16 @@ void register_string_tables(SchemaRegistry& r) {
                 real("smoothing_m", "m", 1e-6, 0, 1e-3, "smooth max() width in the surface update"),
                 real("omega_min_rad_s", "rad/s", 0.5, 0, 100.0, "quasi_static: floor of W in 2 pi V / W", true)}});
   r.add_table({"damping", "Structural and mud damping.", false, 0, 1,
-               {choice("model", "modal", {"modal", "rayleigh"},
-                       "modal: exact ratios per mode (dense C; on the sparse path exact up to exact_modes); "
-                       "rayleigh: alpha M + beta K (banded)"),
-                real_list("torsional_ratios", "-", {0.01}, 0, 1, 1, 1000,
-                          "torsional modal damping ratios (last repeats); rayleigh uses the first"),
-                real_list("axial_ratios", "-", {0.02}, 0, 1, 1, 1000, "axial modal damping ratios"),
-                integer("exact_modes", 200, 1, 100000,
-                        "sparse path, modal: the lowest modes with exact ratios (and the modes stability uses); "
-                        "higher modes get a stiffness-proportional residual, zeta rising with frequency"),
-                real("rayleigh_f1_Hz", "Hz", 1.0, 0, 1e4, "rayleigh: first matching frequency", true),
-                real("rayleigh_f2_Hz", "Hz", 200.0, 0, 1e5, "rayleigh: second matching frequency", true),
-                real("torsional_viscous_N_m_s", "N m s/m", 0.0, 0, 1e4, "distributed mud damping per metre"),
-                real("axial_viscous_N_s_m2", "N s/m2", 0.0, 0, 1e5, "distributed axial damping per metre")}});
+               join_fields({{choice("model", "modal", {"modal", "rayleigh"},
+                                    "modal: exact ratios per mode (dense C; on the sparse path exact up to exact_modes); "
+                                    "rayleigh: alpha M + beta K (banded)")},
+                            fields_of(ds::Damping::descriptor(), {"torsional_ratios", "axial_ratios"}),
+                            {integer("exact_modes", 200, 1, 100000,
+                                     "sparse path, modal: the lowest modes with exact ratios (and the modes stability uses); "
+                                     "higher modes get a stiffness-proportional residual, zeta rising with frequency"),
+                             real("rayleigh_f1_Hz", "Hz", 1.0, 0, 1e4, "rayleigh: first matching frequency", true),
+                             real("rayleigh_f2_Hz", "Hz", 200.0, 0, 1e5, "rayleigh: second matching frequency", true)},
+                            fields_of(ds::Damping::descriptor(), {"torsional_viscous_N_m_s", "axial_viscous_N_s_m2"})})});
   r.add_table({"solver", "Time integration.", false, 0, 1,
                {choice("method", "bdf", {"bdf", "adams", "dopri5"},
                        "CVODE BDF (stiff), CVODE Adams, or Boost.odeint Dormand-Prince"),
@@ -188,9 +150,8 @@ void register_string_tables(SchemaRegistry& r) {
 ds::StringParams string_params(const Case& c) {
   ds::StringParams p;
   for (const CaseTable& t : c.array("string.section")) {
-    ds::Section s{t.str("name"), t.real("length_m"), t.real("od_m"), t.real("id_m"),
-                  t.real("youngs_modulus_Pa"), t.real("shear_modulus_Pa"), t.real("density_kg_m3"),
-                  t.real("max_element_m"), t.real("yield_strength_Pa")};
+    ds::Section s;
+    fill(t, ds::Section::descriptor(), s);
     if (!(s.id_m < s.od_m)) t.fail("id_m", "< od_m (" + std::to_string(s.od_m) + " m)", "ID >= OD leaves no wall");
     if (const double ne = ds::element_count(s); !(ne <= ds::kMaxNodes))
       t.fail("max_element_m", ">= length_m / " + format_number(ds::kMaxNodes) + " = " +
@@ -198,33 +159,11 @@ ds::StringParams string_params(const Case& c) {
              "the section would have " + format_number(ne) + " elements, more than a model can index");
     p.sections.push_back(s);
   }
-  p.mass = c.table("string").str("mass") == "consistent" ? ds::MassModel::Consistent : ds::MassModel::Lumped;
-  const CaseTable& td = c.table("top_drive");
-  p.top.mode = td.str("mode") == "pi" ? ds::TopMode::PI : ds::TopMode::Prescribed;
-  p.top.rpm = td.real("rpm");
-  p.top.inertia_kg_m2 = td.real("inertia_kg_m2");
-  p.top.kp_N_m_s = td.real("kp_N_m_s");
-  p.top.ki_N_m = td.real("ki_N_m");
-  const CaseTable& ax = c.table("axial");
-  const std::string am = ax.str("mode");
-  p.axial.mode = am == "constant_wob" ? ds::AxialMode::ConstantWob
-                 : am == "hook_load"  ? ds::AxialMode::HookLoad
-                                      : ds::AxialMode::TopVelocity;
-  p.axial.wob_N = ax.real("wob_N");
-  p.axial.top_velocity_m_s = ax.real("top_velocity_m_s");
-  p.axial.top_mass_kg = ax.real("top_mass_kg");
-  p.axial.gravity_m_s2 = ax.real("gravity_m_s2");
-  p.axial.mud_density_kg_m3 = ax.real("mud_density_kg_m3");
-  const CaseTable& b = c.table("bit");
-  p.bit.radius_m = b.real("radius_m");
-  p.bit.inertia_kg_m2 = b.real("inertia_kg_m2");
-  p.bit.mass_kg = b.real("mass_kg");
-  p.bit.blades = static_cast<int>(b.integer("blades"));
-  const CaseTable& d = c.table("damping");
-  p.damping.torsional_ratios = d.list("torsional_ratios");
-  p.damping.axial_ratios = d.list("axial_ratios");
-  p.damping.torsional_viscous_N_m_s = d.real("torsional_viscous_N_m_s");
-  p.damping.axial_viscous_N_s_m2 = d.real("axial_viscous_N_s_m2");
+  fill(c.table("string"), ds::StringParams::descriptor(), p);
+  fill(c.table("top_drive"), ds::TopDrive::descriptor(), p.top);
+  fill(c.table("axial"), ds::Axial::descriptor(), p.axial);
+  fill(c.table("bit"), ds::Bit::descriptor(), p.bit);
+  fill(c.table("damping"), ds::Damping::descriptor(), p.damping);
   return p;
 }
 
@@ -353,18 +292,10 @@ ds::CuttingFrictionParams detournay_params(const Case& c) {
   const CaseTable& t = c.table("bit_rock");
   ds::CuttingFrictionParams b;
   b.radius_m = c.table("bit").real("radius_m");
-  b.specific_energy_Pa = t.real("specific_energy_Pa");
-  b.ds_ratio = t.real("ds_ratio");
-  b.contact_strength_Pa = t.real("contact_strength_Pa");
-  b.wear_flat_m = t.real("wear_flat_m");
-  b.friction = t.real("friction");
-  b.gamma = t.real("gamma");
+  fill(t, ds::CuttingFrictionParams::descriptor(), b);
   // law = "map" keeps these as its analytical reference, rate-dependent.
-  const bool rate = t.str("law") != "detournay";
-  b.rate_sensitivity = rate ? t.real("rate_sensitivity") : 0.0;
-  b.reference_rpm = t.real("reference_rpm");
-  b.regularisation_rad_s = t.str("stick") == "event" ? 0.0 : t.real("regularisation_rad_s");
-  b.mobilisation_doc_m = t.real("mobilisation_doc_m");
+  if (t.str("law") == "detournay") b.rate_sensitivity = 0.0;
+  if (t.str("stick") == "event") b.regularisation_rad_s = 0.0;
   return b;
 }
 

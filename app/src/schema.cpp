@@ -1,9 +1,9 @@
 // Case-file schema: field builders, range texts, the registry and its markdown reference
 // (docs/CASES.md is the output of SchemaRegistry::markdown(), printed by `drillsim schema`).
 #include "drillsim/app/schema.hpp"
+#include "drillsim/params/descriptor.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -14,17 +14,7 @@ namespace drillsim::app {
 // ---------------------------------------------------------------------------------------------
 // Formatting
 
-std::string format_number(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  if (v == 0.0) return "0";
-  if (v == std::floor(v) && std::fabs(v) < 1e15) {
-    return std::to_string(static_cast<long long>(v));
-  }
-  char buf[64];
-  auto res = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip representation
-  return std::string(buf, res.ptr);
-}
+std::string format_number(double v) { return params::format_number(v); }
 
 namespace {
 
@@ -48,22 +38,8 @@ std::string join(const std::vector<std::string>& items, const std::string& sep) 
   return out;
 }
 
-/// Range bound text; integer fields use the full long range for "unbounded".
-std::string bound_text(double x, bool integral) {
-  if (integral && std::fabs(x) >= 9.2e18) return x > 0 ? "inf" : "-inf";
-  return format_number(x);
-}
-
 std::string interval_text(double lo, double hi, bool lo_open, bool hi_open, bool integral) {
-  // Infinite ends are always shown open: infinities are never accepted.
-  const bool lo_inf = std::isinf(lo) || (integral && lo <= -9.2e18);
-  const bool hi_inf = std::isinf(hi) || (integral && hi >= 9.2e18);
-  std::string out(1, lo_open || lo_inf ? '(' : '[');
-  out += bound_text(lo, integral);
-  out += ", ";
-  out += bound_text(hi, integral);
-  out += hi_open || hi_inf ? ')' : ']';
-  return out;
+  return params::Range{lo, hi, lo_open, hi_open}.text(integral);
 }
 
 }  // namespace

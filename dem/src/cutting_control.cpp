@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <utility>
+#include <vector>
 
 namespace drillsim::dem {
 
@@ -24,20 +26,44 @@ void CuttingSpeed::validate(const std::string& pre) const {
   require_range(pre + "value (m/s)", value(), 1e-6, 50.0);
 }
 
-void CuttingRateModel::validate(const std::string& pre) const {
-  require_positive(pre + "reference_speed_m_s", reference_speed_m_s);
-  require_finite(pre + "bond_strength_slope_s_m", bond_strength_slope_s_m);
-  require_positive(pre + "yield_overlap_ref_m", yield_overlap_ref_m);
-  require_finite(pre + "yield_overlap_slope_s", yield_overlap_slope_s);
+const params::Descriptor<CuttingRateModel>& CuttingRateModel::descriptor() {
+  using P = CuttingRateModel;
+  using K = RateModel;
+  static const params::Descriptor<P> d{
+      "rate.",
+      {params::enumeration<&P::kind>(
+           "rate_model", "none", std::vector<std::pair<std::string, K>>{{"none", K::None}, {"C", K::BondStrength}, {"D", K::YieldOverlap}},
+           "rate dependency (seed 3.4): none; C: sigma_c(v) linear in v; D: delta_p(v) linear in v (needs elastoplastic)")
+           .named("kind"),
+       params::real<&P::reference_speed_m_s>("rate_reference_speed_m_s", "m/s", 1.0, 0, 1e3,
+                                             "reference speed v_ref of the rate model", true)
+           .named("reference_speed_m_s"),
+       params::real<&P::bond_strength_slope_s_m>("rate_tensile_strength_slope_s_m", "s/m", 0.0, -1e6, 1e6,
+                                                 "C: sigma_c(v) = sigma_c [1 + slope (v - v_ref)]")
+           .named("bond_strength_slope_s_m"),
+       params::real<&P::yield_overlap_slope_s>("rate_yield_overlap_slope_s", "s", 0.0, -1e3, 1e3,
+                                               "D: delta_p(v) = yield_overlap_m + slope (v - v_ref)")
+           .named("yield_overlap_slope_s")}};
+  return d;
 }
 
-const char* CuttingRateModel::name(Kind k) {
-  switch (k) {
-    case Kind::None: return "none";
-    case Kind::BondStrength: return "C";
-    case Kind::YieldOverlap: return "D";
+void CuttingRateModel::validate(const std::string& pre) const {
+  check_fields(*this, descriptor(), pre);
+  require_positive(pre + "yield_overlap_ref_m", yield_overlap_ref_m);
+}
+
+const char* CuttingRateModel::name(Kind k) { return rate_model_name(k).c_str(); }
+
+const std::string& rate_model_name(RateModel m) {
+  return params::enum_name(*CuttingRateModel::descriptor().find("rate_model"), static_cast<int>(m));
+}
+
+RateModel parse_rate_model(const std::string& name) {
+  try {
+    return params::parse_enum<RateModel>(*CuttingRateModel::descriptor().find("rate_model"), name, "rate.");
+  } catch (const params::FieldError& e) {
+    throw ParameterError(e.field(), e.value(), e.allowed(), "not a rate model: \"" + name + "\"", e.key());
   }
-  return "?";
 }
 
 RateFactors CuttingRateModel::factors(double v, double base_dp) const {

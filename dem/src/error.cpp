@@ -15,12 +15,9 @@ std::string parameter_message(const std::string& field, double value, const std:
 }
 
 ParameterError::ParameterError(std::string field, double value, const std::string& allowed,
-                               const std::string& detail)
-    : std::invalid_argument(parameter_message(field, value, allowed, detail)),
-      field_(std::move(field)),
-      value_(value),
-      allowed_(allowed),
-      detail_(detail) {}
+                               const std::string& detail, std::string key, std::optional<params::Range> range)
+    : params::FieldError(parameter_message(field, value, allowed, detail), field, value, allowed, detail,
+                         std::move(key), range) {}
 
 void require_finite(const std::string& field, double value) {
   if (!std::isfinite(value)) throw ParameterError(field, value, "a finite number");

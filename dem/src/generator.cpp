@@ -9,18 +9,52 @@
 
 namespace drillsim::dem {
 
+const params::Descriptor<SpecimenParams>& SpecimenParams::descriptor() {
+  using P = SpecimenParams;
+  using K = Distribution::Kind;
+  static const params::Descriptor<P> d{
+      "specimen.",
+      {params::real<&P::radius_m, &Distribution::mean>(
+           "radius_m", "m", 300e-6, 0, 0.1,
+           "mean particle radius R (Table 1: 300 um); if not given, dem.fidelity scales it (draft: x2)", true)
+           .named("radius_m.mean"),
+       params::real<&P::radius_m, &Distribution::spread>(
+           "radius_spread_m", "m", 75e-6, 0, 0.1,
+           "half-width (uniform) or standard deviation (normal) of R (Table 1: 75 um); scaled like radius_m")
+           .named("radius_m.spread"),
+       params::enumeration<&P::radius_m, &Distribution::kind>(
+           "radius_distribution", "uniform",
+           std::vector<std::pair<std::string, K>>{{"uniform", K::Uniform}, {"normal", K::Normal}, {"constant", K::Constant}},
+           "distribution of R (normal: cut at +-3 sd)")
+           .named("radius_m.kind"),
+       params::real<&P::density_kg_m3>("density_kg_m3", "kg/m3", 2630.0, 0, 3e4, "grain density rho (Table 1)", true),
+       // The standard fidelity's specimen: 25 x 50 mean diameters of Table 1 grains.
+       params::real<&P::width_m>("width_m", "m", 0.015, 0, 10.0,
+                                 "specimen width (if not given: dem.fidelity; draft 12 mm, standard 15 mm, fine 30 mm)", true),
+       params::real<&P::height_m>("height_m", "m", 0.030, 0, 10.0,
+                                  "specimen height (if not given: dem.fidelity; draft 24 mm, standard 30 mm, fine 60 mm)", true),
+       params::integer<&P::seed>("seed", 1, 0, 2147483647, "random seed of the packing, the bond strengths and alpha_f"),
+       params::real<&P::target_porosity>("target_porosity", "-", 0.0, 0, 0.95,
+                                         "0: the jammed packing's porosity; else a target in [0.10, 0.30] within porosity_tolerance"),
+       params::real<&P::porosity_tolerance>("porosity_tolerance", "-", 0.02, 0, 1, "allowed |porosity - target_porosity|", true),
+       params::real<&P::install_stress_Pa>("install_stress_Pa", "Pa", 1e6, 0, 1e9,
+                                           "isotropic packing stress at which bonds are installed", true),
+       params::real<&P::confining_pressure_Pa>("confining_pressure_Pa", "Pa", 0.0, 0, 1e9,
+                                               "pressure on the outer chain while the bonded specimen relaxes")},
+      [](P& p) {
+        Distribution& r = p.radius_m;
+        if (r.kind == K::Constant || r.spread == 0.0) r = Distribution::constant(r.mean);
+      }};
+  return d;
+}
+
 void SpecimenParams::validate(const std::string& pre) const {
-  require_positive(pre + "width_m", width_m);
-  require_positive(pre + "height_m", height_m);
+  check_fields(*this, descriptor(), pre);
   radius_m.validate_positive(pre + "radius_m");
-  require_positive(pre + "density_kg_m3", density_kg_m3);
   if (target_porosity != 0.0 && !(target_porosity >= 0.10 && target_porosity <= 0.30))
     throw ParameterError(pre + "target_porosity", target_porosity, "0 (jammed) or [0.10, 0.30]",
                          "a random packing of disks cannot be made denser than ~0.10 (hexagonal order gives "
                          "0.093) and is not jammed above ~0.2");
-  require_positive(pre + "porosity_tolerance", porosity_tolerance);
-  require_positive(pre + "install_stress_Pa", install_stress_Pa);
-  require_non_negative(pre + "confining_pressure_Pa", confining_pressure_Pa);
   if (threads < 1 || threads > 256) throw ParameterError(pre + "threads", threads, "[1, 256]");
   if (growth_steps < 100) throw ParameterError(pre + "growth_steps", static_cast<double>(growth_steps), ">= 100");
   require_positive(pre + "relax_speed_m_s", relax_speed_m_s);

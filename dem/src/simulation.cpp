@@ -12,16 +12,32 @@ namespace drillsim::dem {
 
 using detail::parallel_chunks;
 
+const params::Descriptor<SimulationParams>& SimulationParams::descriptor() {
+  using P = SimulationParams;
+  static const params::Descriptor<P> d{
+      "",
+      {params::real<&P::time_step_factor>("time_step_factor", "-", 0.2, 0, 1,
+                                          "dt = factor x critical step min sqrt(m/k) (if not given: dem.fidelity); above 1 is unstable",
+                                          true),
+       params::real<&P::time_step_s>("time_step_s", "s", 0.0, 0, 1.0,
+                                     "explicit dt (0: use time_step_factor); refused above the critical step"),
+       params::integer<&P::threads>("threads", 1, 1, 256,
+                                    "worker threads of one simulation (results are bitwise identical for any count); not given: "
+                                    "dem_cut, dem_ucs and dem_biaxial use the run's --threads, ensembles one simulation per thread"),
+       params::integer<&P::rolling_substeps>(
+           "rolling_substeps", 0, 0, 64,
+           "sub-steps of the rolling springs per step (multiple time stepping): 0 = automatic (dt from the "
+           "contact and bond springs, 2-3 sub-steps for Table 1), 1 = single rate (dt from the rolling springs "
+           "too, 2.5x smaller); docs/PERFORMANCE.md"),
+       params::real<&P::skin_ratio>("skin_ratio", "-", 0.25, 1e-3, 2.0, "Verlet skin / largest radius")}};
+  return d;
+}
+
 void SimulationParams::validate() const {
   contact.validate();
   require_finite("gravity_x_m_s2", gravity_x_m_s2);
   require_finite("gravity_y_m_s2", gravity_y_m_s2);
-  require_non_negative("time_step_s", time_step_s);
-  if (!(time_step_factor > 0.0 && time_step_factor <= 1.0))
-    throw ParameterError("time_step_factor", time_step_factor, "(0, 1]");
-  require_range("skin_ratio", skin_ratio, 1e-3, 2.0);
-  if (threads < 1 || threads > 256) throw ParameterError("threads", threads, "[1, 256]");
-  if (rolling_substeps < 0 || rolling_substeps > 64) throw ParameterError("rolling_substeps", rolling_substeps, "[0, 64]");
+  check_fields(*this, descriptor(), "");
 }
 
 Simulation::Impl::Impl(const SimulationParams& s) : prm(s) {

@@ -27,6 +27,28 @@ double smooth_sign(double x, double width, double* dfdx) {
   return t;
 }
 
+const params::Descriptor<CuttingFrictionParams>& CuttingFrictionParams::descriptor() {
+  using P = CuttingFrictionParams;
+  static const params::Descriptor<P> d{
+      "bit_rock.",
+      {params::real<&P::specific_energy_Pa>("specific_energy_Pa", "Pa", 100e6, 0, 1e10, "intrinsic specific energy epsilon",
+                                            true),
+       params::real<&P::ds_ratio>("ds_ratio", "-", 0.8, 0, 10.0,
+                                  "zeta = drilling strength / specific energy at reference speed", true),
+       params::real<&P::contact_strength_Pa>("contact_strength_Pa", "Pa", 60e6, 0, 1e10, "wear-flat contact strength sigma"),
+       params::real<&P::wear_flat_m>("wear_flat_m", "m", 0.0, 0, 0.05, "wear-flat length l (0 = sharp)"),
+       params::real<&P::friction>("friction", "-", 0.6, 0, 2.0, "wear-flat friction coefficient mu"),
+       params::real<&P::gamma>("gamma", "-", 1.0, 0, 5.0, "bit geometry factor gamma"),
+       params::real<&P::rate_sensitivity>("rate_sensitivity", "-", 0.3, 0, 1.0,
+                                          "beta in zeta(W) = zeta_ref [1 + beta (|W|/W_ref - 1)] (rate_dependent)", false,
+                                          true),
+       params::real<&P::reference_rpm>("reference_rpm", "rev/min", 60.0, 0, 1000.0, "reference speed W_ref", true),
+       params::real<&P::regularisation_rad_s>("regularisation_rad_s", "rad/s", 0.01, 0, 10.0,
+                                              "torque sign ~ tanh(W/W_eps); 0 = exact"),
+       params::real<&P::mobilisation_doc_m>("mobilisation_doc_m", "m", 1e-4, 0, 0.01, "depth per rev over which loads ramp in")}};
+  return d;
+}
+
 CuttingFrictionLaw::CuttingFrictionLaw(const CuttingFrictionParams& p, std::string name)
     : p_(p), name_(std::move(name)) {
   if (!(p.radius_m > 0) || !(p.specific_energy_Pa > 0) || !(p.ds_ratio > 0))
@@ -36,6 +58,7 @@ CuttingFrictionLaw::CuttingFrictionLaw(const CuttingFrictionParams& p, std::stri
   if (!(p.reference_rpm > 0)) throw std::invalid_argument("bit law: reference_rpm must be > 0");
   if (p.wear_flat_m < 0 || p.contact_strength_Pa < 0 || p.friction < 0 || p.gamma < 0)
     throw std::invalid_argument("bit law: wear flat, σ, μ, γ must be >= 0");
+  check_fields(p, CuttingFrictionParams::descriptor(), CuttingFrictionParams::descriptor().prefix);
 }
 
 double CuttingFrictionLaw::zeta(double omega, double* dzeta) const {

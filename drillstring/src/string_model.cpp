@@ -9,6 +9,8 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 namespace drillsim::ds {
 
@@ -24,6 +26,94 @@ double TopDrive::omega_rad_s() const { return rpm * 2.0 * M_PI / 60.0; }
 namespace {
 [[noreturn]] void bad(const std::string& what) { throw std::invalid_argument(what); }
 }  // namespace
+
+// The descriptor tables: case keys, units, case defaults, the allowed ranges validate() checks
+// and the one-line docs of docs/CASES.md.
+
+const params::Descriptor<Section>& Section::descriptor() {
+  using P = Section;
+  static const params::Descriptor<P> d{
+      "section.",
+      {params::text<&P::name>("name", "section", "label, e.g. drill pipe, HWDP, collars"),
+       params::real<&P::length_m>("length_m", "m", 100.0, 0, 2e4, "section length", true),
+       params::real<&P::od_m>("od_m", "m", 0.127, 0, 1.0, "outer diameter", true),
+       params::real<&P::id_m>("id_m", "m", 0.1086, 0, 1.0, "inner diameter (must be < od_m)"),
+       params::real<&P::youngs_modulus_Pa>("youngs_modulus_Pa", "Pa", 210e9, 1e9, 1e12, "Young's modulus E"),
+       params::real<&P::shear_modulus_Pa>("shear_modulus_Pa", "Pa", 80.8e9, 1e9, 1e12, "shear modulus G"),
+       params::real<&P::density_kg_m3>("density_kg_m3", "kg/m3", 7850.0, 0, 3e4, "material density", true),
+       params::real<&P::max_element_m>("max_element_m", "m", 10.0, 0, 1e3,
+                                       "largest element length (HFTO: keep BHA elements <= 1 m)", true),
+       params::real<&P::yield_strength_Pa>("yield_strength_Pa", "Pa", 517e6, 1e6, 1e10,
+                                           "minimum yield strength for the torsional yield check (default: API 5DP grade "
+                                           "E-75, 517 MPa; S-135: 931 MPa)")}};
+  return d;
+}
+
+const params::Descriptor<StringParams>& StringParams::descriptor() {
+  using P = StringParams;
+  static const params::Descriptor<P> d{
+      "string.",
+      {params::enumeration<&P::mass>(
+          "mass", "lumped", std::vector<std::pair<std::string, MassModel>>{{"lumped", MassModel::Lumped}, {"consistent", MassModel::Consistent}},
+          "element mass matrix: lumped (banded Jacobian) or consistent (dense)")}};
+  return d;
+}
+
+const params::Descriptor<TopDrive>& TopDrive::descriptor() {
+  using P = TopDrive;
+  static const params::Descriptor<P> d{
+      "top_drive.",
+      {params::enumeration<&P::mode>("mode", "pi",
+                                     std::vector<std::pair<std::string, TopMode>>{{"pi", TopMode::PI}, {"prescribed", TopMode::Prescribed}},
+                                     "speed control at the top"),
+       params::real<&P::rpm>("rpm", "rev/min", 120.0, 0, 1000.0, "reference (set-point) speed", true),
+       params::real<&P::inertia_kg_m2>("inertia_kg_m2", "kg m2", 500.0, 0, 1e5, "rotor inertia (pi mode)"),
+       params::real<&P::kp_N_m_s>("kp_N_m_s", "N m s/rad", 1000.0, 0, 1e7, "proportional gain (pi mode)"),
+       params::real<&P::ki_N_m>("ki_N_m", "N m/rad", 5000.0, 0, 1e8, "integral gain (pi mode)", true)}};
+  return d;
+}
+
+const params::Descriptor<Axial>& Axial::descriptor() {
+  using P = Axial;
+  using M = AxialMode;
+  static const params::Descriptor<P> d{
+      "axial.",
+      {params::enumeration<&P::mode>(
+           "mode", "constant_wob",
+           std::vector<std::pair<std::string, M>>{{"constant_wob", M::ConstantWob}, {"hook_load", M::HookLoad}, {"top_velocity", M::TopVelocity}},
+           "constant_wob: no axial DOFs; hook_load: force at the top set for wob_N; top_velocity: prescribed block speed"),
+       params::real<&P::wob_N>("wob_N", "N", 100e3, 0, 2e6, "weight on bit in steady drilling"),
+       params::real<&P::top_velocity_m_s>("top_velocity_m_s", "m/s", 0.003, 0, 1.0, "block speed (top_velocity mode)"),
+       params::real<&P::top_mass_kg>("top_mass_kg", "kg", 10e3, 0, 1e6, "travelling block + top drive (hook_load)"),
+       params::real<&P::gravity_m_s2>("gravity_m_s2", "m/s2", 9.81, 0, 20.0, "gravity (vertical well)"),
+       params::real<&P::mud_density_kg_m3>("mud_density_kg_m3", "kg/m3", 1200.0, 0, 3000.0, "mud density (buoyancy)")}};
+  return d;
+}
+
+const params::Descriptor<Bit>& Bit::descriptor() {
+  using P = Bit;
+  static const params::Descriptor<P> d{
+      "bit.",
+      {params::real<&P::radius_m>("radius_m", "m", 0.108, 0, 1.0, "bit radius (8.5 in bit: 0.108 m)", true),
+       params::real<&P::inertia_kg_m2>("inertia_kg_m2", "kg m2", 2.0, 0, 1e4, "bit inertia added at the bit node"),
+       params::real<&P::mass_kg>("mass_kg", "kg", 100.0, 0, 1e5, "bit mass added at the bit node"),
+       params::integer<&P::blades>("blades", 5, 1, 20, "number of blades (regenerative delay 2pi/N)")}};
+  return d;
+}
+
+const params::Descriptor<Damping>& Damping::descriptor() {
+  using P = Damping;
+  static const params::Descriptor<P> d{
+      "damping.",
+      {params::real_list<&P::torsional_ratios>("torsional_ratios", "-", {0.01}, 0, 1, 1, 1000,
+                                                "torsional modal damping ratios (last repeats); rayleigh uses the first"),
+       params::real_list<&P::axial_ratios>("axial_ratios", "-", {0.02}, 0, 1, 1, 1000, "axial modal damping ratios"),
+       params::real<&P::torsional_viscous_N_m_s>("torsional_viscous_N_m_s", "N m s/m", 0.0, 0, 1e4,
+                                                 "distributed mud damping per metre"),
+       params::real<&P::axial_viscous_N_s_m2>("axial_viscous_N_s_m2", "N s/m2", 0.0, 0, 1e5,
+                                              "distributed axial damping per metre")}};
+  return d;
+}
 
 void validate(const StringParams& p) {
   if (p.sections.empty()) bad("string: at least one section is needed");
@@ -49,6 +139,14 @@ void validate(const StringParams& p) {
   }
   if (!(p.bit.radius_m > 0)) bad("bit.radius_m must be > 0");
   if (p.bit.blades < 1) bad("bit.blades must be >= 1");
+  // The described ranges (after the checks above, whose messages say why).
+  for (std::size_t i = 0; i < p.sections.size(); ++i)
+    check_fields(p.sections[i], Section::descriptor(), "string.section[" + std::to_string(i) + "].");
+  check_fields(p, StringParams::descriptor(), StringParams::descriptor().prefix);
+  check_fields(p.top, TopDrive::descriptor(), TopDrive::descriptor().prefix);
+  check_fields(p.axial, Axial::descriptor(), Axial::descriptor().prefix);
+  check_fields(p.bit, Bit::descriptor(), Bit::descriptor().prefix);
+  check_fields(p.damping, Damping::descriptor(), Damping::descriptor().prefix);
 }
 
 double element_count(const Section& s) {

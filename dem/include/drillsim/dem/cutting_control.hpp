@@ -25,11 +25,15 @@ struct CuttingSpeed {
   static CuttingSpeed from_rpm(double rpm, double radius_m = 0.1) { return {0.0, rpm, radius_m}; }
 };
 
-/// Rate model of the cutting scene. The slopes are not given in the seed (its Fig. 9/12 show
+/// Rate-dependency strategy of seed §3.4: none, C (bond strengths linear in v), D (yield overlap
+/// linear in v); case names "none", "C", "D" (rate_model_name, parse_rate_model).
+enum class RateModel { None, BondStrength /* strategy C */, YieldOverlap /* strategy D */ };
+
+/// Rate model of the cutting scene (and of the lab scenes at their stated speed). The slopes are not given in the seed (its Fig. 9/12 show
 /// only the outcome); the defaults give σ_c and δ_p ±25 % / ±50 % at 30/90 rpm about 60 rpm on
 /// the default 0.1 m track.
 struct CuttingRateModel {
-  enum class Kind { None, BondStrength /* strategy C */, YieldOverlap /* strategy D */ };
+  using Kind = RateModel;
   Kind kind = Kind::None;
   double reference_speed_m_s = 0.2 * 3.14159265358979323846;  ///< v_ref (60 rpm at 0.1 m); > 0
   /// C: σ_c(v)/σ_c = 1 + c_σ (v − v_ref) for every bond's normal (tensile) strength [1/(m/s)].
@@ -43,7 +47,15 @@ struct CuttingRateModel {
   /// Throws ParameterError when the linear law leaves its positive range at v.
   RateFactors factors(double speed_m_s, double base_yield_overlap_m) const;
   static const char* name(Kind k);
+  /// The case-facing table (docs/DESIGN.md §7); yield_overlap_ref_m is the contact model's
+  /// yield_overlap_m and not a field of its own.
+  static const params::Descriptor<CuttingRateModel>& descriptor();
 };
+
+/// "none", "C", "D".
+const std::string& rate_model_name(RateModel m);
+/// The strategy a case name stands for; ParameterError naming the allowed names otherwise.
+RateModel parse_rate_model(const std::string& name);
 
 /// PID gains of the constant-force servo. With e = F_target − F̃n (F̃n the low-pass filtered
 /// axial force per unit length, N/m) the cutter's vertical velocity is

@@ -1,6 +1,9 @@
 #pragma once
 // Parameter validation for the DEM library. Every check names the field, the value and the
 // allowed range, so a case-file layer can pass the message straight to the user.
+#include "drillsim/params/descriptor.hpp"
+
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -11,22 +14,20 @@ inline constexpr double kDepth_m = 1.0;
 
 /// Thrown for invalid parameters (negative radius, zero stiffness, strengths of the wrong sign,
 /// Δt above the critical step, impossible porosity target, ...).
-class ParameterError : public std::invalid_argument {
+/// The field and the range are data (params::FieldError): a case layer maps field() (or key(),
+/// for a field of a descriptor table) to its own key without parsing the message.
+class ParameterError : public params::FieldError {
  public:
   ParameterError(std::string field, double value, const std::string& allowed,
-                 const std::string& detail = {});
-  const std::string& field() const { return field_; }
-  double value() const { return value_; }
-  const std::string& allowed() const { return allowed_; }  ///< "> 0", "[0, 1]", ...
-  const std::string& detail() const { return detail_; }    ///< "" or why
-  /// "allowed (detail)": what a case layer puts after its own field name.
-  std::string allowed_text() const { return detail_.empty() ? allowed_ : allowed_ + " (" + detail_ + ")"; }
-
- private:
-  std::string field_;
-  double value_;
-  std::string allowed_, detail_;
+                 const std::string& detail = {}, std::string key = {},
+                 std::optional<params::Range> range = std::nullopt);
 };
+
+/// The range checks of a descriptor table (params::check), throwing ParameterError.
+template <class S>
+void check_fields(const S& s, const params::Descriptor<S>& d, const std::string& prefix) {
+  params::check<ParameterError>(s, d, prefix);
+}
 
 /// Message "dem: field 'bond.modulus_Pa' = -1 is out of range: allowed > 0 (detail)".
 std::string parameter_message(const std::string& field, double value, const std::string& allowed,

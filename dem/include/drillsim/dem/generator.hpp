@@ -40,6 +40,10 @@ struct SpecimenParams {
   double relax_speed_m_s = 5e-3;        ///< settled when the largest speed is below this
   int group = 0;                        ///< group id given to every particle
   void validate(const std::string& prefix = "specimen.") const;
+  /// The case-facing table (docs/DESIGN.md §7): the grain fields (radius_m ... density_kg_m3,
+  /// the case's [rock]) first, then the specimen's. threads and the growth/relaxation numerics
+  /// are not case fields.
+  static const params::Descriptor<SpecimenParams>& descriptor();
 };
 
 struct GeneratedSpecimen {

@@ -38,6 +38,8 @@ struct LinearContactParams {
   double stiffness_ratio = 2.5;  ///< κ = kₙ/kₛ (Table 1: 2.5); > 0
   double friction = 0.7;         ///< μ between particles (Table 1: 0.7); ≥ 0
   void validate(const std::string& prefix = "contact.") const;
+  /// The case-facing table of the fields (docs/DESIGN.md §7): validate() checks its ranges.
+  static const params::Descriptor<LinearContactParams>& descriptor();
 };
 
 /// Elastoplastic normal particle portion (seed §3.4.2, Fig. 10–11, Eq. 3–4): a slider with
@@ -48,6 +50,8 @@ struct ElastoplasticParams {
   double yield_overlap_m = 2e-6;  ///< δ_p (seed: 2e-6 m reference value); > 0
   double hardening_ratio = 0.5;   ///< k_h/k_e; 0 ≤ ratio ≤ 1 (δ₀ ≥ 0 needs k_h ≤ k_e)
   void validate(const std::string& prefix = "elastoplastic.") const;
+  /// The case-facing table of the fields (docs/DESIGN.md §7): validate() checks its ranges.
+  static const params::Descriptor<ElastoplasticParams>& descriptor();
 };
 
 struct NormalResult {
@@ -120,6 +124,8 @@ struct RollingParams {
       Distribution::normal(0.25 * std::numbers::pi / 180.0, 0.05 * std::numbers::pi / 180.0);
   double rolling_friction = 0.1;  ///< μ_r (Linear); ≥ 0
   void validate(const std::string& prefix = "rolling.") const;
+  /// The case-facing table of the fields (docs/DESIGN.md §7): validate() checks its ranges.
+  static const params::Descriptor<RollingParams>& descriptor();
 };
 
 struct RollingResult {
@@ -151,6 +157,8 @@ struct DampingParams {
   /// e = exp(−ζπ/√(1−ζ²)) holds exactly only without the clip.
   bool no_tension = false;
   void validate(const std::string& prefix = "damping.") const;
+  /// The case-facing table of the fields (docs/DESIGN.md §7): validate() checks its ranges.
+  static const params::Descriptor<DampingParams>& descriptor();
 };
 
 inline double dashpot_coefficient(double zeta, double m_eff, double k) { return 2.0 * zeta * std::sqrt(m_eff * k); }
@@ -183,6 +191,8 @@ struct BondParams {
   /// Bonds are installed between pairs whose gap is below this fraction of min(R_A,R_B).
   double install_gap_ratio = 0.01;
   void validate(const std::string& prefix = "bond.") const;
+  /// The case-facing table of the fields (docs/DESIGN.md §7): validate() checks its ranges.
+  static const params::Descriptor<BondParams>& descriptor();
 };
 
 /// Derived constants of one bond, fixed at installation.

@@ -44,6 +44,9 @@ struct SimulationParams {
   std::uint64_t seed = 1;         ///< bond strengths and per-contact α_f
   bool track_energy = true;       ///< dissipation/work bookkeeping (costs a little per contact)
   void validate() const;
+  /// The case-facing table of the numerics (docs/DESIGN.md §7); the contact model, gravity,
+  /// seed and bookkeeping switches are not in it.
+  static const params::Descriptor<SimulationParams>& descriptor();
 };
 
 /// Energy account [J]. balance() = kinetic + elastic + potential + dissipated − work_in stays

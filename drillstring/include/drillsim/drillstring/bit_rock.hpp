@@ -2,6 +2,8 @@
 // Bit–rock interaction laws: (Ω_bit, depth of cut per revolution d) → (TOB, WOB) with their
 // first derivatives. The drill-string model calls them through BitRockLaw only; the map-based
 // law of coupling/ plugs in the same way.
+#include "drillsim/drillstring/error.hpp"
+
 #include <memory>
 #include <string>
 
@@ -67,6 +69,9 @@ struct CuttingFrictionParams {
   double reference_rpm = 60.0;         ///< Ω_ref in rev/min
   double regularisation_rad_s = 0.01;  ///< torque sign ~ tanh(Ω/Ω_ε); 0 = exact sign
   double mobilisation_doc_m = 1e-4;    ///< depth per rev over which d→0 loads ramp in smoothly
+  /// The case-facing table (docs/DESIGN.md §7; radius_m is the bit's and not in it); the
+  /// law's constructor checks its ranges.
+  static const params::Descriptor<CuttingFrictionParams>& descriptor();
 };
 
 class CuttingFrictionLaw : public BitRockLaw {

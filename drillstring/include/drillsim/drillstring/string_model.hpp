@@ -4,6 +4,8 @@
 // torsion positive in the drilling direction, axial positive downhole. SI units throughout.
 // Bar elements: k = GJ/L (torsion), EA/L (axial); lumped mass ρJL/2, ρAL/2 per end, or the
 // consistent mass ρJL/6·[2 1; 1 2] (e.g. Cook et al., Concepts and Applications of FEA, §2.3).
+#include "drillsim/drillstring/error.hpp"
+
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
 
@@ -25,6 +27,8 @@ struct Section {
   double max_element_m = 10.0;  ///< largest element length in this section
   double yield_strength_Pa = 517e6;  ///< minimum yield strength (API 5DP grade E-75)
 
+  /// The case-facing table (docs/DESIGN.md §7); validate() checks its ranges.
+  static const params::Descriptor<Section>& descriptor();
   double polar_moment_m4() const;  ///< J = π(OD⁴ − ID⁴)/32
   double area_m2() const;          ///< A = π(OD² − ID²)/4
   /// Torque at which the outer fibre yields in pure torsion: τ_y J / (OD/2) with the von Mises
@@ -44,6 +48,8 @@ struct TopDrive {
   double inertia_kg_m2 = 500.0;  ///< top-drive rotor inertia (PI mode)
   double kp_N_m_s = 1000.0;      ///< proportional gain [N·m/(rad/s)]
   double ki_N_m = 5000.0;        ///< integral gain [N·m/rad]
+  /// The case-facing table (docs/DESIGN.md §7); validate() checks its ranges.
+  static const params::Descriptor<TopDrive>& descriptor();
   double omega_rad_s() const;
 };
 
@@ -54,6 +60,8 @@ struct Axial {
   double top_mass_kg = 10e3;       ///< HookLoad: travelling block + top drive mass
   double gravity_m_s2 = 9.81;
   double mud_density_kg_m3 = 1200.0;  ///< buoyancy of the string (vertical well)
+  /// The case-facing table (docs/DESIGN.md §7); validate() checks its ranges.
+  static const params::Descriptor<Axial>& descriptor();
 };
 
 struct Bit {
@@ -61,6 +69,8 @@ struct Bit {
   double inertia_kg_m2 = 2.0;   ///< added at the bit node
   double mass_kg = 100.0;
   int blades = 5;
+  /// The case-facing table (docs/DESIGN.md §7); validate() checks its ranges.
+  static const params::Descriptor<Bit>& descriptor();
 };
 
 struct Damping {
@@ -69,6 +79,8 @@ struct Damping {
   std::vector<double> axial_ratios{0.02};
   double torsional_viscous_N_m_s = 0.0;  ///< distributed, per metre and per rad/s [N·m·s/m]
   double axial_viscous_N_s_m2 = 0.0;     ///< distributed, per metre and per m/s [N·s/m²]
+  /// The case-facing table (docs/DESIGN.md §7); validate() checks its ranges.
+  static const params::Descriptor<Damping>& descriptor();
 };
 
 struct StringParams {
@@ -78,6 +90,8 @@ struct StringParams {
   Axial axial;
   Bit bit;
   Damping damping;
+  /// The case-facing table of the string's own fields (the element mass), docs/DESIGN.md §7.
+  static const params::Descriptor<StringParams>& descriptor();
 };
 
 /// Elements of a section: ⌈length / max_element⌉ (at least 1), as a double so that a count
@@ -88,7 +102,8 @@ double element_count(const Section& s);
 inline constexpr double kMaxNodes = 2.0e8;
 
 /// Validate geometry and physical ranges (and the node count against kMaxNodes); throws
-/// std::invalid_argument naming the item.
+/// std::invalid_argument naming the item (ParameterError for a field outside its described
+/// range).
 void validate(const StringParams& p);
 
 /// One bar (torsional or axial) discretised: full node set 0..N (N = bit).
