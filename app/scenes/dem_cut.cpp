@@ -4,6 +4,7 @@
 #include "coupling_case.hpp"
 #include "dem_case.hpp"
 #include "dem_cut_setup.hpp"
+#include "drillsim/app/described.hpp"
 #include "dem_snapshots.hpp"
 #include "dem_specimen.hpp"
 #include "drillsim/app/run.hpp"
@@ -28,14 +29,13 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 void register_dem_cut_table(SchemaRegistry& r) {
   const dem::CuttingParams d;  // library defaults
-  const dem::ServoGains g;
   r.add_table(
       {"cut",
        "Single PDC cutter (dem_cut, seed 3.1 Fig. 6): geometry, kinematics, axial control, hydrostatic "
        "pressure, steady window and cutter-frame field grids. The rate model is [rock].rate_model, "
        "evaluated at the cutting speed every step.",
        false, 0, 1,
-       {real("diameter_m", "m", 16e-3, 1e-3, 0.1, "cutter diameter D (seed 2.2: 16 mm)"),
+       join_fields({{real("diameter_m", "m", 16e-3, 1e-3, 0.1, "cutter diameter D (seed 2.2: 16 mm)"),
         real("length_m", "m", 8e-3, 1e-3, 0.1, "cutter body length behind the face (2D section)"),
         real("back_rake_deg", "deg", 20.0, 1.0, 45.0, "back rake angle theta (seed 2.2: 20 deg)"),
         choice("variant", "chamfered", {"sharp", "chamfered", "dull"},
@@ -54,13 +54,7 @@ void register_dem_cut_table(SchemaRegistry& r) {
                "axial control: constant depth of cut, or constant Fn through the PID servo (seed 4.2)"),
         real("doc_m", "m", 1.5e-3, 0, 0.1, "depth of cut (constant_doc; start depth of constant_force)", true),
         real("force_N_m", "N/m", 0.0, 0, 1e12, "target normal force per unit length (constant_force; > 0 there)"),
-        real("servo_kp", "m/s per N/m", g.kp, 0, 1, "servo proportional gain (at servo_reference_speed_m_s)"),
-        real("servo_ki", "m/s2 per N/m", g.ki, 0, 1e3, "servo integral gain"),
-        real("servo_kd", "m per N/m", g.kd, 0, 1, "servo derivative gain (on the measurement)"),
-        real("servo_filter_time_s", "s", g.filter_time_s, 0, 1, "low-pass time constant on Fn (0 = raw)"),
-        real("servo_max_speed_m_s", "m/s", g.max_speed_m_s, 0, 100, "vertical cutter speed limit", true),
-        real("servo_reference_speed_m_s", "m/s", g.reference_speed_m_s, 0, 100,
-             "speed the gains hold at (scaled with the cutting speed; 0 = no scaling)"),
+        }, fields_of(dem::ServoGains::descriptor()), {
         real("pressure_Pa", "Pa", d.pressure_Pa, 0, 1e9,
              "hydrostatic pressure on the free rock surface (3000 psi = 20.68 MPa)"),
         boolean("clamp_to_walls", false,
@@ -70,25 +64,7 @@ void register_dem_cut_table(SchemaRegistry& r) {
                "finite_block: the seed's block, the cutter travels through it; conveyor: rock recycled (fresh tiles "
                "ahead, slabs deleted behind), so a cut runs at constant grain count for any length "
                "(docs/STEADY_CUTTING.md)"),
-        boolean("cuttings_removal", false,
-                "remove separated clusters (no intact-bond path to the block) once they rise cuttings_height_m above "
-                "the top surface or lie cuttings_behind_m behind the cutter in the groove"),
-        real("cuttings_height_m", "m", 0.0, 0, 1, "cuttings removal: height above the top surface (0 = one DOC)"),
-        real("cuttings_behind_m", "m", 0.0, 0, 1,
-             "cuttings removal: distance behind the cutter's rear at the surface (0 = two grain diameters)"),
-        integer("cuttings_check_every_steps", 0, 0, 100000000,
-                "steps between removal and recycling checks (0 = sample_every_steps)"),
-        real("conveyor_tile_m", "m", d.conveyor.tile_length_m, 0, 1,
-             "conveyor: length of a fresh tile (>= 4 grain diameters)"),
-        real("conveyor_ribbon_m", "m", d.conveyor.ribbon_length_m, 0, 10,
-             "conveyor: tiles are cut in order from generated ribbons this long (>= 2 tiles); one generated join per ribbon"),
-        real("conveyor_behind_m", "m", 0.0, 0, 1, "conveyor: rock kept behind the tip (0 = max(3 DOC, 8 grain diameters))"),
-        real("conveyor_ahead_m", "m", 0.0, 0, 1,
-             "conveyor: rock kept ahead of the cutter face (0 = specimen width - conveyor_behind_m)"),
-        real("conveyor_max_growth", "-", d.conveyor.max_growth, 1.05, 10,
-             "conveyor: the run stops (failed, results kept) when the grains exceed this x (start + two tiles)"),
-        integer("conveyor_bond_delay_steps", static_cast<long>(d.conveyor.bond_delay_steps), 1, 100000000,
-                "conveyor: steps between placing a tile and bonding it to the block (the pressure closes the join first)"),
+        }, fields_of(dem::CuttingsRemovalParams::descriptor()), fields_of(dem::ConveyorParams::descriptor()), {
         boolean("allow_shallow_cut", false,
                 "run a depth of cut below two mean particle diameters (with a resolution warning) instead of refusing it"),
         real("cut_length_m", "m", d.cut_length_m, 0, 10, "cutter travel (0: from duration_s)"),
@@ -96,23 +72,7 @@ void register_dem_cut_table(SchemaRegistry& r) {
         real("start_gap_m", "m", 0.0, 0, 0.1, "gap cutter to rock at the start (0 = mean radius)"),
         integer("sample_every_steps", static_cast<long>(d.sample_every), 1, 100000000,
                 "DEM steps per row of the force series (interval means)"),
-        choice("steady_method", "running_mean", {"running_mean", "mser", "skip"},
-               "steady-window detection after the skip (see dem/cutting_stats.hpp)"),
-        real("steady_skip_depths", "-", d.steady.skip_depths, 0, 1e3, "transient skipped, in depths of cut"),
-        real("steady_skip_m", "m", 0.0, 0, 10, "transient skipped as a travel (> 0 overrides steady_skip_depths)"),
-        real("steady_start_m", "m", -1.0, -1, 10, "user window start (travel; both start and end >= 0 override)"),
-        real("steady_end_m", "m", -1.0, -1, 10, "user window end (travel)"),
-        integer("steady_min_samples", static_cast<long>(d.steady.min_samples), 2, 100000000,
-                "fewer samples in the window: flagged not usable"),
-        boolean("fields", true, "accumulate cutter-frame field grids (seed Fig. 8, 13)"),
-        real("field_x_min_m", "m", d.fields.x_min_m, -1, 1, "field grid, cutter frame: x min"),
-        real("field_x_max_m", "m", d.fields.x_max_m, -1, 1, "field grid: x max"),
-        real("field_y_min_m", "m", d.fields.y_min_m, -1, 1, "field grid: y min"),
-        real("field_y_max_m", "m", d.fields.y_max_m, -1, 1, "field grid: y max"),
-        integer("field_nx", static_cast<long>(d.fields.nx), 1, 2000, "field grid cells along x"),
-        integer("field_ny", static_cast<long>(d.fields.ny), 1, 2000, "field grid cells along y"),
-        integer("field_sample_every_steps", static_cast<long>(d.fields.sample_every), 1, 100000000,
-                "DEM steps between field samples"),
+        }, fields_of(dem::SteadyWindowParams::descriptor()), fields_of(dem::FieldGridParams::descriptor()), {
         integer("min_chip_particles", static_cast<long>(d.min_chip_particles), 2, 1000000,
                 "bonded clusters from this size are chips"),
         integer("settle_max_steps", static_cast<long>(d.settle_max_steps), 0, 100000000,
@@ -120,10 +80,11 @@ void register_dem_cut_table(SchemaRegistry& r) {
         integer("settle_final_steps", static_cast<long>(d.settle_final_steps), 0, 100000000,
                 "then undamped settling steps (walls regain friction)"),
         integer("pressure_redetect_every_steps", static_cast<long>(d.pressure_redetect_every), 1, 1000000,
-                "steps between surface-chain detections of the pressure boundary")}});
+                "steps between surface-chain detections of the pressure boundary")}})});
 }
 
-/// Engine field → [cut] field (validate() prefixes of dem/cutting*.hpp).
+/// Engine field → [cut] field for the parts of the cut whose structs publish no descriptor
+/// (validate() prefixes of dem/cutting*.hpp); the described ones map through their tables.
 const std::map<std::string, std::string>& cut_field_map() {
   static const std::map<std::string, std::string> m{
       {"cutter.diameter_m", "diameter_m"},
@@ -140,38 +101,27 @@ const std::map<std::string, std::string>& cut_field_map() {
       {"speed_m_s", "speed_m_s"},
       {"depth_of_cut_m", "doc_m"},
       {"target_force_N_m", "force_N_m"},
-      {"servo.kp", "servo_kp"},
-      {"servo.ki", "servo_ki"},
-      {"servo.kd", "servo_kd"},
-      {"servo.filter_time_s", "servo_filter_time_s"},
-      {"servo.max_speed_m_s", "servo_max_speed_m_s"},
-      {"servo.reference_speed_m_s", "servo_reference_speed_m_s"},
       {"pressure_Pa", "pressure_Pa"},
       {"cut_length_m", "cut_length_m"},
       {"start_gap_m", "start_gap_m"},
       {"sample_every", "sample_every_steps"},
-      {"steady.skip_depths", "steady_skip_depths"},
-      {"steady.skip_distance_m", "steady_skip_m"},
-      {"steady.user_start_m", "steady_start_m"},
-      {"steady.user_end_m", "steady_end_m"},
-      {"fields.x_max_m", "field_x_max_m"},
-      {"fields.y_max_m", "field_y_max_m"},
-      {"fields.nx", "field_nx"},
-      {"fields.ny", "field_ny"},
       {"min_chip_particles", "min_chip_particles"},
-      {"cuttings.height_above_surface_m", "cuttings_height_m"},
-      {"cuttings.distance_behind_m", "cuttings_behind_m"},
-      {"conveyor.tile_length_m", "conveyor_tile_m"},
-      {"conveyor.behind_m", "conveyor_behind_m"},
-      {"conveyor.ahead_m", "conveyor_ahead_m"},
-      {"conveyor.bond_delay_steps", "conveyor_bond_delay_steps"},
-      {"conveyor.ribbon_length_m", "conveyor_ribbon_m"},
-      {"conveyor.max_growth", "conveyor_max_growth"},
   };
   return m;
 }
 
+template <class S>
+void fail_if_described(const CaseTable& t, const params::Descriptor<S>& d, const dem::ParameterError& e) {
+  if (const params::Field<S>* f = described_field(d, e)) t.fail(f->key, e.allowed_text());
+}
+
 [[noreturn]] void throw_cut_error(const Case& c, const dem::ParameterError& e) {
+  const CaseTable& t = c.table("cut");
+  fail_if_described(t, dem::ServoGains::descriptor(), e);
+  fail_if_described(t, dem::SteadyWindowParams::descriptor(), e);
+  fail_if_described(t, dem::FieldGridParams::descriptor(), e);
+  fail_if_described(t, dem::CuttingsRemovalParams::descriptor(), e);
+  fail_if_described(t, dem::ConveyorParams::descriptor(), e);
   const auto it = cut_field_map().find(e.field());
   if (it != cut_field_map().end()) c.table("cut").fail(it->second, e.allowed_text());
   throw_input_error(c, e);  // [rock]/[dem] fields, or the engine's message
@@ -253,12 +203,7 @@ CutSetup cut_setup(const Case& c) {
   p.depth_of_cut_m = t.real("doc_m");
   p.target_force_N_m = t.real("force_N_m");
   if (force && !(p.target_force_N_m > 0)) t.fail("force_N_m", "> 0 in mode constant_force [N/m]", "target Fn per unit length");
-  p.servo.kp = t.real("servo_kp");
-  p.servo.ki = t.real("servo_ki");
-  p.servo.kd = t.real("servo_kd");
-  p.servo.filter_time_s = t.real("servo_filter_time_s");
-  p.servo.max_speed_m_s = t.real("servo_max_speed_m_s");
-  p.servo.reference_speed_m_s = t.real("servo_reference_speed_m_s");
+  fill(t, dem::ServoGains::descriptor(), p.servo);
   p.rate = dem_cut_rate_choice(c, cs.dem, "", "rock.rate_model").model;
   p.pressure_Pa = t.real("pressure_Pa");
   p.pressure_redetect_every = static_cast<std::size_t>(t.integer("pressure_redetect_every_steps"));
@@ -269,14 +214,7 @@ CutSetup cut_setup(const Case& c) {
   if (!(p.cut_length_m > 0)) t.fail("cut_length_m", "> 0 [m] (or duration_s > 0)", "cutter travel");
   p.start_gap_m = t.real("start_gap_m");
   p.sample_every = static_cast<std::size_t>(t.integer("sample_every_steps"));
-  const std::string sm = t.str("steady_method");
-  p.steady.method = sm == "mser" ? dem::SteadyWindowParams::Method::Mser
-                    : sm == "skip" ? dem::SteadyWindowParams::Method::Skip
-                                   : dem::SteadyWindowParams::Method::RunningMean;
-  p.steady.skip_depths = t.real("steady_skip_depths");
-  p.steady.skip_distance_m = t.real("steady_skip_m");
-  p.steady.user_start_m = t.real("steady_start_m");
-  p.steady.user_end_m = t.real("steady_end_m");
+  fill(t, dem::SteadyWindowParams::descriptor(), p.steady);
   if ((p.steady.user_start_m >= 0) != (p.steady.user_end_m >= 0))
     t.fail(p.steady.user_start_m >= 0 ? "steady_end_m" : "steady_start_m", ">= 0 together with the other window end [m]");
   if (p.steady.user() && !(p.steady.user_end_m > p.steady.user_start_m))
@@ -293,35 +231,19 @@ CutSetup cut_setup(const Case& c) {
              "a transient shorter than cut_length_m = " + format_number(p.cut_length_m) + " [m]",
              "the skipped transient (" + format_number(skip) + " m) would leave no steady window");
   }
-  p.steady.min_samples = static_cast<std::size_t>(t.integer("steady_min_samples"));
-  p.fields.enabled = t.boolean("fields");
-  p.fields.x_min_m = t.real("field_x_min_m");
-  p.fields.x_max_m = t.real("field_x_max_m");
-  p.fields.y_min_m = t.real("field_y_min_m");
-  p.fields.y_max_m = t.real("field_y_max_m");
+  fill(t, dem::FieldGridParams::descriptor(), p.fields);
   if (!(p.fields.x_max_m > p.fields.x_min_m)) t.fail("field_x_max_m", "> field_x_min_m = " + format_number(p.fields.x_min_m) + " [m]");
   if (!(p.fields.y_max_m > p.fields.y_min_m)) t.fail("field_y_max_m", "> field_y_min_m = " + format_number(p.fields.y_min_m) + " [m]");
-  p.fields.nx = static_cast<std::size_t>(t.integer("field_nx"));
-  p.fields.ny = static_cast<std::size_t>(t.integer("field_ny"));
-  p.fields.sample_every = static_cast<std::size_t>(t.integer("field_sample_every_steps"));
   p.min_chip_particles = static_cast<std::size_t>(t.integer("min_chip_particles"));
   p.settle_max_steps = static_cast<std::size_t>(t.integer("settle_max_steps"));
   p.settle_final_steps = static_cast<std::size_t>(t.integer("settle_final_steps"));
-  p.cuttings.enabled = t.boolean("cuttings_removal");
-  p.cuttings.height_above_surface_m = t.real("cuttings_height_m");
-  p.cuttings.distance_behind_m = t.real("cuttings_behind_m");
-  p.cuttings.check_every = static_cast<std::size_t>(t.integer("cuttings_check_every_steps"));
+  fill(t, dem::CuttingsRemovalParams::descriptor(), p.cuttings);
+  fill(t, dem::ConveyorParams::descriptor(), p.conveyor);
   p.conveyor.enabled = t.str("domain") == "conveyor";
-  p.conveyor.tile_length_m = t.real("conveyor_tile_m");
-  p.conveyor.behind_m = t.real("conveyor_behind_m");
-  p.conveyor.ahead_m = t.real("conveyor_ahead_m");
-  p.conveyor.bond_delay_steps = static_cast<std::size_t>(t.integer("conveyor_bond_delay_steps"));
   p.conveyor.tile = cs.dem.specimen;  // same grains, porosity, height and confining pressure
   if (p.conveyor.enabled && !p.cuttings.enabled)
     t.fail("cuttings_removal", "true with domain = \"conveyor\"",
            "without it the crushed rock piles up ahead of the cutter and the grain count grows without bound");
-  p.conveyor.ribbon_length_m = t.real("conveyor_ribbon_m");
-  p.conveyor.max_growth = t.real("conveyor_max_growth");
   const double tile_min = 8.0 * cs.dem.specimen.radius_m.mean;
   if (p.conveyor.enabled && !(p.conveyor.tile_length_m >= tile_min))
     t.fail("conveyor_tile_m", ">= 4 mean grain diameters = " + format_number(tile_min) + " [m]",

@@ -1,7 +1,8 @@
-// Case-file tables of the DEM scenes and their conversion to dem/ parameter structs.
-// Defaults are the seed paper's Table 1 (Danby marble); the "±" of Table 1 is read as the
-// half-width of a uniform radius distribution (seed §3.4.2: "a uniform distribution") and as
-// one standard deviation (cut at ±3 sd) for the bond strengths and α_f, as the engine does.
+// Case-file tables of the DEM scenes and their conversion to dem/ parameter structs, both
+// through the structs' descriptors (docs/DESIGN.md §7). Their defaults are the seed paper's
+// Table 1 (Danby marble); the "±" of Table 1 is read as the half-width of a uniform radius
+// distribution (seed §3.4.2: "a uniform distribution") and as one standard deviation (cut at
+// ±3 sd) for the bond strengths and α_f, as the engine does.
 #include "dem_case.hpp"
 #include "dem_specimen.hpp"
 #include "drillsim/app/described.hpp"

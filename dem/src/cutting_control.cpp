@@ -82,6 +82,27 @@ RateFactors CuttingRateModel::factors(double v, double base_dp) const {
   return rate_factors(r, v);
 }
 
+const params::Descriptor<ServoGains>& ServoGains::descriptor() {
+  using P = ServoGains;
+  const P d0;
+  static const params::Descriptor<P> d{
+      "servo.",
+      {params::real<&P::kp>("servo_kp", "m/s per N/m", d0.kp, 0, 1, "servo proportional gain (at servo_reference_speed_m_s)")
+           .named("kp"),
+       params::real<&P::ki>("servo_ki", "m/s2 per N/m", d0.ki, 0, 1e3, "servo integral gain").named("ki"),
+       params::real<&P::kd>("servo_kd", "m per N/m", d0.kd, 0, 1, "servo derivative gain (on the measurement)").named("kd"),
+       params::real<&P::filter_time_s>("servo_filter_time_s", "s", d0.filter_time_s, 0, 1,
+                                       "low-pass time constant on Fn (0 = raw)")
+           .named("filter_time_s"),
+       params::real<&P::max_speed_m_s>("servo_max_speed_m_s", "m/s", d0.max_speed_m_s, 0, 100, "vertical cutter speed limit",
+                                       true)
+           .named("max_speed_m_s"),
+       params::real<&P::reference_speed_m_s>("servo_reference_speed_m_s", "m/s", d0.reference_speed_m_s, 0, 100,
+                                             "speed the gains hold at (scaled with the cutting speed; 0 = no scaling)")
+           .named("reference_speed_m_s")}};
+  return d;
+}
+
 void ServoGains::validate(const std::string& pre) const {
   require_non_negative(pre + "kp", kp);
   require_non_negative(pre + "ki", ki);

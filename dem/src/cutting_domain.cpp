@@ -13,12 +13,67 @@
 
 namespace drillsim::dem {
 
+const params::Descriptor<CuttingsRemovalParams>& CuttingsRemovalParams::descriptor() {
+  using P = CuttingsRemovalParams;
+  const P d0;
+  static const params::Descriptor<P> d{
+      "cuttings.",
+      {params::boolean<&P::enabled>("cuttings_removal", d0.enabled,
+                                    "remove separated clusters (no intact-bond path to the block) once they rise "
+                                    "cuttings_height_m above the top surface or lie cuttings_behind_m behind the cutter in "
+                                    "the groove")
+           .named("enabled"),
+       params::real<&P::height_above_surface_m>("cuttings_height_m", "m", d0.height_above_surface_m, 0, 1,
+                                                "cuttings removal: height above the top surface (0 = one DOC)")
+           .named("height_above_surface_m"),
+       params::real<&P::distance_behind_m>(
+           "cuttings_behind_m", "m", d0.distance_behind_m, 0, 1,
+           "cuttings removal: distance behind the cutter's rear at the surface (0 = two grain diameters)")
+           .named("distance_behind_m"),
+       params::integer<&P::check_every>("cuttings_check_every_steps", static_cast<long>(d0.check_every), 0, 100000000,
+                                        "steps between removal and recycling checks (0 = sample_every_steps)")
+           .named("check_every")}};
+  return d;
+}
+
+const params::Descriptor<ConveyorParams>& ConveyorParams::descriptor() {
+  using P = ConveyorParams;
+  const P d0;
+  static const params::Descriptor<P> d{
+      "conveyor.",
+      {params::real<&P::tile_length_m>("conveyor_tile_m", "m", d0.tile_length_m, 0, 1,
+                                       "conveyor: length of a fresh tile (>= 4 grain diameters)")
+           .named("tile_length_m"),
+       params::real<&P::ribbon_length_m>(
+           "conveyor_ribbon_m", "m", d0.ribbon_length_m, 0, 10,
+           "conveyor: tiles are cut in order from generated ribbons this long (>= 2 tiles); one generated join per ribbon")
+           .named("ribbon_length_m"),
+       params::real<&P::behind_m>("conveyor_behind_m", "m", d0.behind_m, 0, 1,
+                                  "conveyor: rock kept behind the tip (0 = max(3 DOC, 8 grain diameters))")
+           .named("behind_m"),
+       params::real<&P::ahead_m>("conveyor_ahead_m", "m", d0.ahead_m, 0, 1,
+                                 "conveyor: rock kept ahead of the cutter face (0 = specimen width - conveyor_behind_m)")
+           .named("ahead_m"),
+       params::real<&P::max_growth>("conveyor_max_growth", "-", d0.max_growth, 1.05, 10,
+                                    "conveyor: the run stops (failed, results kept) when the grains exceed this x (start + "
+                                    "two tiles)")
+           .named("max_growth"),
+       params::integer<&P::bond_delay_steps>("conveyor_bond_delay_steps", static_cast<long>(d0.bond_delay_steps), 1,
+                                             100000000,
+                                             "conveyor: steps between placing a tile and bonding it to the block (the "
+                                             "pressure closes the join first)")
+           .named("bond_delay_steps")}};
+  return d;
+}
+
 void CuttingsRemovalParams::validate(const std::string& prefix) const {
+  check_fields(*this, descriptor(), prefix);
   require_non_negative(prefix + "height_above_surface_m", height_above_surface_m);
   require_non_negative(prefix + "distance_behind_m", distance_behind_m);
 }
 
 void ConveyorParams::validate(const std::string& prefix) const {
+  check_fields(*this, descriptor(), prefix);
   require_positive(prefix + "tile_length_m", tile_length_m);
   require_non_negative(prefix + "behind_m", behind_m);
   require_non_negative(prefix + "ahead_m", ahead_m);

@@ -11,7 +11,27 @@
 
 namespace drillsim::dem {
 
+const params::Descriptor<FieldGridParams>& FieldGridParams::descriptor() {
+  using P = FieldGridParams;
+  const P d0;
+  static const params::Descriptor<P> d{
+      "fields.",
+      {params::boolean<&P::enabled>("fields", d0.enabled, "accumulate cutter-frame field grids (seed Fig. 8, 13)")
+           .named("enabled"),
+       params::real<&P::x_min_m>("field_x_min_m", "m", d0.x_min_m, -1, 1, "field grid, cutter frame: x min").named("x_min_m"),
+       params::real<&P::x_max_m>("field_x_max_m", "m", d0.x_max_m, -1, 1, "field grid: x max").named("x_max_m"),
+       params::real<&P::y_min_m>("field_y_min_m", "m", d0.y_min_m, -1, 1, "field grid: y min").named("y_min_m"),
+       params::real<&P::y_max_m>("field_y_max_m", "m", d0.y_max_m, -1, 1, "field grid: y max").named("y_max_m"),
+       params::integer<&P::nx>("field_nx", static_cast<long>(d0.nx), 1, 2000, "field grid cells along x").named("nx"),
+       params::integer<&P::ny>("field_ny", static_cast<long>(d0.ny), 1, 2000, "field grid cells along y").named("ny"),
+       params::integer<&P::sample_every>("field_sample_every_steps", static_cast<long>(d0.sample_every), 1, 100000000,
+                                         "DEM steps between field samples")
+           .named("sample_every")}};
+  return d;
+}
+
 void FieldGridParams::validate(const std::string& pre) const {
+  check_fields(*this, descriptor(), pre);
   require_finite(pre + "x_min_m", x_min_m);
   require_finite(pre + "y_min_m", y_min_m);
   if (!(x_max_m > x_min_m)) throw ParameterError(pre + "x_max_m", x_max_m, "> x_min_m = " + std::to_string(x_min_m));

@@ -32,6 +32,9 @@ void CuttingParams::validate() const {
   require_positive("cut_length_m", cut_length_m);
   speed.validate("speed.");
   servo.validate("servo.");
+  // The described ranges hold for the gains as given; the servo's speed-scaled gains
+  // (ServoGains::at_speed) are checked by ServoGains::validate alone.
+  check_fields(servo, ServoGains::descriptor(), "servo.");
   if (control == AxialControl::ConstantForce) require_positive("target_force_N_m", target_force_N_m);
   rate.validate("rate.");
   if (rate.kind == CuttingRateModel::Kind::YieldOverlap && !sim.contact.elastoplastic.enabled)

@@ -180,7 +180,34 @@ std::size_t mser_truncation(std::span<const double> x, std::size_t batch) {
   return best * batch;
 }
 
+const params::Descriptor<SteadyWindowParams>& SteadyWindowParams::descriptor() {
+  using P = SteadyWindowParams;
+  using M = P::Method;
+  const P d0;
+  static const params::Descriptor<P> d{
+      "steady.",
+      {params::enumeration<&P::method>(
+           "steady_method", "running_mean",
+           std::vector<std::pair<std::string, M>>{{"running_mean", M::RunningMean}, {"mser", M::Mser}, {"skip", M::Skip}},
+           "steady-window detection after the skip (see dem/cutting_stats.hpp)")
+           .named("method"),
+       params::real<&P::skip_depths>("steady_skip_depths", "-", d0.skip_depths, 0, 1e3, "transient skipped, in depths of cut")
+           .named("skip_depths"),
+       params::real<&P::skip_distance_m>("steady_skip_m", "m", d0.skip_distance_m, 0, 10,
+                                         "transient skipped as a travel (> 0 overrides steady_skip_depths)")
+           .named("skip_distance_m"),
+       params::real<&P::user_start_m>("steady_start_m", "m", d0.user_start_m, -1, 10,
+                                      "user window start (travel; both start and end >= 0 override)")
+           .named("user_start_m"),
+       params::real<&P::user_end_m>("steady_end_m", "m", d0.user_end_m, -1, 10, "user window end (travel)").named("user_end_m"),
+       params::integer<&P::min_samples>("steady_min_samples", static_cast<long>(d0.min_samples), 2, 100000000,
+                                        "fewer samples in the window: flagged not usable")
+           .named("min_samples")}};
+  return d;
+}
+
 void SteadyWindowParams::validate(const std::string& pre) const {
+  check_fields(*this, descriptor(), pre);
   require_non_negative(pre + "skip_depths", skip_depths);
   require_non_negative(pre + "skip_distance_m", skip_distance_m);
   if (user_start_m >= 0.0 || user_end_m >= 0.0) {

@@ -33,7 +33,9 @@ const params::Descriptor<SpecimenParams>& SpecimenParams::descriptor() {
                                  "specimen width (if not given: dem.fidelity; draft 12 mm, standard 15 mm, fine 30 mm)", true),
        params::real<&P::height_m>("height_m", "m", 0.030, 0, 10.0,
                                   "specimen height (if not given: dem.fidelity; draft 24 mm, standard 30 mm, fine 60 mm)", true),
-       params::integer<&P::seed>("seed", 1, 0, 2147483647, "random seed of the packing, the bond strengths and alpha_f"),
+       // The engine takes any 64-bit seed (conveyor tiles hash theirs); the range is the case's.
+       params::integer<&P::seed>("seed", 1, 0, 2147483647, "random seed of the packing, the bond strengths and alpha_f")
+           .unchecked(),
        params::real<&P::target_porosity>("target_porosity", "-", 0.0, 0, 0.95,
                                          "0: the jammed packing's porosity; else a target in [0.10, 0.30] within porosity_tolerance"),
        params::real<&P::porosity_tolerance>("porosity_tolerance", "-", 0.02, 0, 1, "allowed |porosity - target_porosity|", true),

@@ -66,7 +66,9 @@ const params::Descriptor<TopDrive>& TopDrive::descriptor() {
       {params::enumeration<&P::mode>("mode", "pi",
                                      std::vector<std::pair<std::string, TopMode>>{{"pi", TopMode::PI}, {"prescribed", TopMode::Prescribed}},
                                      "speed control at the top"),
-       params::real<&P::rpm>("rpm", "rev/min", 120.0, 0, 1000.0, "reference (set-point) speed", true),
+       // The operating point (rpm here, wob_N and top_velocity_m_s of Axial): scenes set it from
+       // their own tables (bit_compare.rpm, the stability maps), so only the case checks its range.
+       params::real<&P::rpm>("rpm", "rev/min", 120.0, 0, 1000.0, "reference (set-point) speed", true).unchecked(),
        params::real<&P::inertia_kg_m2>("inertia_kg_m2", "kg m2", 500.0, 0, 1e5, "rotor inertia (pi mode)"),
        params::real<&P::kp_N_m_s>("kp_N_m_s", "N m s/rad", 1000.0, 0, 1e7, "proportional gain (pi mode)"),
        params::real<&P::ki_N_m>("ki_N_m", "N m/rad", 5000.0, 0, 1e8, "integral gain (pi mode)", true)}};
@@ -82,8 +84,9 @@ const params::Descriptor<Axial>& Axial::descriptor() {
            "mode", "constant_wob",
            std::vector<std::pair<std::string, M>>{{"constant_wob", M::ConstantWob}, {"hook_load", M::HookLoad}, {"top_velocity", M::TopVelocity}},
            "constant_wob: no axial DOFs; hook_load: force at the top set for wob_N; top_velocity: prescribed block speed"),
-       params::real<&P::wob_N>("wob_N", "N", 100e3, 0, 2e6, "weight on bit in steady drilling"),
-       params::real<&P::top_velocity_m_s>("top_velocity_m_s", "m/s", 0.003, 0, 1.0, "block speed (top_velocity mode)"),
+       params::real<&P::wob_N>("wob_N", "N", 100e3, 0, 2e6, "weight on bit in steady drilling").unchecked(),
+       params::real<&P::top_velocity_m_s>("top_velocity_m_s", "m/s", 0.003, 0, 1.0, "block speed (top_velocity mode)")
+           .unchecked(),
        params::real<&P::top_mass_kg>("top_mass_kg", "kg", 10e3, 0, 1e6, "travelling block + top drive (hook_load)"),
        params::real<&P::gravity_m_s2>("gravity_m_s2", "m/s2", 9.81, 0, 20.0, "gravity (vertical well)"),
        params::real<&P::mud_density_kg_m3>("mud_density_kg_m3", "kg/m3", 1200.0, 0, 3000.0, "mud density (buoyancy)")}};

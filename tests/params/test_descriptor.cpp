@@ -1,6 +1,7 @@
 // The parameter descriptors (params/descriptor.hpp, docs/DESIGN.md §7): a range violation
 // carries the field and the range as data, the case defaults round-trip through the members,
 // enum names parse and unknown names are refused naming the allowed ones.
+#include "drillsim/dem/cutting.hpp"
 #include "drillsim/dem/cutting_control.hpp"
 #include "drillsim/dem/generator.hpp"
 #include "drillsim/dem/laws.hpp"
@@ -86,6 +87,16 @@ void check_round_trip(const params::Descriptor<S>& d) {
       case params::Kind::RealList: CHECK(f.get_list(s) == f.def_list); break;
     }
     if (f.kind == params::Kind::Real || f.kind == params::Kind::Int) CHECK(f.range.contains(f.def));
+  }
+}
+
+/// Every described default equals the member's initializer in S{}.
+template <class S>
+void check_member_defaults(const params::Descriptor<S>& d) {
+  const S s{};
+  for (const params::Field<S>& f : d.fields) {
+    INFO(f.key);
+    if (f.get) CHECK(f.get(s) == f.def * (f.kind == params::Kind::Real ? f.scale : 1.0));
   }
 }
 
@@ -210,6 +221,11 @@ TEST_CASE("descriptor: defaults round-trip through the members", "[params]") {
   check_round_trip(dem::CuttingRateModel::descriptor());
   check_round_trip(dem::SpecimenParams::descriptor());
   check_round_trip(dem::SimulationParams::descriptor());
+  check_round_trip(dem::ServoGains::descriptor());
+  check_round_trip(dem::SteadyWindowParams::descriptor());
+  check_round_trip(dem::FieldGridParams::descriptor());
+  check_round_trip(dem::CuttingsRemovalParams::descriptor());
+  check_round_trip(dem::ConveyorParams::descriptor());
   check_round_trip(ds::Section::descriptor());
   check_round_trip(ds::StringParams::descriptor());
   check_round_trip(ds::TopDrive::descriptor());
@@ -217,6 +233,12 @@ TEST_CASE("descriptor: defaults round-trip through the members", "[params]") {
   check_round_trip(ds::Bit::descriptor());
   check_round_trip(ds::Damping::descriptor());
   check_round_trip(ds::CuttingFrictionParams::descriptor());
+  // The cut's sub-structs take the case defaults from their member initializers (one place).
+  check_member_defaults(dem::ServoGains::descriptor());
+  check_member_defaults(dem::SteadyWindowParams::descriptor());
+  check_member_defaults(dem::FieldGridParams::descriptor());
+  check_member_defaults(dem::CuttingsRemovalParams::descriptor());
+  check_member_defaults(dem::ConveyorParams::descriptor());
   // The case defaults are valid parameters of the engine.
   dem::ContactModel m;
   m.linear = params::defaults(dem::LinearContactParams::descriptor());

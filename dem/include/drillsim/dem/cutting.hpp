@@ -59,6 +59,8 @@ struct CuttingsRemovalParams {
   double distance_behind_m = 0.0;       ///< 0 = two mean grain diameters; ≥ 0
   std::size_t check_every = 0;          ///< steps; 0 = sample_every
   void validate(const std::string& prefix = "cuttings.") const;
+  /// The case-facing table (docs/DESIGN.md §7; defaults: the member initializers).
+  static const params::Descriptor<CuttingsRemovalParams>& descriptor();
 };
 
 /// Rock recycling (a conveyor domain, docs/STEADY_CUTTING.md): the block keeps behind_m of rock
@@ -97,6 +99,9 @@ struct ConveyorParams {
   /// plus two tiles' worth, what the domain holds between a placement and a deletion).
   double max_growth = 1.25;
   void validate(const std::string& prefix = "conveyor.") const;
+  /// The case-facing table (docs/DESIGN.md §7; defaults: the member initializers). enabled is
+  /// the case's domain choice and not in it.
+  static const params::Descriptor<ConveyorParams>& descriptor();
 };
 
 /// Thrown when the steady domain cannot keep its grain count bounded (the run stops; what it

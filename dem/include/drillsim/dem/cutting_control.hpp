@@ -85,6 +85,8 @@ struct ServoGains {
   double max_speed_m_s = 0.5;   ///< |v_y| limit; > 0
   double reference_speed_m_s = 0.2 * 3.14159265358979323846;  ///< 60 rpm at 0.1 m; 0 = no scaling
   void validate(const std::string& prefix = "servo.") const;
+  /// The case-facing table (docs/DESIGN.md §7; defaults: the member initializers).
+  static const params::Descriptor<ServoGains>& descriptor();
   /// The gains at cutting speed v (unchanged when reference_speed_m_s = 0 or v = 0).
   ServoGains at_speed(double v_m_s) const;
 };

@@ -29,6 +29,8 @@ struct FieldGridParams {
   std::size_t nx = 40, ny = 30;            ///< cells; [1, 2000]
   std::size_t sample_every = 500;          ///< DEM steps between samples; ≥ 1
   void validate(const std::string& prefix = "fields.") const;
+  /// The case-facing table (docs/DESIGN.md §7; defaults: the member initializers).
+  static const params::Descriptor<FieldGridParams>& descriptor();
   double dx() const { return (x_max_m - x_min_m) / static_cast<double>(nx); }
   double dy() const { return (y_max_m - y_min_m) / static_cast<double>(ny); }
 };

@@ -64,6 +64,8 @@ struct SteadyWindowParams {
   double user_start_m = -1.0, user_end_m = -1.0;  ///< travel window; < 0 = detect
   std::size_t min_samples = 20;  ///< fewer → window flagged not usable
   void validate(const std::string& prefix = "steady.") const;
+  /// The case-facing table (docs/DESIGN.md §7; defaults: the member initializers).
+  static const params::Descriptor<SteadyWindowParams>& descriptor();
   bool user() const { return user_start_m >= 0.0 && user_end_m >= 0.0; }
 };
 
