@@ -120,6 +120,12 @@ TEST_CASE("dem_cut bad input exits 2 naming the field", "[app][dem_cut]") {
   const CliResult force = run_quick(t.path, {"cut.mode=constant_force"});
   CHECK(force.code == 2);
   CHECK_THAT(force.err, Contains("cut.force_N_m"));
+  // An engine check of a described field (the steady window needs >= 4 samples, the case allows
+  // 2) names the case key through the struct's descriptor, not the engine's name.
+  const CliResult window = run_quick(t.path, {"cut.steady_min_samples=3"});
+  CHECK(window.code == 2);
+  CHECK_THAT(window.err, Contains("field 'cut.steady_min_samples' = 3 is out of range: allowed >= 4"));
+  CHECK_THAT(window.err, !Contains("steady.min_samples"));
 }
 
 TEST_CASE("force_map with the dem_cut point runner: every point finite, the rate model recorded as run",

@@ -112,8 +112,8 @@ struct Field {
   std::size_t min_len = 0, max_len = std::numeric_limits<std::size_t>::max();  ///< RealList
   /// member value = case value × scale (a case in degrees for a member in radians).
   double scale = 1.0;
-  /// false: validate() leaves the range to the struct's own check (a field only some
-  /// configurations read).
+  /// false: validate() does not check the range, the case layer still does (a value the
+  /// engine derives or a scene sets from its own tables: a hashed tile seed, an operating point).
   bool checked = true;
   double (*get)(const S&) = nullptr;  ///< Real, Int, Bool, Enum (the enumerator's value): the member
   void (*set)(S&, double) = nullptr;
