@@ -22,6 +22,7 @@ set(APP_SOURCES
   src/report.cpp
   src/run.cpp
   src/schema.cpp
+  scenes/checkpoint_file.cpp
   scenes/cosim.cpp
   scenes/coupling_files.cpp
   scenes/coupling_force_map.cpp

@@ -1,15 +1,22 @@
 // Scene cosim: inline co-simulation of live cutters (DEM conveyor domains, or the analytic
 // stand-in) and the drill string (coupling/cosim.hpp, docs/COUPLING.md §10).
+#include "checkpoint_file.hpp"
 #include "coupling_case.hpp"
 #include "dem_cut_setup.hpp"
 #include "dem_specimen.hpp"
 #include "drillsim/app/run.hpp"
 #include "drillsim/coupling/cosim.hpp"
+#include "drillsim/coupling/sweep.hpp"
+#include "drillsim/dem/state_io.hpp"
 #include "string_case.hpp"
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <limits>
+#include <sstream>
 
 namespace drillsim::app {
 
@@ -40,7 +47,98 @@ void register_cosim_table(SchemaRegistry& r) {
                 real("duration_s", "s", 3e-3, 0, 100, "simulated time of the coupled run", true),
                 real("warmup_m", "m", 1e-3, 0, 1,
                      "DEM cutter travel at the start kinematics before coupling (engagement, entry transient)"),
-                real("perturbation_rad_s", "rad/s", 0.0, -1e3, 1e3, "bit speed kick at t = 0 (as time.perturbation_rad_s)")}});
+                real("perturbation_rad_s", "rad/s", 0.0, -1e3, 1e3, "bit speed kick at t = 0 (as time.perturbation_rad_s)"),
+                integer("checkpoint_every_intervals", 0, 0, 1000000000,
+                        "write OUT/cosim.checkpoint every N coupling intervals (0: by wall time only); also at the end "
+                        "and on Ctrl-C / SIGTERM"),
+                real("checkpoint_wall_s", "s", 300.0, 0, 1e6,
+                     "write OUT/cosim.checkpoint when this much wall time has passed since the last one (0: off)"),
+                choice("restart", "resume", {"resume", "fresh"},
+                       "resume: continue from OUT/cosim.checkpoint of an earlier run of this case (a longer duration_s "
+                       "extends it); fresh: discard it")}});
+}
+
+constexpr const char* kCheckpointKind = "cosim";
+
+std::string hexf(double x) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%a", x);
+  return b;
+}
+
+/// Exact text of everything that decides the co-simulation's numbers: the scene's tables (the
+/// rock file's values read in; doubles exact), the files it reads (map, bit design, specimen),
+/// by content. Left out: how long it runs and how it checkpoints (cosim.duration_s,
+/// checkpoint_*, restart) and where specimens are cached.
+std::string cosim_fingerprint(const Case& c) {
+  std::string s = "cosim checkpoint fingerprint v1\n";
+  auto add = [&](const std::string& name, const CaseTable& t) {
+    for (const auto& [k, v] : t.values_) {
+      if (name == "cosim" && (k == "duration_s" || k == "checkpoint_every_intervals" || k == "checkpoint_wall_s" || k == "restart"))
+        continue;
+      if ((name == "rock" && k == "file") || (name == "specimen" && k == "cache_dir")) continue;
+      std::string val = format_value(v);
+      if (const double* d = std::get_if<double>(&v)) val = hexf(*d);
+      s += name + "." + k + "=" + val + "\n";
+    }
+  };
+  for (const std::string& tab : kCosimTables) {
+    if (const auto a = c.arrays_.find(tab); a != c.arrays_.end()) {
+      for (std::size_t i = 0; i < a->second.size(); ++i) add(tab + "[" + std::to_string(i) + "]", a->second[i]);
+    } else if (tab == "rock") {
+      add(tab, rock_table(c));
+    } else if (c.tables_.count(tab)) {
+      add(tab, c.tables_.at(tab));
+    }
+  }
+  const std::string self = std::filesystem::weakly_canonical(c.file()).string();
+  for (const std::string& f : c.inputs()) {
+    if (f == self) continue;
+    std::ifstream in(f, std::ios::binary);
+    std::ostringstream os;
+    os << in.rdbuf();
+    s += "input " + std::filesystem::path(f).filename().string() + " " + coupling::hex64(coupling::fnv1a64(os.str())) + "\n";
+  }
+  return coupling::hex64(coupling::fnv1a64(s));
+}
+
+std::string checkpoint_path(const Case& c) { return c.output_path("cosim.checkpoint"); }
+
+std::string checkpoint_hint(const Case& c) {
+  (void)c;
+  return "set cosim.restart = \"fresh\" to discard it (--set cosim.restart=fresh), or run into another --out";
+}
+
+/// The checkpoint this run continues from (restart = "resume" and one exists), verified.
+std::optional<CheckpointFile> existing_checkpoint(const Case& c) {
+  if (c.table("cosim").str("restart") != "resume" || c.out_dir().empty()) return std::nullopt;
+  return read_checkpoint(checkpoint_path(c), kCheckpointKind, cosim_fingerprint(c), checkpoint_hint(c));
+}
+
+/// The payload: the master's state, then each cutter's (dem/state_io.hpp blobs).
+std::string encode(const cp::CoSimulation::Checkpoint& k) {
+  std::ostringstream os;
+  dem::StateWriter w(os);
+  w.tag("cosim checkpoint");
+  w.put(k.master);
+  w.put(k.cutters);
+  return os.str();
+}
+cp::CoSimulation::Checkpoint decode(const std::string& payload) {
+  std::istringstream is(payload);
+  dem::StateReader r(is);
+  cp::CoSimulation::Checkpoint k;
+  r.tag("cosim checkpoint");
+  r.get(k.master);
+  r.get(k.cutters);
+  return k;
+}
+
+/// Intervals a checkpoint holds (its master's count), for the checks before any work.
+long checkpoint_intervals(const CheckpointFile& f) {
+  long n = -1;
+  std::sscanf(f.progress.c_str(), "%ld", &n);
+  return n;
 }
 
 const cp::MapBitLaw& map_law_of(const Case& c, const ds::DrillStringSystem& sys) {
@@ -73,6 +171,23 @@ Eigen::VectorXd start_state(const Case& c, const ds::DrillStringSystem& sys) {
   return y0;
 }
 
+/// Intervals of the run: duration over the interval as the CoSimulation counts them (h rounded to
+/// whole DEM steps later; the checkpoint check uses the requested h, which the rounding moves by
+/// less than one step).
+void validate_checkpoint(const Case& c) {
+  const std::optional<CheckpointFile> f = existing_checkpoint(c);
+  if (!f) return;
+  const CaseTable& t = c.table("cosim");
+  const long n = checkpoint_intervals(*f);
+  const double h = t.real("coupling_interval_s");
+  const long total = std::max<long>(1, std::lround(t.real("duration_s") / h));
+  if (n < 0) throw InputError(checkpoint_path(c) + ": is damaged (progress '" + f->progress + "'): " + checkpoint_hint(c));
+  if (n > total)
+    t.fail("duration_s", ">= " + format_number(static_cast<double>(n) * h) + " [s]",
+           "the checkpoint " + checkpoint_path(c) + " holds " + f->progress + "; a resumed run can only go on, or set "
+           "cosim.restart = \"fresh\"");
+}
+
 void validate_cosim(const Case& c) {
   check_string_resources(c, "cosim");
   const ds::DrillStringSystem sys = make_system(c);
@@ -90,6 +205,7 @@ void validate_cosim(const Case& c) {
     } catch (const std::invalid_argument& e) {
       throw InputError(c.file() + ": [force_map.analytic]: " + e.what());
     }
+    validate_checkpoint(c);
     return;
   }
   const CutSetup cs = dem_cut_setup(c);
@@ -111,12 +227,12 @@ void validate_cosim(const Case& c) {
   const double h = c.table("cosim").real("coupling_interval_s");
   if (h < dt)
     t.fail("coupling_interval_s", ">= one DEM step, " + format_number(dt) + " s", "the coupling interval");
+  validate_checkpoint(c);
 }
 
 /// The DEM cutter of group g: the case's cut with the group's speed, depth (or force) and wear;
 /// its own tile seed so that K cutters do not meet the same fresh rock.
-std::unique_ptr<cp::LiveCutter> make_dem_cutter(const Case& c, const CutSetup& cs, const dem::Specimen& rock,
-                                                const cp::LiveGroup& g, std::size_t k, const cp::CutterCommand& cmd) {
+dem::CuttingParams dem_cutter_params(const CutSetup& cs, const cp::LiveGroup& g, std::size_t k, const cp::CutterCommand& cmd) {
   dem::CuttingParams p = cs.params;
   p.sim.threads = 1;  // cutters run one per thread
   p.speed = dem::CuttingSpeed::direct(std::max(cmd.speed_m_s, 1e-6));
@@ -133,7 +249,7 @@ std::unique_ptr<cp::LiveCutter> make_dem_cutter(const Case& c, const CutSetup& c
     p.cutter = w;
   }
   p.conveyor.tile.seed = p.conveyor.tile.seed + 7919u * static_cast<std::uint64_t>(k);
-  return std::make_unique<cp::DemCutter>(dem_cut_make_run(c, rock, p));
+  return p;
 }
 
 void run_cosim(const Case& c, Output& out, RunContext& ctx) {
@@ -155,23 +271,64 @@ void run_cosim(const Case& c, Output& out, RunContext& ctx) {
     if (g.mixed_wear)
       warn.add("live cutter at r = " + format_number(g.radius_m) + " m stands for cutters of different wear flats; it cuts with their "
                "torque-weighted mean " + format_number(g.wear_m) + " m");
-  // Set-up: the cutters at the start kinematics.
+  // A checkpoint to continue from (verified again: OUT may have changed since the validation).
+  const std::string ck_path = checkpoint_path(c);
+  const std::string fp = cosim_fingerprint(c);
+  std::optional<cp::CoSimulation::Checkpoint> resume;
+  if (const std::optional<CheckpointFile> f = existing_checkpoint(c)) {
+    try {
+      resume = decode(f->payload);
+    } catch (const dem::StateError& e) {
+      throw InputError(ck_path + ": does not read back (" + e.what() + "): " + checkpoint_hint(c));
+    }
+    if (resume->cutters.size() != groups.size())
+      throw InputError(ck_path + ": holds " + std::to_string(resume->cutters.size()) + " live cutters, the case " +
+                       std::to_string(groups.size()) + ": " + checkpoint_hint(c));
+  } else if (t.str("restart") == "fresh") {
+    std::error_code ec;
+    std::filesystem::remove(ck_path, ec);  // an older checkpoint must not outlive this run's start
+  }
+  auto restore_error = [&](const std::exception& e) {
+    return InputError(ck_path + ": does not fit this case (" + std::string(e.what()) + "): " + checkpoint_hint(c));
+  };
+  // Set-up: the cutters at the start kinematics, or as the checkpoint left them.
   std::vector<std::unique_ptr<cp::LiveCutter>> cutters;
-  ctx.begin("cosim: set-up", 0.0, "");
+  ctx.begin(resume ? "cosim: restoring the checkpoint" : "cosim: set-up", 0.0, "");
   if (dem_cutters) {
     CutSetup cs = dem_cut_setup(c);
-    const ObtainedSpecimen spec = obtain_specimen(c, cs.dem);
+    std::optional<ObtainedSpecimen> spec;
+    if (!resume) spec = obtain_specimen(c, cs.dem);
     for (std::size_t k = 0; k < groups.size(); ++k) {
       cp::CutterCommand cmd;
       cmd.speed_m_s = groups[k].radius_m * std::sqrt(w0 * w0 + eps * eps);
       cmd.force_control = !sys.has_axial();
       cmd.depth_end_m = cmd.force_control ? d0 : groups[k].share * d0;
       cmd.target_fn_N_m = cmd.force_control ? sys.params().axial.wob_N / Wtot : 0.0;
-      cutters.push_back(make_dem_cutter(c, cs, spec.specimen, groups[k], k, cmd));
+      const dem::CuttingParams p = dem_cutter_params(cs, groups[k], k, cmd);
+      if (!resume) {
+        cutters.push_back(std::make_unique<cp::DemCutter>(dem_cut_make_run(c, spec->specimen, p)));
+        continue;
+      }
+      std::istringstream is(resume->cutters[k]);
+      try {
+        cutters.push_back(cp::DemCutter::restore(p, is));
+      } catch (const dem::StateError& e) {
+        throw restore_error(e);
+      }
     }
   } else {
     auto model = std::make_shared<cp::SyntheticRateLaw>(analytic_runner_params(c));
-    for (const auto& g : groups) cutters.push_back(std::make_unique<cp::AnalyticCutter>(model, g.wear_m, g.share * d0));
+    for (std::size_t k = 0; k < groups.size(); ++k) {
+      const cp::LiveGroup& g = groups[k];
+      cutters.push_back(std::make_unique<cp::AnalyticCutter>(model, g.wear_m, g.share * d0));
+      if (!resume) continue;
+      std::istringstream is(resume->cutters[k]);
+      try {
+        cutters.back()->load_state(is);
+      } catch (const dem::StateError& e) {
+        throw restore_error(e);
+      }
+    }
   }
   ctx.end();
   const double setup_wall = std::chrono::duration<double>(Clock::now() - t_all).count();
@@ -202,13 +359,56 @@ void run_cosim(const Case& c, Output& out, RunContext& ctx) {
   std::string failure;
   bool interrupted = false;
   const auto t_warm = Clock::now();
-  ctx.begin("cosim: warm-up", 0.0, "");
-  try {
-    cs.start(dem_cutters ? t.real("warmup_m") : 0.0);
-  } catch (const cp::CutterFailure& e) {
-    failure = e.what();
+  long resumed_at = 0;
+  double resumed_t = 0;
+  if (resume) {
+    try {
+      cs.resume(resume->master);
+    } catch (const dem::StateError& e) {
+      throw restore_error(e);
+    } catch (const std::invalid_argument& e) {
+      throw restore_error(e);
+    }
+    resumed_at = cs.intervals_done();
+    resumed_t = cs.time_s();
+    resume.reset();  // the cutters hold their states now
+  } else {
+    ctx.begin("cosim: warm-up", 0.0, "");
+    try {
+      cs.start(dem_cutters ? t.real("warmup_m") : 0.0);
+    } catch (const cp::CutterFailure& e) {
+      failure = e.what();
+    }
+    ctx.end();
   }
-  ctx.end();
+  // Checkpoints: every N intervals, after checkpoint_wall_s of wall time, at the end and when
+  // interrupted (not after a failure: the last good one stays).
+  const long ck_every = t.integer("checkpoint_every_intervals");
+  const double ck_wall = t.real("checkpoint_wall_s");
+  long ck_written = 0;
+  double ck_bytes = 0, ck_wall_total = 0;
+  auto ck_last = Clock::now();
+  std::string ck_error;
+  auto write_ck = [&] {
+    const auto t0 = Clock::now();
+    CheckpointFile f;
+    f.kind = kCheckpointKind;
+    f.fingerprint = fp;
+    char prog[160];
+    std::snprintf(prog, sizeof prog, "%ld of %ld intervals, t = %.9g s", cs.intervals_done(), cs.intervals_total(), cs.time_s());
+    f.progress = prog;
+    f.payload = encode(cs.checkpoint());
+    const std::string err = write_checkpoint(ck_path, f);
+    if (!err.empty()) {
+      if (ck_error.empty()) warn.add("checkpoint not written (the run goes on; an earlier checkpoint is kept): " + err);
+      ck_error = err;
+    } else {
+      ++ck_written;
+      ck_bytes = static_cast<double>(f.payload.size());
+    }
+    ck_last = Clock::now();
+    ck_wall_total += std::chrono::duration<double>(ck_last - t0).count();
+  };
   const double warm_wall = std::chrono::duration<double>(Clock::now() - t_warm).count();
   const auto t_run = Clock::now();
   ctx.begin("cosim", o.duration_s, "s simulated");
@@ -235,6 +435,9 @@ void run_cosim(const Case& c, Output& out, RunContext& ctx) {
           interrupted = true;
           break;
         }
+        if ((ck_every > 0 && cs.intervals_done() % ck_every == 0) ||
+            (ck_wall > 0 && std::chrono::duration<double>(Clock::now() - ck_last).count() >= ck_wall))
+          write_ck();
       }
     } catch (const cp::CutterFailure& e) {
       failure = e.what();
@@ -246,6 +449,7 @@ void run_cosim(const Case& c, Output& out, RunContext& ctx) {
   ser.flush();
   ctx.end();
   const double run_wall = std::chrono::duration<double>(Clock::now() - t_run).count();
+  if (failure.empty()) write_ck();  // complete or interrupted: the state after the last interval
 
   // Per cutter, per interval.
   const std::size_t n = cs.records().size();
@@ -308,7 +512,8 @@ void run_cosim(const Case& c, Output& out, RunContext& ctx) {
   out.summary("cosim.dem_steps", dem_steps);
   out.summary("cosim.energy_balance_rel_error", erel);
   out.summary("cosim.simulated_s", sim_s);
-  out.summary("cosim.wall_s_per_simulated_ms", sim_s > 0 ? run_wall / (sim_s * 1e3) : kNaN);
+  // Of this run's part (a resumed run did the intervals before its checkpoint earlier).
+  out.summary("cosim.wall_s_per_simulated_ms", sim_s > resumed_t ? run_wall / ((sim_s - resumed_t) * 1e3) : kNaN);
   out.summary("cosim.scheme", cp::to_string(o.scheme));
   out.summary("cosim.cutter", t.str("cutter"));
   out.summary("cosim.setup_wall_s", setup_wall);
@@ -317,6 +522,14 @@ void run_cosim(const Case& c, Output& out, RunContext& ctx) {
   out.summary("cosim.work_cutters_J", cs.work_cutters_J());
   out.summary("cosim.reversed_intervals", cs.reversed_intervals());
   out.summary("cosim.string_steps", cs.integrator_steps());
+  out.summary("cosim.resumed_from_intervals", resumed_at);
+  out.summary("cosim.checkpoints_written", ck_written);
+  out.summary("cosim.checkpoint_bytes", ck_bytes);
+  out.summary("cosim.checkpoint_wall_s", ck_wall_total);
+  out.write_string("/cosim/checkpoint/file", ck_path, "the checkpoint this run wrote (docs/COUPLING.md section 10)");
+  out.write_scalar("/cosim/checkpoint/resumed_from_intervals", static_cast<double>(resumed_at), "-",
+                   "intervals the run took from an earlier run's checkpoint (0: a fresh run)");
+  out.write_string("/cosim/checkpoint/fingerprint", fp, "what decides the numbers (tables and inputs, docs/COUPLING.md section 10)");
   if (!cs.records().empty()) {
     out.summary("cosim.tob_mean_N_m", [&] {
       double s = 0;

@@ -2,12 +2,14 @@
 #include "drillsim/coupling/cosim.hpp"
 
 #include "drillsim/coupling/worker_pool.hpp"
+#include "drillsim/dem/state_io.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <exception>
 #include <numeric>
 #include <sstream>
+#include <type_traits>
 
 namespace drillsim::coupling {
 
@@ -89,7 +91,33 @@ CutterResponse AnalyticCutter::advance(const CutterCommand& c) {
   return r;
 }
 
+void AnalyticCutter::save_state(std::ostream& os) const {
+  dem::StateWriter w(os);
+  w.tag("analytic cutter");
+  w.put(wear_);
+  w.put(depth_);
+  w.put(evaluations_);
+}
+
+void AnalyticCutter::load_state(std::istream& is) {
+  dem::StateReader r(is);
+  r.tag("analytic cutter");
+  r.expect("wear flat", wear_);
+  r.get(depth_);
+  r.get(evaluations_);
+}
+
 // ── DEM cutter ──
+
+void DemCutter::save_state(std::ostream& os) const { run_->save_state(os); }
+
+void DemCutter::load_state(std::istream& is) {
+  run_ = std::make_unique<dem::CuttingRun>(dem::CuttingRun::restore(run_->params(), is));
+}
+
+std::unique_ptr<DemCutter> DemCutter::restore(const dem::CuttingParams& p, std::istream& is) {
+  return std::make_unique<DemCutter>(std::make_unique<dem::CuttingRun>(dem::CuttingRun::restore(p, is)));
+}
 
 DemCutter::DemCutter(std::unique_ptr<dem::CuttingRun> run) : run_(std::move(run)) {
   if (!run_) throw std::invalid_argument("DemCutter: no cutting run");
@@ -346,7 +374,95 @@ void CoSimulation::start(double warmup_m) {
   integ_ = ds::make_integrator(*ode_, opt_.integrator, t_, y_ - ode_->ys);
 }
 
-long CoSimulation::integrator_steps() const { return integ_ ? integ_->stats().steps : 0; }
+long CoSimulation::integrator_steps() const { return steps_before_ + (integ_ ? integ_->stats().steps : 0); }
+
+// ── checkpoints ──
+
+namespace {
+constexpr std::uint32_t kCosimStateVersion = 1;
+
+using dem::transfer;
+
+template <class IO, class R>
+void io_record(IO& io, R& r) {
+  transfer(io, r.t_start_s, r.t_end_s, r.omega_bit_rad_s, r.omega_bit_mean_rad_s, r.omega_top_rad_s, r.doc_m, r.v_bit_m_s,
+          r.top_torque_N_m, r.tob_applied_N_m, r.wob_applied_N, r.tob_cutters_N_m, r.wob_cutters_N, r.work_string_torque_J,
+          r.work_string_axial_J, r.work_cutters_torque_J, r.work_cutters_axial_J);
+}
+template <class IO, class R>
+void io_response(IO& io, R& r) {
+  transfer(io, r.steps, r.duration_s, r.ft_N_m, r.fn_N_m, r.ft_sd_N_m, r.fn_sd_N_m, r.travel_m, r.depth_start_m, r.depth_end_m,
+          r.mean_depth_m);
+}
+}  // namespace
+
+CoSimulation::Checkpoint CoSimulation::checkpoint() const {
+  if (!started_) throw std::logic_error("CoSimulation::checkpoint before start");
+  Checkpoint c;
+  std::ostringstream os;
+  dem::StateWriter w(os);
+  w.tag("drillsim cosim master");
+  w.put(kCosimStateVersion);
+  w.put<std::uint64_t>(cutters_.size());
+  w.put<std::int64_t>(y_.size());
+  w.put(opt_.interval_s);
+  w.put(static_cast<int>(opt_.scheme));
+  w.put(std::vector<double>(y_.data(), y_.data() + y_.size()));
+  transfer(w, t_, done_, reversed_, tob1_, tob2_, wob1_, wob2_, c1_, c2_, have_);
+  w.put<std::uint64_t>(rec_.size());
+  for (const auto& r : rec_) io_record(w, r);
+  for (std::size_t k = 0; k < cutters_.size(); ++k) {
+    w.put<std::uint64_t>(resp_[k].size());
+    for (const auto& r : resp_[k]) io_response(w, r);
+    w.put(speed_[k]);
+  }
+  w.put(integrator_steps());
+  w.tag("end cosim master");
+  if (!w.good()) throw dem::StateError("saving the co-simulation state failed (stream error)");
+  c.master = os.str();
+  for (const auto& x : cutters_) {
+    std::ostringstream cs;
+    x->save_state(cs);
+    c.cutters.push_back(cs.str());
+  }
+  return c;
+}
+
+void CoSimulation::resume(const std::string& master) {
+  if (started_) throw std::logic_error("CoSimulation::resume after start");
+  std::istringstream is(master);
+  dem::StateReader r(is);
+  r.tag("drillsim cosim master");
+  r.expect("format version", kCosimStateVersion);
+  r.expect("live cutters", static_cast<std::uint64_t>(cutters_.size()));
+  r.expect("string states", static_cast<std::int64_t>(y_.size()));
+  r.expect("coupling interval [s]", opt_.interval_s);
+  r.expect("scheme (0 hold, 1 extrapolate)", static_cast<int>(opt_.scheme));
+  std::vector<double> y;
+  r.get(y);
+  if (static_cast<Eigen::Index>(y.size()) != y_.size()) throw dem::StateError("saved string state of the wrong size");
+  transfer(r, t_, done_, reversed_, tob1_, tob2_, wob1_, wob2_, c1_, c2_, have_);
+  auto count = [&] {
+    const auto n = r.get<std::uint64_t>();
+    if (n > r.left()) throw dem::StateError("saved co-simulation state: a count of " + std::to_string(n) + " runs past its end");
+    return static_cast<std::size_t>(n);
+  };
+  rec_.assign(count(), IntervalRecord{});
+  for (auto& x : rec_) io_record(r, x);
+  for (std::size_t k = 0; k < cutters_.size(); ++k) {
+    resp_[k].assign(count(), CutterResponse{});
+    for (auto& x : resp_[k]) io_response(r, x);
+    r.get(speed_[k]);
+  }
+  r.get(steps_before_);
+  r.tag("end cosim master");
+  if (done_ > n_intervals_)
+    throw std::invalid_argument("co-simulation: the checkpoint holds " + std::to_string(done_) + " intervals, more than the " +
+                                std::to_string(n_intervals_) + " of this run's duration");
+  for (long i = 0; i < y_.size(); ++i) y_[i] = y[static_cast<std::size_t>(i)];
+  started_ = true;
+  integ_ = ds::make_integrator(*ode_, opt_.integrator, t_, y_ - ode_->ys);
+}
 
 void CoSimulation::step() {
   if (!started_) throw std::logic_error("CoSimulation::step before start");

@@ -10,6 +10,8 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstring>
+#include <sstream>
 
 using namespace drillsim;
 
@@ -227,4 +229,57 @@ TEST_CASE("cosim: a failing live cutter stops the run with the string history ke
   double ws = 0;  // the energy account covers the completed intervals only
   for (int k = 0; k < 4; ++k) ws += c.records()[k].work_string_torque_J + c.records()[k].work_string_axial_J;
   CHECK(c.work_string_J() == Approx(ws).epsilon(1e-14));
+}
+
+TEST_CASE("cosim checkpoint: a resumed run equals the uninterrupted one bitwise", "[cosim][checkpoint]") {
+  Fixture f;
+  for (const auto scheme : {coupling::CouplingScheme::Hold, coupling::CouplingScheme::Extrapolate}) {
+    INFO(coupling::to_string(scheme));
+    const double h = 2e-4, T = 0.01;  // 50 intervals, a checkpoint after 23
+    auto straight = f.cosim(h, T, scheme, 3);
+    auto g = coupling::live_groups(*f.law, 3);
+    coupling::CosimOptions o;
+    o.interval_s = h;
+    o.duration_s = T;
+    o.scheme = scheme;
+    o.integrator = f.tight();
+    auto cutters = [&] {
+      std::vector<std::unique_ptr<coupling::LiveCutter>> cut;
+      for (const auto& x : g) cut.push_back(std::make_unique<coupling::AnalyticCutter>(f.model, x.wear_m, 0.0));
+      return cut;
+    };
+    coupling::CoSimulation::Checkpoint ck;
+    {
+      coupling::CoSimulation a(f.sys, g, cutters(), o, f.y0());
+      a.start(0.0);
+      for (int k = 0; k < 23; ++k) a.step();
+      ck = a.checkpoint();
+    }
+    REQUIRE(ck.cutters.size() == 3u);
+    auto cut = cutters();
+    for (std::size_t k = 0; k < cut.size(); ++k) {
+      std::istringstream is(ck.cutters[k]);
+      cut[k]->load_state(is);
+    }
+    coupling::CoSimulation b(f.sys, g, std::move(cut), o, f.sys.steady_state());  // y0 is replaced by the checkpoint's
+    b.resume(ck.master);
+    CHECK(b.intervals_done() == 23);
+    while (!b.done()) b.step();
+    const auto& ra = straight->records();
+    const auto& rb = b.records();
+    REQUIRE(ra.size() == 50u);
+    REQUIRE(rb.size() == ra.size());
+    CHECK(std::memcmp(ra.data(), rb.data(), ra.size() * sizeof(coupling::IntervalRecord)) == 0);
+    CHECK(b.state() == straight->state());
+    CHECK(b.work_cutters_J() == straight->work_cutters_J());
+    CHECK(b.integrator_steps() > 0);
+    // A checkpoint of another set-up is refused, naming what differs.
+    o.interval_s = 1e-4;
+    coupling::CoSimulation c(f.sys, g, cutters(), o, f.y0());
+    CHECK_THROWS_WITH(c.resume(ck.master), Catch::Matchers::Contains("coupling interval"));
+    o.interval_s = h;
+    o.duration_s = 0.004;  // 20 intervals: fewer than the checkpoint holds
+    coupling::CoSimulation d(f.sys, g, cutters(), o, f.y0());
+    CHECK_THROWS_AS(d.resume(ck.master), std::invalid_argument);
+  }
 }

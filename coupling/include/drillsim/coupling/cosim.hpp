@@ -35,6 +35,7 @@
 #include "drillsim/drillstring/ode.hpp"
 #include "drillsim/drillstring/system.hpp"
 
+#include <iosfwd>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -72,6 +73,11 @@ class LiveCutter {
   virtual std::string describe() const = 0;
   /// Particle-steps (DEM) or evaluations so far: the cost counter.
   virtual double work() const = 0;
+  /// Checkpoints (dem/state_io.hpp blobs): the cutter's whole state, between intervals; a cutter
+  /// built with the same parameters that loads it continues bitwise. load_state throws
+  /// dem::StateError for a blob that does not read back or belongs to another kind of cutter.
+  virtual void save_state(std::ostream& os) const = 0;
+  virtual void load_state(std::istream& is) = 0;
 };
 
 /// The analytic stand-in: a single-cutter force model (the synthetic rate law) evaluated along
@@ -88,6 +94,8 @@ class AnalyticCutter : public LiveCutter {
   std::string describe() const override;
   double work() const override { return evaluations_; }
   double depth_m() const { return depth_; }
+  void save_state(std::ostream& os) const override;
+  void load_state(std::istream& is) override;
 
  private:
   double depth_for_fn(double v, double fn) const;
@@ -108,6 +116,11 @@ class DemCutter : public LiveCutter {
   std::string describe() const override;
   double work() const override;
   const dem::CuttingRun& run() const { return *run_; }
+  void save_state(std::ostream& os) const override;
+  /// Replaces the run by the one in the blob (dem::CuttingRun::restore with this run's params).
+  void load_state(std::istream& is) override;
+  /// A DEM cutter straight from a saved state: no specimen, no set-up, no settling.
+  static std::unique_ptr<DemCutter> restore(const dem::CuttingParams& p, std::istream& is);
 
  private:
   std::unique_ptr<dem::CuttingRun> run_;
@@ -193,6 +206,24 @@ class CoSimulation {
   double energy_balance_rel_error() const;
   long integrator_steps() const;
   long reversed_intervals() const { return reversed_; }
+  long intervals_done() const { return done_; }
+  long intervals_total() const { return n_intervals_; }
+
+  /// A checkpoint between intervals (after start(), never inside step()): the master's state
+  /// (string state and time, the last two interval loads of the hold/extrapolation, the records
+  /// so far, the integrator's step count) and each cutter's blob. The string integrator is
+  /// restarted at every interval boundary, so nothing else carries over.
+  struct Checkpoint {
+    std::string master;
+    std::vector<std::string> cutters;
+  };
+  Checkpoint checkpoint() const;
+  /// Instead of start(): continue from a checkpoint's master state, the cutters (given to the
+  /// constructor) already restored from theirs. The result equals the uninterrupted run's
+  /// bitwise. Throws dem::StateError when the state belongs to another set-up (cutter count,
+  /// string size, interval, scheme) or does not read back, std::invalid_argument when it holds
+  /// more intervals than this run's duration.
+  void resume(const std::string& master);
 
  private:
   struct Loads;
@@ -215,6 +246,7 @@ class CoSimulation {
   std::vector<IntervalRecord> rec_;
   std::vector<std::vector<CutterResponse>> resp_;
   std::vector<std::vector<double>> speed_;
+  long steps_before_ = 0;  ///< integrator steps of the run before a resume
   bool started_ = false;
 };
 

@@ -282,6 +282,15 @@ class CuttingRun {
   /// One coupling interval; the time series and fields keep recording.
   IntervalResult advance_interval(const IntervalCommand& c);
 
+  // ── checkpoints (state_io.hpp) ──
+  /// Everything the run holds besides its params (the engine, cutter, servo, fields, series,
+  /// conveyor and ribbon, counters): CuttingRun::restore with the same params continues bitwise.
+  /// Between steps only (not from inside an on_chunk callback of advance_interval).
+  void save_state(std::ostream& os) const;
+  /// A run rebuilt from save_state's blob without the set-up (no specimen, no settling); throws
+  /// StateError when the blob does not read back, ParameterError for invalid params.
+  static CuttingRun restore(const CuttingParams& p, std::istream& is);
+
   // ── outputs ──
   const CuttingSeries& series() const { return series_; }
   CuttingSummary summary() const { return summary(p_.steady); }
@@ -305,6 +314,8 @@ class CuttingRun {
   Simulation& simulation() { return sim_; }
 
  private:
+  struct RestoreTag {};
+  CuttingRun(const CuttingParams& p, RestoreTag);
   void step_once();
   void push_sample();
   void setup_domain(double margin);

@@ -77,6 +77,8 @@ struct ServoGains {
   ServoGains at_speed(double v_m_s) const;
 };
 
+struct StateAccess;  // checkpoints (state_io.hpp, src/state.cpp)
+
 class PidServo {
  public:
   explicit PidServo(const ServoGains& g);
@@ -92,6 +94,7 @@ class PidServo {
   const ServoGains& gains() const { return g_; }
 
  private:
+  friend struct StateAccess;
   ServoGains g_;
   double filtered_ = 0.0, integral_ = 0.0, output_ = 0.0, slow_error_ = 0.0;
   bool started_ = false, saturated_ = false;

@@ -33,6 +33,8 @@ struct FieldGridParams {
   double dy() const { return (y_max_m - y_min_m) / static_cast<double>(ny); }
 };
 
+struct StateAccess;  // checkpoints (state_io.hpp, src/state.cpp)
+
 class CutterFrameFields {
  public:
   explicit CutterFrameFields(const FieldGridParams& p = {});
@@ -55,6 +57,7 @@ class CutterFrameFields {
   std::vector<double> particles_per_sample() const;   ///< mean particle centres in the cell
 
  private:
+  friend struct StateAccess;
   FieldGridParams g_;
   std::size_t samples_ = 0;
   std::vector<double> fn_, vr_, npair_, sxx_, syy_, sxy_, npart_;

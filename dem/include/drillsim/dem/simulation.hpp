@@ -15,6 +15,7 @@
 #include "drillsim/dem/walls.hpp"
 
 #include <cstdint>
+#include <iosfwd>
 #include <memory>
 #include <vector>
 
@@ -233,6 +234,17 @@ class Simulation {
   Stress2 region_stress(const Box& box) const;
   /// Max particle speed [m/s] (for relaxation criteria).
   double max_speed() const;
+
+  // ── checkpoints (state_io.hpp) ──
+  /// The whole dynamic state (particles, contacts with their history, bonds, walls, pressure
+  /// chains, neighbour list, caches, counters, energy account): a Simulation built with the same
+  /// params that loads it continues bitwise as this one would. Not saved: the params (the
+  /// caller builds with the same ones; time_step_s, which set_time_step changes, is saved) and
+  /// the thread count (results do not depend on it).
+  void save_state(std::ostream& os) const;
+  /// Replaces this simulation's state; throws StateError when the blob does not read back or
+  /// was saved with another seed or time-step factor.
+  void load_state(std::istream& is);
 
   struct Impl;
 
