@@ -274,6 +274,11 @@ Lines cosim(const Json& s) {
               " kN m");
   l.push_back("energy balance error " + pct(num(s, "energy_balance_rel_error")) + "; " +
               g3(num(s, "wall_s_per_simulated_ms")) + " s per simulated ms, " + g3(num(s, "dem_steps")) + " DEM steps");
+  if (has(s, "checkpoints_written") && num(s, "checkpoints_written") > 0)
+    l.push_back((has(s, "resumed_from_intervals") && num(s, "resumed_from_intervals") > 0
+                     ? "resumed from a checkpoint at interval " + g3(num(s, "resumed_from_intervals")) + "; "
+                     : std::string()) +
+                "checkpoint (" + g3(num(s, "checkpoint_bytes") * 1e-6) + " MB) in OUT/cosim.checkpoint: a rerun into OUT continues");
   return l;
 }
 

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -130,4 +131,118 @@ TEST_CASE("cosim bad input exits 2 naming the field before any output", "[app][c
     for (const auto& s : b.says) CHECK_THAT(r.err, Contains(s));
     CHECK(!fs::exists(t.path / name / "summary.json"));
   }
+}
+
+namespace {
+std::string run_line(const fs::path& dir, const std::string& name, const std::vector<std::string>& sets) {
+  std::string cmd = drillsim::test::quoted(DRILLSIM_EXE) + " run " + drillsim::test::quoted(kCase.string()) +
+                    " --quiet --threads 1 --out " + drillsim::test::quoted((dir / name).string()) + " --set " +
+                    drillsim::test::quoted("specimen.cache_dir=" + (dir / "cache").string());
+  for (const auto& s : sets) cmd += " --set " + drillsim::test::quoted(s);
+  return cmd;
+}
+/// Intervals the checkpoint in OUT holds (its header's progress line).
+long checkpoint_intervals(const fs::path& out) {
+  const std::string s = drillsim::test::slurp(out / "cosim.checkpoint");
+  const auto p = s.find("\nprogress ");
+  return p == std::string::npos ? -1 : std::stol(s.substr(p + 10));
+}
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && !a.empty() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+void same_outputs(const fs::path& a, const fs::path& b) {
+  for (const char* p : {"/cosim/series", "/cosim/cutters/ft_N_m", "/cosim/cutters/fn_N_m", "/cosim/cutters/ft_sd_N_m",
+                        "/cosim/cutters/speed_m_s", "/cosim/cutters/mean_depth_m", "/cosim/energy/work_cutters_J"}) {
+    INFO(p);
+    CHECK(same_bits(drillsim::test::h5_doubles(a / "cosim_quick.h5", p), drillsim::test::h5_doubles(b / "cosim_quick.h5", p)));
+  }
+}
+}  // namespace
+
+TEST_CASE("cosim interrupted by SIGINT, then killed, resumes to the uninterrupted run bitwise", "[app][cosim][checkpoint]") {
+  // 30 intervals of one live DEM cutter. SIGINT after 4 s (set-up and warm-up take ~2.5 s):
+  // the run stops after its interval, writes the checkpoint and exits 130. The rerun resumes
+  // with a checkpoint every interval and is killed (SIGKILL) 2 s in: the checkpoint left is a
+  // complete one (written aside and renamed). The third run finishes; every series equals the
+  // straight run's bit for bit.
+  drillsim::test::TempDir t;
+  const std::vector<std::string> sets{"cosim.duration_s=3e-3"};
+  const auto straight = run_cosim(t.path, "straight", sets);
+  INFO(straight.err);
+  REQUIRE(straight.code == 0);
+  const auto a = drillsim::test::shell("timeout --preserve-status -s INT 4 " + run_line(t.path, "r", sets));
+  INFO(a.err);
+  REQUIRE(a.code == 130);
+  const auto s1 = nlohmann::json::parse(drillsim::test::slurp(t.path / "r" / "summary.json"));
+  CHECK(s1["status"] == "interrupted");
+  const long k1 = checkpoint_intervals(t.path / "r");
+  CHECK(k1 >= 1);
+  CHECK(k1 < 30);
+  CHECK(s1["cosim"]["intervals"] == k1);  // everything computed is written, and checkpointed
+  const auto b = drillsim::test::shell("timeout -s KILL 2 " +
+                                       run_line(t.path, "r", {"cosim.duration_s=3e-3", "cosim.checkpoint_every_intervals=1"}));
+  CHECK(b.code == 137);
+  const long k2 = checkpoint_intervals(t.path / "r");
+  CHECK(k2 >= k1);
+  CHECK(!fs::exists(t.path / "r" / "cosim.checkpoint.tmp"));
+  const auto c = run_cosim(t.path, "r", sets);
+  INFO(c.err);
+  REQUIRE(c.code == 0);
+  const auto s3 = nlohmann::json::parse(drillsim::test::slurp(t.path / "r" / "summary.json"));
+  CHECK(s3["status"] == "complete");
+  CHECK(s3["cosim"]["resumed_from_intervals"] == k2);
+  CHECK(s3["cosim"]["intervals"] == 30);
+  INFO("interrupted at " << k1 << " intervals, killed at " << k2);
+  same_outputs(t.path / "straight", t.path / "r");
+}
+
+TEST_CASE("cosim checkpoint: a longer run extends it, another case or a torn or damaged file exits 2 naming it",
+          "[app][cosim][checkpoint][errors]") {
+  // The analytic stand-in (fast): the checkpoint machinery is the same.
+  drillsim::test::TempDir t;
+  const std::string an = "cosim.cutter=\"analytic\"";
+  REQUIRE(run_cosim(t.path, "straight", {an, "cosim.duration_s=2e-3"}).code == 0);
+  REQUIRE(run_cosim(t.path, "r", {an, "cosim.duration_s=1e-3"}).code == 0);
+  const fs::path ck = t.path / "r" / "cosim.checkpoint";
+  REQUIRE(checkpoint_intervals(t.path / "r") == 10);
+  const std::string good = drillsim::test::slurp(ck);
+  struct Bad {
+    std::vector<std::string> sets;
+    std::string file;  // replaces the checkpoint ("" keeps it)
+    std::vector<std::string> says;
+  };
+  std::string damaged = good;
+  damaged[damaged.size() - 100] ^= 0x01;
+  const std::vector<Bad> bad{
+      {{an, "cosim.duration_s=2e-3", "cosim.scheme=\"extrapolate\""}, "", {"cosim.checkpoint", "different case", "cosim.restart"}},
+      {{an, "cosim.duration_s=2e-3", "axial.wob_N=110e3"}, "", {"different case"}},
+      {{an, "cosim.duration_s=5e-4"}, "", {"cosim.duration_s", "10 of 10 intervals"}},
+      {{an, "cosim.duration_s=2e-3"}, good.substr(0, good.size() - 10), {"cosim.checkpoint", "torn"}},
+      {{an, "cosim.duration_s=2e-3"}, damaged, {"cosim.checkpoint", "checksum"}},
+      {{an, "cosim.duration_s=2e-3"}, "drillsim checkpoint v1\nkind cosim\n", {"cosim.checkpoint", "not a complete"}},
+  };
+  for (const auto& x : bad) {
+    if (!x.file.empty()) {
+      std::ofstream(ck, std::ios::binary | std::ios::trunc) << x.file;
+    }
+    const auto r = run_cosim(t.path, "r", x.sets);
+    INFO(r.err);
+    CHECK(r.code == 2);
+    for (const auto& s : x.says) CHECK_THAT(r.err, Contains(s));
+    CHECK(drillsim::test::slurp(ck) == (x.file.empty() ? good : x.file));  // refused, not touched
+    std::ofstream(ck, std::ios::binary | std::ios::trunc) << good;
+  }
+  // The same case, longer: resumed from interval 10, the straight run's numbers.
+  const auto r = run_cosim(t.path, "r", {an, "cosim.duration_s=2e-3"});
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const auto s = nlohmann::json::parse(drillsim::test::slurp(t.path / "r" / "summary.json"));
+  CHECK(s["cosim"]["resumed_from_intervals"] == 10);
+  CHECK(s["cosim"]["intervals"] == 20);
+  same_outputs(t.path / "straight", t.path / "r");
+  // restart = "fresh" discards it.
+  const auto f = run_cosim(t.path, "r", {an, "cosim.duration_s=1e-3", "cosim.restart=\"fresh\""});
+  REQUIRE(f.code == 0);
+  CHECK(nlohmann::json::parse(drillsim::test::slurp(t.path / "r" / "summary.json"))["cosim"]["resumed_from_intervals"] == 0);
+  CHECK(checkpoint_intervals(t.path / "r") == 10);
 }
