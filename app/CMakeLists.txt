@@ -24,6 +24,7 @@ set(APP_SOURCES
   src/schema.cpp
   scenes/checkpoint_file.cpp
   scenes/cosim.cpp
+  scenes/cosim_mpi.cpp
   scenes/coupling_files.cpp
   scenes/coupling_force_map.cpp
   scenes/coupling_law.cpp

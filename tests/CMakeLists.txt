@@ -72,7 +72,7 @@ drillsim_test_executable(test_coupling coupling CLI SOURCES ${TEST_COUPLING}
                          LIBS drillsim::coupling drillsim::app drillsim_test_outputs)
 set(DRILLSIM_TEST_MPIEXEC "")
 if(MPI_C_FOUND AND MPIEXEC_EXECUTABLE)
-  set(DRILLSIM_TEST_MPIEXEC "${MPIEXEC_EXECUTABLE}")  # the 2-rank sweep test runs only with it
+  set(DRILLSIM_TEST_MPIEXEC "${MPIEXEC_EXECUTABLE}")  # the 2-rank sweep and cosim tests run only with it
 endif()
 target_compile_definitions(test_coupling PRIVATE DRILLSIM_MPIEXEC="${DRILLSIM_TEST_MPIEXEC}")
 
@@ -94,6 +94,7 @@ set(TEST_APP
   app/test_string_regenerative.cpp
   app/test_string_solver.cpp)
 drillsim_test_executable(test_app app CLI SOURCES ${TEST_APP} LIBS drillsim::app drillsim_test_outputs)
+target_compile_definitions(test_app PRIVATE DRILLSIM_MPIEXEC="${DRILLSIM_TEST_MPIEXEC}")
 
 # The installed libraries from another CMake project (find_package(drillsim)).
 add_test(NAME "install/find_package(drillsim): a consumer project builds and gets the closed forms"

@@ -2,6 +2,8 @@
 // stand-in) and the drill string (coupling/cosim.hpp, docs/COUPLING.md §10).
 #include "checkpoint_file.hpp"
 #include "coupling_case.hpp"
+#include "coupling_mpi.hpp"
+#include "cosim_mpi.hpp"
 #include "dem_cut_setup.hpp"
 #include "dem_specimen.hpp"
 #include "drillsim/app/run.hpp"
@@ -271,65 +273,113 @@ void run_cosim(const Case& c, Output& out, RunContext& ctx) {
     if (g.mixed_wear)
       warn.add("live cutter at r = " + format_number(g.radius_m) + " m stands for cutters of different wear flats; it cuts with their "
                "torque-weighted mean " + format_number(g.wear_m) + " m");
-  // A checkpoint to continue from (verified again: OUT may have changed since the validation).
+  // MPI: live cutter k runs on rank k mod ranks, rank 0 integrates the string and writes
+  // everything (cosim_mpi.hpp).
+  const mpi::World world = mpi::world();
+  // A checkpoint to continue from (rank 0 decides, verified again: OUT may have changed since
+  // the validation), shared with the other ranks: 'F' fresh, 'R' + payload, 'A' rank 0 stopped.
   const std::string ck_path = checkpoint_path(c);
   const std::string fp = cosim_fingerprint(c);
   std::optional<cp::CoSimulation::Checkpoint> resume;
-  if (const std::optional<CheckpointFile> f = existing_checkpoint(c)) {
+  std::string shared = "F";
+  if (world.rank == 0) {
     try {
-      resume = decode(f->payload);
-    } catch (const dem::StateError& e) {
-      throw InputError(ck_path + ": does not read back (" + e.what() + "): " + checkpoint_hint(c));
+      if (const std::optional<CheckpointFile> f = existing_checkpoint(c)) {
+        try {
+          resume = decode(f->payload);
+        } catch (const dem::StateError& e) {
+          throw InputError(ck_path + ": does not read back (" + e.what() + "): " + checkpoint_hint(c));
+        }
+        if (resume->cutters.size() != groups.size())
+          throw InputError(ck_path + ": holds " + std::to_string(resume->cutters.size()) + " live cutters, the case " +
+                           std::to_string(groups.size()) + ": " + checkpoint_hint(c));
+        if (world.size > 1) shared = "R" + f->payload;
+      } else if (t.str("restart") == "fresh") {
+        std::error_code ec;
+        std::filesystem::remove(ck_path, ec);  // an older checkpoint must not outlive this run's start
+      }
+    } catch (...) {
+      shared = "A";
+      mpi::bcast(shared);
+      throw;
     }
-    if (resume->cutters.size() != groups.size())
-      throw InputError(ck_path + ": holds " + std::to_string(resume->cutters.size()) + " live cutters, the case " +
-                       std::to_string(groups.size()) + ": " + checkpoint_hint(c));
-  } else if (t.str("restart") == "fresh") {
-    std::error_code ec;
-    std::filesystem::remove(ck_path, ec);  // an older checkpoint must not outlive this run's start
+    mpi::bcast(shared);
+  } else {
+    mpi::bcast(shared);
+    if (shared[0] == 'A') throw RunError("cosim: rank 0 stopped before the set-up");
+    if (shared[0] == 'R') resume = decode(shared.substr(1));
+    shared.clear();
   }
   auto restore_error = [&](const std::exception& e) {
     return InputError(ck_path + ": does not fit this case (" + std::string(e.what()) + "): " + checkpoint_hint(c));
   };
-  // Set-up: the cutters at the start kinematics, or as the checkpoint left them.
-  std::vector<std::unique_ptr<cp::LiveCutter>> cutters;
+  // Set-up: the cutters at the start kinematics, or as the checkpoint left them. Rank 0 makes
+  // the stand-ins of the other ranks' cutters first, so that any failure releases them all.
+  std::vector<std::unique_ptr<cp::LiveCutter>> cutters(groups.size());
+  auto mine = [&](std::size_t k) { return cosim_rank_of(k, world.size) == world.rank; };
+  if (world.rank == 0)
+    for (std::size_t k = 0; k < groups.size(); ++k)
+      if (!mine(k)) cutters[k] = remote_cutter(cosim_rank_of(k, world.size), k);
   ctx.begin(resume ? "cosim: restoring the checkpoint" : "cosim: set-up", 0.0, "");
-  if (dem_cutters) {
-    CutSetup cs = dem_cut_setup(c);
-    std::optional<ObtainedSpecimen> spec;
-    if (!resume) spec = obtain_specimen(c, cs.dem);
-    for (std::size_t k = 0; k < groups.size(); ++k) {
-      cp::CutterCommand cmd;
-      cmd.speed_m_s = groups[k].radius_m * std::sqrt(w0 * w0 + eps * eps);
-      cmd.force_control = !sys.has_axial();
-      cmd.depth_end_m = cmd.force_control ? d0 : groups[k].share * d0;
-      cmd.target_fn_N_m = cmd.force_control ? sys.params().axial.wob_N / Wtot : 0.0;
-      const dem::CuttingParams p = dem_cutter_params(cs, groups[k], k, cmd);
-      if (!resume) {
-        cutters.push_back(std::make_unique<cp::DemCutter>(dem_cut_make_run(c, spec->specimen, p)));
-        continue;
+  std::string setup_error;
+  try {
+    if (dem_cutters) {
+      CutSetup cs = dem_cut_setup(c);
+      std::optional<ObtainedSpecimen> spec;
+      for (std::size_t k = 0; k < groups.size(); ++k) {
+        if (!mine(k)) continue;
+        cp::CutterCommand cmd;
+        cmd.speed_m_s = groups[k].radius_m * std::sqrt(w0 * w0 + eps * eps);
+        cmd.force_control = !sys.has_axial();
+        cmd.depth_end_m = cmd.force_control ? d0 : groups[k].share * d0;
+        cmd.target_fn_N_m = cmd.force_control ? sys.params().axial.wob_N / Wtot : 0.0;
+        const dem::CuttingParams p = dem_cutter_params(cs, groups[k], k, cmd);
+        if (!resume) {
+          if (!spec) spec = obtain_specimen(c, cs.dem);
+          cutters[k] = std::make_unique<cp::DemCutter>(dem_cut_make_run(c, spec->specimen, p));
+          continue;
+        }
+        std::istringstream is(resume->cutters[k]);
+        try {
+          cutters[k] = cp::DemCutter::restore(p, is);
+        } catch (const dem::StateError& e) {
+          throw restore_error(e);
+        }
       }
-      std::istringstream is(resume->cutters[k]);
-      try {
-        cutters.push_back(cp::DemCutter::restore(p, is));
-      } catch (const dem::StateError& e) {
-        throw restore_error(e);
+    } else {
+      auto model = std::make_shared<cp::SyntheticRateLaw>(analytic_runner_params(c));
+      for (std::size_t k = 0; k < groups.size(); ++k) {
+        if (!mine(k)) continue;
+        const cp::LiveGroup& g = groups[k];
+        cutters[k] = std::make_unique<cp::AnalyticCutter>(model, g.wear_m, g.share * d0);
+        if (!resume) continue;
+        std::istringstream is(resume->cutters[k]);
+        try {
+          cutters[k]->load_state(is);
+        } catch (const dem::StateError& e) {
+          throw restore_error(e);
+        }
       }
     }
-  } else {
-    auto model = std::make_shared<cp::SyntheticRateLaw>(analytic_runner_params(c));
-    for (std::size_t k = 0; k < groups.size(); ++k) {
-      const cp::LiveGroup& g = groups[k];
-      cutters.push_back(std::make_unique<cp::AnalyticCutter>(model, g.wear_m, g.share * d0));
-      if (!resume) continue;
-      std::istringstream is(resume->cutters[k]);
-      try {
-        cutters.back()->load_state(is);
-      } catch (const dem::StateError& e) {
-        throw restore_error(e);
-      }
-    }
+  } catch (const std::exception& e) {
+    if (world.rank == 0) throw;
+    setup_error = e.what();
   }
+  if (world.rank > 0) {
+    // This rank runs its cutters for rank 0 until rank 0 releases them; it writes nothing.
+    std::vector<std::pair<std::size_t, std::unique_ptr<cp::LiveCutter>>> own;
+    for (std::size_t k = 0; k < groups.size(); ++k)
+      if (mine(k)) own.emplace_back(k, std::move(cutters[k]));
+    ctx.end();
+    resume.reset();
+    const std::string failed = serve_cutters(own, setup_error);
+    out.summary("cosim.rank_cutters", static_cast<long>(own.size()));
+    if (!setup_error.empty()) throw RunError("cosim: " + setup_error);
+    if (!failed.empty()) throw RunError("cosim: a live cutter of this rank failed: " + failed);
+    return;
+  }
+  for (auto& x : cutters)
+    if (x->remote()) await_remote_setup(*x);
   ctx.end();
   const double setup_wall = std::chrono::duration<double>(Clock::now() - t_all).count();
   // The coupling interval: a whole number of DEM steps.
@@ -523,6 +573,7 @@ void run_cosim(const Case& c, Output& out, RunContext& ctx) {
   out.summary("cosim.reversed_intervals", cs.reversed_intervals());
   out.summary("cosim.string_steps", cs.integrator_steps());
   out.summary("cosim.resumed_from_intervals", resumed_at);
+  out.summary("cosim.ranks", static_cast<long>(world.size));
   out.summary("cosim.checkpoints_written", ck_written);
   out.summary("cosim.checkpoint_bytes", ck_bytes);
   out.summary("cosim.checkpoint_wall_s", ck_wall_total);

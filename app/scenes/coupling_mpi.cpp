@@ -1,6 +1,8 @@
 #include "coupling_mpi.hpp"
 
 #include <cstdlib>
+#include <limits>
+#include <string>
 #include <mutex>
 #include <stdexcept>
 
@@ -105,8 +107,26 @@ bool any(bool flag) {
   return g != 0;
 }
 
+void send(const std::string& bytes, int to, int tag) {
+  if (bytes.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+    throw std::runtime_error("MPI: a message of " + std::to_string(bytes.size()) + " bytes is too long");
+  check(MPI_Send(bytes.data(), static_cast<int>(bytes.size()), MPI_BYTE, to, tag, MPI_COMM_WORLD), "MPI_Send");
+}
+
+int recv(std::string& bytes, int from, int tag) {
+  MPI_Status st;
+  check(MPI_Probe(from, tag == kAnyTag ? MPI_ANY_TAG : tag, MPI_COMM_WORLD, &st), "MPI_Probe");
+  int n = 0;
+  check(MPI_Get_count(&st, MPI_BYTE, &n), "MPI_Get_count");
+  bytes.resize(static_cast<std::size_t>(n));
+  check(MPI_Recv(bytes.data(), n, MPI_BYTE, st.MPI_SOURCE, st.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE), "MPI_Recv");
+  return st.MPI_TAG;
+}
+
 #else
 World world() { return {}; }
+void send(const std::string&, int, int) { throw std::logic_error("MPI send in a build without MPI"); }
+int recv(std::string&, int, int) { throw std::logic_error("MPI recv in a build without MPI"); }
 void barrier() {}
 void bcast(std::string&, int) {}
 void bcast(std::vector<double>&, int) {}

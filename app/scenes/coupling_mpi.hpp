@@ -28,5 +28,11 @@ void bcast(std::vector<double>& v, int root = 0);
 std::vector<std::vector<double>> gather(const std::vector<double>& mine, int root = 0);
 /// Logical OR of a flag over all ranks.
 bool any(bool flag);
+/// Point to point: bytes to rank `to` with a tag; receive from rank `from` with a tag (or any
+/// tag: kAnyTag), returning the tag it came with. Blocking. Message order between two ranks is
+/// kept (MPI's non-overtaking rule).
+inline constexpr int kAnyTag = -1;
+void send(const std::string& bytes, int to, int tag);
+int recv(std::string& bytes, int from, int tag);
 
 }  // namespace drillsim::app::mpi

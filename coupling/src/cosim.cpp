@@ -320,6 +320,19 @@ void CoSimulation::advance_cutters(const std::vector<CutterCommand>& cmd, std::v
   const std::size_t K = cutters_.size();
   out.assign(K, CutterResponse{});
   std::vector<std::exception_ptr> err(K);
+  // Remote cutters get their commands first, so that they run while the local ones do.
+  std::vector<std::size_t> local;
+  for (std::size_t k = 0; k < K; ++k) {
+    if (!cutters_[k]->remote()) {
+      local.push_back(k);
+      continue;
+    }
+    try {
+      cutters_[k]->post(cmd[k]);
+    } catch (...) {
+      err[k] = std::current_exception();
+    }
+  }
   auto one = [&](std::size_t k) {
     try {
       out[k] = cutters_[k]->advance(cmd[k]);
@@ -330,13 +343,22 @@ void CoSimulation::advance_cutters(const std::vector<CutterCommand>& cmd, std::v
   // Every cutter runs its interval (a failure is kept per cutter and reported below, so all
   // cutters reach the interval's end and the failure names its cutter).
   PoolOptions po;
-  po.threads = static_cast<int>(std::min<std::size_t>(K, static_cast<std::size_t>(std::max(1, opt_.threads))));
-  run_tasks(K, po, [&](int) -> PoolTask {
-    return [&](std::size_t k) {
-      one(k);
+  po.threads = static_cast<int>(std::min<std::size_t>(std::max<std::size_t>(1, local.size()),
+                                                      static_cast<std::size_t>(std::max(1, opt_.threads))));
+  run_tasks(local.size(), po, [&](int) -> PoolTask {
+    return [&](std::size_t i) {
+      one(local[i]);
       return true;
     };
   });
+  for (std::size_t k = 0; k < K; ++k) {
+    if (!cutters_[k]->remote() || err[k]) continue;
+    try {
+      out[k] = cutters_[k]->collect();
+    } catch (...) {
+      err[k] = std::current_exception();
+    }
+  }
   for (std::size_t k = 0; k < K; ++k)
     if (err[k]) {
       try {

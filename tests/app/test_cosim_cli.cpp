@@ -246,3 +246,40 @@ TEST_CASE("cosim checkpoint: a longer run extends it, another case or a torn or 
   CHECK(nlohmann::json::parse(drillsim::test::slurp(t.path / "r" / "summary.json"))["cosim"]["resumed_from_intervals"] == 0);
   CHECK(checkpoint_intervals(t.path / "r") == 10);
 }
+
+TEST_CASE("cosim on 2 MPI ranks, checkpointed and resumed, equals one process", "[app][cosim][mpi][checkpoint]") {
+  // Two live DEM cutters: cutter 1 on rank 0 (which integrates the string), cutter 2 on rank 1.
+  // 5 intervals on two ranks, then a rerun (two ranks again) that resumes from the checkpoint
+  // rank 0 wrote with rank 1's cutter state in it and runs to 10: the series of one process
+  // (two threads) for 10 intervals, bit for bit.
+  const std::string mpiexec = DRILLSIM_MPIEXEC;
+  if (mpiexec.empty() || !fs::exists(mpiexec)) {
+    WARN("skipped: this build has no MPI (mpirun not found at configure time)");
+    return;
+  }
+  drillsim::test::TempDir t;
+  const std::vector<std::string> sets{"cosim.live_cutters=2", "cosim.warmup_m=5e-4"};
+  auto with = [&](const char* d) {
+    auto v = sets;
+    v.push_back(std::string("cosim.duration_s=") + d);
+    return v;
+  };
+  const auto one = run_cosim(t.path, "one", with("1e-3"), "2");
+  INFO(one.err);
+  REQUIRE(one.code == 0);
+  const std::string root = ::geteuid() == 0 ? " --allow-run-as-root" : "";
+  const std::string mpi = drillsim::test::quoted(mpiexec) + " -np 2 --oversubscribe" + root + " ";
+  const auto a = drillsim::test::shell(mpi + run_line(t.path, "two", with("5e-4")));
+  INFO(a.err);
+  REQUIRE(a.code == 0);
+  CHECK(checkpoint_intervals(t.path / "two") == 5);
+  CHECK(fs::exists(t.path / "two" / "rank1" / "run.log"));
+  CHECK(!fs::exists(t.path / "two" / "rank1" / "cosim.checkpoint"));  // rank 0 writes it, with every cutter
+  const auto b = drillsim::test::shell(mpi + run_line(t.path, "two", with("1e-3")));
+  INFO(b.err);
+  REQUIRE(b.code == 0);
+  const auto s = nlohmann::json::parse(drillsim::test::slurp(t.path / "two" / "summary.json"));
+  CHECK(s["cosim"]["ranks"] == 2);
+  CHECK(s["cosim"]["resumed_from_intervals"] == 5);
+  same_outputs(t.path / "one", t.path / "two");
+}

@@ -78,6 +78,14 @@ class LiveCutter {
   /// dem::StateError for a blob that does not read back or belongs to another kind of cutter.
   virtual void save_state(std::ostream& os) const = 0;
   virtual void load_state(std::istream& is) = 0;
+  /// A cutter that another process runs (the app's MPI ranks): CoSimulation hands it its
+  /// command with post() on the calling thread before the local cutters run, and takes the
+  /// response with collect() after them, also on the calling thread (so only that thread talks
+  /// to the other process); advance() is then never called. warm_up() may return before the
+  /// warm-up is done (a failure then comes with the next collect()).
+  virtual bool remote() const { return false; }
+  virtual void post(const CutterCommand&) {}
+  virtual CutterResponse collect() { throw std::logic_error("LiveCutter::collect on a local cutter"); }
 };
 
 /// The analytic stand-in: a single-cutter force model (the synthetic rate law) evaluated along
