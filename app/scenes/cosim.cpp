@@ -71,14 +71,17 @@ std::string hexf(double x) {
 /// Exact text of everything that decides the co-simulation's numbers: the scene's tables (the
 /// rock file's values read in; doubles exact), the files it reads (map, bit design, specimen),
 /// by content. Left out: how long it runs and how it checkpoints (cosim.duration_s,
-/// checkpoint_*, restart) and where specimens are cached.
+/// checkpoint_*, restart), where specimens are cached, and what does not change the numbers
+/// (dem.threads, DEM snapshots).
 std::string cosim_fingerprint(const Case& c) {
   std::string s = "cosim checkpoint fingerprint v1\n";
   auto add = [&](const std::string& name, const CaseTable& t) {
     for (const auto& [k, v] : t.values_) {
       if (name == "cosim" && (k == "duration_s" || k == "checkpoint_every_intervals" || k == "checkpoint_wall_s" || k == "restart"))
         continue;
-      if ((name == "rock" && k == "file") || (name == "specimen" && k == "cache_dir")) continue;
+      if ((name == "rock" && k == "file") || (name == "specimen" && k == "cache_dir") ||
+          (name == "dem" && (k == "threads" || k.rfind("snapshot_", 0) == 0)))
+        continue;
       std::string val = format_value(v);
       if (const double* d = std::get_if<double>(&v)) val = hexf(*d);
       s += name + "." + k + "=" + val + "\n";
