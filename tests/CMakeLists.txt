@@ -52,6 +52,7 @@ set(TEST_DEM
   dem/test_laws.cpp
   dem/test_pressure.cpp
   dem/test_rolling_substeps.cpp
+  dem/test_state.cpp
   dem/test_steady_domain.cpp
   dem/test_bonds.cpp)
 drillsim_test_executable(test_dem dem SOURCES ${TEST_DEM} LIBS drillsim::dem)
@@ -75,7 +76,7 @@ drillsim_test_executable(test_coupling coupling CLI SOURCES ${TEST_COUPLING}
                          LIBS drillsim::coupling drillsim::app drillsim_test_outputs)
 set(DRILLSIM_TEST_MPIEXEC "")
 if(MPI_C_FOUND AND MPIEXEC_EXECUTABLE)
-  set(DRILLSIM_TEST_MPIEXEC "${MPIEXEC_EXECUTABLE}")  # the 2-rank sweep test runs only with it
+  set(DRILLSIM_TEST_MPIEXEC "${MPIEXEC_EXECUTABLE}")  # the 2-rank sweep and cosim tests run only with it
 endif()
 target_compile_definitions(test_coupling PRIVATE DRILLSIM_MPIEXEC="${DRILLSIM_TEST_MPIEXEC}")
 
@@ -97,6 +98,7 @@ set(TEST_APP
   app/test_string_regenerative.cpp
   app/test_string_solver.cpp)
 drillsim_test_executable(test_app app CLI SOURCES ${TEST_APP} LIBS drillsim::app drillsim_test_outputs)
+target_compile_definitions(test_app PRIVATE DRILLSIM_MPIEXEC="${DRILLSIM_TEST_MPIEXEC}")
 
 # The installed libraries from another CMake project (find_package(drillsim)).
 add_test(NAME "install/find_package(drillsim): a consumer project builds and gets the closed forms"
