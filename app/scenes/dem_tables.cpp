@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <cstdlib>
 #include <limits>
+#include <algorithm>
 #include <map>
 #include <numbers>
 
@@ -214,6 +215,9 @@ CaseTable rock_table(const Case& c) {
     if (rk.given(k) && k != "file") {
       merged.values_[k] = v;
       if (!merged.given(k)) merged.given_.push_back(k);
+      merged.source_[k] = c.file();  // a check of this field names the case, not the rock file
+      if (std::find(rk.overridden_.begin(), rk.overridden_.end(), k) != rk.overridden_.end())
+        merged.overridden_.push_back(k);
     }
   return merged;
 }

@@ -844,7 +844,8 @@ void CaseTable::fail(const std::string& name, const std::string& allowed,
     throw std::logic_error("case table '" + path_ + "' has no field '" + name + "'");
   const bool from_set =
       std::find(overridden_.begin(), overridden_.end(), name) != overridden_.end();
-  throw InputError(input_message(from_set ? kSetSource : file_, path_ + "." + name,
+  const auto src = source_.find(name);
+  throw InputError(input_message(from_set ? kSetSource : src != source_.end() ? src->second : file_, path_ + "." + name,
                                  format_value_brief(it->second), allowed, detail));
 }
 

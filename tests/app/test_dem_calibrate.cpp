@@ -102,6 +102,17 @@ TEST_CASE("rock files: [rock] file gives the defaults, the case's fields overrid
   CHECK(r.code == 2);
   CHECK_THAT(r.err, Contains("'rock.file'") && Contains("not found"));
   CHECK_FALSE(fs::exists(t.path / "e"));
+  // A cross-field check of a field the case gives names the case (or --set), not the rock file.
+  const fs::path kase = t.path / "spread.toml";
+  std::ofstream(kase) << "scene = \"dem_ucs\"\n[rock]\nfile = \"" << (kCases / "rocks" / "table1.toml").string()
+                      << "\"\nfree_rolling_angle_spread_deg = 0.2\n";
+  r = exe({"check", kase.string()});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("spread.toml: field 'rock.free_rolling_angle_spread_deg' = 0.2") && !Contains("table1.toml"));
+  r = run(kTiny, t.path / "e", {cache, "rock.file=" + (kCases / "rocks" / "table1.toml").string(),
+                                "rock.free_rolling_angle_spread_deg=0.2"});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("--set: field 'rock.free_rolling_angle_spread_deg'") && !Contains("table1.toml"));
 }
 
 TEST_CASE("dem_calibrate quick: the prescribed summary, the rock file, and a restart from the evaluations file",

@@ -3,6 +3,7 @@
 // overrides applied and every default filled in. All validation errors are InputError.
 #include "drillsim/app/schema.hpp"
 
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -54,6 +55,9 @@ class CaseTable {
   std::map<std::string, Value> values_;
   std::vector<std::string> given_;
   std::vector<std::string> overridden_;  ///< the given_ names that came from --set
+  /// File a given name came from when it is not the table's file (a rock file's [rock] merged
+  /// with the case's own fields: those name the case file).
+  std::map<std::string, std::string> source_;
 
  private:
   std::string path_, file_;
