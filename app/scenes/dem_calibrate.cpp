@@ -2,9 +2,12 @@
 // (docs/DEM_CALIBRATION.md, "Calibration").
 //
 // An evaluation of a parameter point runs `specimens` seeds of the lab rigs the targets need
-// (dem::compression_test for UCS, E, ν; dem::brazilian_test for σ_t), each on a specimen
-// generated with that point's micro-parameters, concurrently on the worker pool (one
-// simulation per worker). Achieved value = mean over the seeds, SE = sd/√n. Misfit
+// (dem::compression_test at σ3 = 0 for UCS, E, ν; dem::brazilian_test for σ_t;
+// dem::compression_test at each confining pressure σ3 > 0 for the triaxial peaks σ1 and, with
+// the UCS, the Mohr–Coulomb cohesion and friction angle), each on a specimen generated with that
+// point's micro-parameters, concurrently on the worker pool (one simulation per worker).
+// Achieved value = mean over the seeds, SE = sd/√n; c and φ are fitted per seed over its own
+// specimens (dem::fit_mohr_coulomb), then averaged the same way. Misfit
 // J = Σ ((achieved − target)/tolerance)². The search: a seeded Latin-hypercube design of
 // `doe_points` points plus the start point (all concurrent), then NLopt's derivative-free
 // bounded optimiser (BOBYQA, Powell 2009; or COBYLA, Powell 1994) from the best of them, in
@@ -19,6 +22,7 @@
 #include "dem_case.hpp"
 #include "drillsim/app/run.hpp"
 #include "drillsim/coupling/worker_pool.hpp"
+#include "drillsim/dem/lab_fits.hpp"
 #include "drillsim/dem/lab_tests.hpp"
 
 #include <fcntl.h>
@@ -83,8 +87,10 @@ const ParamDef& param_def(const std::string& n) {
   throw std::logic_error("dem_calibrate: unknown parameter " + n);
 }
 
-const std::vector<std::string> kTargets{"ucs_Pa", "youngs_modulus_Pa", "poisson_ratio", "tensile_strength_Pa",
-                                        "ucs_tensile_ratio"};
+const std::vector<std::string> kTargets{"ucs_Pa",           "youngs_modulus_Pa",  "poisson_ratio",
+                                        "tensile_strength_Pa", "ucs_tensile_ratio", "triaxial_peak_Pa",
+                                        "cohesion_Pa",      "friction_angle_deg"};
+bool mohr_coulomb(const std::string& n) { return n == "cohesion_Pa" || n == "friction_angle_deg"; }
 
 struct Param {
   std::string name;
@@ -93,14 +99,29 @@ struct Param {
 struct Target {
   std::string name;
   double value, tolerance;
+  double confinement_Pa = 0.0;  ///< triaxial_peak_Pa: σ3 of its biaxial test
+  std::size_t conf = 0;         ///< triaxial_peak_Pa: index into Setup::confinements_Pa
+};
+/// A target's name in tables and headers: the triaxial peaks carry their σ3.
+std::string label(const Target& T) {
+  return T.name == "triaxial_peak_Pa" ? T.name + "@sigma3=" + format_number(T.confinement_Pa) : T.name;
+}
+
+/// A rig of an evaluation, run once per seed.
+struct Rig {
+  enum class Kind { Ucs, Brazilian, Biaxial } kind;
+  std::size_t conf = 0;  ///< Biaxial: index into Setup::confinements_Pa
 };
 
 struct Setup {
   DemSetup base;
-  dem::PlatenLoading loading;
+  dem::PlatenLoading loading;        ///< UCS and Brazilian rigs
+  dem::PlatenLoading biaxial_loading;  ///< the confined rigs (with the [biaxial] surface-chain settings)
   std::vector<Param> params;
   std::vector<Target> targets;
   bool need_ucs = false, need_brazilian = false;
+  std::vector<double> confinements_Pa;  ///< σ3 > 0 of the biaxial rigs, ascending
+  std::vector<Rig> rigs;               ///< what one seed of an evaluation runs
   double diameter_m = 0.0;
   int specimens = 3;
   long max_evaluations = 30, doe_points = 4;
@@ -206,6 +227,10 @@ std::string fingerprint(const Case& c, const Setup& S) {
   for (const char* t : {"specimen", "dem", "loading"}) put(t, c.table(t));
   s += "specimens=" + std::to_string(S.specimens) + "\ndiameter=" + hexf(S.diameter_m) + "\n";
   s += std::string("rigs=") + (S.need_ucs ? "ucs" : "") + (S.need_brazilian ? "+brazilian" : "") + "\n";
+  if (!S.confinements_Pa.empty()) {  // absent otherwise: the files of unconfined calibrations keep their fingerprint
+    put("biaxial", c.table("biaxial"));
+    for (double p : S.confinements_Pa) s += "sigma3=" + hexf(p) + "\n";
+  }
   for (const auto& p : S.params) s += "param=" + p.name + "\n";
   return hex64(fnv1a64(s));
 }
@@ -241,23 +266,57 @@ Setup read_setup(const Case& c) {
 
   const auto& targets = c.array("calibrate.target");
   std::set<std::string> seen;
+  std::set<double> sigma3;
+  for (double p : t.list("confining_pressures_Pa")) {
+    if (!(p > 0)) t.fail("confining_pressures_Pa", "> 0 each", "sigma3 = 0 is the UCS test, run for the Mohr-Coulomb targets anyway");
+    sigma3.insert(p);
+  }
+  bool need_mc = false;
   for (std::size_t k = 0; k < targets.size(); ++k) {
     const CaseTable& x = targets[k];
-    Target T{x.str("name"), x.real("value"), x.real("tolerance")};
-    if (!seen.insert(T.name).second) x.fail("name", "a target not named before", "each target once");
+    Target T{x.str("name"), x.real("value"), x.real("tolerance"), x.real("confinement_Pa")};
+    if (!seen.insert(label(T)).second)
+      x.fail("name", "a target not named before", "each target once (triaxial_peak_Pa once per confinement_Pa)");
+    if (T.name == "triaxial_peak_Pa") {
+      if (!(T.confinement_Pa > 0))
+        x.fail("confinement_Pa", "> 0 for triaxial_peak_Pa", "sigma3 of its biaxial test (the unconfined peak is ucs_Pa)");
+      if (!(T.value > T.confinement_Pa))
+        x.fail("value", "> confinement_Pa = " + format_number(T.confinement_Pa) + " for triaxial_peak_Pa",
+               "the peak sigma1 exceeds sigma3");
+      sigma3.insert(T.confinement_Pa);
+    } else if (T.confinement_Pa != 0) {
+      x.fail("confinement_Pa", "0 for " + T.name,
+             "only triaxial_peak_Pa has a confinement; cohesion and friction angle are fitted over "
+             "calibrate.confining_pressures_Pa");
+    }
     if (T.name == "poisson_ratio") {
       if (!(T.value > 0 && T.value < 1)) x.fail("value", "(0, 1) for poisson_ratio", "the 2D Poisson-like ratio");
     } else if (T.name == "ucs_tensile_ratio") {
       if (!(T.value > 1)) x.fail("value", "> 1 for ucs_tensile_ratio", "rocks are stronger in compression");
+    } else if (T.name == "friction_angle_deg") {
+      if (!(T.value > 0 && T.value < 90)) x.fail("value", "(0, 90) for friction_angle_deg", "the Mohr-Coulomb friction angle");
     } else if (!(T.value > 0)) {
       x.fail("value", "> 0 for " + T.name, "strengths and moduli are positive");
     }
     if (!(T.tolerance < T.value) && T.name != "poisson_ratio")
       x.fail("tolerance", "< value = " + format_number(T.value), "a tolerance as large as the target accepts anything");
-    S.need_ucs = S.need_ucs || T.name != "tensile_strength_Pa";
+    S.need_ucs = S.need_ucs || (T.name != "tensile_strength_Pa" && T.name != "triaxial_peak_Pa");
     S.need_brazilian = S.need_brazilian || T.name == "tensile_strength_Pa" || T.name == "ucs_tensile_ratio";
+    need_mc = need_mc || mohr_coulomb(T.name);
     S.targets.push_back(T);
   }
+  if (need_mc && sigma3.empty())
+    t.fail("confining_pressures_Pa", "at least one sigma3 > 0 with cohesion_Pa or friction_angle_deg",
+           "the Mohr-Coulomb fit needs the UCS test and >= 1 confined test");
+  S.confinements_Pa.assign(sigma3.begin(), sigma3.end());
+  for (Target& T : S.targets)
+    if (T.name == "triaxial_peak_Pa")
+      T.conf = static_cast<std::size_t>(std::find(S.confinements_Pa.begin(), S.confinements_Pa.end(), T.confinement_Pa) -
+                                        S.confinements_Pa.begin());
+  if (S.need_ucs) S.rigs.push_back({Rig::Kind::Ucs});
+  if (S.need_brazilian) S.rigs.push_back({Rig::Kind::Brazilian});
+  for (std::size_t k = 0; k < S.confinements_Pa.size(); ++k) S.rigs.push_back({Rig::Kind::Biaxial, k});
+  if (!S.confinements_Pa.empty()) S.biaxial_loading = lab_loading(c, S.base, true);
   const auto& params = c.array("calibrate.parameter");
   seen.clear();
   for (std::size_t k = 0; k < params.size(); ++k) {
@@ -298,9 +357,10 @@ Setup read_setup(const Case& c) {
 
 // ── evaluations ─────────────────────────────────────────────────────────────────────────────
 
-/// One rig run of one seed: UCS test (ucs, E50, ν) or Brazilian test (σ_t).
+/// One rig run of one seed: UCS test (ucs, E50, ν), Brazilian test (σ_t) or biaxial test (σ1
+/// at the peak).
 struct Run {
-  double ucs = kNaN, E = kNaN, nu = kNaN, st = kNaN;
+  double ucs = kNaN, E = kNaN, nu = kNaN, st = kNaN, s1 = kNaN;
   bool ok = false;         ///< peak reached and quasi-static
   double wall_s = 0.0, particle_steps = 0.0;
 };
@@ -308,6 +368,7 @@ struct Run {
 struct Evaluation {
   std::vector<double> x;   ///< physical parameter values
   std::vector<double> ucs, E, nu, st;  ///< per seed (NaN where the rig did not run)
+  std::vector<std::vector<double>> s1;  ///< peak σ1 per confinement (Setup::confinements_Pa), per seed
   long failed_runs = 0;    ///< rigs that did not reach a quasi-static peak
   double wall_s = 0.0, particle_steps = 0.0;
   bool cached = false;     ///< read from the evaluations file
@@ -335,8 +396,26 @@ Stat stat(const std::vector<double>& v) {
   return s;
 }
 
+/// Cohesion (or friction angle) of each seed: the Mohr–Coulomb fit over its UCS and its
+/// confined peaks (the rigs that reached a peak; fewer than two σ3 give no value).
+std::vector<double> mohr_coulomb_per_seed(const Setup& S, const Evaluation& e, bool cohesion) {
+  std::vector<double> v;
+  for (std::size_t i = 0; i < e.ucs.size(); ++i) {
+    std::vector<double> s3, s1;
+    if (std::isfinite(e.ucs[i])) s3.push_back(0.0), s1.push_back(e.ucs[i]);
+    for (std::size_t k = 0; k < S.confinements_Pa.size() && k < e.s1.size(); ++k)
+      if (i < e.s1[k].size() && std::isfinite(e.s1[k][i])) s3.push_back(S.confinements_Pa[k]), s1.push_back(e.s1[k][i]);
+    const dem::MohrCoulombFit f = dem::fit_mohr_coulomb(s3, s1);
+    v.push_back(f.valid ? (cohesion ? f.cohesion_Pa : f.friction_angle_deg) : kNaN);
+  }
+  return v;
+}
+
 /// Achieved value and SE of a target (the ratio's SE by first-order propagation).
-Stat achieved(const Evaluation& e, const std::string& name) {
+Stat achieved(const Setup& S, const Evaluation& e, const Target& T) {
+  const std::string& name = T.name;
+  if (name == "triaxial_peak_Pa") return T.conf < e.s1.size() ? stat(e.s1[T.conf]) : Stat{};
+  if (mohr_coulomb(name)) return stat(mohr_coulomb_per_seed(S, e, name == "cohesion_Pa"));
   if (name == "ucs_Pa") return stat(e.ucs);
   if (name == "youngs_modulus_Pa") return stat(e.E);
   if (name == "poisson_ratio") return stat(e.nu);
@@ -351,7 +430,7 @@ Stat achieved(const Evaluation& e, const std::string& name) {
 double misfit(const Setup& S, const Evaluation& e) {
   double j = 0;
   for (const Target& T : S.targets) {
-    const double a = achieved(e, T.name).mean;
+    const double a = achieved(S, e, T).mean;
     if (!std::isfinite(a)) return 1e12;  // no peak: far from any target
     const double z = (a - T.value) / T.tolerance;
     j += z * z;
@@ -360,11 +439,12 @@ double misfit(const Setup& S, const Evaluation& e) {
 }
 bool within(const Setup& S, const Evaluation& e) {
   for (const Target& T : S.targets)
-    if (!(std::abs(achieved(e, T.name).mean - T.value) <= T.tolerance)) return false;
+    if (!(std::abs(achieved(S, e, T).mean - T.value) <= T.tolerance)) return false;
   return true;
 }
 
-Run run_rig(const Setup& S, const std::vector<double>& x, int seed_index, bool brazilian) {
+Run run_rig(const Setup& S, const std::vector<double>& x, int seed_index, const Rig& rig) {
+  const bool brazilian = rig.kind == Rig::Kind::Brazilian, biaxial = rig.kind == Rig::Kind::Biaxial;
   DemSetup s = S.base;
   for (std::size_t k = 0; k < S.params.size(); ++k) set_param(s, S.params[k].name, x[k]);
   dem::SpecimenParams sp = s.specimen;
@@ -372,7 +452,8 @@ Run run_rig(const Setup& S, const std::vector<double>& x, int seed_index, bool b
   if (brazilian) sp.width_m = sp.height_m = S.diameter_m;  // a square box; the disk fills it
   dem::SimulationParams simp = s.sim;
   simp.seed = sp.seed;
-  dem::PlatenLoading L = S.loading;
+  dem::PlatenLoading L = biaxial ? S.biaxial_loading : S.loading;
+  const double sigma3 = biaxial ? S.confinements_Pa[rig.conf] : 0.0;
   if (brazilian) L.platen.friction = S.brazilian_friction;
   if (S.platen_follows_rock) L.platen.modulus_Pa = s.model.linear.modulus_Pa;  // platens as stiff as the grains
   std::optional<dem::RateFactors> rate;
@@ -381,12 +462,13 @@ Run run_rig(const Setup& S, const std::vector<double>& x, int seed_index, bool b
   Run r;
   const dem::Specimen spec = dem::generate_specimen(sp, s.model).specimen;
   const dem::LabResult lr = brazilian ? dem::brazilian_test(simp, dem::brazilian_disk(spec, S.diameter_m), L, rate)
-                                      : dem::compression_test(simp, spec, L, 0.0, rate);
+                                      : dem::compression_test(simp, spec, L, sigma3, rate);
   r.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
   r.particle_steps = lr.particle_steps;
-  r.ok = lr.peak_reached && lr.quasi_static(L.max_kinetic_ratio);
+  r.ok = lr.peak_reached && lr.quasi_static(L.max_kinetic_ratio) && lr.consolidated;
   if (lr.peak_reached) {
     if (brazilian) r.st = lr.metrics.peak_q_Pa;
+    else if (biaxial) r.s1 = sigma3 + lr.metrics.peak_q_Pa;
     else r.ucs = lr.metrics.peak_q_Pa, r.E = lr.metrics.secant_modulus_Pa, r.nu = lr.metrics.poisson_ratio;
   }
   return r;
@@ -394,7 +476,8 @@ Run run_rig(const Setup& S, const std::vector<double>& x, int seed_index, bool b
 
 
 // Evaluations file: "# drillsim dem_calibrate evaluations <fingerprint>" then one line per
-// evaluation: "E <x...> | <ucs...> | <E...> | <nu...> | <st...> | <failed> <wall_s> <psteps> <fnv1a>"
+// evaluation: "E <x...> | <ucs...> | <E...> | <nu...> | <st...> | [<s1 at each σ3...> | ...]
+// <failed> <wall_s> <psteps> <fnv1a>"
 // with exact hex floats; a torn or corrupted line (killed mid-write) fails its checksum and is
 // run again.
 constexpr const char* kHeader = "# drillsim dem_calibrate evaluations ";
@@ -407,7 +490,9 @@ std::string key_of(const std::vector<double>& x) {
 
 std::string line_of(const Evaluation& e) {
   std::string s = std::string("E ") + key_of(e.x);
-  for (const auto* v : {&e.ucs, &e.E, &e.nu, &e.st}) {
+  std::vector<const std::vector<double>*> cols{&e.ucs, &e.E, &e.nu, &e.st};
+  for (const auto& v : e.s1) cols.push_back(&v);
+  for (const auto* v : cols) {
     s += "|";
     for (double d : *v) (s += " ") += hexf(d);
     s += " ";
@@ -435,7 +520,7 @@ std::map<std::string, Evaluation> read_evaluations(const std::string& path, cons
     std::stringstream ss(line.substr(2, cut - 2));
     std::string part;
     while (std::getline(ss, part, '|')) parts.push_back(part);
-    if (parts.size() != 6) continue;
+    if (parts.size() != 6 + S.confinements_Pa.size()) continue;
     auto nums = [](const std::string& t) {
       std::vector<double> v;
       std::istringstream is(t);
@@ -446,7 +531,8 @@ std::map<std::string, Evaluation> read_evaluations(const std::string& path, cons
     Evaluation e;
     e.x = nums(parts[0]);
     e.ucs = nums(parts[1]), e.E = nums(parts[2]), e.nu = nums(parts[3]), e.st = nums(parts[4]);
-    const std::vector<double> tail = nums(parts[5]);
+    for (std::size_t k = 0; k < S.confinements_Pa.size(); ++k) e.s1.push_back(nums(parts[5 + k]));
+    const std::vector<double> tail = nums(parts.back());
     if (e.x.size() != S.params.size() || tail.size() != 3) continue;
     e.failed_runs = static_cast<long>(tail[0]), e.wall_s = tail[1], e.particle_steps = tail[2];
     e.cached = e.complete = true;
@@ -504,8 +590,7 @@ class Evaluator {
         todo.push_back(k);
       }
     }
-    const int rigs = (S_.need_ucs ? 1 : 0) + (S_.need_brazilian ? 1 : 0);
-    const std::size_t per = static_cast<std::size_t>(S_.specimens * rigs);
+    const std::size_t per = static_cast<std::size_t>(S_.specimens) * S_.rigs.size();
     std::vector<Run> runs(todo.size() * per);
     std::vector<int> done_runs(todo.size(), 0);
     std::mutex mu;
@@ -513,6 +598,7 @@ class Evaluator {
     for (std::size_t k : todo) {
       out[k].x = xs[k];
       for (auto* v : {&out[k].ucs, &out[k].E, &out[k].nu, &out[k].st}) v->assign(static_cast<std::size_t>(S_.specimens), kNaN);
+      out[k].s1.assign(S_.confinements_Pa.size(), std::vector<double>(static_cast<std::size_t>(S_.specimens), kNaN));
     }
     ctx_.begin("dem_calibrate " + stage + " (" + std::to_string(todo.size()) + " evaluations x " + std::to_string(per) +
                    " tests)",
@@ -532,15 +618,16 @@ class Evaluator {
     coupling::run_tasks(runs.size(), opt, [&](int) -> coupling::PoolTask {
       return [&](std::size_t i) {
         const std::size_t e = i / per, r = i % per;
-        const bool braz = S_.need_ucs ? r >= static_cast<std::size_t>(S_.specimens) : true;
+        const Rig& rig = S_.rigs[r / static_cast<std::size_t>(S_.specimens)];
         const int seed = static_cast<int>(r % static_cast<std::size_t>(S_.specimens));
-        runs[i] = run_rig(S_, xs[todo[e]], seed, braz);
+        runs[i] = run_rig(S_, xs[todo[e]], seed, rig);
         std::lock_guard<std::mutex> lk(mu);
         ++finished;
         Evaluation& ev = out[todo[e]];
         const Run& u = runs[i];
         const auto si = static_cast<std::size_t>(seed);
-        if (braz) ev.st[si] = u.st;
+        if (rig.kind == Rig::Kind::Brazilian) ev.st[si] = u.st;
+        else if (rig.kind == Rig::Kind::Biaxial) ev.s1[rig.conf][si] = u.s1;
         else ev.ucs[si] = u.ucs, ev.E[si] = u.E, ev.nu[si] = u.nu;
         ev.failed_runs += u.ok ? 0 : 1;
         ev.wall_s += u.wall_s, ev.particle_steps += u.particle_steps;
@@ -631,8 +718,8 @@ void write_rock_file(const Setup& S, const Case& c, const std::vector<double>& x
     << format_number(s.specimen.width_m) << " x " << format_number(s.specimen.height_m) << " m, " << S.specimens
     << " seeds per evaluation. Achieved (mean +- SE over the seeds):\n";
   for (const Target& T : S.targets) {
-    const Stat a = achieved(best, T.name);
-    o << "#   " << T.name << " = " << format_number(a.mean) << " +- " << format_number(a.se) << " (target "
+    const Stat a = achieved(S, best, T);
+    o << "#   " << label(T) << " = " << format_number(a.mean) << " +- " << format_number(a.se) << " (target "
       << format_number(T.value) << " +- " << format_number(T.tolerance) << ")\n";
   }
   o << "# Use it in a case: [rock] file = \"<this file>\" (fields given in the case override it).\n[rock]\n";
@@ -755,8 +842,8 @@ void run_calibrate(const Case& c, Output& out, RunContext& ctx) {
       for (std::size_t k = 0; k < d; ++k) {
         const double dx = r[2 * k + 1].x[k] - r[2 * k].x[k];
         for (std::size_t t = 0; t < S.targets.size(); ++t) {
-          const Stat a = achieved(r[2 * k], S.targets[t].name), b = achieved(r[2 * k + 1], S.targets[t].name),
-                     m = achieved(best, S.targets[t].name);
+          const Stat a = achieved(S, r[2 * k], S.targets[t]), b = achieved(S, r[2 * k + 1], S.targets[t]),
+                     m = achieved(S, best, S.targets[t]);
           dT[t][k] = (b.mean - a.mean) / dx;
           dT_se[t][k] = std::hypot(a.se, b.se) / std::abs(dx);
           el[t][k] = dT[t][k] * best_x[k] / m.mean;  // d ln T / d ln p
@@ -776,7 +863,7 @@ void run_calibrate(const Case& c, Output& out, RunContext& ctx) {
   for (std::size_t i = 0; i < H.size(); ++i) {
     for (std::size_t k = 0; k < d; ++k) X(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = H[i].x[k];
     for (std::size_t t = 0; t < S.targets.size(); ++t) {
-      const Stat a = achieved(H[i], S.targets[t].name);
+      const Stat a = achieved(S, H[i], S.targets[t]);
       A(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(2 * t)) = a.mean;
       A(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(2 * t + 1)) = a.se;
     }
@@ -786,7 +873,7 @@ void run_calibrate(const Case& c, Output& out, RunContext& ctx) {
   }
   std::string pnames, tnames;
   for (const auto& P : S.params) pnames += (pnames.empty() ? "" : ", ") + P.name;
-  for (const auto& T : S.targets) tnames += (tnames.empty() ? "" : ", ") + T.name + ", " + T.name + "_se";
+  for (const auto& T : S.targets) tnames += (tnames.empty() ? "" : ", ") + label(T) + ", " + label(T) + "_se";
   out.write(g + "/history/parameters", X, "SI", "evaluated points in order of request; columns: " + pnames);
   out.write(g + "/history/achieved", A, "SI",
             "per evaluation: " + tnames + ", misfit J = sum ((achieved - target)/tolerance)^2, failed rigs (no quasi-static peak)");
@@ -812,8 +899,10 @@ void run_calibrate(const Case& c, Output& out, RunContext& ctx) {
   std::string tj = "[";
   for (std::size_t t = 0; t < S.targets.size(); ++t) {
     const Target& T = S.targets[t];
-    const Stat a = best_x.empty() ? Stat{} : achieved(best, T.name);
-    tj += std::string(t ? ", " : "") + "{\"name\": " + json_str(T.name) + ", \"target\": " + json_num(T.value) +
+    const Stat a = best_x.empty() ? Stat{} : achieved(S, best, T);
+    tj += std::string(t ? ", " : "") + "{\"name\": " + json_str(T.name) +
+          (T.name == "triaxial_peak_Pa" ? ", \"confinement_Pa\": " + json_num(T.confinement_Pa) : std::string()) +
+          ", \"target\": " + json_num(T.value) +
           ", \"tolerance\": " + json_num(T.tolerance) + ", \"achieved\": " + json_num(a.mean) + ", \"se\": " +
           json_num(a.se) + ", \"within_tolerance\": " + (std::abs(a.mean - T.value) <= T.tolerance ? "true" : "false") + "}";
   }
@@ -825,7 +914,7 @@ void run_calibrate(const Case& c, Output& out, RunContext& ctx) {
           ", \"max\": " + json_num(Q.hi) + ", \"start\": " + json_num(Q.start) +
           ", \"best\": " + json_num(best_x.empty() ? kNaN : best_x[k]) + ", \"elasticity\": {";
     for (std::size_t t = 0; t < S.targets.size(); ++t)
-      pj += std::string(t ? ", " : "") + json_str(S.targets[t].name) + ": " + json_num(el[t][k]);
+      pj += std::string(t ? ", " : "") + json_str(label(S.targets[t])) + ": " + json_num(el[t][k]);
     pj += "}}";
   }
   out.summary_json(P + "parameters", pj + "]");
@@ -857,7 +946,8 @@ void validate_calibrate(const Case& c) {
   const Setup S = read_setup(c);
   if (c.table("calibrate").str("restart") != "fresh") (void)read_evaluations(S.evaluations_path, fingerprint(c, S), S, c.file());
   const double steps = S.loading.max_strain / (S.loading.strain_rate_1_s * dem_step_estimate_s(S.base));
-  check_dem_output(c, S.base, "dem_calibrate", static_cast<double>(S.max_evaluations) * 8.0, 12.0, steps);
+  check_dem_output(c, S.base, "dem_calibrate", static_cast<double>(S.max_evaluations) * 8.0,
+                   static_cast<double>(2 * S.targets.size() + 2 + S.params.size()), steps);
 }
 
 }  // namespace
@@ -879,13 +969,18 @@ void register_dem_calibrate() {
         choice("restart", "resume", {"resume", "fresh"},
                "resume: take the evaluations in OUT/dem_calibrate.evaluations from earlier runs; fresh: discard them"),
         text("rock_file", "", "rock file written with the best point (\"\": OUT/calibrated_rock.toml)"),
-        text("rock_name", "", "name written into the rock file's header")}});
-  r.add_table({"calibrate.target", "A target of dem_calibrate (mean over the specimens).", true, 1, 5,
+        text("rock_name", "", "name written into the rock file's header"),
+        real_list("confining_pressures_Pa", "Pa", {}, 0, 1e9, 0, 20,
+                  "sigma3 > 0 of the confined (biaxial) tests behind cohesion_Pa and friction_angle_deg (fitted "
+                  "with the UCS test over every confined test, triaxial_peak_Pa's included)")}});
+  r.add_table({"calibrate.target", "A target of dem_calibrate (mean over the specimens).", true, 1, 10,
                {choice("name", "ucs_Pa", kTargets,
                        "ucs_Pa, youngs_modulus_Pa (E50 secant), poisson_ratio, tensile_strength_Pa (Brazilian), "
-                       "ucs_tensile_ratio"),
+                       "ucs_tensile_ratio, triaxial_peak_Pa (peak sigma1 at confinement_Pa), cohesion_Pa and "
+                       "friction_angle_deg (Mohr-Coulomb over the UCS and calibrate.confining_pressures_Pa)"),
                 real("value", "SI", 1.0, -1e15, 1e15, "target value (unit of the name)"),
-                real("tolerance", "SI", 1.0, 0, 1e15, "accepted |achieved - value|; the misfit's scale", true)}});
+                real("tolerance", "SI", 1.0, 0, 1e15, "accepted |achieved - value|; the misfit's scale", true),
+                real("confinement_Pa", "Pa", 0.0, 0, 1e9, "triaxial_peak_Pa only: sigma3 of its biaxial test")}});
   r.add_table({"calibrate.parameter", "A micro-parameter fitted by dem_calibrate, with bounds.", true, 1, 10,
                {choice("name", "bond_strength_Pa", param_names(),
                        "modulus_Pa (E_c = E_bar), stiffness_ratio (kappa = kappa_bar), bond_strength_Pa (sigma_c = "
@@ -895,9 +990,10 @@ void register_dem_calibrate() {
                 real("min", "SI", 0.0, -1e15, 1e15, "lower bound (unit of the name)"),
                 real("max", "SI", 1.0, -1e15, 1e15, "upper bound; start: the rock's value if inside, else the midpoint")}});
   std::vector<std::string> t = kDemTables;
-  for (const char* x : {"loading", "brazilian", "calibrate", "calibrate.target", "calibrate.parameter"}) t.push_back(x);
+  for (const char* x : {"loading", "biaxial", "brazilian", "calibrate", "calibrate.target", "calibrate.parameter"}) t.push_back(x);
   r.add_scene({"dem_calibrate",
-               "Fit DEM micro-parameters to target rock properties (UCS, E, nu, Brazilian sigma_t, their ratio): "
+               "Fit DEM micro-parameters to target rock properties (UCS, E, nu, Brazilian sigma_t, their ratio, "
+               "triaxial peaks, Mohr-Coulomb cohesion and friction angle): "
                "design of experiments then NLopt BOBYQA/COBYLA, >= 3 specimens per evaluation on the worker pool, "
                "restartable; writes a rock file.",
                t});

@@ -208,8 +208,10 @@ Lines brazilian(const Json& s) {
   return l;
 }
 
-// A calibration target's display unit from its name: pascals in MPa, or in GPa from 1 GPa on.
+// A calibration target's display unit from its name: pascals in MPa, or in GPa from 1 GPa on;
+// degrees as °.
 std::pair<double, std::string> target_unit(const std::string& name, double target) {
+  if (name.ends_with("_deg")) return {1.0, "°"};
   if (!name.ends_with("_Pa")) return {1.0, ""};
   return std::fabs(target) >= 1e9 ? std::pair<double, std::string>{1e-9, " GPa"} : std::pair<double, std::string>{1e-6, " MPa"};
 }
@@ -228,7 +230,11 @@ Lines calibrate(const Json& s) {
       const std::string name = t["name"].get<std::string>();
       const double target = t["target"].get<double>();
       const auto [k, unit] = target_unit(name, target);
-      l.push_back(name.substr(0, name.size() - (unit.empty() ? 0 : 3)) + " " + pm(a, se, k) + unit + " (target " +
+      const std::string at = t.contains("confinement_Pa") && t["confinement_Pa"].is_number()
+                                 ? " at σ3 = " + g3(t["confinement_Pa"].get<double>() * 1e-6) + " MPa"
+                                 : std::string();
+      l.push_back(name.substr(0, name.size() - (unit.empty() ? 0 : unit == "°" ? 4 : 3)) + at + " " + pm(a, se, k) +
+                  unit + " (target " +
                   g3(target * k) + " ± " + g3(t["tolerance"].get<double>() * k) + unit +
                   (t.value("within_tolerance", false) ? ", met)" : ", NOT met)"));
     }

@@ -165,6 +165,59 @@ TEST_CASE("dem_calibrate quick: the prescribed summary, the rock file, and a res
   CHECK_THAT(r3.err, Contains("different calibration") && Contains("restart"));
 }
 
+TEST_CASE("dem_calibrate triaxial targets: the Mohr-Coulomb fit per seed equals dem_biaxial's on the same specimens",
+          "[app][dem]") {
+  // The start point only: 3 seeds x (UCS + one test at sigma3 = 10 MPa) on 5 x 10 mm specimens.
+  TempDir t;
+  const fs::path kase = fs::path(DRILLSIM_SOURCE_DIR) / "tests" / "app" / "data" / "dem_tiny" / "calibrate_triaxial_tiny.toml";
+  const Result r = run(kase, t.path / "c", {});
+  INFO(r.err);
+  REQUIRE((r.code == 0 || r.code == 1));
+  const auto d = summary(t.path / "c")["dem_calibrate"];
+  REQUIRE(d["evaluations"] == 1);
+  REQUIRE(d["targets"].size() == 3);
+  // dem_biaxial on each seed's specimen, sigma3 = 0 and 10 MPa: its own Mohr-Coulomb fit.
+  std::vector<double> c, phi, s1;
+  for (int seed : {3, 4, 5}) {
+    const fs::path o = t.path / ("b" + std::to_string(seed));
+    const Result b = run(kTiny, o, {"scene=dem_biaxial", "biaxial.confining_pressures_Pa=[0, 10e6]",
+                                    "specimen.seed=" + std::to_string(seed)});
+    INFO(b.err);
+    REQUIRE(b.code == 0);
+    const auto x = summary(o)["dem_biaxial"];
+    c.push_back(x["cohesion_Pa"]);
+    phi.push_back(x["friction_angle_deg"]);
+    s1.push_back(x["test_1"]["peak_axial_stress_Pa"]);
+    // Two sigma3 give the line through both peaks: c = UCS / (2 sqrt b), b = (sigma1 - UCS) / sigma3
+    // (Jaeger, Cook & Zimmerman §4.6).
+    const double ucs = x["test_0"]["peak_axial_stress_Pa"], slope = (s1.back() - ucs) / 10e6;
+    CHECK(c.back() == Approx(ucs / (2.0 * std::sqrt(slope))).epsilon(1e-9));
+    CHECK(std::sin(phi.back() * std::numbers::pi / 180.0) == Approx((slope - 1) / (slope + 1)).epsilon(1e-9));
+  }
+  auto mean_se = [](const std::vector<double>& v) {
+    double m = 0, ss = 0;
+    for (double x : v) m += x;
+    m /= static_cast<double>(v.size());
+    for (double x : v) ss += (x - m) * (x - m);
+    return std::pair<double, double>{m, std::sqrt(ss / static_cast<double>(v.size() - 1) / static_cast<double>(v.size()))};
+  };
+  const std::vector<std::vector<double>> per_seed{c, phi, s1};
+  for (std::size_t k = 0; k < 3; ++k) {
+    const auto& x = d["targets"][k];
+    const auto [m, se] = mean_se(per_seed[k]);
+    INFO(x.dump());
+    CHECK(static_cast<double>(x["achieved"]) == Approx(m).epsilon(1e-9));
+    CHECK(static_cast<double>(x["se"]) == Approx(se).epsilon(1e-9));
+  }
+  CHECK(d["targets"][2]["confinement_Pa"] == 10e6);
+  // Restart: the confined peaks are read back from the evaluations file.
+  const Result r2 = run(kase, t.path / "c", {});
+  CHECK(r2.code == r.code);
+  const auto d2 = summary(t.path / "c")["dem_calibrate"];
+  CHECK(d2["evaluations_from_file"] == 1);
+  CHECK(d2["targets"] == d["targets"]);
+}
+
 TEST_CASE("dem_calibrate rejects bad targets and parameters with exit code 2 naming the field", "[app][dem]") {
   TempDir t;
   const fs::path kase = kCases / "dem_calibrate_quick.toml";
@@ -180,7 +233,32 @@ TEST_CASE("dem_calibrate rejects bad targets and parameters with exit code 2 nam
       {"calibrate.target.1.value=-3e9", "> 0 for youngs_modulus_Pa"},
       {"calibrate.specimens=2", "'calibrate.specimens' = 2"},
       {"dem.time_step_s=1e-9", "0 in dem_calibrate"},
+      {"calibrate.target.0.confinement_Pa=5e6", "'calibrate.target[0].confinement_Pa' = 5000000"},
+      {"calibrate.confining_pressures_Pa=[0, 5e6]", "'calibrate.confining_pressures_Pa'"},
   };
+  // The triaxial targets' own checks, on the tiny triaxial case.
+  const fs::path tri = fs::path(DRILLSIM_SOURCE_DIR) / "tests" / "app" / "data" / "dem_tiny" / "calibrate_triaxial_tiny.toml";
+  const std::vector<Bad> bad_tri{
+      {"calibrate.target.2.confinement_Pa=0", "'calibrate.target[2].confinement_Pa' = 0"},
+      {"calibrate.target.2.value=5e6", "> confinement_Pa = 10000000 for triaxial_peak_Pa"},
+      {"calibrate.target.1.value=95", "(0, 90) for friction_angle_deg"},
+      {"calibrate.target.1.confinement_Pa=1e6", "0 for friction_angle_deg"},
+  };
+  {  // Mohr-Coulomb targets and no confined test at all (the triaxial target made a UCS one)
+    const Result r = run(tri, t.path / "bad", {"calibrate.confining_pressures_Pa=[]", "calibrate.target.2.name=ucs_Pa",
+                                               "calibrate.target.2.confinement_Pa=0"});
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains("'calibrate.confining_pressures_Pa' = []") &&
+                          Contains("at least one sigma3 > 0 with cohesion_Pa or friction_angle_deg"));
+    CHECK_FALSE(fs::exists(t.path / "bad"));
+  }
+  for (const Bad& b : bad_tri) {
+    const Result r = run(tri, t.path / "bad", {b.set});
+    INFO("--set " << b.set << "\nstderr: " << r.err);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains(b.text));
+    CHECK_FALSE(fs::exists(t.path / "bad"));
+  }
   for (const Bad& b : bad) {
     const Result r = run(kase, t.path / "bad", {b.set});
     INFO("--set " << b.set << "\nstderr: " << r.err);

@@ -99,11 +99,16 @@ TEST_CASE("report: time run, torque curve and DEM cut headlines", "[app][report]
       "converged": true, "targets": [
       {"name": "ucs_Pa", "target": 8e7, "tolerance": 8e6, "achieved": 7.3027e7, "se": 3.1e5, "within_tolerance": true},
       {"name": "youngs_modulus_Pa", "target": 5e10, "tolerance": 5e9, "achieved": 5.19e10, "se": 5.5e8, "within_tolerance": true},
-      {"name": "poisson_ratio", "target": 0.25, "tolerance": 0.04, "achieved": 0.3, "se": 0.001, "within_tolerance": false}]})j");
+      {"name": "poisson_ratio", "target": 0.25, "tolerance": 0.04, "achieved": 0.3, "se": 0.001, "within_tolerance": false},
+      {"name": "friction_angle_deg", "target": 38, "tolerance": 3, "achieved": 36.2, "se": 0.8, "within_tolerance": true},
+      {"name": "triaxial_peak_Pa", "confinement_Pa": 1e7, "target": 1.27e8, "tolerance": 1e7, "achieved": 1.2e8, "se": 2e6,
+       "within_tolerance": true}]})j");
   const std::string k = lines(scene_headlines("dem_calibrate", cal.dump()));
   CHECK_THAT(k, Contains("ucs 73 ± 0.31 MPa (target 80 ± 8 MPa, met)"));
   CHECK_THAT(k, Contains("youngs_modulus 51.9 ± 0.55 GPa (target 50 ± 5 GPa, met)"));
   CHECK_THAT(k, Contains("poisson_ratio 0.3 ± 0.001 (target 0.25 ± 0.04, NOT met)"));
+  CHECK_THAT(k, Contains("friction_angle 36.2 ± 0.8° (target 38 ± 3°, met)"));
+  CHECK_THAT(k, Contains("triaxial_peak at σ3 = 10 MPa 120 ± 2 MPa (target 127 ± 10 MPa, met)"));
   CHECK(scene_headlines("no_such_scene", cut.dump()).empty());
   CHECK(scene_headlines("dem_cut", "{}").empty());  // interrupted before its summary
 }
