@@ -125,7 +125,7 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
         }
         FS[k] = DMAX[k] = MR[k] = FNP[k] = DEL[k] = 0.0;
         CFX[k] = CFY[k] = CFN[k] = CFT[k] = 0.0;
-        if constexpr (!kScatter) c.ti[k] = c.tj[k] = 0.0;
+        c.ti[k] = c.tj[k] = 0.0;
       }
       if constexpr (kScatter) {
         sx -= 0.0;
@@ -231,10 +231,11 @@ void Simulation::Impl::contact_kernel(std::size_t c0, std::size_t c1) {
       PFX[j] += fx;
       PFY[j] += fy;
       PTQ[j] += tj;
-    } else {
-      c.ti[k] = ti;
-      c.tj[k] = tj;
     }
+    // Kept in both paths: the parallel gather sums them, and a particle removal subtracts the
+    // dropped pairs' torques from the survivors' sums (dem/src/removal.cpp).
+    c.ti[k] = ti;
+    c.tj[k] = tj;
     // The pair's bond, from the same geometry; added after the contact's terms (the gather in
     // reduce_forces adds them in the same order).
     if (bonded && CB[k] != kNoBond) {

@@ -119,6 +119,44 @@ TEST_CASE("removal drops the pairs of removed particles and keeps the rest consi
   for (std::size_t i = 0; i < sim.size(); ++i) CHECK(std::isfinite(sim.particles().x[i]));
 }
 
+TEST_CASE("removing touching particles without local damping: the survivors' forces and torques are a fresh evaluation's",
+          "[steady][removal]") {
+  // Without local damping the removal subtracts the dropped pairs' forces and torques from the
+  // survivors' sums instead of evaluating them again; the next step must then be the one a fresh
+  // evaluation gives (to rounding: the sums are taken in another order).
+  for (const bool tergeist : {false, true}) {
+    ContactModel m = cutting_rock_model();
+    // No damping at all: dashpots depend on the velocity, which a fresh evaluation at the start
+    // of a step takes at t, while the stored forces took it at t - h/2.
+    m.damping = DampingParams{};
+    if (!tergeist) m.rolling.model = RollingParams::Model::None;
+    const Specimen s = small_block(5, m);
+    auto run = [&](bool refresh) {
+      Simulation sim = squeezed(s, m, 0, true, -1, 2000);
+      std::vector<std::uint8_t> mask(sim.size(), 0);
+      for (std::size_t i = 0; i < sim.size(); i += 5) mask[i] = 1;
+      (void)sim.remove_particles(mask);
+      if (refresh) sim.set_wall_enabled(0, true);  // no change of state; forces evaluated again
+      sim.step();
+      return sim;
+    };
+    const Simulation a = run(false), b = run(true);
+    INFO("rolling " << (tergeist ? "tergeist" : "none"));
+    REQUIRE(a.size() == b.size());
+    double wmax = 0, vmax = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      wmax = std::max(wmax, std::abs(b.particles().omega[i]));
+      vmax = std::max(vmax, std::hypot(b.particles().vx[i], b.particles().vy[i]));
+    }
+    REQUIRE(wmax > 0);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      CHECK(std::abs(a.particles().omega[i] - b.particles().omega[i]) <= 1e-9 * wmax);
+      CHECK(std::abs(a.particles().vx[i] - b.particles().vx[i]) <= 1e-9 * vmax);
+      CHECK(std::abs(a.particles().vy[i] - b.particles().vy[i]) <= 1e-9 * vmax);
+    }
+  }
+}
+
 TEST_CASE("bonds across a join are drawn from the bulk strength distributions", "[steady][join]") {
   // Two blocks side by side; bonds installed across the join only.
   ContactModel m = cutting_rock_model();
