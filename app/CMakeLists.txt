@@ -52,7 +52,7 @@ target_include_directories(drillsim_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_compile_definitions(drillsim_app PRIVATE ${HDF5_DEFINITIONS})
 target_link_libraries(drillsim_app
   PUBLIC drillsim::drillstring drillsim::dem drillsim::coupling drillsim::labtest Eigen3::Eigen
-  PRIVATE drillsim::options ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus Threads::Threads NLopt::nlopt_cxx)
+  PRIVATE drillsim::util drillsim::options ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus Threads::Threads NLopt::nlopt_cxx)
 # force_map sweeps across MPI ranks (app/scenes/coupling_mpi.cpp); one process without MPI.
 if(MPI_C_FOUND)
   target_link_libraries(drillsim_app PRIVATE MPI::MPI_C)

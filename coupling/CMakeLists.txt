@@ -8,11 +8,12 @@ set(COUPLING_SOURCES
   src/hermite.cpp
   src/map_bit_law.cpp
   src/operating_point.cpp
+  src/stability_grid.cpp
   src/sweep.cpp
   src/synthetic.cpp
   src/uncertainty.cpp
   src/worker_pool.cpp)
 drillsim_add_library(coupling ${COUPLING_SOURCES})
 find_package(Threads REQUIRED)
-target_link_libraries(drillsim_coupling PUBLIC drillsim::drillstring drillsim::dem Threads::Threads
+target_link_libraries(drillsim_coupling PUBLIC drillsim::drillstring drillsim::dem drillsim::util Threads::Threads
                       PRIVATE drillsim::options)

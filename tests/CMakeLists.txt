@@ -69,6 +69,7 @@ set(TEST_COUPLING
   coupling/test_errors_cli.cpp
   coupling/test_interp.cpp
   coupling/test_operating_point.cpp
+  coupling/test_stability_grid.cpp
   coupling/test_sweep.cpp
   coupling/test_uncertainty.cpp
   coupling/test_worker_pool.cpp)

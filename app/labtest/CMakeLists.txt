@@ -14,4 +14,4 @@ drillsim_add_library(labtest ${LABTEST_SOURCES})
 target_include_directories(drillsim_labtest PRIVATE ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(drillsim_labtest PRIVATE ${HDF5_DEFINITIONS})
 target_link_libraries(drillsim_labtest PUBLIC Eigen3::Eigen
-                      PRIVATE GSL::gsl ${HDF5_C_LIBRARIES} drillsim::options)
+                      PRIVATE GSL::gsl ${HDF5_C_LIBRARIES} drillsim::util drillsim::options)

@@ -10,6 +10,7 @@
 #include "drillsim/coupling/cosim.hpp"
 #include "drillsim/coupling/sweep.hpp"
 #include "drillsim/dem/state_io.hpp"
+#include "drillsim/util/text.hpp"
 #include "string_case.hpp"
 
 #include <chrono>
@@ -62,11 +63,7 @@ void register_cosim_table(SchemaRegistry& r) {
 
 constexpr const char* kCheckpointKind = "cosim";
 
-std::string hexf(double x) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%a", x);
-  return b;
-}
+using util::hex_float;
 
 /// Exact text of everything that decides the co-simulation's numbers: the scene's tables (the
 /// rock file's values read in; doubles exact), the files it reads (map, bit design, specimen),
@@ -83,7 +80,7 @@ std::string cosim_fingerprint(const Case& c) {
           (name == "dem" && (k == "threads" || k.rfind("snapshot_", 0) == 0)))
         continue;
       std::string val = format_value(v);
-      if (const double* d = std::get_if<double>(&v)) val = hexf(*d);
+      if (const double* d = std::get_if<double>(&v)) val = hex_float(*d);
       s += name + "." + k + "=" + val + "\n";
     }
   };

@@ -4,6 +4,7 @@
 #include "coupling_case.hpp"
 
 #include "drillsim/app/run.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <hdf5.h>
 #include <toml++/toml.h>
@@ -26,11 +27,7 @@ namespace {
 constexpr const char* kSchema = "drillsim.force_map";
 constexpr long kSchemaVersion = 1;
 
-std::string num(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", x);
-  return b;
-}
+using util::num;
 
 class Id {
  public:
@@ -147,15 +144,6 @@ std::optional<double> read_attr_number(hid_t obj, const std::string& name) {
   return v;
 }
 
-std::string utc_now() {
-  char b[32];
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return b;
-}
-
 }  // namespace
 
 std::string case_relative(const Case& c, const std::string& p) {
@@ -176,7 +164,7 @@ void write_map_file(const std::string& path, const cp::ForceMapData& m) {
     attr_string(f.get(), "schema", kSchema);
     attr_int(f.get(), "schema_version", kSchemaVersion);
     attr_string(f.get(), "drillsim_version", version_string());
-    attr_string(f.get(), "created", utc_now());
+    attr_string(f.get(), "created", util::iso8601_utc_now());
     Id axes(H5Gcreate2(f.get(), "axes", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
     const bool wear = m.wear_m.size() > 1;
     std::vector<hsize_t> dims{m.speed_m_s.size(), m.doc_m.size()};
@@ -197,7 +185,7 @@ void write_map_file(const std::string& path, const cp::ForceMapData& m) {
     attr_string(pg.get(), "case_file", p.case_file);
     attr_string(pg.get(), "case_hash", p.case_hash);
     attr_string(pg.get(), "code_version", p.code_version.empty() ? version_string() : p.code_version);
-    attr_string(pg.get(), "created_utc", p.created_utc.empty() ? utc_now() : p.created_utc);
+    attr_string(pg.get(), "created_utc", p.created_utc.empty() ? util::iso8601_utc_now() : p.created_utc);
     attr_string(pg.get(), "runner", p.runner);
     attr_string(pg.get(), "runner_doc", p.runner_doc);
     attr_string(pg.get(), "rate_model", p.rate_model);
@@ -356,11 +344,7 @@ struct BitKeys {
   }
 };
 
-std::string keys_text(const std::set<std::string>& k) {
-  std::string s;
-  for (const std::string& x : k) s += (s.empty() ? "" : ", ") + x;
-  return s;
-}
+std::string keys_text(const std::set<std::string>& k) { return util::join(k, ", "); }
 
 std::string line_of(const toml::node& n) {
   return n.source().begin.line ? " (line " + std::to_string(n.source().begin.line) + ")" : std::string();

@@ -14,6 +14,7 @@
 
 #include "drillsim/app/run.hpp"
 #include "drillsim/coupling/synthetic.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -45,11 +46,6 @@ const PointRunnerFactory* find_runner(const std::string& name) {
   return nullptr;
 }
 
-std::string hexf(double x) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%a", x);
-  return b;
-}
 
 
 void register_analytic_table(SchemaRegistry& r) {
@@ -98,7 +94,7 @@ std::string point_line(const cp::SweepPoint& p, const cp::PointResult& r) {
   s += std::to_string(p.index);
   for (double x : {p.speed_m_s, p.doc_m, p.wear_m, r.ft_N_m, r.fn_N_m, r.ft_se_N_m, r.fn_se_N_m, r.wall_s, r.work, r.ft_fn_corr}) {
     s += ' ';
-    s += hexf(x);
+    s += util::hex_float(x);
   }
   const std::string sum = cp::hex64(cp::fnv1a64(s));
   s += ' ';
@@ -219,7 +215,7 @@ std::string fingerprint(const Case& c, const PointRunnerFactory& f) {
     for (const auto& [k, v] : t_tab.values_) {
       if (tab == "rock" && k == "file") continue;
       std::string val = format_value(v);
-      if (const double* d = std::get_if<double>(&v)) val = hexf(*d);  // exact
+      if (const double* d = std::get_if<double>(&v)) val = util::hex_float(*d);  // exact
       s += tab + "." + k + "=" + val + "\n";
     }
   }

@@ -3,6 +3,7 @@
 
 #include "drillsim/coupling/operating_point.hpp"
 #include "drillsim/drillstring/stability.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <cmath>
 #include <limits>
@@ -13,11 +14,7 @@ namespace drillsim::app {
 namespace cp = drillsim::coupling;
 
 namespace {
-std::string num(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", x);
-  return b;
-}
+using util::num;
 bool has_table(const Case& c, const std::string& t) { return c.tables_.count(t) > 0; }
 }  // namespace
 

@@ -12,17 +12,15 @@
 #include "string_case.hpp"
 
 #include "drillsim/app/run.hpp"
+#include "drillsim/coupling/stability_grid.hpp"
 #include "drillsim/coupling/worker_pool.hpp"
 #include "drillsim/coupling/operating_point.hpp"
 #include "drillsim/coupling/synthetic.hpp"
 #include "drillsim/drillstring/stability.hpp"
 
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <map>
-#include <mutex>
-#include <thread>
 
 namespace drillsim::app {
 
@@ -91,21 +89,30 @@ LawResult analyse(const Case& c, std::shared_ptr<cp::MapBitLaw> law, const Eigen
   const ds::StabilityOptions so{st.str("method") == "full" ? ds::StabilityMethod::Full : ds::StabilityMethod::Modal,
                                 static_cast<int>(st.integer("modes")), st.boolean("low_rank_update")};
   R.crossings.resize(static_cast<std::size_t>(bwob.size()));
-  // Jobs: the growth-rate rows (one per window WOB) and the boundaries (one per boundary WOB).
-  const long jobs = wob.size() + bwob.size();
+  // The growth-rate rows (one per window WOB), then the boundaries (one per boundary WOB), each
+  // worker with its own analyzer.
+  std::vector<std::unique_ptr<ds::StabilityAnalyzer>> analyzers(static_cast<std::size_t>(std::max(1, threads)));
+  auto analyzer = [&](int w) {
+    auto& an = analyzers[static_cast<std::size_t>(w)];
+    if (!an) an = std::make_unique<ds::StabilityAnalyzer>(sys, so, 1);
+    return an.get();
+  };
+  cp::StabilityGridOptions go;
+  go.threads = threads;
+  go.proceed = [] { return !interrupt_requested(); };
+  cp::stability_grid(rpm, wob, go, [&](int w) {
+    cp::StabilityGridWorker gw;
+    gw.analyzer = analyzer(w);
+    gw.point = [&](Eigen::Index i, Eigen::Index j, const ds::StabilityPoint& q) { R.growth(i, j) = q.max_growth_rate; };
+    return gw;
+  });
   cp::PoolOptions po;
   po.threads = std::max(1, threads);
-  cp::run_tasks(static_cast<std::size_t>(jobs), po, [&](int) -> cp::PoolTask {
-    auto an = std::make_shared<ds::StabilityAnalyzer>(sys, so, 1);
-    return [&, an](std::size_t k0) {
+  cp::run_tasks(static_cast<std::size_t>(bwob.size()), po, [&](int w) -> cp::PoolTask {
+    ds::StabilityAnalyzer* an = analyzer(w);
+    return [&, an](std::size_t b) {
       if (interrupt_requested()) return false;
-      const auto k = static_cast<long>(k0);
-      if (k < wob.size()) {
-        for (long j = 0; j < rpm.size(); ++j) R.growth(k, j) = an->at(rpm[j], wob[k]).max_growth_rate;
-      } else {
-        const long b = k - wob.size();
-        R.crossings[static_cast<std::size_t>(b)] = boundary(*an, rpm, bwob[b], tol);
-      }
+      R.crossings[b] = boundary(*an, rpm, bwob[static_cast<Eigen::Index>(b)], tol);
       return true;
     };
   });

@@ -5,10 +5,12 @@
 #include "string_case.hpp"
 
 #include "drillsim/app/run.hpp"
-#include "drillsim/coupling/worker_pool.hpp"
+#include "drillsim/coupling/stability_grid.hpp"
 #include "drillsim/coupling/operating_point.hpp"
 #include "drillsim/drillstring/metrics.hpp"
 #include "drillsim/drillstring/stability.hpp"
+#include "drillsim/util/linspace.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -33,16 +35,8 @@ namespace {
 constexpr double kRpm = 2 * M_PI / 60;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string num(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", x);
-  return b;
-}
-
-Eigen::VectorXd linspace(double a, double b, long n) {
-  if (n == 1) return Eigen::VectorXd::Constant(1, a);
-  return Eigen::VectorXd::LinSpaced(n, a, b);
-}
+using util::linspace;
+using util::num;
 
 Eigen::VectorXd vec(const std::vector<double>& v) { return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())); }
 
@@ -432,7 +426,11 @@ GrowthMap growth_map(const Case& c, const std::shared_ptr<cp::MapBitLaw>& law, c
   M.P = M.Se = M.Dstar = M.G;
   const long total = static_cast<long>(M.G.size());
   std::atomic<long> done{0}, evals{0};
-  const int n = static_cast<int>(std::max<long>(1, std::min<long>(threads, total)));
+  cp::StabilityGridOptions go;
+  go.threads = threads;
+  go.tasks = cp::StabilityGridOptions::Tasks::Points;
+  go.monitor = [&] { return ctx.update(static_cast<double>(done.load())); };  // false on Ctrl-C
+  const int n = cp::stability_grid_workers(rpm.size(), wob.size(), go);
   std::vector<std::shared_ptr<cp::SlopeShiftLaw>> laws;
   std::vector<std::unique_ptr<ds::DrillStringSystem>> systems;
   for (int k = 0; k < n; ++k) {
@@ -440,15 +438,13 @@ GrowthMap growth_map(const Case& c, const std::shared_ptr<cp::MapBitLaw>& law, c
     systems.push_back(std::make_unique<ds::DrillStringSystem>(compare_system(c, laws.back())));
   }
   ctx.begin(task, static_cast<double>(total), "points");
-  cp::PoolOptions po;
-  po.threads = n;
-  po.monitor = [&] { return ctx.update(static_cast<double>(done.load())); };  // false on Ctrl-C
-  cp::run_tasks(static_cast<std::size_t>(total), po, [&](int w) -> cp::PoolTask {
-    auto an = std::make_shared<ds::StabilityAnalyzer>(*systems[static_cast<std::size_t>(w)], so, 1);
-    return [&, an, w](std::size_t k0) {
-      const auto k = static_cast<long>(k0);
-      const long i = k / rpm.size(), j = k % rpm.size();
-      const ds::StabilityPoint Q = an->at(rpm[j], wob[i]);
+  std::vector<std::unique_ptr<ds::StabilityAnalyzer>> analyzers(static_cast<std::size_t>(n));
+  cp::stability_grid(rpm, wob, go, [&](int w) -> cp::StabilityGridWorker {
+    auto& an = analyzers[static_cast<std::size_t>(w)];
+    an = std::make_unique<ds::StabilityAnalyzer>(*systems[static_cast<std::size_t>(w)], so, 1);
+    cp::StabilityGridWorker gw;
+    gw.analyzer = an.get();
+    gw.point = [&, an = an.get(), w](Eigen::Index i, Eigen::Index j, const ds::StabilityPoint& Q) {
       M.G(i, j) = Q.max_growth_rate;
       const coupling::PointVerdict v = coupling::point_verdict(*an, *laws[static_cast<std::size_t>(w)], errs, rpm[j], wob[i], Q.torque_slope,
                                 Q.max_growth_rate, hint);  // the common point's critical slope first
@@ -457,8 +453,8 @@ GrowthMap growth_map(const Case& c, const std::shared_ptr<cp::MapBitLaw>& law, c
       M.Dstar(i, j) = v.monotone ? v.critical_shift : kNaN;
       evals += v.evaluations;
       ++done;
-      return true;
     };
+    return gw;
   });
   ctx.update(static_cast<double>(done.load()));
   ctx.end();

@@ -4,6 +4,7 @@
 // then the evaluation (app/labtest) and its HDF5 / summary.json output. docs/CUTTER_TEST.md.
 #include "drillsim/app/run.hpp"
 #include "drillsim/labtest/analysis.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -19,11 +20,8 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 const char* const kTests = "cutter_test.test";
 
-std::string num(double v) {
-  char b[48];
-  std::snprintf(b, sizeof b, "%.4g", v);
-  return b;
-}
+/// Four significant digits: the numbers of this scene's messages and report lines.
+std::string num(double v) { return util::format_g(v, 4); }
 
 Table table(std::string path, std::string doc, std::vector<Field> fields, bool array = false,
             std::size_t min_items = 0, std::size_t max_items = 1) {

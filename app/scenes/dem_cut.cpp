@@ -8,6 +8,7 @@
 #include "dem_snapshots.hpp"
 #include "dem_specimen.hpp"
 #include "drillsim/app/run.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -338,12 +339,6 @@ Eigen::MatrixXd grid(const std::vector<double>& v, std::size_t nx, std::size_t n
   return M;
 }
 
-std::string join(const std::vector<std::string>& w) {
-  std::string s;
-  for (const auto& x : w) s += (s.empty() ? "" : "; ") + x;
-  return s;
-}
-
 void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   CutSetup cs = cut_setup(c);
   cs.dem.use_run_threads(ctx.threads(), ctx.threads_given());
@@ -552,7 +547,7 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   out.summary(S + "particle_steps", psteps);
   out.summary(S + "particle_steps_per_s", psteps / std::max(cut_wall, 1e-9));
   out.summary(S + "threads", cs.dem.sim.threads);
-  out.summary(S + "warnings", warnings.empty() ? std::string("none") : join(warnings));
+  out.summary(S + "warnings", warnings.empty() ? std::string("none") : util::join(warnings, "; "));
   out.summary_bool(S + "interrupted", interrupted);
   if (snaps) {
     out.summary(S + "snapshots", snaps->snapshots());
@@ -802,7 +797,7 @@ coupling::PointRunner make_dem_cut_point_runner(const Case& c, std::string* doc)
       res.work = static_cast<double>(s.cost.particle_steps);
       std::vector<std::string> w = s.warnings;
       if (!s.window.usable) w.push_back("steady window not usable: " + s.window.note);
-      res.note = join(w);
+      res.note = util::join(w, "; ");
     } catch (const dem::ParameterError& e) {
       res.ft_N_m = res.fn_N_m = res.ft_se_N_m = res.fn_se_N_m = kNaN;
       res.note = std::string("refused: ") + e.what();

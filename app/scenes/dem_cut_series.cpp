@@ -10,6 +10,7 @@
 #include "drillsim/app/run.hpp"
 #include "drillsim/coupling/worker_pool.hpp"
 #include "drillsim/dem/lab_fits.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -80,9 +81,7 @@ std::vector<std::string> split_list(const CaseTable& t, const std::string& key, 
     item.erase(item.find_last_not_of(" \t") + 1);
     if (item.empty()) continue;
     if (std::find(allowed.begin(), allowed.end(), item) == allowed.end()) {
-      std::string a;
-      for (const auto& x : allowed) a += (a.empty() ? "" : ", ") + x;
-      t.fail(key, "a comma list of: " + a, "'" + item + "' is not one of them");
+      t.fail(key, "a comma list of: " + util::join(allowed, ", "), "'" + item + "' is not one of them");
     }
     if (std::find(out.begin(), out.end(), item) != out.end()) t.fail(key, "each entry once", "'" + item + "' repeats");
     out.push_back(item);

@@ -3,6 +3,7 @@
 
 #include "dem_h5.hpp"
 #include "drillsim/app/run.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <unistd.h>
 
@@ -18,11 +19,8 @@ namespace fs = std::filesystem;
 namespace {
 constexpr const char* kFormat = "drillsim-dem-specimen-1";
 
-std::string num(double v) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
+/// Every bit of a double: the parameters text decides whether a file matches a case.
+std::string num(double v) { return util::num_exact(v); }
 
 std::string dist(const dem::Distribution& d) {
   const char* k = d.kind == dem::Distribution::Kind::Constant  ? "constant"
@@ -59,16 +57,7 @@ std::string specimen_parameters_text(const dem::SpecimenParams& p, const dem::Co
   return o.str();
 }
 
-std::string fnv1a_hex(const std::string& text) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a 64 offset basis and prime (Fowler–Noll–Vo)
-  for (unsigned char ch : text) {
-    h ^= ch;
-    h *= 0x100000001b3ULL;
-  }
-  char b[17];
-  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
-  return b;
-}
+std::string fnv1a_hex(const std::string& text) { return util::hex64(util::fnv1a64(text)); }
 
 void save_specimen(const std::string& path, const dem::Specimen& s, const SpecimenInfo& info) {
   const fs::path target(path);

@@ -1,8 +1,9 @@
 // Drill-string scenes: string_modes, string_stability (point, torque curve, map), string_time.
 #include "drillsim/app/run.hpp"
-#include "drillsim/coupling/worker_pool.hpp"
+#include "drillsim/coupling/stability_grid.hpp"
 #include "drillsim/drillstring/metrics.hpp"
 #include "drillsim/drillstring/stability.hpp"
+#include "drillsim/util/linspace.hpp"
 #include "coupling_case.hpp"
 #include "string_case.hpp"
 
@@ -30,10 +31,7 @@ std::vector<std::string> with(std::vector<std::string> extra) {
 constexpr double kRpmToRad = 2.0 * M_PI / 60.0;
 constexpr double kMinTimeSamples = 16;  // samples after t = 0 a time run needs (metrics, spectrum)
 
-Eigen::VectorXd linspace(double a, double b, long n) {
-  if (n == 1) return Eigen::VectorXd::Constant(1, a);
-  return Eigen::VectorXd::LinSpaced(n, a, b);
-}
+using util::linspace;
 
 ds::StabilityOptions stability_options(const Case& c) {
   const CaseTable& s = c.table("stability");
@@ -296,9 +294,12 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   // roots of its neighbour (StabilityAnalyzer::next; the row's first point is solved afresh);
   // each result lands in its own cell, so the map does not depend on the thread count. The main
   // thread reports progress and watches for Ctrl-C.
-  const long rows = static_cast<long>(wob.size());
-  const int nthreads = static_cast<int>(std::min<long>(ctx.threads(), rows));
   std::atomic<long> done{0}, fallbacks{0}, cont_failures{0};
+  coupling::StabilityGridOptions go;
+  go.threads = ctx.threads();
+  go.continuation = true;
+  go.monitor = [&] { return ctx.update(static_cast<double>(done.load())); };  // false on Ctrl-C
+  const int nthreads = coupling::stability_grid_workers(rpm.size(), wob.size(), go);
   const ds::StabilityOptions so = stability_options(c);
   const int report = static_cast<int>(st.integer("report_modes"));
   Eigen::MatrixXd Pu = G, Se = G, Cs = G;
@@ -312,35 +313,33 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
   }
   // One analyzer per worker: worker 0 reuses the analyzer of the point above.
   std::vector<std::unique_ptr<ds::StabilityAnalyzer>> own(static_cast<std::size_t>(nthreads));
-  coupling::PoolOptions po;
-  po.threads = nthreads;
-  po.monitor = [&] { return ctx.update(static_cast<double>(done.load())); };  // false on Ctrl-C
-  coupling::run_tasks(static_cast<std::size_t>(rows), po, [&](int w) -> coupling::PoolTask {
+  coupling::stability_grid(rpm, wob, go, [&](int w) -> coupling::StabilityGridWorker {
     ds::StabilityAnalyzer* a = &an;
     if (w > 0) {
       own[static_cast<std::size_t>(w)] =
           std::make_unique<ds::StabilityAnalyzer>(*systems[static_cast<std::size_t>(w - 1)], so, report);
       a = own[static_cast<std::size_t>(w)].get();
     }
-    return [&, a, w](std::size_t r) {
-      const long f0 = a->dense_fallbacks(), c0 = a->continuation_failures();
-      std::vector<double> slope_row(static_cast<std::size_t>(rpm.size()));
-      const auto i = static_cast<Eigen::Index>(r);
-      for (Eigen::Index j = 0; j < rpm.size(); ++j) {
-        const ds::StabilityPoint Q = j == 0 ? a->at(rpm[j], wob[i]) : a->next(rpm[j], wob[i]);
-        G(i, j) = Q.max_growth_rate;
-        F(i, j) = Q.max_growth_frequency_Hz;
-        H(i, j) = Q.hohl_max_growth_rate;  // every torsional mode, not only those reported
-        Y(i, j) = steady_yield_ratio(a->system(), Q.tob_N_m);
-        slope_row[static_cast<std::size_t>(j)] = Q.torque_slope;
-      }
-      // The verdicts after the row's walk (their solves at shifted slopes would interrupt its
-      // continuation). The operating point's critical slope is tried first: where the state
-      // matrix depends on the point only through the slope (torsional, constant WOB, no
-      // delay) it is the same.
+    // The worker's row so far: torque slopes, and its analyzer's counters before the row.
+    auto slope_row = std::make_shared<std::vector<double>>(static_cast<std::size_t>(rpm.size()));
+    auto counted = std::make_shared<std::pair<long, long>>(a->dense_fallbacks(), a->continuation_failures());
+    coupling::StabilityGridWorker gw;
+    gw.analyzer = a;
+    gw.point = [&, a, slope_row](Eigen::Index i, Eigen::Index j, const ds::StabilityPoint& Q) {
+      G(i, j) = Q.max_growth_rate;
+      F(i, j) = Q.max_growth_frequency_Hz;
+      H(i, j) = Q.hohl_max_growth_rate;  // every torsional mode, not only those reported
+      Y(i, j) = steady_yield_ratio(a->system(), Q.tob_N_m);
+      (*slope_row)[static_cast<std::size_t>(j)] = Q.torque_slope;
+    };
+    // The verdicts after the row's walk (their solves at shifted slopes would interrupt its
+    // continuation). The operating point's critical slope is tried first: where the state
+    // matrix depends on the point only through the slope (torsional, constant WOB, no delay)
+    // it is the same.
+    gw.row_done = [&, a, w, slope_row, counted](Eigen::Index i) {
       for (Eigen::Index j = 0; j < rpm.size(); ++j) {
         const coupling::PointVerdict v = coupling::point_verdict(*a, *laws[static_cast<std::size_t>(w)], errs.get(), rpm[j], wob[i],
-                                  slope_row[static_cast<std::size_t>(j)], G(i, j), V.critical_slope);
+                                  (*slope_row)[static_cast<std::size_t>(j)], G(i, j), V.critical_slope);
         Pu(i, j) = v.p_unstable;
         Se(i, j) = v.slope_se;
         Cs(i, j) = v.coverage;
@@ -348,10 +347,11 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
         nonmonotone += v.monotone ? 0 : 1;
         ++done;
       }
-      fallbacks += a->dense_fallbacks() - f0;
-      cont_failures += a->continuation_failures() - c0;
-      return true;
+      fallbacks += a->dense_fallbacks() - counted->first;
+      cont_failures += a->continuation_failures() - counted->second;
+      *counted = {a->dense_fallbacks(), a->continuation_failures()};
     };
+    return gw;
   });
   ctx.update(static_cast<double>(done.load()));
   const double map_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - map_start).count();

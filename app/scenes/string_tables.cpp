@@ -4,6 +4,7 @@
 #include "drillsim/app/described.hpp"
 #include "drillsim/app/run.hpp"
 #include "drillsim/drillstring/stability.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -199,15 +200,11 @@ void SceneWarnings::add(const std::string& text) {
 }
 
 void SceneWarnings::write(Output& out) const {
-  std::string joined;
-  for (const std::string& w : items_) {
-    joined += (joined.empty() ? "" : "; ") + w;
-    out.warning(scene_, w);
-  }
+  for (const std::string& w : items_) out.warning(scene_, w);
   out.write_strings("/" + scene_ + "/warnings", items_,
                     "warnings about the numbers of this scene (resolution, tolerances, growth fit, stiffness, yield)");
   out.attr_int("/" + scene_, "warnings", static_cast<long>(items_.size()));
-  out.summary(scene_ + ".warnings", joined.empty() ? std::string("none") : joined);
+  out.summary(scene_ + ".warnings", items_.empty() ? std::string("none") : util::join(items_, "; "));
 }
 
 double steady_yield_ratio(const ds::DrillStringSystem& sys, double tob_N_m, std::string* where) {

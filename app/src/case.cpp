@@ -3,6 +3,8 @@
 // message names the source (file or --set), the field, the value and what is allowed.
 #include "drillsim/app/case.hpp"
 
+#include "drillsim/util/text.hpp"
+
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -23,11 +25,7 @@ namespace {
 
 const std::string kSetSource = "--set";
 
-std::string join(const std::vector<std::string>& items, const std::string& sep) {
-  std::string out;
-  for (std::size_t i = 0; i < items.size(); ++i) out += (i ? sep : "") + items[i];
-  return out;
-}
+using util::join;
 
 std::string join_path(const std::string& a, const std::string& b) {
   return a.empty() ? b : a + "." + b;

@@ -10,6 +10,7 @@
 #include "drillsim/app/run.hpp"
 #include "drillsim/app/schema.hpp"
 #include "drillsim/drillstring/ode.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <spawn.h>
 #include <sys/wait.h>
@@ -49,11 +50,7 @@ struct UsageError {
   std::string msg;
 };
 
-std::string join(const std::vector<std::string>& items, const std::string& sep) {
-  std::string out;
-  for (std::size_t i = 0; i < items.size(); ++i) out += (i ? sep : "") + items[i];
-  return out;
-}
+using util::join;
 
 void ensure_registered() {
   static std::once_flag once;

@@ -5,6 +5,7 @@
 #include "drillsim/app/output.hpp"
 
 #include "drillsim/app/run.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <hdf5.h>
 #include <nlohmann/json.hpp>
@@ -112,15 +113,6 @@ H5Handle simple_space(const std::vector<hsize_t>& dims,
   return make(H5Screate_simple(static_cast<int>(dims.size()), dims.data(),
                                maxdims.empty() ? nullptr : maxdims.data()),
               H5Sclose, "create dataspace");
-}
-
-std::string iso8601_utc_now() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
 }
 
 /// "/a/b/c" from "a/b/c" or "/a/b/c/"; rejects empty components.
@@ -551,7 +543,7 @@ Output::Output(const std::string& dir, const std::string& name) : impl_(std::mak
                      "create " + tmp);
   impl_->file_state->file = impl_->file.get();
   attr("/", "drillsim_version", version_string());
-  attr("/", "created", iso8601_utc_now());
+  attr("/", "created", util::iso8601_utc_now());
   attr("/", "status", "running");
 }
 

@@ -2,6 +2,7 @@
 // (docs/CASES.md is the output of SchemaRegistry::markdown(), printed by `drillsim schema`).
 #include "drillsim/app/schema.hpp"
 #include "drillsim/params/descriptor.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -32,11 +33,7 @@ std::string quote(const std::string& s) {
   return out + "\"";
 }
 
-std::string join(const std::vector<std::string>& items, const std::string& sep) {
-  std::string out;
-  for (std::size_t i = 0; i < items.size(); ++i) out += (i ? sep : "") + items[i];
-  return out;
-}
+using util::join;
 
 std::string interval_text(double lo, double hi, bool lo_open, bool hi_open, bool integral) {
   return params::Range{lo, hi, lo_open, hi_open}.text(integral);

@@ -1,4 +1,5 @@
 #include "drillsim/coupling/bit_design.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,12 +7,9 @@
 
 namespace drillsim::coupling {
 
+using util::num;
+
 namespace {
-std::string num(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", x);
-  return b;
-}
 std::string who(const BitDesign& b, std::size_t i) {
   const Cutter& c = b.cutters[i];
   return "bit '" + b.name + "': cutter " + std::to_string(i + 1) + " (blade " + std::to_string(c.blade) +

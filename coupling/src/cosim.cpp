@@ -3,6 +3,7 @@
 
 #include "drillsim/coupling/worker_pool.hpp"
 #include "drillsim/dem/state_io.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -13,14 +14,7 @@
 
 namespace drillsim::coupling {
 
-namespace {
-std::string num(double x) {
-  std::ostringstream os;
-  os.precision(6);
-  os << x;
-  return os.str();
-}
-}  // namespace
+using util::num;
 
 double whole_steps(double interval_s, double dt_s) {
   if (!(dt_s > 0)) return interval_s;

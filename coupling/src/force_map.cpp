@@ -1,16 +1,14 @@
 #include "drillsim/coupling/force_map.hpp"
 
+#include "drillsim/util/text.hpp"
+
 #include <cstdio>
 
 namespace drillsim::coupling {
 
-namespace {
+using util::num;
 
-std::string num(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", x);
-  return b;
-}
+namespace {
 
 void check_axis(const std::vector<double>& x, const std::string& name, std::size_t min_nodes) {
   if (x.size() < min_nodes)

@@ -1,6 +1,7 @@
 #include "drillsim/coupling/map_bit_law.hpp"
 
 #include "drillsim/coupling/operating_point.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,13 +9,7 @@
 
 namespace drillsim::coupling {
 
-namespace {
-std::string num(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", x);
-  return b;
-}
-}  // namespace
+using util::num;
 
 MapBitLaw::MapBitLaw(std::shared_ptr<const CutterForceModel> forces, BitDesign bit, MapLawOptions opt, std::string name)
     : forces_(std::move(forces)), bit_(std::move(bit)), opt_(opt), name_(std::move(name)) {

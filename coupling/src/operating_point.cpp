@@ -1,6 +1,7 @@
 #include "drillsim/coupling/operating_point.hpp"
 
 #include "drillsim/coupling/map_bit_law.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,12 +9,9 @@
 
 namespace drillsim::coupling {
 
+using util::num;
+
 namespace {
-std::string num(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", x);
-  return b;
-}
 constexpr double kRadToRpm = 60.0 / (2.0 * M_PI);
 }  // namespace
 

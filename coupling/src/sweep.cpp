@@ -116,18 +116,4 @@ ForceMapData assemble_map(const SweepAxes& a, const std::map<std::size_t, PointR
   return m;
 }
 
-std::uint64_t fnv1a64(const std::string& s, std::uint64_t h) {
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
-
-std::string hex64(std::uint64_t h) {
-  char b[17];
-  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
-  return b;
-}
-
 }  // namespace drillsim::coupling

@@ -2,6 +2,8 @@
 // conversion to SI, and the checks the evaluation relies on.
 #include "drillsim/labtest/record.hpp"
 
+#include "drillsim/util/text.hpp"
+
 #include <hdf5.h>
 
 #include <algorithm>
@@ -24,11 +26,8 @@ namespace {
 namespace fs = std::filesystem;
 using Where = std::function<std::string(long)>;
 
-std::string num(double v) {
-  char b[48];
-  std::snprintf(b, sizeof b, "%.10g", v);
-  return b;
-}
+/// Ten significant digits: a record's values as its messages quote them.
+std::string num(double v) { return util::format_g(v, 10); }
 
 std::string lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -73,8 +72,7 @@ std::vector<Role> roles(const ColumnSpec& c) {
 }
 
 std::string joined(const std::vector<std::string>& v) {
-  std::string s;
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + v[i];
+  const std::string s = util::join(v, ", ");
   return s.empty() ? std::string("(none)") : s;
 }
 

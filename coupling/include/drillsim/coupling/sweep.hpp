@@ -8,6 +8,7 @@
 // Distribution across MPI ranks and the per-point results file (restart) live in the app layer;
 // this file has the in-process part: which points, who runs them, and the merge.
 #include "drillsim/coupling/force_map.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <cstdint>
 #include <functional>
@@ -81,7 +82,7 @@ ForceMapData assemble_map(const SweepAxes& axes, const std::map<std::size_t, Poi
                           const Provenance& prov);
 
 /// Stable 64-bit FNV-1a hash (provenance and result-file fingerprints; not cryptographic).
-std::uint64_t fnv1a64(const std::string& s, std::uint64_t h = 14695981039346656037ull);
-std::string hex64(std::uint64_t h);
+using util::fnv1a64;
+using util::hex64;
 
 }  // namespace drillsim::coupling
