@@ -32,16 +32,17 @@ add_subdirectory(params)
 add_subdirectory(dem)
 add_subdirectory(drillstring)
 add_subdirectory(coupling)
+add_subdirectory(h5)
 add_subdirectory(app)
 
 # Install: the physics libraries for other CMake projects (find_package(drillsim): targets
 # drillsim::util, drillsim::params, drillsim::dem, drillsim::drillstring, drillsim::coupling, drillsim::labtest), the drillsim
 # executable, and the analysis scripts `drillsim plot` runs.
 include(CMakePackageConfigHelpers)
-install(TARGETS drillsim_util drillsim_params drillsim_dem drillsim_drillstring drillsim_coupling drillsim_labtest drillsim_options
+install(TARGETS drillsim_util drillsim_params drillsim_dem drillsim_drillstring drillsim_coupling drillsim_h5 drillsim_labtest drillsim_options
         EXPORT drillsimTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(DIRECTORY util/include/ params/include/ dem/include/ drillstring/include/ coupling/include/ app/labtest/include/
+install(DIRECTORY util/include/ params/include/ dem/include/ drillstring/include/ coupling/include/ h5/include/ app/labtest/include/
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT drillsimTargets NAMESPACE drillsim:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/drillsim)
 configure_package_config_file(cmake/drillsimConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/drillsimConfig.cmake

@@ -1,6 +1,4 @@
 # app: case files (toml++), outputs (HDF5 + summary.json), scenes and the drillsim CLI.
-set(HDF5_PREFER_PARALLEL OFF)
-find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus 3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
@@ -36,7 +34,6 @@ set(APP_SOURCES
   scenes/dem_compression.cpp
   scenes/dem_cut.cpp
   scenes/dem_cut_series.cpp
-  scenes/dem_h5.cpp
   scenes/dem_snapshots.cpp
   scenes/dem_specimen.cpp
   scenes/dem_tables.cpp
@@ -45,14 +42,12 @@ set(APP_SOURCES
   scenes/string_tables.cpp)
 add_library(drillsim_app ${APP_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 add_library(drillsim::app ALIAS drillsim_app)
-# The app headers include neither HDF5 nor nlohmann_json: both are PRIVATE (tests that read
-# the outputs back link them themselves).
-target_include_directories(drillsim_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
-                           PRIVATE ${HDF5_INCLUDE_DIRS})
-target_compile_definitions(drillsim_app PRIVATE ${HDF5_DEFINITIONS})
+# The app headers include neither HDF5 nor nlohmann_json: both are PRIVATE (HDF5 through the
+# h5 layer; tests that read the outputs back link them themselves).
+target_include_directories(drillsim_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(drillsim_app
   PUBLIC drillsim::drillstring drillsim::dem drillsim::coupling drillsim::labtest Eigen3::Eigen
-  PRIVATE drillsim::util drillsim::options ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus Threads::Threads NLopt::nlopt_cxx)
+  PRIVATE drillsim::util drillsim::h5 drillsim::options nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus Threads::Threads NLopt::nlopt_cxx)
 # force_map sweeps across MPI ranks (app/scenes/coupling_mpi.cpp); one process without MPI.
 if(MPI_C_FOUND)
   target_link_libraries(drillsim_app PRIVATE MPI::MPI_C)

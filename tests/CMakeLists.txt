@@ -57,6 +57,10 @@ set(TEST_DEM
   dem/test_bonds.cpp)
 drillsim_test_executable(test_dem dem SOURCES ${TEST_DEM} LIBS drillsim::dem)
 
+set(TEST_H5
+  h5/test_h5.cpp)
+drillsim_test_executable(test_h5 h5 SOURCES ${TEST_H5} LIBS drillsim::h5)
+
 set(TEST_LABTEST
   labtest/test_labtest.cpp)
 drillsim_test_executable(test_labtest labtest SOURCES ${TEST_LABTEST} LIBS drillsim::labtest)
@@ -98,7 +102,7 @@ set(TEST_APP
   app/test_string_large.cpp
   app/test_string_regenerative.cpp
   app/test_string_solver.cpp)
-drillsim_test_executable(test_app app CLI SOURCES ${TEST_APP} LIBS drillsim::app drillsim_test_outputs)
+drillsim_test_executable(test_app app CLI SOURCES ${TEST_APP} LIBS drillsim::app drillsim::h5 drillsim_test_outputs)
 target_compile_definitions(test_app PRIVATE DRILLSIM_MPIEXEC="${DRILLSIM_TEST_MPIEXEC}")
 
 # The installed libraries from another CMake project (find_package(drillsim)).

@@ -12,7 +12,7 @@
 // ParaView opens with every snapshot written so far. When the grains or bonds change (the
 // steady-state cutting domain removes and adds grains), every later snapshot carries its own
 // radius, cells, persistent particle ids and bond connectivity.
-#include "dem_h5.hpp"
+#include "drillsim/h5/h5.hpp"
 #include "drillsim/dem/dem.hpp"
 
 #include <string>
@@ -41,7 +41,7 @@ class SnapshotWriter {
   void write_xmf() const;
   std::string h5_path_;
   bool bonds_;
-  h5::H5Id file_;
+  h5::Handle file_;
   std::string test_, xmf_;
   std::size_t n_ = 0, nb_ = 0;
   bool variable_ = false;  ///< the domain changed: topology written per step from then on

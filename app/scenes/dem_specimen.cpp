@@ -1,7 +1,7 @@
 // Specimen files and cache of the DEM scenes; see dem_specimen.hpp.
 #include "dem_specimen.hpp"
 
-#include "dem_h5.hpp"
+#include "drillsim/h5/h5.hpp"
 #include "drillsim/app/run.hpp"
 #include "drillsim/util/text.hpp"
 
@@ -66,7 +66,7 @@ void save_specimen(const std::string& path, const dem::Specimen& s, const Specim
   // complete file of its own into place.
   const std::string tmp = path + ".tmp" + std::to_string(::getpid());
   {
-    h5::H5Id f = h5::open_file(tmp, h5::Mode::Create);
+    h5::Staged f(path, tmp, "specimen file");
     const hid_t id = f.get();
     const std::size_t n = s.size();
     const std::vector<hsize_t> dn{n};
@@ -131,13 +131,13 @@ void save_specimen(const std::string& path, const dem::Specimen& s, const Specim
     h5::attr(id, G, "bonds_installed", info.bonds_installed);
     h5::attr(id, G, "generation_steps", info.generation_steps);
     h5::attr(id, G, "generation_wall_s", info.generation_wall_s);
+    f.commit();
   }
-  fs::rename(tmp, target);
 }
 
 dem::Specimen load_specimen(const std::string& path, SpecimenInfo* info) {
   if (!fs::exists(path)) throw std::runtime_error("specimen file " + path + " does not exist");
-  h5::H5Id f = h5::open_file(path, h5::Mode::Read);
+  h5::Handle f = h5::open_file(path, h5::Mode::Read);
   const hid_t id = f.get();
   if (!h5::exists(id, "/specimen/particles/x") || h5::attr_string(id, "/specimen", "format") != kFormat)
     throw std::runtime_error(path + " is not a drillsim specimen file (format " + kFormat + ")");

@@ -1,20 +1,19 @@
-// Run outputs with the HDF5 C API (every hid_t owned by an H5Handle) and nlohmann_json.
+// Run outputs through the HDF5 layer (drillsim/h5/h5.hpp: every hid_t owned by a Handle) and nlohmann_json.
 // The file is written as NAME.h5.tmp and renamed to NAME.h5 by close(); summary.json likewise
 // goes through summary.json.tmp. The default (earliest) file-format bounds are kept so that a
 // file flushed with H5Fflush can be read after a crash without h5clear.
 #include "drillsim/app/output.hpp"
 
 #include "drillsim/app/run.hpp"
+#include "drillsim/h5/h5.hpp"
 #include "drillsim/util/text.hpp"
 
-#include <hdf5.h>
 #include <nlohmann/json.hpp>
 
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -31,89 +30,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// Owns one HDF5 identifier and closes it with the matching H5?close.
-class H5Handle {
- public:
-  using Closer = herr_t (*)(hid_t);
-  H5Handle() = default;
-  H5Handle(hid_t id, Closer closer) : id_(id), closer_(closer) {}
-  ~H5Handle() { reset(); }
-  H5Handle(const H5Handle&) = delete;
-  H5Handle& operator=(const H5Handle&) = delete;
-  H5Handle(H5Handle&& o) noexcept : id_(o.id_), closer_(o.closer_) { o.id_ = -1; }
-  H5Handle& operator=(H5Handle&& o) noexcept {
-    if (this != &o) {
-      reset();
-      id_ = o.id_;
-      closer_ = o.closer_;
-      o.id_ = -1;
-    }
-    return *this;
-  }
-  hid_t get() const { return id_; }
-  explicit operator bool() const { return id_ >= 0; }
-  /// Close now; returns the closer's status (negative on failure).
-  herr_t reset() {
-    herr_t r = 0;
-    if (id_ >= 0 && closer_) r = closer_(id_);
-    id_ = -1;
-    return r;
-  }
-
- private:
-  hid_t id_ = -1;
-  Closer closer_ = nullptr;
-};
-
-herr_t collect_error(unsigned /*n*/, const H5E_error2_t* err, void* data) {
-  auto* out = static_cast<std::string*>(data);
-  if (err && err->desc && *err->desc) *out = err->desc;  // keep the innermost description
-  return 0;
-}
-
-/// Text of the innermost entry of the HDF5 error stack (then cleared), on one line.
-std::string h5_error_detail() {
-  std::string detail;
-  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, collect_error, &detail);
-  H5Eclear2(H5E_DEFAULT);
-  for (char& c : detail)
-    if (c == '\n') c = ' ';
-  return detail.empty() ? std::string() : " (" + detail + ")";
-}
-
-template <class T>
-T check(T r, const std::string& what) {
-  if (r < 0) throw std::runtime_error("HDF5: " + what + h5_error_detail());
-  return r;
-}
-
-H5Handle make(hid_t id, H5Handle::Closer closer, const std::string& what) {
-  return H5Handle(check(id, what), closer);
-}
-
-void h5_init() {
-  static const bool done = [] {
-    // We report HDF5 errors ourselves (h5_error_detail) instead of the default stack dump.
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    return true;
-  }();
-  (void)done;
-}
-
-H5Handle string_type() {
-  H5Handle t = make(H5Tcopy(H5T_C_S1), H5Tclose, "copy string type");
-  check(H5Tset_size(t.get(), H5T_VARIABLE), "set string size");
-  check(H5Tset_cset(t.get(), H5T_CSET_UTF8), "set string charset");
-  return t;
-}
-
-H5Handle simple_space(const std::vector<hsize_t>& dims,
-                      const std::vector<hsize_t>& maxdims = {}) {
-  if (dims.empty()) return make(H5Screate(H5S_SCALAR), H5Sclose, "create scalar dataspace");
-  return make(H5Screate_simple(static_cast<int>(dims.size()), dims.data(),
-                               maxdims.empty() ? nullptr : maxdims.data()),
-              H5Sclose, "create dataspace");
-}
+using h5::check;
+using h5::make;
+using H5Handle = h5::Handle;
 
 /// "/a/b/c" from "a/b/c" or "/a/b/c/"; rejects empty components.
 std::string normalize(const std::string& path) {
@@ -125,45 +44,6 @@ std::string normalize(const std::string& path) {
   return p;
 }
 
-void write_string_attr(hid_t obj, const std::string& name, const std::string& value) {
-  if (check(H5Aexists(obj, name.c_str()), "check attribute " + name) > 0)
-    check(H5Adelete(obj, name.c_str()), "delete attribute " + name);
-  H5Handle type = string_type();
-  H5Handle space = simple_space({});
-  H5Handle a = make(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
-                               H5P_DEFAULT),
-                    H5Aclose, "create attribute " + name);
-  const char* p = value.c_str();
-  check(H5Awrite(a.get(), type.get(), &p), "write attribute " + name);
-}
-
-void write_strings_attr(hid_t obj, const std::string& name, const std::vector<std::string>& v) {
-  if (check(H5Aexists(obj, name.c_str()), "check attribute " + name) > 0)
-    check(H5Adelete(obj, name.c_str()), "delete attribute " + name);
-  H5Handle type = string_type();
-  H5Handle space = simple_space({static_cast<hsize_t>(v.size())});
-  H5Handle a = make(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
-                               H5P_DEFAULT),
-                    H5Aclose, "create attribute " + name);
-  std::vector<const char*> ptrs;
-  for (const std::string& s : v) ptrs.push_back(s.c_str());
-  if (!ptrs.empty()) check(H5Awrite(a.get(), type.get(), ptrs.data()), "write attribute " + name);
-}
-
-template <class T>
-void write_numeric_attr(hid_t obj, const std::string& name, hid_t file_type, hid_t mem_type,
-                        T value) {
-  if (check(H5Aexists(obj, name.c_str()), "check attribute " + name) > 0)
-    check(H5Adelete(obj, name.c_str()), "delete attribute " + name);
-  H5Handle space = simple_space({});
-  H5Handle a = make(H5Acreate2(obj, name.c_str(), file_type, space.get(), H5P_DEFAULT,
-                               H5P_DEFAULT),
-                    H5Aclose, "create attribute " + name);
-  check(H5Awrite(a.get(), mem_type, &value), "write attribute " + name);
-}
-
-std::atomic<bool> g_hdf5_close_failed{false};
-
 const std::vector<std::string>& reserved_summary_keys() {
   static const std::vector<std::string> keys{"status", "wall_time_s", "drillsim_version",
                                              "h5_file", "output_error", "valid_rows"};
@@ -172,8 +52,8 @@ const std::vector<std::string>& reserved_summary_keys() {
 
 }  // namespace
 
-bool hdf5_close_failed() { return g_hdf5_close_failed.load(); }
-void note_hdf5_close_failed() { g_hdf5_close_failed.store(true); }
+bool hdf5_close_failed() { return h5::close_failed(); }
+void note_hdf5_close_failed() { h5::note_close_failed(); }
 
 // ---------------------------------------------------------------------------------------------
 // OutputDirLock
@@ -304,7 +184,7 @@ struct SeriesState {
     const hsize_t count[2] = {static_cast<hsize_t>(n), static_cast<hsize_t>(ncols)};
     check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, count, nullptr),
           "select rows of " + path);
-    H5Handle mspace = simple_space({count[0], count[1]});
+    H5Handle mspace = h5::dataspace({count[0], count[1]});
     check(H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT,
                    buffer.data()),
           "write rows of " + path);
@@ -321,7 +201,7 @@ struct SeriesState {
       H5Handle a = make(H5Aopen(dset.get(), "valid_rows", H5P_DEFAULT), H5Aclose, "open valid_rows of " + path);
       check(H5Awrite(a.get(), H5T_NATIVE_LLONG, &v), "write valid_rows of " + path);
     } else {
-      write_numeric_attr(dset.get(), "valid_rows", H5T_STD_I64LE, H5T_NATIVE_LLONG, v);
+      h5::attr_int(dset.get(), "valid_rows", v);
     }
     valid_rows = rows;
   }
@@ -438,24 +318,12 @@ struct Output::Impl {
   /// 1 dataset, 2 group, 0 absent; walks the components so missing parents are not errors.
   int kind(const std::string& path) const {
     if (path == "/") return 2;
-    std::size_t pos = 0;
-    while (true) {
-      pos = path.find('/', pos + 1);
-      const std::string prefix = path.substr(0, pos);
-      if (check(H5Lexists(fid(), prefix.c_str(), H5P_DEFAULT), "look up " + prefix) <= 0)
-        return 0;
-      if (pos == std::string::npos) break;
-    }
+    if (!h5::exists(fid(), path)) return 0;
     H5Handle obj = make(H5Oopen(fid(), path.c_str(), H5P_DEFAULT), H5Oclose, "open " + path);
     const H5I_type_t t = H5Iget_type(obj.get());
     return t == H5I_DATASET ? 1 : t == H5I_GROUP ? 2 : 3;
   }
 
-  H5Handle lcpl() const {
-    H5Handle p = make(H5Pcreate(H5P_LINK_CREATE), H5Pclose, "create link property list");
-    check(H5Pset_create_intermediate_group(p.get(), 1), "set intermediate groups");
-    return p;
-  }
 
   /// Prepare path for a new dataset: remove an existing dataset there (never a group).
   void make_room(const std::string& path) {
@@ -470,25 +338,21 @@ struct Output::Impl {
     const int k = kind(path);
     if (k == 0) {
       if (!create_group) throw std::logic_error("output: '" + path + "' does not exist");
-      H5Handle l = lcpl();
+      H5Handle l = h5::intermediate_groups();
       H5Handle g = make(H5Gcreate2(fid(), path.c_str(), l.get(), H5P_DEFAULT, H5P_DEFAULT),
                         H5Gclose, "create group " + path);
     }
     return make(H5Oopen(fid(), path.c_str(), H5P_DEFAULT), H5Oclose, "open " + path);
   }
 
-  void set_unit_doc(hid_t obj, const std::string& unit, const std::string& doc) {
-    write_string_attr(obj, "unit", unit);
-    write_string_attr(obj, "doc", doc);
-  }
 
   H5Handle create_dataset(const std::string& path0, hid_t file_type,
                           const std::vector<hsize_t>& dims, const std::vector<hsize_t>& maxdims = {},
                           hid_t dcpl = H5P_DEFAULT) {
     const std::string path = normalize(path0);
     make_room(path);
-    H5Handle space = simple_space(dims, maxdims);
-    H5Handle l = lcpl();
+    H5Handle space = h5::dataspace(dims, maxdims);
+    H5Handle l = h5::intermediate_groups();
     return make(H5Dcreate2(fid(), path.c_str(), file_type, space.get(), l.get(), dcpl,
                            H5P_DEFAULT),
                 H5Dclose, "create dataset " + path);
@@ -502,7 +366,7 @@ struct Output::Impl {
     if (n > 0)
       check(H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
             "write " + path);
-    set_unit_doc(d.get(), unit, doc);
+    h5::unit_doc(d.get(), unit, doc);
   }
 
   /// Finish every series (the first failure is rethrown after all were tried) and note the
@@ -524,7 +388,7 @@ struct Output::Impl {
 };
 
 Output::Output(const std::string& dir, const std::string& name) : impl_(std::make_unique<Impl>()) {
-  h5_init();
+  h5::quiet();
   if (name.empty() || name.find('/') != std::string::npos)
     throw std::invalid_argument("output: invalid file name '" + name + "'");
   impl_->dir = dir.empty() ? "." : dir;
@@ -594,7 +458,7 @@ void Output::write(const std::string& path, const Eigen::VectorXcd& v, const std
   impl_->write_doubles(path, data.data(), {static_cast<hsize_t>(v.size()), 2}, unit, doc);
   H5Handle d = make(H5Dopen2(impl_->fid(), normalize(path).c_str(), H5P_DEFAULT), H5Dclose,
                     "open " + path);
-  write_string_attr(d.get(), "layout", "complex as (n, 2): [re, im]");
+  h5::attr(d.get(), "layout", "complex as (n, 2): [re, im]");
 }
 
 void Output::write_scalar(const std::string& path, double v, const std::string& unit,
@@ -606,42 +470,42 @@ void Output::write_int(const std::string& path, long v, const std::string& doc,
                        const std::string& unit) {
   H5Handle d = impl_->create_dataset(path, H5T_STD_I64LE, {});
   check(H5Dwrite(d.get(), H5T_NATIVE_LONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, &v), "write " + path);
-  impl_->set_unit_doc(d.get(), unit, doc);
+  h5::unit_doc(d.get(), unit, doc);
 }
 
 void Output::write_string(const std::string& path, const std::string& s, const std::string& doc) {
-  H5Handle type = string_type();
+  H5Handle type = h5::string_type();
   H5Handle d = impl_->create_dataset(path, type.get(), {});
   const char* p = s.c_str();
   check(H5Dwrite(d.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &p), "write " + path);
-  impl_->set_unit_doc(d.get(), "", doc);
+  h5::unit_doc(d.get(), "", doc);
 }
 
 void Output::write_strings(const std::string& path, const std::vector<std::string>& s,
                            const std::string& doc) {
-  H5Handle type = string_type();
+  H5Handle type = h5::string_type();
   H5Handle d = impl_->create_dataset(path, type.get(), {static_cast<hsize_t>(s.size())});
   std::vector<const char*> ptrs;
   for (const std::string& x : s) ptrs.push_back(x.c_str());
   if (!ptrs.empty())
     check(H5Dwrite(d.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()),
           "write " + path);
-  impl_->set_unit_doc(d.get(), "", doc);
+  h5::unit_doc(d.get(), "", doc);
 }
 
 void Output::attr(const std::string& path, const std::string& name, const std::string& value) {
   H5Handle obj = impl_->open_object(normalize(path), true);
-  write_string_attr(obj.get(), name, value);
+  h5::attr(obj.get(), name, value);
 }
 
 void Output::attr(const std::string& path, const std::string& name, double value) {
   H5Handle obj = impl_->open_object(normalize(path), true);
-  write_numeric_attr(obj.get(), name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, value);
+  h5::attr(obj.get(), name, value);
 }
 
 void Output::attr_int(const std::string& path, const std::string& name, long value) {
   H5Handle obj = impl_->open_object(normalize(path), true);
-  write_numeric_attr(obj.get(), name, H5T_STD_I64LE, H5T_NATIVE_LONG, value);
+  h5::attr_int(obj.get(), name, value);
 }
 
 SeriesWriter Output::series(const std::string& path0, const std::vector<std::string>& columns,
@@ -666,9 +530,9 @@ SeriesWriter Output::series(const std::string& path0, const std::vector<std::str
                                       {H5S_UNLIMITED, chunk[1]}, dcpl.get());
   bool same = true;
   for (const std::string& u : units) same = same && u == units.front();
-  impl_->set_unit_doc(state->dset.get(), same ? units.front() : "per column: see 'units'", doc);
-  write_strings_attr(state->dset.get(), "columns", columns);
-  write_strings_attr(state->dset.get(), "units", units);
+  h5::unit_doc(state->dset.get(), same ? units.front() : "per column: see 'units'", doc);
+  h5::attr_strings(state->dset.get(), "columns", columns);
+  h5::attr_strings(state->dset.get(), "units", units);
   state->mark_valid(0);
   impl_->series.push_back(state);
   impl_->file_state->series.push_back(state);
@@ -810,7 +674,7 @@ void Output::close(const std::string& status0, double wall_time_s) {
   if (impl_->file.reset() < 0) {
     note_hdf5_close_failed();
     if (h5_error.empty())
-      h5_error = "HDF5: closing " + impl_->tmp_path() + " failed" + h5_error_detail();
+      h5_error = "HDF5: closing " + impl_->tmp_path() + " failed" + h5::error_detail();
   }
   if (h5_error.empty()) h5_error = sync_file(impl_->tmp_path());
 

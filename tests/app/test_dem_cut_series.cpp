@@ -3,7 +3,7 @@
 // line through its points (recomputed here from the table), strategy C raises the bond strength
 // only at the speeds it should, results do not depend on the worker count, and bad
 // [cut_series] input exits 2 naming the field.
-#include "../../app/scenes/dem_h5.hpp"
+#include "drillsim/h5/h5.hpp"
 #include "../support/cli_harness.hpp"
 
 #include <catch2/catch.hpp>
@@ -16,7 +16,7 @@
 
 namespace fs = std::filesystem;
 using Catch::Matchers::Contains;
-using namespace drillsim::app;
+namespace h5 = drillsim::h5;
 
 namespace {
 
@@ -37,7 +37,7 @@ struct Table {
 };
 
 Table points(const fs::path& h5file, const std::string& name = "points") {
-  h5::H5Id f = h5::open_file(h5file.string(), h5::Mode::Read);
+  h5::Handle f = h5::open_file(h5file.string(), h5::Mode::Read);
   const auto dims = h5::shape(f.get(), "/dem_cut_series/" + name);
   REQUIRE(dims.size() == 2u);
   return {h5::read_f64(f.get(), "/dem_cut_series/" + name), dims[1]};

@@ -1,7 +1,7 @@
 // DEM lab scenes (dem_ucs, dem_biaxial) through the CLI on a tiny specimen, the specimen file
 // round trip and cache, thread-count independence of the outputs, the ParaView snapshots, the
 // and bad input (the evaluation functions: tests/dem/test_lab_fits.cpp) (exit code 2 with a message naming the field).
-#include "../../app/scenes/dem_h5.hpp"
+#include "drillsim/h5/h5.hpp"
 #include "../../app/scenes/dem_specimen.hpp"
 #include "drillsim/dem/lab_fits.hpp"
 
@@ -23,6 +23,7 @@
 #include <string>
 
 using namespace drillsim::app;
+namespace h5 = drillsim::h5;
 namespace dem = drillsim::dem;
 namespace fs = std::filesystem;
 using Catch::Matchers::Contains;
@@ -130,7 +131,7 @@ TEST_CASE("dem_ucs tiny run: positive peak and modulus, the curve's initial slop
   // [0.1, 0.5] matches it within 10 %: pre-peak microcracking softens a 5 mm specimen's curve
   // by a few per cent (5.8 % on this seed), more than rounding-level changes of the contact
   // arithmetic move it.
-  h5::H5Id f = h5::open_file((t.path / "run" / "ucs_tiny.h5").string(), h5::Mode::Read);
+  h5::Handle f = h5::open_file((t.path / "run" / "ucs_tiny.h5").string(), h5::Mode::Read);
   const auto dims = h5::shape(f.get(), "/dem_ucs/test_0/series");
   REQUIRE(dims.size() == 2u);
   const auto m = h5::read_f64(f.get(), "/dem_ucs/test_0/series");
@@ -298,7 +299,7 @@ TEST_CASE("dem snapshots: the XDMF file references datasets that exist with the 
   CHECK_THAT(text, Contains("CollectionType=\"Temporal\""));
   CHECK_THAT(text, Contains("TopologyType=\"Polyvertex\""));
   CHECK_THAT(text, Contains("TopologyType=\"Polyline\""));
-  h5::H5Id f = h5::open_file((t.path / "s" / h5_name).string(), h5::Mode::Read);
+  h5::Handle f = h5::open_file((t.path / "s" / h5_name).string(), h5::Mode::Read);
   const std::regex item("<DataItem Dimensions=\"([0-9 ]+)\"[^>]*>([^:<]+):([^<]+)</DataItem>");
   std::size_t items = 0;
   for (auto it = std::sregex_iterator(text.begin(), text.end(), item); it != std::sregex_iterator(); ++it) {

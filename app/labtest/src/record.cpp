@@ -2,9 +2,9 @@
 // conversion to SI, and the checks the evaluation relies on.
 #include "drillsim/labtest/record.hpp"
 
+#include "drillsim/h5/h5.hpp"
 #include "drillsim/util/text.hpp"
 
-#include <hdf5.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -190,16 +190,7 @@ RawColumns read_csv(const std::string& path, const std::vector<Role>& rs) {
 // ---------------------------------------------------------------------------------------------
 // HDF5
 
-struct H5Id {
-  hid_t id = -1;
-  herr_t (*close)(hid_t) = nullptr;
-  H5Id(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
-  ~H5Id() {
-    if (id >= 0 && close) close(id);
-  }
-  H5Id(const H5Id&) = delete;
-  H5Id& operator=(const H5Id&) = delete;
-};
+using h5::Handle;
 
 herr_t collect_name(hid_t, const char* name, const H5L_info_t*, void* out) {
   static_cast<std::vector<std::string>*>(out)->push_back(name);
@@ -207,50 +198,50 @@ herr_t collect_name(hid_t, const char* name, const H5L_info_t*, void* out) {
 }
 
 RawColumns read_h5(const std::string& path, const std::vector<Role>& rs, const std::string& group) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported as DataError below
+  h5::quiet();  // errors are reported as DataError below
   std::error_code ec;
   if (!fs::is_regular_file(path, ec))
     throw DataError(path + ": cannot read record: " +
                     (fs::exists(path, ec) ? "not a regular file" : std::strerror(ENOENT)));
   if (H5Fis_hdf5(path.c_str()) <= 0)
     throw DataError(path + ": not an HDF5 file: allowed .h5/.hdf5 files written by HDF5");
-  H5Id f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (f.id < 0) throw DataError(path + ": cannot open as HDF5");
-  if (group != "/" && H5Lexists(f.id, group.c_str(), H5P_DEFAULT) <= 0)
+  Handle f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (f.get() < 0) throw DataError(path + ": cannot open as HDF5");
+  if (group != "/" && H5Lexists(f.get(), group.c_str(), H5P_DEFAULT) <= 0)
     throw DataError(path + ": group '" + group +
                     "' (h5_group) is missing: allowed an existing group");
-  H5Id g(H5Gopen2(f.id, group.c_str(), H5P_DEFAULT), H5Gclose);
-  if (g.id < 0) throw DataError(path + ": '" + group + "' is not a group: allowed a group");
+  Handle g(H5Gopen2(f.get(), group.c_str(), H5P_DEFAULT), H5Gclose);
+  if (g.get() < 0) throw DataError(path + ": '" + group + "' is not a group: allowed a group");
   std::vector<std::string> present;
-  H5Literate(g.id, H5_INDEX_NAME, H5_ITER_INC, nullptr, collect_name, &present);
+  H5Literate(g.get(), H5_INDEX_NAME, H5_ITER_INC, nullptr, collect_name, &present);
   RawColumns raw;
   hssize_t len = -1;
   for (const Role& r : rs) {
     if (std::find(present.begin(), present.end(), r.name) == present.end())
       missing_column(path, r, present, "dataset");
-    H5Id d(H5Dopen2(g.id, r.name.c_str(), H5P_DEFAULT), H5Dclose);
-    if (d.id < 0)
+    Handle d(H5Dopen2(g.get(), r.name.c_str(), H5P_DEFAULT), H5Dclose);
+    if (d.get() < 0)
       throw DataError(path + ": '" + r.name + "' is not a dataset: allowed a 1-D dataset");
-    H5Id t(H5Dget_type(d.id), H5Tclose);
-    const H5T_class_t cls = H5Tget_class(t.id);
+    Handle t(H5Dget_type(d.get()), H5Tclose);
+    const H5T_class_t cls = H5Tget_class(t.get());
     if (cls != H5T_FLOAT && cls != H5T_INTEGER)
       throw DataError(path + ": dataset '" + r.name +
                       "' is not numeric: allowed a 1-D numeric dataset");
-    H5Id s(H5Dget_space(d.id), H5Sclose);
-    const int rank = H5Sget_simple_extent_ndims(s.id);
+    Handle s(H5Dget_space(d.get()), H5Sclose);
+    const int rank = H5Sget_simple_extent_ndims(s.get());
     hsize_t dims[2] = {0, 0};
-    if (rank >= 1 && rank <= 2) H5Sget_simple_extent_dims(s.id, dims, nullptr);
+    if (rank >= 1 && rank <= 2) H5Sget_simple_extent_dims(s.get(), dims, nullptr);
     if (!(rank == 1 || (rank == 2 && dims[1] == 1)))
       throw DataError(path + ": dataset '" + r.name + "' has rank " + std::to_string(rank) +
                       ": allowed a 1-D dataset");
-    const hssize_t n = H5Sget_simple_extent_npoints(s.id);
+    const hssize_t n = H5Sget_simple_extent_npoints(s.get());
     if (len >= 0 && n != len)
       throw DataError(path + ": dataset '" + r.name + "' has " + std::to_string(n) +
                       " values: allowed " + std::to_string(len) + " like '" + rs.front().name +
                       "'");
     len = n;
     Eigen::VectorXd v(static_cast<Eigen::Index>(n));
-    if (n > 0 && H5Dread(d.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+    if (n > 0 && H5Dread(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
       throw DataError(path + ": cannot read dataset '" + r.name + "'");
     raw.cols.push_back(std::move(v));
   }
