@@ -80,6 +80,18 @@ Grid solve(const OneDof& o, const Eigen::VectorXd& rpm, const Eigen::VectorXd& w
   return g;
 }
 
+/// The one-DOF string and an RPM x WOB window of n_rpm x n_wob points.
+struct Window {
+  OneDof o = one_dof_on_map();
+  Eigen::VectorXd rpm, wob;
+};
+Window window(long n_rpm, double rpm_lo, double rpm_hi, long n_wob, double wob_lo, double wob_hi) {
+  Window w;
+  w.rpm = Eigen::VectorXd::LinSpaced(n_rpm, rpm_lo, rpm_hi);
+  w.wob = Eigen::VectorXd::LinSpaced(n_wob, wob_lo, wob_hi);
+  return w;
+}
+
 bool same_bits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   if (a.rows() != b.rows() || a.cols() != b.cols()) return false;
   for (Eigen::Index k = 0; k < a.size(); ++k)
@@ -91,9 +103,7 @@ bool same_bits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
 
 TEST_CASE("stability grid: each cell is the one-DOF growth rate of its slope, for any threads and task split",
           "[coupling][stability_grid]") {
-  const OneDof o = one_dof_on_map();
-  const Eigen::VectorXd rpm = Eigen::VectorXd::LinSpaced(5, 30.0, 120.0);
-  const Eigen::VectorXd wob = Eigen::VectorXd::LinSpaced(4, 30e3, 70e3);
+  const auto [o, rpm, wob] = window(5, 30.0, 120.0, 4, 30e3, 70e3);
   StabilityGridOptions opt;
   const Grid ref = solve(o, rpm, wob, opt);
   CHECK(ref.tasks == 4);
@@ -128,9 +138,7 @@ TEST_CASE("stability grid: each cell is the one-DOF growth rate of its slope, fo
 
 TEST_CASE("stability grid: continuation along the rows agrees with fresh solves; a stop ends the grid",
           "[coupling][stability_grid]") {
-  const OneDof o = one_dof_on_map();
-  const Eigen::VectorXd rpm = Eigen::VectorXd::LinSpaced(6, 40.0, 100.0);
-  const Eigen::VectorXd wob = Eigen::VectorXd::LinSpaced(3, 40e3, 60e3);
+  const auto [o, rpm, wob] = window(6, 40.0, 100.0, 3, 40e3, 60e3);
   StabilityGridOptions opt;
   opt.threads = 2;
   const Grid fresh = solve(o, rpm, wob, opt);
