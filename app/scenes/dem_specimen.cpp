@@ -1,8 +1,9 @@
 // Specimen files and cache of the DEM scenes; see dem_specimen.hpp.
 #include "dem_specimen.hpp"
 
-#include "dem_h5.hpp"
+#include "drillsim/h5/h5.hpp"
 #include "drillsim/app/run.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <unistd.h>
 
@@ -18,11 +19,8 @@ namespace fs = std::filesystem;
 namespace {
 constexpr const char* kFormat = "drillsim-dem-specimen-1";
 
-std::string num(double v) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
+/// Every bit of a double: the parameters text decides whether a file matches a case.
+std::string num(double v) { return util::num_exact(v); }
 
 std::string dist(const dem::Distribution& d) {
   const char* k = d.kind == dem::Distribution::Kind::Constant  ? "constant"
@@ -59,16 +57,7 @@ std::string specimen_parameters_text(const dem::SpecimenParams& p, const dem::Co
   return o.str();
 }
 
-std::string fnv1a_hex(const std::string& text) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a 64 offset basis and prime (Fowler–Noll–Vo)
-  for (unsigned char ch : text) {
-    h ^= ch;
-    h *= 0x100000001b3ULL;
-  }
-  char b[17];
-  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
-  return b;
-}
+std::string fnv1a_hex(const std::string& text) { return util::hex64(util::fnv1a64(text)); }
 
 void save_specimen(const std::string& path, const dem::Specimen& s, const SpecimenInfo& info) {
   const fs::path target(path);
@@ -77,7 +66,7 @@ void save_specimen(const std::string& path, const dem::Specimen& s, const Specim
   // complete file of its own into place.
   const std::string tmp = path + ".tmp" + std::to_string(::getpid());
   {
-    h5::H5Id f = h5::open_file(tmp, h5::Mode::Create);
+    h5::Staged f(path, tmp, "specimen file");
     const hid_t id = f.get();
     const std::size_t n = s.size();
     const std::vector<hsize_t> dn{n};
@@ -142,13 +131,13 @@ void save_specimen(const std::string& path, const dem::Specimen& s, const Specim
     h5::attr(id, G, "bonds_installed", info.bonds_installed);
     h5::attr(id, G, "generation_steps", info.generation_steps);
     h5::attr(id, G, "generation_wall_s", info.generation_wall_s);
+    f.commit();
   }
-  fs::rename(tmp, target);
 }
 
 dem::Specimen load_specimen(const std::string& path, SpecimenInfo* info) {
   if (!fs::exists(path)) throw std::runtime_error("specimen file " + path + " does not exist");
-  h5::H5Id f = h5::open_file(path, h5::Mode::Read);
+  h5::Handle f = h5::open_file(path, h5::Mode::Read);
   const hid_t id = f.get();
   if (!h5::exists(id, "/specimen/particles/x") || h5::attr_string(id, "/specimen", "format") != kFormat)
     throw std::runtime_error(path + " is not a drillsim specimen file (format " + kFormat + ")");
