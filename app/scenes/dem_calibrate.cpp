@@ -24,6 +24,7 @@
 #include "drillsim/coupling/worker_pool.hpp"
 #include "drillsim/dem/lab_fits.hpp"
 #include "drillsim/dem/lab_tests.hpp"
+#include "drillsim/util/text.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -196,21 +197,11 @@ std::vector<std::pair<std::string, double>> rock_fields(const DemSetup& s) {
           {"bond_shear_strength_spread_Pa", m.bond.shear_strength_Pa.spread}};
 }
 
-std::string hexf(double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%a", v);
-  return b;
-}
-std::uint64_t fnv1a64(const std::string& s) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char ch : s) h = (h ^ ch) * 1099511628211ull;
-  return h;
-}
-std::string hex64(std::uint64_t h) {
-  char b[17];
-  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
-  return b;
-}
+std::string hexf(double v) { return util::hex_float(v); }
+// The evaluations file's fingerprints and line checksums are FNV-1a from this start value (one
+// digit short of the standard offset basis, fixed by the file format: existing files stay valid).
+std::uint64_t fnv1a64(const std::string& s) { return util::fnv1a64(s, 1469598103934665603ull); }
+using util::hex64;
 
 /// Everything an evaluation's result depends on: the rock (file read in), specimen, dem and
 /// loading tables exactly, the rigs' settings and the parameter names.
