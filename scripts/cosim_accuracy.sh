@@ -3,7 +3,7 @@
 # docs/PERFORMANCE.md): cases/cosim_quick.toml run as ensembles (several specimen seeds) per
 # configuration of the coupling interval h, the live cutters K and the DEM fidelity (time-step
 # factor; block size: the map's 18 x 6 mm block), one choice changed at a time from the base
-# (h = 1e-4 s, K = 1, factor 0.2, 10 x 4 mm block), plus the map law's operating point on the
+# (h = 5e-5 s, K = 1, factor 0.2, 10 x 4 mm block), plus the map law's operating point on the
 # same string (string_stability, for the map's TOB).
 #   scripts/cosim_accuracy.sh OUT [NAME ...]    (default: every configuration below)
 # Each run goes to OUT/NAME/seedS (its CPU time in OUT/NAME/seedS.cpu); nothing is written outside
@@ -52,19 +52,21 @@ seeds="${SEEDS:-1 2 3 4}"
 dur="${DURATION_S:-0.02}"
 jobs="${JOBS:-2}"
 
-# NAME|overrides (the base: h = 1e-4 s, K = 1, hold, dem.time_step_factor 0.2 = dem.fidelity
-# standard). Cheap and base first, K = 7 last.
+# NAME|overrides. The base: h = 5e-5 s (h = 1e-4 s, cosim_quick's own, is past the accuracy
+# limit the h axis shows, docs/COUPLING.md §10), K = 1, hold, dem.time_step_factor 0.2
+# (dem.fidelity standard), the 10 x 4 mm block. Cheap first, K = 7 last.
+b="cosim.coupling_interval_s=5e-5"
 configs=(
-  "base|"
+  "base|$b"
   "h_2.5e-5|cosim.coupling_interval_s=2.5e-5"
-  "h_5e-5|cosim.coupling_interval_s=5e-5"
+  "h_1e-4|cosim.coupling_interval_s=1e-4"
   "h_2e-4|cosim.coupling_interval_s=2e-4"
   "h_4e-4|cosim.coupling_interval_s=4e-4"
-  "dt_0.3|dem.time_step_factor=0.3"
-  "dt_0.1|dem.time_step_factor=0.1"
-  "block_18x6|specimen.width_m=0.018 specimen.height_m=0.006"
-  "K_3|cosim.live_cutters=3"
-  "K_7|cosim.live_cutters=7"
+  "dt_0.3|$b dem.time_step_factor=0.3"
+  "dt_0.1|$b dem.time_step_factor=0.1"
+  "block_18x6|$b specimen.width_m=0.018 specimen.height_m=0.006"
+  "K_3|$b cosim.live_cutters=3"
+  "K_7|$b cosim.live_cutters=7"
 )
 want=("$@")
 
