@@ -20,6 +20,8 @@ response to the switch from the map's steady state to the DEM forces):
              string's response to the DEM force noise, without the drift of the mean
   doc        depth of cut per revolution the live cutters cut, sum_k W_k d_k/s_k / sum_k W_k
              (interval means; the axial result of constant-WOB drilling) [mm/rev]
+  riding     share of the intervals in which that depth is below 0.25 mm/rev [%]: the cutters
+             ride on crushed grains instead of cutting (docs/COUPLING.md section 10)
   energy     the run's energy-balance error (summary.json) [%]
   cost       wall s per simulated ms of the coupled loop (summary.json), and CPU s per simulated
              ms: the run's CPU time (user + system) x the loop's share of the run's wall time
@@ -54,7 +56,8 @@ from runfiles import columns, find_h5, text
 
 RPM = 60.0 / (2.0 * math.pi)
 METRICS = (("tob", "TOB [kN·m]"), ("rpm", "bit speed [rpm]"), ("rpm_sd", "bit-speed sd [rpm]"),
-           ("doc", "depth [mm/rev]"))
+           ("doc", "depth [mm/rev]"), ("riding", "riding [%]"))
+RIDING_MM = 0.25  # depth per revolution below which a cutter is taken to ride rather than cut
 DEFAULT_FACTOR = 0.2  # dem.time_step_factor of dem.fidelity = "standard" (docs/CASES.md [dem])
 
 
@@ -107,6 +110,7 @@ def run_metrics(run_dir, skip_s=2e-3):
         "rpm": float(np.mean(s["omega_bit_mean_rad_s"][keep])) * RPM,
         "rpm_sd": detrended_sd(t[keep], s["omega_bit_rad_s"][keep]) * RPM,
         "doc": float(np.mean(doc_rev[keep])) * 1e3,
+        "riding": float(np.mean(doc_rev[keep] < RIDING_MM * 1e-3)) * 100.0,
         "energy": float(c["energy_balance_rel_error"]) * 100.0,
         "wall_ms": float(c["wall_s_per_simulated_ms"]), "cpu_ms": cpu,
         "simulated_ms": float(c["simulated_s"]) * 1e3, "intervals": int(c["intervals"]),

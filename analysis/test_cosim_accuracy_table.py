@@ -136,6 +136,15 @@ class StudyTest(unittest.TestCase):
         # +-2 rpm about the ramp over the 32 window samples (whole periods): sd (n-2) = 2 sqrt(32/30)
         self.assertAlmostEqual(r["rpm_sd"], 2.0 * math.sqrt(32 / 30), places=9)
         self.assertAlmostEqual(r["doc"], float(np.dot(wobw, [1.0, 2.0, 4.0]) / wobw.sum()), places=9)
+        self.assertEqual(r["riding"], 0.0)
+        # riding: 8 of the 32 window intervals at a depth per revolution below 0.25 mm
+        d2 = os.path.join(self.dir, "riding")
+        write_run(d2, H, 1, 9.0, 100.0, 2.0, [1.0], n=N, skip_n=SKIP)
+        with h5py.File(os.path.join(d2, "cosim_quick.h5"), "a") as f:
+            dep = f["cosim/cutters/mean_depth_m"][()]
+            dep[SKIP + 4:SKIP + 12] = 0.2e-3 * f["cosim/cutters/doc_share"][()]
+            f["cosim/cutters/mean_depth_m"][...] = dep
+        self.assertAlmostEqual(cat.run_metrics(d2, SKIP * H)["riding"], 25.0, places=9)
         # CPU of the loop: 7 s of CPU over 25 s of wall, the loop 5 s/ms x 4.4 ms = 22 s of it
         self.assertAlmostEqual(r["cpu_ms"], 7.0 * 22.0 / 25.0 / 4.4, places=9)
         self.assertEqual(r["factor"], cat.DEFAULT_FACTOR)
