@@ -201,7 +201,8 @@ AXES = (("h", 0, min, lambda p: p[0]), ("K", 1, max, lambda p: p[1]),
 
 def reference(configs):
     """The comparisons, one choice at a time: a list of (NAME, reference NAME, axis), the base's
-    name and {axis: reference NAME}. The base is the directory "base", else the configuration
+    name, {axis: reference NAME} and the configurations in table order (axis by axis, coarse to
+    fine). The base is the directory "base", else the configuration
     closest to h = 1e-4 s, K = 1, the default factor. Along each axis (the configurations equal
     to the base in every other choice) the reference is the smallest h, the largest K, the
     smallest DEM time-step factor, the largest block; every other member of the axis, the base
@@ -213,7 +214,7 @@ def reference(configs):
         base = min(configs, key=lambda n: (abs(math.log(params(configs[n])[0] / 1e-4)), params(configs[n])[1],
                                            abs(params(configs[n])[2] - DEFAULT_FACTOR), n))
     bp = params(configs[base])
-    axes, refs, pairs = {}, {}, []
+    axes, refs, pairs, order = {}, {}, [], []
     for axis, i, pick, key in AXES:
         members = []
         for n in sorted(configs):
@@ -224,9 +225,11 @@ def reference(configs):
         refs[axis] = pick(members, key=lambda n: key(params(configs[n])))
         ordered = sorted(members, key=lambda n: key(params(configs[n])), reverse=(pick is min))
         pairs += [(n, refs[axis], axis) for n in ordered if n != refs[axis]]
+        order += [n for n in ordered if n not in order]
     on_axis = set().union(*axes.values())
     pairs += [(n, base, "other") for n in sorted(configs) if n not in on_axis]
-    return pairs, base, refs
+    order += [n for n in sorted(configs) if n not in order]
+    return pairs, base, refs, order
 
 
 def fmt(m, se):
@@ -254,10 +257,7 @@ def load_map(study):
 
 def tables(configs, left_out, map_pt=None, paired=False, map_against=None, skip_s=2e-3):
     """The two Markdown tables (and a dict of every number) of a loaded study."""
-    pairs, base, axis_refs = reference(configs)
-    bp = params(configs[base])
-    names = sorted(configs, key=lambda n: (params(configs[n])[3] != bp[3], params(configs[n])[1],
-                                           params(configs[n])[4], -params(configs[n])[2], -params(configs[n])[0], n))
+    pairs, base, axis_refs, names = reference(configs)
     res = {"base": base, "skip_s": skip_s, "paired": paired, "configs": {}}
     lines = ["| configuration | h [s] | K | block [mm] (grains) | dt factor (dt [ns]) | seeds | wall s / sim. ms | "
              "CPU s / sim. ms | " + " | ".join(lab for _, lab in METRICS) + " | energy balance [%] |",

@@ -169,7 +169,8 @@ class StudyTest(unittest.TestCase):
         self.assertEqual(self.configs["block_18x6"][1]["block"], (18.0, 6.0))
 
     def test_references_one_choice_at_a_time(self):
-        pairs, base, refs = cat.reference(self.configs)
+        pairs, base, refs, order = cat.reference(self.configs)
+        self.assertEqual(order, ["base", "h_5e-5", "K_3", "dt_0.1", "block_18x6", "extrap"])
         self.assertEqual(base, "base")
         self.assertEqual(refs, {"h": "h_5e-5", "K": "K_3", "factor": "dt_0.1", "block": "block_18x6"})
         self.assertEqual(pairs, [("base", "h_5e-5", "h"), ("base", "K_3", "K"), ("base", "dt_0.1", "factor"),
