@@ -13,10 +13,13 @@
 # Environment: SEEDS (default "1 2 3 4"), DURATION_S (simulated time per run, default 0.02),
 # JOBS (concurrent runs, default 2; each on one thread), NICE (default 10),
 # DRILLSIM (default build/bin/drillsim, built if missing).
-# Cost: ~1.6 CPU s per simulated ms per live cutter (factor 0.2) plus set-up and warm-up, so the
-# default study is ~55 CPU minutes (K = 7 a third of it, the 18 x 6 mm block ~3x a base run).
+# Cost: ~1.3-1.6 CPU s per simulated ms per live cutter (factor 0.2) plus set-up and warm-up, so
+# the default study (40 runs) is ~42 CPU minutes, K = 7 a third of it (docs/COUPLING.md §10
+# measured 49 CPU minutes with seeds 5-8 added for three h).
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
+# Specimens are cached inside each run's directory (OUT/NAME/seedS/specimens), never elsewhere.
+unset DRILLSIM_SPECIMEN_CACHE
 bin="${DRILLSIM:-$here/build/bin/drillsim}"
 case_file="$here/cases/cosim_quick.toml"
 
