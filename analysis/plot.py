@@ -38,7 +38,8 @@ MODULES = (("plot_run", ("string_modes", "string_stability", "string_time")),
            ("plot_cut_snapshots", ("dem_cut",)),
            ("plot_dem_cut_series", ("dem_cut_series",)),
            ("plot_cutter_test", ("cutter_test",)),
-           ("plot_cosim", ("cosim",)))
+           ("plot_cosim", ("cosim",)),
+           ("plot_calibrate", ("dem_calibrate",)))
 
 
 def note(msg):
