@@ -8,7 +8,8 @@ set(DRILLSTRING_SOURCES
   src/stability.cpp
   src/string_model.cpp
   src/system.cpp
-  src/time_domain.cpp)
+  src/time_domain.cpp
+  src/yield.cpp)
 drillsim_add_library(drillstring ${DRILLSTRING_SOURCES})
 target_link_libraries(drillsim_drillstring
   PUBLIC Eigen3::Eigen drillsim::params

@@ -36,7 +36,8 @@ set(TEST_DRILLSTRING
   drillstring/test_modes.cpp
   drillstring/test_regenerative.cpp
   drillstring/test_stability.cpp
-  drillstring/test_time_domain.cpp)
+  drillstring/test_time_domain.cpp
+  drillstring/test_yield_metrics.cpp)
 drillsim_test_executable(test_drillstring drillstring SOURCES ${TEST_DRILLSTRING} LIBS drillsim::drillstring)
 
 set(TEST_DEM

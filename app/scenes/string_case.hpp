@@ -36,10 +36,9 @@ class SceneWarnings {
 /// delay is a warning and marks the run (<scene>.delay_resolution.under_resolved = true).
 void report_delay_resolution(const Case& c, Output& out, SceneWarnings& warn, const std::string& scene,
                              double rpm_min = -1);
-/// Torsional yield (docs/STRING_NUMERICS.md): the steady torque at the top of each section
-/// (TOB plus the viscous torque of the string below) against the section's yield torque
-/// 0.577 sigma_y J / (OD / 2). Returns the largest ratio and names its section in *where.
-double steady_yield_ratio(const ds::DrillStringSystem& sys, double tob_N_m, std::string* where = nullptr);
+/// Torsional yield (docs/STRING_NUMERICS.md): ds::steady_yield_ratio, its section named in
+/// *where as the case's "string.section[i] (name)".
+double section_yield_ratio(const ds::DrillStringSystem& sys, double tob_N_m, std::string* where = nullptr);
 /// [bit_rock] law: detournay / rate_dependent (drillstring) or map (coupling: force map + bit).
 std::shared_ptr<ds::BitRockLaw> bit_law(const Case& c);
 /// The analytical Detournay–Defourny parameters of [bit_rock] (rate-dependent unless law =

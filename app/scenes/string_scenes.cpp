@@ -3,6 +3,7 @@
 #include "drillsim/coupling/stability_grid.hpp"
 #include "drillsim/drillstring/metrics.hpp"
 #include "drillsim/drillstring/stability.hpp"
+#include "drillsim/drillstring/yield.hpp"
 #include "drillsim/util/linspace.hpp"
 #include "coupling_case.hpp"
 #include "string_case.hpp"
@@ -14,9 +15,6 @@
 #include <complex>
 #include <exception>
 #include <memory>
-#include <mutex>
-#include <thread>
-#include <sstream>
 
 namespace drillsim::app {
 
@@ -175,59 +173,63 @@ double stability_rpm_min(const Case& c) {
   return st.boolean("map") ? std::min(rpm0, st.real("rpm_min")) : rpm0;
 }
 
-void run_stability(const Case& c, Output& out, RunContext& ctx) {
-  // Interrupts are checked between the dense solves (one solve itself runs to its end; the
-  // resource check bounds its size before the run).
-  // The bit law is wrapped so that the p_unstable analysis can shift its torque slope (with
-  // shift 0 it is the law itself, bit for bit).
-  const std::shared_ptr<const ds::BitRockLaw> base = bit_law(c);
-  auto shifted = std::make_shared<coupling::SlopeShiftLaw>(base);
-  const ds::DrillStringSystem sys = make_system(c, stability_rpm_min(c), shifted);
-  SceneWarnings warn("string_stability");
+/// string_stability's problem. The bit law is wrapped so that the p_unstable analysis can shift
+/// its torque slope (with shift 0 it is the law itself, bit for bit); the map's errors are
+/// carried at constant WOB only.
+struct StabilityProblem {
+  std::shared_ptr<const ds::BitRockLaw> base;
+  std::shared_ptr<coupling::SlopeShiftLaw> shifted;
+  std::unique_ptr<ds::DrillStringSystem> sys;
+  std::unique_ptr<coupling::SlopeErrors> errs;
+  std::string error_model;  ///< "sampled", "linear", "none" (a map without errors) or "exact law"
+};
+
+StabilityProblem stability_problem(const Case& c, SceneWarnings& warn) {
+  StabilityProblem p;
+  p.base = bit_law(c);
+  p.shifted = std::make_shared<coupling::SlopeShiftLaw>(p.base);
+  p.sys = std::make_unique<ds::DrillStringSystem>(make_system(c, stability_rpm_min(c), p.shifted));
   std::string err_note;
   const bool constant_wob = c.table("axial").str("mode") == "constant_wob";
-  std::unique_ptr<coupling::SlopeErrors> errs = constant_wob ? slope_errors(c, *base, &err_note) : nullptr;
-  if (!constant_wob && dynamic_cast<const coupling::MapBitLaw*>(base.get()))
-    err_note = "p_unstable is the nominal verdict: the map's errors are carried at constant WOB only (axial.mode)";
+  const bool map = dynamic_cast<const coupling::MapBitLaw*>(p.base.get()) != nullptr;
+  if (constant_wob) p.errs = slope_errors(c, *p.base, &err_note);
+  else if (map) err_note = "p_unstable is the nominal verdict: the map's errors are carried at constant WOB only (axial.mode)";
   if (!err_note.empty()) warn.add(err_note);
-  const std::string error_model = errs ? (errs->options().sampled ? "sampled" : "linear")
-                                       : (dynamic_cast<const coupling::MapBitLaw*>(base.get()) ? "none" : "exact law");
-  report_delay_resolution(c, out, warn, "string_stability", stability_rpm_min(c));
-  if (ctx.interrupted()) return warn.write(out);
-  const CaseTable& st = c.table("stability");
-  ds::StabilityAnalyzer an(sys, stability_options(c), static_cast<int>(st.integer("report_modes")));
-  if (ctx.interrupted()) return warn.write(out);
-  const double rpm0 = c.table("top_drive").real("rpm"), wob0 = c.table("axial").real("wob_N");
-  const ds::StabilityPoint P = an.at(rpm0, wob0);
-  write_point(out, "/string_stability/point", P);
-  const coupling::PointVerdict V = coupling::point_verdict(an, *shifted, errs.get(), rpm0, wob0, P.torque_slope, P.max_growth_rate);
-  {
-    const std::string pg = "/string_stability/point";
-    out.attr(pg, "error_model", error_model);
-    out.attr(pg, "p_unstable", V.p_unstable);  // also as an attribute, for the plots
-    out.write_scalar(pg + "/p_unstable", V.p_unstable, "-", "probability that the point is unstable given the force map's errors");
-    out.write_scalar(pg + "/slope_se_N_m_s", V.slope_se, "N m s/rad", "standard error of the torque slope at constant WOB");
-    out.write_scalar(pg + "/slope_z", V.slope_se > 0 ? P.torque_slope / V.slope_se : std::nan(""), "-",
-                     "torque slope over its standard error");
-    out.write_scalar(pg + "/critical_slope_N_m_s", V.critical_slope, "N m s/rad",
-                     "torque slope at which the point turns unstable (NaN: no single crossing within 5 SE)");
-    out.write_scalar(pg + "/tob_se_N_m", V.tob_se, "N m", "standard error of TOB at constant WOB");
-    out.write_scalar(pg + "/coverage_outside_map", V.coverage, "-", "share of the bit torque from cutters outside the force map's data");
-    out.summary("string_stability.point.p_unstable", V.p_unstable);
-    out.summary("string_stability.point.slope_se_N_m_s", V.slope_se);
-    out.summary("string_stability.point.slope_z", V.slope_se > 0 ? P.torque_slope / V.slope_se : std::nan(""));
-    out.summary("string_stability.point.critical_slope_N_m_s", V.critical_slope);
-    out.summary("string_stability.point.tob_se_N_m", V.tob_se);
-    out.summary("string_stability.point.coverage_outside_map", V.coverage);
-    out.summary("string_stability.error_model", error_model);
-    const double cw = c.table("bit_rock").real("map_coverage_warn");
-    if (V.coverage > cw)
-      warn.add("at the operating point " + format_number(100 * V.coverage) +
-               " % of the bit torque comes from cutters outside the force map's data (extrapolated; threshold " +
-               format_number(100 * cw) + " %)");
-  }
+  p.error_model = p.errs ? (p.errs->options().sampled ? "sampled" : "linear") : (map ? "none" : "exact law");
+  return p;
+}
+
+void write_point_verdict(const Case& c, Output& out, const ds::StabilityPoint& P, const coupling::PointVerdict& V,
+                         const std::string& error_model, SceneWarnings& warn) {
+  const std::string pg = "/string_stability/point";
+  const double z = V.slope_se > 0 ? P.torque_slope / V.slope_se : std::nan("");
+  out.attr(pg, "error_model", error_model);
+  out.attr(pg, "p_unstable", V.p_unstable);  // also as an attribute, for the plots
+  out.write_scalar(pg + "/p_unstable", V.p_unstable, "-", "probability that the point is unstable given the force map's errors");
+  out.write_scalar(pg + "/slope_se_N_m_s", V.slope_se, "N m s/rad", "standard error of the torque slope at constant WOB");
+  out.write_scalar(pg + "/slope_z", z, "-", "torque slope over its standard error");
+  out.write_scalar(pg + "/critical_slope_N_m_s", V.critical_slope, "N m s/rad",
+                   "torque slope at which the point turns unstable (NaN: no single crossing within 5 SE)");
+  out.write_scalar(pg + "/tob_se_N_m", V.tob_se, "N m", "standard error of TOB at constant WOB");
+  out.write_scalar(pg + "/coverage_outside_map", V.coverage, "-", "share of the bit torque from cutters outside the force map's data");
+  out.summary("string_stability.point.p_unstable", V.p_unstable);
+  out.summary("string_stability.point.slope_se_N_m_s", V.slope_se);
+  out.summary("string_stability.point.slope_z", z);
+  out.summary("string_stability.point.critical_slope_N_m_s", V.critical_slope);
+  out.summary("string_stability.point.tob_se_N_m", V.tob_se);
+  out.summary("string_stability.point.coverage_outside_map", V.coverage);
+  out.summary("string_stability.error_model", error_model);
+  const double cw = c.table("bit_rock").real("map_coverage_warn");
+  if (V.coverage > cw)
+    warn.add("at the operating point " + format_number(100 * V.coverage) +
+             " % of the bit torque comes from cutters outside the force map's data (extrapolated; threshold " +
+             format_number(100 * cw) + " %)");
+}
+
+void write_point_summary(Output& out, const ds::DrillStringSystem& sys, const ds::StabilityAnalyzer& an,
+                         const ds::StabilityPoint& P, double rpm0, SceneWarnings& warn) {
   std::string yield_at;
-  const double yr = steady_yield_ratio(sys, P.tob_N_m, &yield_at);
+  const double yr = section_yield_ratio(sys, P.tob_N_m, &yield_at);
   out.attr("/string_stability/point", "yield_ratio", yr);
   out.summary("string_stability.point.yield_ratio", yr);
   if (yr > 1.0)
@@ -248,101 +250,102 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
     out.attr("/string_stability/point", "searched_band_Hz", band_Hz);
     out.summary("string_stability.point.searched_band_Hz", band_Hz);
   }
-  if (ctx.interrupted()) return warn.write(out);
+}
 
-  const Eigen::VectorXd rpm = linspace(st.real("rpm_min"), st.real("rpm_max"), st.integer("rpm_count"));
-  const Eigen::VectorXd wob = st.boolean("map")
-                                  ? linspace(st.real("wob_min_N"), st.real("wob_max_N"), st.integer("wob_count"))
-                                  : linspace(wob0, wob0, 1);
-  // Torque-vs-RPM at constant WOB: the characteristic whose slope drives HFTO.
-  const ds::BitRockLaw& law = sys.law();
+/// Torque-vs-RPM at constant WOB: the characteristic whose slope drives HFTO, with the force
+/// map's errors where it has them.
+void write_torque_curve(Output& out, const ds::BitRockLaw& law, const coupling::SlopeErrors* errs,
+                        const Eigen::VectorXd& rpm, const Eigen::VectorXd& wob) {
+  const std::string g = "/string_stability/torque_curve/";
   Eigen::MatrixXd T(wob.size(), rpm.size()), S(T.rows(), T.cols()), D(T.rows(), T.cols());
   for (int i = 0; i < wob.size(); ++i)
     for (int j = 0; j < rpm.size(); ++j) {
       const auto a = law.at_wob(rpm[j] * kRpmToRad, wob[i]);
       T(i, j) = a.tob_N_m; S(i, j) = a.dT_domega; D(i, j) = a.doc_m;
     }
-  out.write("/string_stability/torque_curve/rpm", rpm, "rev/min", "bit speed");
-  out.write("/string_stability/torque_curve/wob_N", wob, "N", "weight on bit");
-  out.write("/string_stability/torque_curve/tob_N_m", T, "N m", "torque on bit at constant WOB (wob x rpm)");
-  out.write("/string_stability/torque_curve/slope_N_m_s_rad", S, "N m s/rad", "dTOB/dOmega at constant WOB");
-  out.write("/string_stability/torque_curve/doc_m", D, "m", "depth of cut per revolution");
-  if (errs) {
-    Eigen::MatrixXd Se(T.rows(), T.cols()), Te = Se;
-    for (int i = 0; i < wob.size(); ++i)
-      for (int j = 0; j < rpm.size(); ++j) {
-        const auto a = errs->at_wob(rpm[j] * kRpmToRad, wob[i]);
-        Se(i, j) = a.slope_se;
-        Te(i, j) = a.tob_se_N_m;
-      }
-    out.write("/string_stability/torque_curve/slope_se_N_m_s_rad", Se, "N m s/rad",
-              "standard error of dTOB/dOmega at constant WOB from the force map's errors");
-    out.write("/string_stability/torque_curve/tob_se_N_m", Te, "N m", "standard error of TOB at constant WOB");
-  }
-  const std::string& campbell = st.str("campbell");
-  if ((campbell == "on" || (campbell == "auto" && !sys.sparse())) && !ctx.interrupted())
-    write_campbell(out, an, rpm, wob0, ctx);
-  if (!st.boolean("map") || ctx.interrupted()) return warn.write(out);
+  out.write(g + "rpm", rpm, "rev/min", "bit speed");
+  out.write(g + "wob_N", wob, "N", "weight on bit");
+  out.write(g + "tob_N_m", T, "N m", "torque on bit at constant WOB (wob x rpm)");
+  out.write(g + "slope_N_m_s_rad", S, "N m s/rad", "dTOB/dOmega at constant WOB");
+  out.write(g + "doc_m", D, "m", "depth of cut per revolution");
+  if (!errs) return;
+  Eigen::MatrixXd Se(T.rows(), T.cols()), Te = Se;
+  for (int i = 0; i < wob.size(); ++i)
+    for (int j = 0; j < rpm.size(); ++j) {
+      const auto a = errs->at_wob(rpm[j] * kRpmToRad, wob[i]);
+      Se(i, j) = a.slope_se;
+      Te(i, j) = a.tob_se_N_m;
+    }
+  out.write(g + "slope_se_N_m_s_rad", Se, "N m s/rad",
+            "standard error of dTOB/dOmega at constant WOB from the force map's errors");
+  out.write(g + "tob_se_N_m", Te, "N m", "standard error of TOB at constant WOB");
+}
 
-  Eigen::MatrixXd G(wob.size(), rpm.size()), F(G.rows(), G.cols()), H(G.rows(), G.cols()), Y(G.rows(), G.cols());
-  G.setConstant(std::nan("")); F = G; H = G; Y = G;
-  const long total = static_cast<long>(wob.size() * rpm.size());
-  ctx.begin("string_stability map", static_cast<double>(total), "points");
+/// The RPM x WOB map: growth rate, its frequency, Hohl's first-order growth, the yield ratio and
+/// each point's verdict from the force map's errors (NaN: not computed, e.g. after Ctrl-C).
+struct StabilityMap {
+  Eigen::MatrixXd G, F, H, Y, Pu, Se, Cs;
+  long done = 0, fallbacks = 0, cont_failures = 0, evaluations = 0, nonmonotone = 0;
+  int threads = 1;
+  double wall_s = 0;
+};
+
+StabilityMap stability_map(const Case& c, StabilityProblem& p, ds::StabilityAnalyzer& an, const Eigen::VectorXd& rpm,
+                           const Eigen::VectorXd& wob, double critical_slope_hint, RunContext& ctx) {
+  StabilityMap M;
+  M.G = Eigen::MatrixXd::Constant(wob.size(), rpm.size(), std::nan(""));
+  M.F = M.H = M.Y = M.Pu = M.Se = M.Cs = M.G;
+  ctx.begin("string_stability map", static_cast<double>(M.G.size()), "points");
   const auto map_start = std::chrono::steady_clock::now();
   // Rows are independent: workers (each with its own analyzer, a copy of the system) take the
-  // next WOB row from a shared counter and walk it in RPM, each point continuing the rank-one
-  // roots of its neighbour (StabilityAnalyzer::next; the row's first point is solved afresh);
-  // each result lands in its own cell, so the map does not depend on the thread count. The main
-  // thread reports progress and watches for Ctrl-C.
-  std::atomic<long> done{0}, fallbacks{0}, cont_failures{0};
+  // next WOB row and walk it in RPM, each point continuing the rank-one roots of its neighbour
+  // (StabilityAnalyzer::next; the row's first point is solved afresh); each result lands in its
+  // own cell, so the map does not depend on the thread count. The main thread reports progress
+  // and watches for Ctrl-C.
+  std::atomic<long> done{0}, fallbacks{0}, cont_failures{0}, evaluations{0}, nonmonotone{0};
   coupling::StabilityGridOptions go;
   go.threads = ctx.threads();
   go.continuation = true;
   go.monitor = [&] { return ctx.update(static_cast<double>(done.load())); };  // false on Ctrl-C
-  const int nthreads = coupling::stability_grid_workers(rpm.size(), wob.size(), go);
+  M.threads = coupling::stability_grid_workers(rpm.size(), wob.size(), go);
   const ds::StabilityOptions so = stability_options(c);
-  const int report = static_cast<int>(st.integer("report_modes"));
-  Eigen::MatrixXd Pu = G, Se = G, Cs = G;
-  std::atomic<long> evaluations{0}, nonmonotone{0};
-  // One slope-shifted law and system per extra worker (the shift is the worker's own state).
-  std::vector<std::shared_ptr<coupling::SlopeShiftLaw>> laws{shifted};
+  const int report = static_cast<int>(c.table("stability").integer("report_modes"));
+  // One slope-shifted law, system and analyzer per extra worker (the shift is the worker's own
+  // state); worker 0 reuses the point's.
+  std::vector<std::shared_ptr<coupling::SlopeShiftLaw>> laws{p.shifted};
   std::vector<std::unique_ptr<ds::DrillStringSystem>> systems;
-  for (int w = 1; w < nthreads; ++w) {
-    laws.push_back(std::make_shared<coupling::SlopeShiftLaw>(base));
+  std::vector<std::unique_ptr<ds::StabilityAnalyzer>> own(static_cast<std::size_t>(M.threads));
+  for (int w = 1; w < M.threads; ++w) {
+    laws.push_back(std::make_shared<coupling::SlopeShiftLaw>(p.base));
     systems.push_back(std::make_unique<ds::DrillStringSystem>(make_system(c, stability_rpm_min(c), laws.back())));
   }
-  // One analyzer per worker: worker 0 reuses the analyzer of the point above.
-  std::vector<std::unique_ptr<ds::StabilityAnalyzer>> own(static_cast<std::size_t>(nthreads));
   coupling::stability_grid(rpm, wob, go, [&](int w) -> coupling::StabilityGridWorker {
-    ds::StabilityAnalyzer* a = &an;
-    if (w > 0) {
-      own[static_cast<std::size_t>(w)] =
-          std::make_unique<ds::StabilityAnalyzer>(*systems[static_cast<std::size_t>(w - 1)], so, report);
-      a = own[static_cast<std::size_t>(w)].get();
-    }
+    const auto wi = static_cast<std::size_t>(w);
+    if (w > 0) own[wi] = std::make_unique<ds::StabilityAnalyzer>(*systems[wi - 1], so, report);
+    ds::StabilityAnalyzer* a = w > 0 ? own[wi].get() : &an;
     // The worker's row so far: torque slopes, and its analyzer's counters before the row.
     auto slope_row = std::make_shared<std::vector<double>>(static_cast<std::size_t>(rpm.size()));
     auto counted = std::make_shared<std::pair<long, long>>(a->dense_fallbacks(), a->continuation_failures());
     coupling::StabilityGridWorker gw;
     gw.analyzer = a;
     gw.point = [&, a, slope_row](Eigen::Index i, Eigen::Index j, const ds::StabilityPoint& Q) {
-      G(i, j) = Q.max_growth_rate;
-      F(i, j) = Q.max_growth_frequency_Hz;
-      H(i, j) = Q.hohl_max_growth_rate;  // every torsional mode, not only those reported
-      Y(i, j) = steady_yield_ratio(a->system(), Q.tob_N_m);
+      M.G(i, j) = Q.max_growth_rate;
+      M.F(i, j) = Q.max_growth_frequency_Hz;
+      M.H(i, j) = Q.hohl_max_growth_rate;  // every torsional mode, not only those reported
+      M.Y(i, j) = section_yield_ratio(a->system(), Q.tob_N_m);
       (*slope_row)[static_cast<std::size_t>(j)] = Q.torque_slope;
     };
     // The verdicts after the row's walk (their solves at shifted slopes would interrupt its
     // continuation). The operating point's critical slope is tried first: where the state
     // matrix depends on the point only through the slope (torsional, constant WOB, no delay)
     // it is the same.
-    gw.row_done = [&, a, w, slope_row, counted](Eigen::Index i) {
+    gw.row_done = [&, a, wi, slope_row, counted](Eigen::Index i) {
       for (Eigen::Index j = 0; j < rpm.size(); ++j) {
-        const coupling::PointVerdict v = coupling::point_verdict(*a, *laws[static_cast<std::size_t>(w)], errs.get(), rpm[j], wob[i],
-                                  (*slope_row)[static_cast<std::size_t>(j)], G(i, j), V.critical_slope);
-        Pu(i, j) = v.p_unstable;
-        Se(i, j) = v.slope_se;
-        Cs(i, j) = v.coverage;
+        const coupling::PointVerdict v = coupling::point_verdict(*a, *laws[wi], p.errs.get(), rpm[j], wob[i],
+                                  (*slope_row)[static_cast<std::size_t>(j)], M.G(i, j), critical_slope_hint);
+        M.Pu(i, j) = v.p_unstable;
+        M.Se(i, j) = v.slope_se;
+        M.Cs(i, j) = v.coverage;
         evaluations += v.evaluations;
         nonmonotone += v.monotone ? 0 : 1;
         ++done;
@@ -354,59 +357,98 @@ void run_stability(const Case& c, Output& out, RunContext& ctx) {
     return gw;
   });
   ctx.update(static_cast<double>(done.load()));
-  const double map_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - map_start).count();
-  long unstable = 0, yielded = 0;
-  for (Eigen::Index i = 0; i < G.rows(); ++i)
-    for (Eigen::Index j = 0; j < G.cols(); ++j) {
-      unstable += G(i, j) >= 0 ? 1 : 0;
-      yielded += Y(i, j) > 1.0 ? 1 : 0;
-    }
+  M.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - map_start).count();
   ctx.end();
-  out.write("/string_stability/map/rpm", rpm, "rev/min", "map speeds");
-  out.write("/string_stability/map/wob_N", wob, "N", "map WOB values");
-  out.write("/string_stability/map/max_growth_rate_1_s", G, "1/s", "max Re(lambda) (wob x rpm); NaN = not computed");
-  out.write("/string_stability/map/frequency_Hz", F, "Hz", "frequency of the most unstable eigenvalue");
-  out.write("/string_stability/map/hohl_max_growth_1_s", H, "1/s", "max first-order Hohl growth over every torsional mode");
-  out.write("/string_stability/map/yield_ratio", Y, "-",
+  M.done = done.load();
+  M.fallbacks = fallbacks.load();
+  M.cont_failures = cont_failures.load();
+  M.evaluations = evaluations.load();
+  M.nonmonotone = nonmonotone.load();
+  return M;
+}
+
+void write_stability_map(const Case& c, Output& out, const StabilityMap& M, const Eigen::VectorXd& rpm,
+                         const Eigen::VectorXd& wob, const std::string& error_model, SceneWarnings& warn) {
+  const std::string g = "/string_stability/map";
+  out.write(g + "/rpm", rpm, "rev/min", "map speeds");
+  out.write(g + "/wob_N", wob, "N", "map WOB values");
+  out.write(g + "/max_growth_rate_1_s", M.G, "1/s", "max Re(lambda) (wob x rpm); NaN = not computed");
+  out.write(g + "/frequency_Hz", M.F, "Hz", "frequency of the most unstable eigenvalue");
+  out.write(g + "/hohl_max_growth_1_s", M.H, "1/s", "max first-order Hohl growth over every torsional mode");
+  out.write(g + "/yield_ratio", M.Y, "-",
             "steady string torque over the torsional yield torque, worst section (> 1: above yield)");
-  out.write("/string_stability/map/p_unstable", Pu, "-",
+  out.write(g + "/p_unstable", M.Pu, "-",
             "probability that the point is unstable given the force map's errors (error_model attribute)");
-  out.write("/string_stability/map/slope_se_N_m_s", Se, "N m s/rad", "standard error of the torque slope at constant WOB");
-  out.write("/string_stability/map/coverage_outside_map", Cs, "-",
-            "share of the bit torque from cutters outside the force map's data");
-  out.attr("/string_stability/map", "error_model", error_model);
+  out.write(g + "/slope_se_N_m_s", M.Se, "N m s/rad", "standard error of the torque slope at constant WOB");
+  out.write(g + "/coverage_outside_map", M.Cs, "-", "share of the bit torque from cutters outside the force map's data");
+  out.attr(g, "error_model", error_model);
+  long unstable = 0, yielded = 0, p_n = 0;
   double p_max = 0, p_sum = 0, cov_max = 0;
-  long p_n = 0;
-  for (Eigen::Index k = 0; k < Pu.size(); ++k)
-    if (std::isfinite(Pu(k))) {
-      p_max = std::max(p_max, Pu(k));
-      p_sum += Pu(k);
-      ++p_n;
-      cov_max = std::max(cov_max, Cs(k));
-    }
+  for (Eigen::Index k = 0; k < M.G.size(); ++k) {
+    unstable += M.G(k) >= 0 ? 1 : 0;
+    yielded += M.Y(k) > 1.0 ? 1 : 0;
+    if (!std::isfinite(M.Pu(k))) continue;
+    p_max = std::max(p_max, M.Pu(k));
+    p_sum += M.Pu(k);
+    ++p_n;
+    cov_max = std::max(cov_max, M.Cs(k));
+  }
+  const double p_mean = p_n ? p_sum / static_cast<double>(p_n) : 0.0;
   out.summary("string_stability.map.p_unstable_max", p_max);
-  out.summary("string_stability.map.p_unstable_mean", p_n ? p_sum / static_cast<double>(p_n) : 0.0);
-  out.write_scalar("/string_stability/map/p_unstable_max", p_max, "-", "largest p_unstable of the map");
-  out.write_scalar("/string_stability/map/p_unstable_mean", p_n ? p_sum / static_cast<double>(p_n) : 0.0, "-",
-                   "mean p_unstable over the map's points");
-  out.summary("string_stability.map.p_evaluations", evaluations.load());
-  out.summary("string_stability.map.p_nonmonotone_points", nonmonotone.load());
+  out.summary("string_stability.map.p_unstable_mean", p_mean);
+  out.write_scalar(g + "/p_unstable_max", p_max, "-", "largest p_unstable of the map");
+  out.write_scalar(g + "/p_unstable_mean", p_mean, "-", "mean p_unstable over the map's points");
+  out.summary("string_stability.map.p_evaluations", M.evaluations);
+  out.summary("string_stability.map.p_nonmonotone_points", M.nonmonotone);
   out.summary("string_stability.map.coverage_outside_map_max", cov_max);
   if (cov_max > c.table("bit_rock").real("map_coverage_warn"))
     warn.add("up to " + format_number(100 * cov_max) +
              " % of the bit torque comes from cutters outside the force map's data at some map points "
              "(map/coverage_outside_map)");
-  const long n_done = done.load();
-  out.summary("string_stability.map.points", n_done);
-  out.summary("string_stability.map.unstable_fraction", n_done ? static_cast<double>(unstable) / static_cast<double>(n_done) : 0.0);
-  out.summary("string_stability.map.seconds_per_point", n_done ? map_wall_s / static_cast<double>(n_done) : 0.0);
-  out.summary("string_stability.map.dense_fallbacks", fallbacks.load());
-  out.summary("string_stability.map.continuation_failures", cont_failures.load());
-  out.summary("string_stability.map.threads", nthreads);
+  const double n = static_cast<double>(M.done);
+  out.summary("string_stability.map.points", M.done);
+  out.summary("string_stability.map.unstable_fraction", M.done ? static_cast<double>(unstable) / n : 0.0);
+  out.summary("string_stability.map.seconds_per_point", M.done ? M.wall_s / n : 0.0);
+  out.summary("string_stability.map.dense_fallbacks", M.fallbacks);
+  out.summary("string_stability.map.continuation_failures", M.cont_failures);
+  out.summary("string_stability.map.threads", M.threads);
   out.summary("string_stability.map.points_above_yield", yielded);
   if (yielded > 0)
-    warn.add(std::to_string(yielded) + " of " + std::to_string(n_done) +
+    warn.add(std::to_string(yielded) + " of " + std::to_string(M.done) +
              " map points drill with a steady torque above the torsional yield torque of a section (map/yield_ratio > 1)");
+}
+
+void run_stability(const Case& c, Output& out, RunContext& ctx) {
+  // Interrupts are checked between the dense solves (one solve itself runs to its end; the
+  // resource check bounds its size before the run).
+  SceneWarnings warn("string_stability");
+  StabilityProblem p = stability_problem(c, warn);
+  const ds::DrillStringSystem& sys = *p.sys;
+  report_delay_resolution(c, out, warn, "string_stability", stability_rpm_min(c));
+  if (ctx.interrupted()) return warn.write(out);
+  const CaseTable& st = c.table("stability");
+  ds::StabilityAnalyzer an(sys, stability_options(c), static_cast<int>(st.integer("report_modes")));
+  if (ctx.interrupted()) return warn.write(out);
+  const double rpm0 = c.table("top_drive").real("rpm"), wob0 = c.table("axial").real("wob_N");
+  const ds::StabilityPoint P = an.at(rpm0, wob0);
+  write_point(out, "/string_stability/point", P);
+  const coupling::PointVerdict V =
+      coupling::point_verdict(an, *p.shifted, p.errs.get(), rpm0, wob0, P.torque_slope, P.max_growth_rate);
+  write_point_verdict(c, out, P, V, p.error_model, warn);
+  write_point_summary(out, sys, an, P, rpm0, warn);
+  if (ctx.interrupted()) return warn.write(out);
+
+  const Eigen::VectorXd rpm = linspace(st.real("rpm_min"), st.real("rpm_max"), st.integer("rpm_count"));
+  const Eigen::VectorXd wob = st.boolean("map")
+                                  ? linspace(st.real("wob_min_N"), st.real("wob_max_N"), st.integer("wob_count"))
+                                  : linspace(wob0, wob0, 1);
+  write_torque_curve(out, sys.law(), p.errs.get(), rpm, wob);
+  const std::string& campbell = st.str("campbell");
+  if ((campbell == "on" || (campbell == "auto" && !sys.sparse())) && !ctx.interrupted())
+    write_campbell(out, an, rpm, wob0, ctx);
+  if (!st.boolean("map") || ctx.interrupted()) return warn.write(out);
+  const StabilityMap M = stability_map(c, p, an, rpm, wob, V.critical_slope, ctx);
+  write_stability_map(c, out, M, rpm, wob, p.error_model, warn);
   warn.write(out);
 }
 
@@ -439,25 +481,14 @@ double spectral_radius(const ds::DrillStringSystem& sys, const ds::StabilityAnal
   return r;
 }
 
-void run_time(const Case& c, Output& out, RunContext& ctx) {
-  const ds::DrillStringSystem sys = make_system(c);
-  SceneWarnings warn("string_time");
-  report_delay_resolution(c, out, warn, "string_time");
-  const CaseTable& tt = c.table("time");
-  const ds::TimeRunOptions o = time_run_options(c, sys);
-  if (ctx.interrupted()) return;
-  // Predicted growth rate at this operating point (for the fitted-vs-predicted check).
-  ds::StabilityAnalyzer an(sys, stability_options(c), 5);
-  if (ctx.interrupted()) return;
-  const double rpm0 = c.table("top_drive").real("rpm");
-  const double w_ref = rpm0 * kRpmToRad;
-  const ds::StabilityPoint P = an.at(rpm0, c.table("axial").real("wob_N"));
-  const bool unstable = P.max_growth_rate > 0;
-
-  const int b = sys.nodes() - 1;
-  const double kick = tt.real("perturbation_rad_s");
-  // Before the run: can the integrator and the sampling see what is predicted?
-  if (unstable) {
+/// Before string_time's run: can the integrator and the sampling see what is predicted, is the
+/// steady torque above yield, is an explicit method limited by stiffness? Returns the explicit
+/// steps the stability limit forces (0: not an explicit method).
+double warn_before_time_run(const Case& c, const ds::DrillStringSystem& sys, const ds::StabilityAnalyzer& an,
+                            const ds::TimeRunOptions& o, const ds::StabilityPoint& P, SceneWarnings& warn) {
+  const double kick = c.table("time").real("perturbation_rad_s");
+  if (P.max_growth_rate > 0) {
+    const int b = sys.nodes() - 1;
     const double tol = o.integrator.atol[static_cast<std::size_t>(sys.theta_index(b) + 1)] + o.integrator.rtol * std::abs(kick);
     if (kick == 0.0)
       warn.add("the operating point is predicted unstable (Re lambda = " + format_number(P.max_growth_rate) +
@@ -473,31 +504,36 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
                format_number(P.max_growth_frequency_Hz) + " Hz: the series and its spectrum are aliased");
   }
   std::string yield_at;
-  if (const double yr = steady_yield_ratio(sys, P.tob_N_m, &yield_at); yr > 1.0)
+  if (const double yr = section_yield_ratio(sys, P.tob_N_m, &yield_at); yr > 1.0)
     warn.add("steady drilling torque is " + format_number(100 * yr) + " % of the torsional yield torque of " + yield_at +
              " (0.577 yield_strength_Pa J / (od_m / 2))");
-  double stab_steps = 0;
-  if (o.integrator.method == ds::Method::DoPri5) {
-    const double rho = spectral_radius(sys, an);
-    stab_steps = o.duration_s * rho / kDopriStabilityLimit;
-    if (stab_steps > kStiffSteps)
-      warn.add("stiff for an explicit method: the fastest mode of the model (|lambda| = " + format_number(rho) +
-               " 1/s) limits dopri5 to steps <= " + format_number(kDopriStabilityLimit / rho) + " s, at least " +
-               format_number(std::ceil(stab_steps)) + " steps for this run; solver.method = \"bdf\" is not limited so");
-  }
-  // Torsional yield during the run: the largest element torque k_e |theta_i+1 − theta_i| over
-  // its section's yield torque, per sample.
-  const ds::StringFE& fe = sys.fe();
-  std::vector<double> elem_k, elem_ty;
-  for (int e = 0; e + 1 < sys.nodes(); ++e) {
-    elem_k.push_back(-fe.torsion.K.coeff(e, e + 1));
-    elem_ty.push_back(sys.params().sections[static_cast<std::size_t>(fe.section_of_element[static_cast<std::size_t>(e)])].torsional_yield_torque_N_m());
-  }
-  double peak_yield = 0;
-  int peak_elem = -1;
+  if (o.integrator.method != ds::Method::DoPri5) return 0.0;
+  const double rho = spectral_radius(sys, an);
+  const double stab_steps = o.duration_s * rho / kDopriStabilityLimit;
+  if (stab_steps > kStiffSteps)
+    warn.add("stiff for an explicit method: the fastest mode of the model (|lambda| = " + format_number(rho) +
+             " 1/s) limits dopri5 to steps <= " + format_number(kDopriStabilityLimit / rho) + " s, at least " +
+             format_number(std::ceil(stab_steps)) + " steps for this run; solver.method = \"bdf\" is not limited so");
+  return stab_steps;
+}
 
+/// What string_time's integration leaves: the bit speed per sample, the peak element torque
+/// over yield, the integrator's result and (on failure) its message.
+struct TimeRun {
+  std::vector<double> t, omega_bit;
+  ds::TorsionalYieldMonitor yield;
+  ds::TimeRunResult result;
+  std::string failure;
+  explicit TimeRun(const ds::DrillStringSystem& sys) : yield(sys) {}
+};
+
+/// The run from the steady state with the bit speed kicked, written to /string_time/series as
+/// it goes (also up to a failure or Ctrl-C).
+void integrate_time_run(const Case& c, const ds::DrillStringSystem& sys, const ds::TimeRunOptions& o, Output& out,
+                        RunContext& ctx, TimeRun& run) {
+  const int b = sys.nodes() - 1;
   Eigen::VectorXd y0 = sys.steady_state();
-  y0[sys.theta_index(b) + 1] += kick;
+  y0[sys.theta_index(b) + 1] += c.table("time").real("perturbation_rad_s");
   std::vector<std::string> cols{"t_s", "omega_top_rad_s", "omega_bit_rad_s", "tob_N_m", "wob_N", "doc_m", "top_torque_N_m"};
   std::vector<std::string> units{"s", "rad/s", "rad/s", "N m", "N", "m", "N m"};
   if (sys.has_axial()) { cols.push_back("v_bit_m_s"); units.push_back("m/s"); }
@@ -505,13 +541,10 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
   // doc_m is the depth that loads the bit (≥ 0); the signed N(U − s_M) shows lift-off.
   if (regen) { cols.push_back("doc_signed_m"); units.push_back("m"); }
   SeriesWriter ser = out.series("/string_time/series", cols, units, "sampled time series");
-  std::vector<double> ts, wb;
   ctx.begin("string_time", o.duration_s, "s simulated");
   long k = 0;
-  ds::TimeRunResult r;
-  std::string failure;
   try {
-    r = ds::run_time(sys, y0, o, [&](double t, const Eigen::VectorXd& y) {
+    run.result = ds::run_time(sys, y0, o, [&](double t, const Eigen::VectorXd& y) {
       const ds::BitLoad L = sys.bit_load(y.data());
       const double wbit = sys.node_omega(y.data(), b);
       std::vector<double> row{t, sys.node_omega(y.data(), 0), wbit, sys.rock_torque(y.data()), L.wob_N,
@@ -520,117 +553,111 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
       if (sys.has_axial()) row.push_back(sys.node_axial_velocity(y.data(), b));
       if (regen) row.push_back(sys.doc_signed(y.data()));
       ser.append(row);
-      ts.push_back(t);
-      wb.push_back(wbit);
-      for (std::size_t e = 0; e < elem_k.size(); ++e) {
-        const int i0 = sys.theta_index(static_cast<int>(e)), i1 = sys.theta_index(static_cast<int>(e) + 1);
-        const double twist = (i1 >= 0 ? y[i1] : 0.0) - (i0 >= 0 ? y[i0] : 0.0);
-        const double ratio = elem_k[e] * std::abs(twist) / elem_ty[e];
-        if (ratio > peak_yield) { peak_yield = ratio; peak_elem = static_cast<int>(e); }
-      }
+      run.t.push_back(t);
+      run.omega_bit.push_back(wbit);
+      run.yield.sample(y);
       if (++k % 2000 == 0) ser.flush();
       return ctx.update(t);
     });
   } catch (const ds::IntegrationError& e) {
-    failure = e.what();
+    run.failure = e.what();
   }
   ctx.end();
   ser.flush();
-  // Metrics over what was simulated (also after a failure or Ctrl-C).
-  const Eigen::VectorXd T = Eigen::Map<Eigen::VectorXd>(ts.data(), static_cast<Eigen::Index>(ts.size()));
-  const Eigen::VectorXd W = Eigen::Map<Eigen::VectorXd>(wb.data(), static_cast<Eigen::Index>(wb.size()));
-  const double t_end = ts.empty() ? 0.0 : ts.back();
-  const double m0 = tt.real("metrics_start_s") >= 0 ? tt.real("metrics_start_s") : 0.5 * t_end;
-  int i0 = 0;
-  while (i0 < T.size() && T[i0] < m0) ++i0;
-  const Eigen::VectorXd Wm = W.tail(W.size() - i0);
-  const ds::Spectrum sp = ds::amplitude_spectrum(Wm, o.sample_rate_Hz);
-  const double f_dom = ds::dominant_frequency(sp, 0.0);
-  const double amp = ds::oscillation_amplitude(W, i0);
-  const double stick = ds::stick_fraction(W, 0.01 * std::max(1e-9, w_ref), i0);
-  // Growth (docs/STRING_NUMERICS.md): the envelope at the predicted frequency by complex
-  // demodulation over a whole number of periods (2..10, fewer for fast growth so the window
-  // stays within ~1/sigma), fitted from one window after the kick (its transient: the stable
-  // modes it excites) until the oscillation leaves the linear regime (30 % of the peak
-  // envelope or 5 % of the bit speed).
-  const double f_fit = P.max_growth_frequency_Hz > 0 ? P.max_growth_frequency_Hz : f_dom;
-  double sigma = std::nan(""), g0 = std::nan(""), g1 = std::nan("");
-  int periods = 0;
-  if (f_fit > 0 && std::isfinite(f_fit)) {
-    const double sp_rate = std::abs(P.max_growth_rate) > 0 ? std::abs(P.max_growth_rate) : 1e-9;
-    periods = static_cast<int>(std::clamp(std::floor(f_fit / sp_rate), 2.0, 10.0));
-    const int window = static_cast<int>(std::lround(periods * o.sample_rate_Hz / f_fit));
-    if (window >= 2 && 2 * window <= W.size()) {
-      const Eigen::VectorXd env = ds::demodulated_envelope(W, o.sample_rate_Hz, f_fit, w_ref, window);
-      g0 = tt.real("growth_start_s") >= 0 ? tt.real("growth_start_s") : window / o.sample_rate_Hz;
-      g1 = t_end;
-      if (tt.real("growth_window_s") >= 0) {
-        g1 = tt.real("growth_window_s");
-      } else if (unstable) {
-        // The limit-cycle amplitude is known only when the envelope peaked before the end.
-        double emax = 0;
-        Eigen::Index imax = 0, ilast = 0;
-        for (Eigen::Index i = 0; i < env.size(); ++i)
-          if (std::isfinite(env[i])) {
-            ilast = i;
-            if (env[i] > emax) { emax = env[i]; imax = i; }
-          }
-        const double level = imax < ilast - window ? std::min(0.3 * emax, 0.05 * w_ref) : 0.05 * w_ref;
-        for (Eigen::Index i = 0; i < env.size(); ++i)
-          if (T[i] > g0 && std::isfinite(env[i]) && env[i] >= level) { g1 = T[i]; break; }
-      }
-      sigma = ds::log_slope(T, env, g0, g1);
-    }
-  }
-  out.write("/string_time/spectrum/frequency_Hz", sp.frequency_Hz, "Hz", "spectrum frequencies");
-  out.write("/string_time/spectrum/amplitude_rad_s", sp.amplitude, "rad/s", "bit speed amplitude spectrum (metrics window)");
-  out.write_scalar("/string_time/metrics/dominant_frequency_Hz", f_dom, "Hz", "largest spectral peak of the bit speed");
-  out.write_scalar("/string_time/metrics/amplitude_rad_s", amp, "rad/s", "half peak-to-peak of the bit speed");
-  out.write_scalar("/string_time/metrics/stick_fraction", stick, "-", "fraction of time with |omega_bit| < 1 % of set speed");
-  out.write_scalar("/string_time/metrics/growth_rate_fit_1_s", sigma, "1/s",
+}
+
+/// string_time's metrics over what was simulated: the bit speed's spectrum, amplitude and stick
+/// fraction over the metrics window, and the growth rate at the predicted frequency.
+struct TimeMetrics {
+  double t_end = 0, metrics_start = 0, growth_frequency_Hz = 0;
+  ds::SpeedMetrics speed;
+  ds::GrowthFit growth;
+};
+
+TimeMetrics time_metrics(const Case& c, const ds::TimeRunOptions& o, const ds::StabilityPoint& P, const TimeRun& run) {
+  const CaseTable& tt = c.table("time");
+  const Eigen::VectorXd T = Eigen::Map<const Eigen::VectorXd>(run.t.data(), static_cast<Eigen::Index>(run.t.size()));
+  const Eigen::VectorXd W = Eigen::Map<const Eigen::VectorXd>(run.omega_bit.data(), static_cast<Eigen::Index>(run.omega_bit.size()));
+  const double w_ref = c.table("top_drive").real("rpm") * kRpmToRad;
+  TimeMetrics m;
+  m.t_end = run.t.empty() ? 0.0 : run.t.back();
+  m.metrics_start = tt.real("metrics_start_s") >= 0 ? tt.real("metrics_start_s") : 0.5 * m.t_end;
+  m.speed = ds::speed_metrics(T, W, o.sample_rate_Hz, m.metrics_start, 0.01 * std::max(1e-9, w_ref));
+  m.growth_frequency_Hz = P.max_growth_frequency_Hz > 0 ? P.max_growth_frequency_Hz : m.speed.dominant_frequency_Hz;
+  ds::GrowthFitOptions go;
+  go.start_s = tt.real("growth_start_s");
+  go.end_s = tt.real("growth_window_s");
+  go.unstable = P.max_growth_rate > 0;
+  m.growth = ds::fit_growth_rate(T, W, o.sample_rate_Hz, m.growth_frequency_Hz, P.max_growth_rate, w_ref, go);
+  return m;
+}
+
+void write_time_metrics(Output& out, const TimeMetrics& m, const ds::StabilityPoint& P, const TimeRun& run,
+                        const ds::TimeRunOptions& o) {
+  const std::string g = "/string_time/metrics/";
+  out.write("/string_time/spectrum/frequency_Hz", m.speed.spectrum.frequency_Hz, "Hz", "spectrum frequencies");
+  out.write("/string_time/spectrum/amplitude_rad_s", m.speed.spectrum.amplitude, "rad/s",
+            "bit speed amplitude spectrum (metrics window)");
+  out.write_scalar(g + "dominant_frequency_Hz", m.speed.dominant_frequency_Hz, "Hz", "largest spectral peak of the bit speed");
+  out.write_scalar(g + "amplitude_rad_s", m.speed.amplitude_rad_s, "rad/s", "half peak-to-peak of the bit speed");
+  out.write_scalar(g + "stick_fraction", m.speed.stick_fraction, "-", "fraction of time with |omega_bit| < 1 % of set speed");
+  out.write_scalar(g + "growth_rate_fit_1_s", m.growth.rate_1_s, "1/s",
                    "slope of the log envelope (demodulated at growth_frequency_Hz) over the growth window");
-  out.write_scalar("/string_time/metrics/growth_rate_predicted_1_s", P.max_growth_rate, "1/s", "max Re(lambda) at this point");
-  out.write_scalar("/string_time/metrics/growth_frequency_Hz", f_fit, "Hz", "frequency the envelope is demodulated at");
-  out.write_int("/string_time/metrics/growth_window_periods", periods, "periods of the demodulation window");
-  out.write_scalar("/string_time/metrics/growth_start_s", g0, "s", "start of the growth-fit window");
-  out.write_scalar("/string_time/metrics/growth_end_s", g1, "s", "end of the growth-fit window");
-  out.write_scalar("/string_time/metrics/metrics_start_s", m0, "s", "start of the metrics window");
-  out.write_scalar("/string_time/metrics/peak_yield_ratio", peak_yield, "-",
+  out.write_scalar(g + "growth_rate_predicted_1_s", P.max_growth_rate, "1/s", "max Re(lambda) at this point");
+  out.write_scalar(g + "growth_frequency_Hz", m.growth_frequency_Hz, "Hz", "frequency the envelope is demodulated at");
+  out.write_int(g + "growth_window_periods", m.growth.periods, "periods of the demodulation window");
+  out.write_scalar(g + "growth_start_s", m.growth.start_s, "s", "start of the growth-fit window");
+  out.write_scalar(g + "growth_end_s", m.growth.end_s, "s", "end of the growth-fit window");
+  out.write_scalar(g + "metrics_start_s", m.metrics_start, "s", "start of the metrics window");
+  out.write_scalar(g + "peak_yield_ratio", run.yield.peak_ratio(), "-",
                    "largest element torque over its section's torsional yield torque during the run");
-  const auto& s = r.stats;
+  const auto& s = run.result.stats;
   out.write_string("/string_time/solver/method", s.method);
   for (auto [name, v] : std::vector<std::pair<const char*, long>>{
            {"steps", s.steps}, {"rhs_evals", s.rhs_evals}, {"jac_evals", s.jac_evals},
            {"linear_setups", s.linear_setups}, {"nonlinear_iters", s.nonlinear_iters},
            {"nonlinear_conv_fails", s.nonlinear_conv_fails}, {"error_test_fails", s.error_test_fails},
-           {"roots_found", s.roots_found}, {"stick_events", r.stick_events}})
+           {"roots_found", s.roots_found}, {"stick_events", run.result.stick_events}})
     out.write_int(std::string("/string_time/solver/") + name, v, "integrator statistic");
   if (o.after_switch) {
-    out.write_scalar("/string_time/solver/switch_time_s", r.switch_time_s, "s",
+    out.write_scalar("/string_time/solver/switch_time_s", run.result.switch_time_s, "s",
                      "when solver.switch_to took over (-1: the bit speed never fell to the threshold)");
-    out.summary("string_time.switch_time_s", r.switch_time_s);
+    out.summary("string_time.switch_time_s", run.result.switch_time_s);
   }
-  // After the run: does what happened match what was predicted?
-  if (unstable && t_end > 0 && (!std::isfinite(sigma) || std::abs(sigma - P.max_growth_rate) > kGrowthMismatch * P.max_growth_rate))
-    warn.add("fitted and predicted growth disagree: fitted " + format_number(sigma) + " 1/s over [" + format_number(g0) + ", " +
-             format_number(g1) + "] s, predicted Re lambda = " + format_number(P.max_growth_rate) + " 1/s at " +
-             format_number(P.max_growth_frequency_Hz) + " Hz (flagged beyond " + format_number(100 * kGrowthMismatch) +
+}
+
+/// After the run: does what happened match what was predicted?
+void warn_after_time_run(const ds::DrillStringSystem& sys, const ds::TimeRunOptions& o, const ds::StabilityPoint& P,
+                         const TimeRun& run, const TimeMetrics& m, double stab_steps, SceneWarnings& warn) {
+  const double sigma = m.growth.rate_1_s;
+  if (P.max_growth_rate > 0 && m.t_end > 0 &&
+      (!std::isfinite(sigma) || std::abs(sigma - P.max_growth_rate) > kGrowthMismatch * P.max_growth_rate))
+    warn.add("fitted and predicted growth disagree: fitted " + format_number(sigma) + " 1/s over [" +
+             format_number(m.growth.start_s) + ", " + format_number(m.growth.end_s) + "] s, predicted Re lambda = " +
+             format_number(P.max_growth_rate) + " 1/s at " + format_number(P.max_growth_frequency_Hz) +
+             " Hz (flagged beyond " + format_number(100 * kGrowthMismatch) +
              " %): check the solver tolerances, the run length and the growth window");
-  if (peak_yield > 1.0 && peak_elem >= 0) {
-    const int sec = fe.section_of_element[static_cast<std::size_t>(peak_elem)];
+  if (run.yield.peak_ratio() > 1.0 && run.yield.peak_element() >= 0) {
+    const int sec = run.yield.peak_section();
     warn.add("the torque in string.section[" + std::to_string(sec) + "] (" + sys.params().sections[static_cast<std::size_t>(sec)].name +
-             ") reaches " + format_number(100 * peak_yield) + " % of its torsional yield torque at " +
-             format_number(fe.torsion.z_m[peak_elem]) + " m depth");
+             ") reaches " + format_number(100 * run.yield.peak_ratio()) + " % of its torsional yield torque at " +
+             format_number(sys.fe().torsion.z_m[run.yield.peak_element()]) + " m depth");
   }
-  if (o.integrator.method == ds::Method::DoPri5 && s.steps > 100000 && static_cast<double>(s.steps) >= 0.5 * stab_steps * (t_end / o.duration_s))
-    warn.add("dopri5 took " + std::to_string(s.steps) + " steps over " + format_number(t_end) +
+  const long steps = run.result.stats.steps;
+  if (o.integrator.method == ds::Method::DoPri5 && steps > 100000 &&
+      static_cast<double>(steps) >= 0.5 * stab_steps * (m.t_end / o.duration_s))
+    warn.add("dopri5 took " + std::to_string(steps) + " steps over " + format_number(m.t_end) +
              " s, at its stability limit: the step was set by the fastest mode, not by accuracy (stiff); use solver.method = \"bdf\"");
-  out.summary("string_time.dominant_frequency_Hz", f_dom);
-  out.summary("string_time.amplitude_rpm", amp / kRpmToRad);
-  out.summary("string_time.stick_fraction", stick);
-  out.summary("string_time.growth_rate_fit_1_s", sigma);
+}
+
+void summarize_time_run(const Case& c, Output& out, const ds::DrillStringSystem& sys, const ds::StabilityPoint& P,
+                        const TimeRun& run, const TimeMetrics& m) {
+  out.summary("string_time.dominant_frequency_Hz", m.speed.dominant_frequency_Hz);
+  out.summary("string_time.amplitude_rpm", m.speed.amplitude_rad_s / kRpmToRad);
+  out.summary("string_time.stick_fraction", m.speed.stick_fraction);
+  out.summary("string_time.growth_rate_fit_1_s", m.growth.rate_1_s);
   out.summary("string_time.growth_rate_predicted_1_s", P.max_growth_rate);
-  out.summary("string_time.growth_window_s", g1 - g0);
+  out.summary("string_time.growth_window_s", m.growth.end_s - m.growth.start_s);
   // The bit law at the run's operating point, with the force map's errors where it has them.
   out.summary("string_time.tob_N_m", P.tob_N_m);
   out.summary("string_time.torque_slope_N_m_s", P.torque_slope);
@@ -642,14 +669,35 @@ void run_time(const Case& c, Output& out, RunContext& ctx) {
       out.summary("string_time.slope_se_N_m_s", a.slope_se);
     }
   }
-  out.summary("string_time.peak_yield_ratio", peak_yield);
-  out.summary("string_time.simulated_s", t_end);
+  const auto& s = run.result.stats;
+  out.summary("string_time.peak_yield_ratio", run.yield.peak_ratio());
+  out.summary("string_time.simulated_s", m.t_end);
   out.summary("string_time.steps", s.steps);
   out.summary("string_time.rhs_evals", s.rhs_evals);
   out.summary("string_time.method", s.method);
   out.summary("string_time.dofs", sys.size());
+}
+
+void run_time(const Case& c, Output& out, RunContext& ctx) {
+  const ds::DrillStringSystem sys = make_system(c);
+  SceneWarnings warn("string_time");
+  report_delay_resolution(c, out, warn, "string_time");
+  const ds::TimeRunOptions o = time_run_options(c, sys);
+  if (ctx.interrupted()) return;
+  // Predicted growth rate at this operating point (for the fitted-vs-predicted check).
+  ds::StabilityAnalyzer an(sys, stability_options(c), 5);
+  if (ctx.interrupted()) return;
+  const ds::StabilityPoint P = an.at(c.table("top_drive").real("rpm"), c.table("axial").real("wob_N"));
+  const double stab_steps = warn_before_time_run(c, sys, an, o, P, warn);
+  TimeRun run(sys);
+  integrate_time_run(c, sys, o, out, ctx, run);
+  // Metrics over what was simulated (also after a failure or Ctrl-C).
+  const TimeMetrics m = time_metrics(c, o, P, run);
+  write_time_metrics(out, m, P, run, o);
+  warn_after_time_run(sys, o, P, run, m, stab_steps, warn);
+  summarize_time_run(c, out, sys, P, run, m);
   warn.write(out);
-  if (!failure.empty()) throw RunError("string_time: integrator gave up: " + failure);
+  if (!run.failure.empty()) throw RunError("string_time: integrator gave up: " + run.failure);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -4,6 +4,7 @@
 #include "drillsim/app/described.hpp"
 #include "drillsim/app/run.hpp"
 #include "drillsim/drillstring/stability.hpp"
+#include "drillsim/drillstring/yield.hpp"
 #include "drillsim/util/text.hpp"
 
 #include <algorithm>
@@ -207,22 +208,11 @@ void SceneWarnings::write(Output& out) const {
   out.summary(scene_ + ".warnings", items_.empty() ? std::string("none") : util::join(items_, "; "));
 }
 
-double steady_yield_ratio(const ds::DrillStringSystem& sys, double tob_N_m, std::string* where) {
-  const ds::StringParams& p = sys.params();
-  const double omega = sys.operating_point().omega_rad_s;
-  double below = 0, worst = 0;  // string length below the current section's top
-  for (const ds::Section& s : p.sections) below += s.length_m;
-  for (std::size_t i = 0; i < p.sections.size(); ++i) {
-    const ds::Section& s = p.sections[i];
-    const double T = std::abs(tob_N_m) + p.damping.torsional_viscous_N_m_s * std::abs(omega) * below;
-    const double r = T / s.torsional_yield_torque_N_m();
-    if (r > worst) {
-      worst = r;
-      if (where) *where = "string.section[" + std::to_string(i) + "] (" + s.name + ")";
-    }
-    below -= s.length_m;
-  }
-  return worst;
+double section_yield_ratio(const ds::DrillStringSystem& sys, double tob_N_m, std::string* where) {
+  const ds::YieldRatio y = ds::steady_yield_ratio(sys, tob_N_m);
+  if (where && y.section >= 0)
+    *where = "string.section[" + std::to_string(y.section) + "] (" + sys.params().sections[static_cast<std::size_t>(y.section)].name + ")";
+  return y.ratio;
 }
 
 void report_delay_resolution(const Case& c, Output& out, SceneWarnings& warn, const std::string& scene,

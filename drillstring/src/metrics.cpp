@@ -139,4 +139,45 @@ double log_slope(const Eigen::VectorXd& t, const Eigen::VectorXd& a, double t0, 
   return den > 0 ? (dn * stl - st * sl) / den : std::numeric_limits<double>::quiet_NaN();
 }
 
+SpeedMetrics speed_metrics(const Eigen::VectorXd& t, const Eigen::VectorXd& omega, double fs, double t_start,
+                           double stick_threshold) {
+  SpeedMetrics m;
+  while (m.first < t.size() && t[m.first] < t_start) ++m.first;
+  m.spectrum = amplitude_spectrum(omega.tail(omega.size() - m.first), fs);
+  m.dominant_frequency_Hz = dominant_frequency(m.spectrum, 0.0);
+  m.amplitude_rad_s = oscillation_amplitude(omega, m.first);
+  m.stick_fraction = stick_fraction(omega, stick_threshold, m.first);
+  return m;
+}
+
+GrowthFit fit_growth_rate(const Eigen::VectorXd& t, const Eigen::VectorXd& omega, double fs, double f,
+                          double predicted_rate, double omega_ref, const GrowthFitOptions& o) {
+  GrowthFit g;
+  if (!(f > 0 && std::isfinite(f))) return g;
+  const double rate = std::abs(predicted_rate) > 0 ? std::abs(predicted_rate) : 1e-9;
+  g.periods = static_cast<int>(std::clamp(std::floor(f / rate), 2.0, 10.0));
+  const int window = static_cast<int>(std::lround(g.periods * fs / f));
+  if (window < 2 || 2 * window > omega.size()) return g;
+  const Eigen::VectorXd env = demodulated_envelope(omega, fs, f, omega_ref, window);
+  g.start_s = o.start_s >= 0 ? o.start_s : window / fs;
+  g.end_s = t.size() ? t[t.size() - 1] : 0.0;
+  if (o.end_s >= 0) {
+    g.end_s = o.end_s;
+  } else if (o.unstable) {
+    // The limit-cycle amplitude is known only when the envelope peaked before the end.
+    double emax = 0;
+    Eigen::Index imax = 0, ilast = 0;
+    for (Eigen::Index i = 0; i < env.size(); ++i)
+      if (std::isfinite(env[i])) {
+        ilast = i;
+        if (env[i] > emax) { emax = env[i]; imax = i; }
+      }
+    const double level = imax < ilast - window ? std::min(0.3 * emax, 0.05 * omega_ref) : 0.05 * omega_ref;
+    for (Eigen::Index i = 0; i < env.size(); ++i)
+      if (t[i] > g.start_s && std::isfinite(env[i]) && env[i] >= level) { g.end_s = t[i]; break; }
+  }
+  g.rate_1_s = log_slope(t, env, g.start_s, g.end_s);
+  return g;
+}
+
 }  // namespace drillsim::ds
