@@ -12,6 +12,7 @@ set(COUPLING_SOURCES
   src/sweep.cpp
   src/synthetic.cpp
   src/uncertainty.cpp
+  src/window_stats.cpp
   src/worker_pool.cpp)
 drillsim_add_library(coupling ${COUPLING_SOURCES})
 find_package(Threads REQUIRED)

@@ -77,6 +77,7 @@ set(TEST_COUPLING
   coupling/test_stability_grid.cpp
   coupling/test_sweep.cpp
   coupling/test_uncertainty.cpp
+  coupling/test_window_stats.cpp
   coupling/test_worker_pool.cpp)
 drillsim_test_executable(test_coupling coupling CLI SOURCES ${TEST_COUPLING}
                          LIBS drillsim::coupling drillsim::app drillsim_test_outputs)

@@ -7,6 +7,7 @@
 #include "drillsim/app/run.hpp"
 #include "drillsim/coupling/stability_grid.hpp"
 #include "drillsim/coupling/operating_point.hpp"
+#include "drillsim/coupling/window_stats.hpp"
 #include "drillsim/drillstring/metrics.hpp"
 #include "drillsim/drillstring/stability.hpp"
 #include "drillsim/util/linspace.hpp"
@@ -19,9 +20,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <map>
-#include <mutex>
-#include <thread>
+#include <tuple>
 
 namespace drillsim::app {
 
@@ -162,17 +161,7 @@ void validate_torque_curve(const Case& c) {
   }
 }
 
-void run_torque_curve(const Case& c, Output& out, RunContext&) {
-  const std::shared_ptr<ds::BitRockLaw> law = bit_law(c);
-  SceneWarnings warn("torque_curve");
-  std::string note;
-  const std::unique_ptr<cp::SlopeErrors> errs = slope_errors(c, *law, &note);
-  if (!note.empty()) warn.add(note);
-  const auto* mlaw = dynamic_cast<const cp::MapBitLaw*>(law.get());
-  const std::unique_ptr<cp::MapLawErrors> lin = errs ? std::make_unique<cp::MapLawErrors>(*mlaw) : nullptr;
-  const Curve C = torque_curve(c, *law, errs.get(), lin.get());
-  const std::string g = "/torque_curve";
-  out.attr(g, "law", law->name());
+void write_curves(Output& out, const std::string& g, const Curve& C) {
   out.write(g + "/rpm", C.rpm, "rev/min", "bit speed");
   out.write(g + "/wob_N", C.wob, "N", "weight on bit (constant-WOB curves)");
   out.write(g + "/tob_N_m", C.T, "N m", "torque on bit at constant WOB (wob x rpm)");
@@ -191,32 +180,32 @@ void run_torque_curve(const Case& c, Output& out, RunContext&) {
             "sum r w SE(Ft) at the solved depth: the fully correlated bound at a fixed depth, not the error at constant WOB");
   out.write(g + "/coverage_outside_map", C.Cov, "-",
             "share of TOB from cutters outside the force map's data (extrapolated); NaN: not a map law");
-  out.attr(g, "error_model", errs ? (errs->options().sampled ? "sampled" : "linear") : (mlaw ? "none" : "exact law"));
-  if (C.rop.size() > 0) {
-    out.write(g + "/rop/tob_se_N_m", C.rTse, "N m", "standard error of TOB at constant ROP (NaN: no errors)");
-    out.write(g + "/rop/wob_se_N", C.rWse, "N", "standard error of WOB at constant ROP");
-    out.write(g + "/rop/slope_se_N_m_s_rad", C.rSse, "N m s/rad", "standard error of dTOB/dOmega at constant ROP");
-  }
-  if (C.rop.size() > 0) {
-    out.write(g + "/rop/rop_m_h", C.rop, "m/h", "rate of penetration (constant-ROP curves)");
-    out.write(g + "/rop/tob_N_m", C.rT, "N m", "torque on bit at constant ROP (rop x rpm)");
-    out.write(g + "/rop/wob_N", C.rW, "N", "weight on bit at constant ROP");
-    out.write(g + "/rop/slope_N_m_s_rad", C.rS, "N m s/rad", "dTOB/dOmega at constant ROP");
-    out.write(g + "/rop/wob_slope_N_s_rad", C.rSW, "N s/rad", "dWOB/dOmega at constant ROP");
-  }
-  // E–S diagram (Detournay & Defourny 1992): this law and the analytical reference at the same states.
+  if (C.rop.size() == 0) return;
+  out.write(g + "/rop/tob_se_N_m", C.rTse, "N m", "standard error of TOB at constant ROP (NaN: no errors)");
+  out.write(g + "/rop/wob_se_N", C.rWse, "N", "standard error of WOB at constant ROP");
+  out.write(g + "/rop/slope_se_N_m_s_rad", C.rSse, "N m s/rad", "standard error of dTOB/dOmega at constant ROP");
+  out.write(g + "/rop/rop_m_h", C.rop, "m/h", "rate of penetration (constant-ROP curves)");
+  out.write(g + "/rop/tob_N_m", C.rT, "N m", "torque on bit at constant ROP (rop x rpm)");
+  out.write(g + "/rop/wob_N", C.rW, "N", "weight on bit at constant ROP");
+  out.write(g + "/rop/slope_N_m_s_rad", C.rS, "N m s/rad", "dTOB/dOmega at constant ROP");
+  out.write(g + "/rop/wob_slope_N_s_rad", C.rSW, "N s/rad", "dWOB/dOmega at constant ROP");
+}
+
+/// E–S diagram (Detournay & Defourny 1992): this law and the analytical reference at the same
+/// states. Returns the states outside the law's map.
+long write_es_diagram(const Case& c, Output& out, const std::string& g, const ds::BitRockLaw& law) {
   const CaseTable& t = c.table("torque_curve");
   const Eigen::VectorXd es_rpm = vec(t.list("es_rpm"));
   const Eigen::VectorXd es_d = linspace(t.real("es_doc_min_m"), t.real("es_doc_max_m"), t.integer("es_count"));
   const ds::CuttingFrictionLaw ref(detournay_params(c), "detournay_defourny");
-  const double a = bit_radius(c, *law), a_ref = c.table("bit").real("radius_m");
+  const double a = bit_radius(c, law), a_ref = c.table("bit").real("radius_m");
   Eigen::MatrixXd E(es_rpm.size(), es_d.size()), S = E, Er = E, Sr = E;
   long outside = 0;
   for (long i = 0; i < es_rpm.size(); ++i)
     for (long j = 0; j < es_d.size(); ++j) {
       const double Om = es_rpm[i] * kRpm;
       try {
-        const ds::BitLoad L = law->evaluate(Om, es_d[j]);
+        const ds::BitLoad L = law.evaluate(Om, es_d[j]);
         const cp::EsPoint p = cp::es_point(L.tob_N_m, L.wob_N, a, es_d[j]);
         E(i, j) = p.E_Pa;
         S(i, j) = p.S_Pa;
@@ -235,77 +224,74 @@ void run_torque_curve(const Case& c, Output& out, RunContext&) {
   out.write(g + "/es/S_Pa", S, "Pa", "drilling strength WOB/(a d) of this law");
   out.write(g + "/es/reference_E_Pa", Er, "Pa", "specific energy of the analytical Detournay-Defourny law of [bit_rock]");
   out.write(g + "/es/reference_S_Pa", Sr, "Pa", "drilling strength of the analytical law");
-  if (const auto* m = dynamic_cast<const cp::MapBitLaw*>(law.get())) {
-    const cp::BitDesign& b = m->bit();
-    std::vector<double> r, bl, w, wear, sh;
-    for (const cp::Cutter& k : b.cutters) {
-      r.push_back(k.radius_m);
-      bl.push_back(k.blade);
-      w.push_back(k.width_m);
-      wear.push_back(k.wear_flat_m);
-      sh.push_back(b.share(k));
-    }
-    out.write(g + "/bit/radius_m", r, "m", "cutter radii");
-    out.write(g + "/bit/blade", bl, "-", "cutter blade index");
-    out.write(g + "/bit/width_m", w, "m", "engagement widths");
-    out.write(g + "/bit/wear_flat_m", wear, "m", "wear-flat lengths");
-    out.write(g + "/bit/doc_share", sh, "-", "share of the depth per revolution each cutter removes");
-    out.attr(g + "/bit", "name", b.name);
-    out.attr(g + "/bit", "map", m->forces().describe());
-    out.summary("torque_curve.bit", b.name);
-    out.summary("torque_curve.cutters", b.cutters.size());
-    out.summary("torque_curve.coverage", b.coverage());
+  return outside;
+}
+
+void write_curve_bit(Output& out, const std::string& g, const cp::MapBitLaw& m) {
+  const cp::BitDesign& b = m.bit();
+  std::vector<double> r, bl, w, wear, sh;
+  for (const cp::Cutter& k : b.cutters) {
+    r.push_back(k.radius_m);
+    bl.push_back(k.blade);
+    w.push_back(k.width_m);
+    wear.push_back(k.wear_flat_m);
+    sh.push_back(b.share(k));
   }
-  long falling = 0;
-  for (long i = 0; i < C.S.size(); ++i) falling += C.S(i) < 0 ? 1 : 0;
-  out.summary("torque_curve.law", law->name());
-  out.summary("torque_curve.points", C.S.size());
-  out.summary("torque_curve.slope_min_N_m_s", C.S.size() ? C.S.minCoeff() : 0.0);
-  out.summary("torque_curve.slope_max_N_m_s", C.S.size() ? C.S.maxCoeff() : 0.0);
-  out.summary("torque_curve.falling_fraction", C.S.size() ? static_cast<double>(falling) / static_cast<double>(C.S.size()) : 0.0);
-  out.summary("torque_curve.slope_fd_max_rel_diff", C.fd_max_rel);
-  out.summary("torque_curve.es_states_outside_map", outside);
-  // The operating point: TOB and slope with their errors, coverage, and how many replicates
-  // (or times the cut length) per map point a target slope error needs.
+  out.write(g + "/bit/radius_m", r, "m", "cutter radii");
+  out.write(g + "/bit/blade", bl, "-", "cutter blade index");
+  out.write(g + "/bit/width_m", w, "m", "engagement widths");
+  out.write(g + "/bit/wear_flat_m", wear, "m", "wear-flat lengths");
+  out.write(g + "/bit/doc_share", sh, "-", "share of the depth per revolution each cutter removes");
+  out.attr(g + "/bit", "name", b.name);
+  out.attr(g + "/bit", "map", m.forces().describe());
+  out.summary("torque_curve.bit", b.name);
+  out.summary("torque_curve.cutters", b.cutters.size());
+  out.summary("torque_curve.coverage", b.coverage());
+}
+
+/// Planning at the operating point: which map points carry the slope's variance (linear
+/// sensitivities) and how many replicates (or times the cut length) per map point a target
+/// slope error needs.
+void write_curve_planning(const Case& c, Output& out, const std::string& pg, const cp::MapBitLaw& mlaw,
+                          const cp::MapLawErrors& lin, double rpm0, double wob0, double slope, double se) {
+  const cp::PointErrors pe = lin.at_wob(rpm0 * kRpm, wob0);
+  const auto& d = dynamic_cast<const cp::ForceMap&>(mlaw.forces()).data();
+  const std::vector<double> share = cp::variance_shares(pe.slope, lin.correlation());
+  out.write(pg + "/slope_variance_share", share, "-",
+            "share of the slope's variance from each map point (index order of the map, speed-major)");
+  std::size_t top = 0;
+  for (std::size_t k = 1; k < share.size(); ++k) top = share[k] > share[top] ? k : top;
+  const std::size_t nd = d.doc_m.size(), nwr = std::max<std::size_t>(1, d.wear_m.size());
+  out.summary("torque_curve.planning.top_point_speed_m_s", d.speed_m_s[top / (nd * nwr)]);
+  out.summary("torque_curve.planning.top_point_doc_m", d.doc_m[(top / nwr) % nd]);
+  out.summary("torque_curve.planning.top_point_variance_share", share[top]);
+  const CaseTable& tc = c.table("torque_curve");
+  const double target = tc.real("target_slope_se_N_m_s") > 0 ? tc.real("target_slope_se_N_m_s") : 0.0;
+  const double sign2 = std::abs(slope) / 2;  // the slope's sign at 2 SE
+  out.summary("torque_curve.planning.replicates_for_sign_at_2se", cp::replicates_for(se, sign2));
+  out.attr(pg, "replicates_for_sign_at_2se", cp::replicates_for(se, sign2));
+  if (target > 0) {
+    out.summary("torque_curve.planning.target_slope_se_N_m_s", target);
+    out.summary("torque_curve.planning.replicates_for_target", cp::replicates_for(se, target));
+    out.attr(pg, "replicates_for_target", cp::replicates_for(se, target));
+  }
+}
+
+/// The operating point: TOB and slope with their errors, coverage and the planning numbers.
+void write_curve_point(const Case& c, Output& out, const std::string& g, const ds::BitRockLaw& law,
+                       const cp::SlopeErrors* errs, const cp::MapLawErrors* lin, const Curve& C, SceneWarnings& warn) {
+  const auto* mlaw = dynamic_cast<const cp::MapBitLaw*>(&law);
   const auto [rpm0, wob0] = curve_point(c);
   const std::string pg = g + "/point";
   try {
-    const cp::OperatingPoint P = at_wob(*law, rpm0 * kRpm, wob0);
+    const cp::OperatingPoint P = at_wob(law, rpm0 * kRpm, wob0);
     double se = 0, tse = 0, cov = 0;
     if (mlaw) cov = mlaw->evaluate_detail(rpm0 * kRpm, P.doc_m).coverage.tob_outside;
     if (errs) {
       const auto e = errs->at_wob(rpm0 * kRpm, wob0);
       se = e.slope_se;
       tse = e.tob_se_N_m;
-      // Which map points carry the slope's variance (linear sensitivities), for planning.
-      const cp::PointErrors pe = lin->at_wob(rpm0 * kRpm, wob0);
-      const auto& d = dynamic_cast<const cp::ForceMap&>(mlaw->forces()).data();
-      std::vector<double> share(pe.slope.ft.size());
-      const double var = cp::variance(pe.slope, lin->correlation());
-      for (std::size_t k = 0; k < share.size(); ++k) {
-        cp::Sensitivity one = pe.slope;
-        for (std::size_t q = 0; q < share.size(); ++q)
-          if (q != k) one.ft[q] = one.fn[q] = 0.0;
-        share[k] = var > 0 ? cp::variance(one, lin->correlation()) / var : 0.0;
-      }
-      out.write(pg + "/slope_variance_share", share, "-",
-                "share of the slope's variance from each map point (index order of the map, speed-major)");
-      std::size_t top = 0;
-      for (std::size_t k = 1; k < share.size(); ++k) top = share[k] > share[top] ? k : top;
-      const std::size_t nd = d.doc_m.size(), nwr = std::max<std::size_t>(1, d.wear_m.size());
-      out.summary("torque_curve.planning.top_point_speed_m_s", d.speed_m_s[top / (nd * nwr)]);
-      out.summary("torque_curve.planning.top_point_doc_m", d.doc_m[(top / nwr) % nd]);
-      out.summary("torque_curve.planning.top_point_variance_share", share[top]);
-      const CaseTable& tc = c.table("torque_curve");
-      const double target = tc.real("target_slope_se_N_m_s") > 0 ? tc.real("target_slope_se_N_m_s") : 0.0;
-      const double sign2 = std::abs(P.slope) / 2;  // the slope's sign at 2 SE
-      out.summary("torque_curve.planning.replicates_for_sign_at_2se", cp::replicates_for(se, sign2));
-      out.attr(pg, "replicates_for_sign_at_2se", cp::replicates_for(se, sign2));
-      if (target > 0) {
-        out.summary("torque_curve.planning.target_slope_se_N_m_s", target);
-        out.summary("torque_curve.planning.replicates_for_target", cp::replicates_for(se, target));
-        out.attr(pg, "replicates_for_target", cp::replicates_for(se, target));
-      }
+      write_curve_planning(c, out, pg, *mlaw, *lin, rpm0, wob0, P.slope, se);
     }
     out.attr(pg, "rpm", rpm0);
     out.attr(pg, "wob_N", wob0);
@@ -333,6 +319,33 @@ void run_torque_curve(const Case& c, Output& out, RunContext&) {
   } catch (const std::invalid_argument& e) {
     throw InputError(c.file() + ": torque_curve operating point " + num(rpm0) + " rpm, " + num(wob0) + " N: " + e.what());
   }
+}
+
+void run_torque_curve(const Case& c, Output& out, RunContext&) {
+  const std::shared_ptr<ds::BitRockLaw> law = bit_law(c);
+  SceneWarnings warn("torque_curve");
+  std::string note;
+  const std::unique_ptr<cp::SlopeErrors> errs = slope_errors(c, *law, &note);
+  if (!note.empty()) warn.add(note);
+  const auto* mlaw = dynamic_cast<const cp::MapBitLaw*>(law.get());
+  const std::unique_ptr<cp::MapLawErrors> lin = errs ? std::make_unique<cp::MapLawErrors>(*mlaw) : nullptr;
+  const Curve C = torque_curve(c, *law, errs.get(), lin.get());
+  const std::string g = "/torque_curve";
+  out.attr(g, "law", law->name());
+  write_curves(out, g, C);
+  out.attr(g, "error_model", errs ? (errs->options().sampled ? "sampled" : "linear") : (mlaw ? "none" : "exact law"));
+  const long outside = write_es_diagram(c, out, g, *law);
+  if (mlaw) write_curve_bit(out, g, *mlaw);
+  long falling = 0;
+  for (long i = 0; i < C.S.size(); ++i) falling += C.S(i) < 0 ? 1 : 0;
+  out.summary("torque_curve.law", law->name());
+  out.summary("torque_curve.points", C.S.size());
+  out.summary("torque_curve.slope_min_N_m_s", C.S.size() ? C.S.minCoeff() : 0.0);
+  out.summary("torque_curve.slope_max_N_m_s", C.S.size() ? C.S.maxCoeff() : 0.0);
+  out.summary("torque_curve.falling_fraction", C.S.size() ? static_cast<double>(falling) / static_cast<double>(C.S.size()) : 0.0);
+  out.summary("torque_curve.slope_fd_max_rel_diff", C.fd_max_rel);
+  out.summary("torque_curve.es_states_outside_map", outside);
+  write_curve_point(c, out, g, *law, errs.get(), lin.get(), C, warn);
   warn.write(out);
 }
 
@@ -462,248 +475,195 @@ GrowthMap growth_map(const Case& c, const std::shared_ptr<cp::MapBitLaw>& law, c
   return M;
 }
 
-/// Trapezoidal weights of the grid nodes [rpm · N].
-Eigen::MatrixXd area_weights(const Eigen::VectorXd& rpm, const Eigen::VectorXd& wob) {
-  auto weights = [](const Eigen::VectorXd& x) {
-    Eigen::VectorXd w = Eigen::VectorXd::Zero(x.size());
-    for (long k = 0; k + 1 < x.size(); ++k) {
-      w[k] += 0.5 * (x[k + 1] - x[k]);
-      w[k + 1] += 0.5 * (x[k + 1] - x[k]);
-    }
-    return w;
-  };
-  return weights(wob) * weights(rpm).transpose();
-}
+/// The comparison's window: the [stability] grid and the common point of the time runs.
+struct CompareWindow {
+  Eigen::VectorXd rpm, wob;
+  double rpm0 = 0, wob0 = 0;
+  Eigen::MatrixXd weights;  ///< trapezoidal area weights of the nodes [rpm N]
+};
 
-/// Area of {growth < 0} over the window by the trapezoidal rule on the grid [rpm · N].
-double stable_area(const Eigen::MatrixXd& G, const Eigen::VectorXd& rpm, const Eigen::VectorXd& wob) {
-  const Eigen::MatrixXd w = area_weights(rpm, wob);
-  double A = 0;
-  for (long k = 0; k < G.size(); ++k)
-    if (G(k) < 0) A += w(k);
-  return A;
-}
-
-void run_bit_compare(const Case& c, Output& out, RunContext& ctx) {
-  const auto bits = bit_entries(c);
-  SceneWarnings warn("bit_compare");
+CompareWindow compare_window(const Case& c) {
   const CaseTable& st = c.table("stability");
+  CompareWindow w;
+  w.rpm = linspace(st.real("rpm_min"), st.real("rpm_max"), st.integer("rpm_count"));
+  w.wob = linspace(st.real("wob_min_N"), st.real("wob_max_N"), st.integer("wob_count"));
+  std::tie(w.rpm0, w.wob0) = common_point(c);
+  w.weights = cp::area_weights(w.rpm, w.wob);
+  return w;
+}
+
+/// A short time run at the common point with the bit law's slope shifted: the HFTO amplitude
+/// [rpm], dominant frequency and stick fraction over the metrics window, and the bit speed
+/// decimated to ~20000 samples for the plots.
+struct CompareTimeRun {
+  double amp = kNaN, f_dom = kNaN, stick = kNaN;
+  std::vector<double> t_s, bit_rpm;
+};
+
+CompareTimeRun compare_time_run(const Case& c, const std::shared_ptr<cp::MapBitLaw>& law, double shift,
+                                const std::string& label, const std::string& what, RunContext& ctx) {
+  auto sl = std::make_shared<cp::SlopeShiftLaw>(law);
+  sl->set_shift(shift);
+  const ds::DrillStringSystem tsys = compare_system(c, sl);
+  const CaseTable& tt = c.table("time");
+  const ds::TimeRunOptions o = time_run_options(c, tsys);
+  const int b = tsys.nodes() - 1;
+  Eigen::VectorXd y0 = tsys.steady_state();
+  y0[tsys.theta_index(b) + 1] += tt.real("perturbation_rad_s");
+  std::vector<double> ts, wb;
+  ctx.begin("bit_compare " + label + " " + what, o.duration_s, "s simulated");
+  std::string failure;
+  try {
+    ds::run_time(tsys, y0, o, [&](double t, const Eigen::VectorXd& y) {
+      ts.push_back(t);
+      wb.push_back(tsys.node_omega(y.data(), b));
+      return ctx.update(t);
+    });
+  } catch (const ds::IntegrationError& x) {
+    failure = x.what();
+  }
+  ctx.end();
+  if (!failure.empty()) throw RunError("bit_compare '" + label + "': integrator gave up: " + failure);
+  const Eigen::VectorXd Tv = vec(ts), W = vec(wb);
+  const double m0 = tt.real("metrics_start_s") >= 0 ? tt.real("metrics_start_s") : 0.5 * (ts.empty() ? 0.0 : ts.back());
+  const ds::SpeedMetrics m = ds::speed_metrics(Tv, W, o.sample_rate_Hz, m0, 0.01 * common_point(c).first * kRpm);
+  CompareTimeRun T{m.amplitude_rad_s / kRpm, m.dominant_frequency_Hz, m.stick_fraction, {}, {}};
+  const long step = std::max<long>(1, static_cast<long>(Tv.size()) / 20000);
+  for (long i = 0; i < Tv.size(); i += step) {
+    T.t_s.push_back(Tv[i]);
+    T.bit_rpm.push_back(W[i] / kRpm);
+  }
+  return T;
+}
+
+/// One bit of the comparison: its row of /bit_compare/table and its window under errors.
+struct CompareBit {
+  std::vector<double> row;  ///< the columns of kCompareColumns
+  cp::WindowUnderErrors window;
+  double amp = kNaN, amp_lo = kNaN, amp_hi = kNaN;
+  std::shared_ptr<cp::MapBitLaw> law;  ///< keeps window.data alive
+};
+
+const std::vector<std::string> kCompareColumns{
+    "slope_at_point_N_m_s", "slope_min_N_m_s", "slope_max_N_m_s", "stable_fraction", "stable_area_rpm_N",
+    "growth_rate_at_point_1_s", "hfto_amplitude_rpm", "dominant_frequency_Hz", "stick_fraction", "tob_at_point_N_m",
+    "wall_s", "slope_se_at_point_N_m_s", "p_unstable_at_point", "expected_stable_area_rpm_N", "hfto_amplitude_lo_rpm",
+    "hfto_amplitude_hi_rpm"};
+
+/// The HFTO amplitude at the common point, and with errors also at the slope shifted by
+/// ±1.96 SE (the amplitude's range over the slope's 95 % interval); time series written to bg.
+void compare_amplitudes(const Case& c, Output& out, const std::string& bg, const BitEntry& e,
+                        const std::shared_ptr<cp::MapBitLaw>& law, bool errors, double slope_se, RunContext& ctx,
+                        CompareBit& B, double* f_dom, double* stick) {
   const CaseTable& bc = c.table("bit_compare");
-  const Eigen::VectorXd rpm = linspace(st.real("rpm_min"), st.real("rpm_max"), st.integer("rpm_count"));
-  const Eigen::VectorXd wob = linspace(st.real("wob_min_N"), st.real("wob_max_N"), st.integer("wob_count"));
-  const auto [rpm0, wob0] = common_point(c);
-  const std::string g = "/bit_compare";
-  out.write(g + "/rpm", rpm, "rev/min", "window speeds");
-  out.write(g + "/wob_N", wob, "N", "window WOB values");
-  out.attr(g, "common_rpm", rpm0);
-  out.attr(g, "common_wob_N", wob0);
-  const std::vector<std::string> cols{"slope_at_point_N_m_s", "slope_min_N_m_s", "slope_max_N_m_s", "stable_fraction",
-                                      "stable_area_rpm_N", "growth_rate_at_point_1_s", "hfto_amplitude_rpm",
-                                      "dominant_frequency_Hz", "stick_fraction", "tob_at_point_N_m", "wall_s",
-                                      "slope_se_at_point_N_m_s", "p_unstable_at_point", "expected_stable_area_rpm_N",
-                                      "hfto_amplitude_lo_rpm", "hfto_amplitude_hi_rpm"};
-  Eigen::MatrixXd table = Eigen::MatrixXd::Constant(static_cast<long>(bits.size()), static_cast<long>(cols.size()), kNaN);
-  std::vector<std::string> labels;
-  const double window = (rpm[rpm.size() - 1] - rpm[0]) * (wob[wob.size() - 1] - wob[0]);
-  // Per bit, kept for the comparison with errors below.
-  struct BitResult {
-    std::string map_key;
-    GrowthMap M;
-    std::vector<cp::Sensitivity> sens;  ///< linear slope sensitivities per window point (k = i * n_rpm + j)
-    cp::Sensitivity sens_point;
-    double slope_point = 0, amp = kNaN, amp_lo = kNaN, amp_hi = kNaN;
-    std::vector<double> rho;
-    const cp::ForceMapData* data = nullptr;
-    std::shared_ptr<cp::MapBitLaw> law;
-  };
-  std::vector<BitResult> results;
-  const Eigen::MatrixXd Wt = area_weights(rpm, wob);
-  for (std::size_t k = 0; k < bits.size() && !interrupt_requested(); ++k) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const BitEntry& e = bits[k];
-    labels.push_back(e.label);
-    const auto law = entry_law(c, e);
-    auto shifted = std::make_shared<cp::SlopeShiftLaw>(law);
-    const ds::DrillStringSystem sys = compare_system(c, shifted);
-    std::string note;
-    const std::unique_ptr<cp::SlopeErrors> errs = slope_errors(c, *law, &note);
-    if (!note.empty()) warn.add(e.label + ": " + note);
-    const std::string bg = g + "/bits/" + e.label;
-    out.attr(bg, "bit", law->bit().name);
-    out.attr(bg, "bit_file", case_relative(c, e.bit_file));
-    out.attr(bg, "map", law->forces().describe());
-    // Torque slopes over the window.
-    Eigen::MatrixXd S(wob.size(), rpm.size());
+  if (!bc.boolean("time_run") || interrupt_requested()) return;
+  const CompareTimeRun T = compare_time_run(c, law, 0.0, e.label, "time run", ctx);
+  B.amp = T.amp;
+  *f_dom = T.f_dom;
+  *stick = T.stick;
+  out.write(bg + "/time/t_s", T.t_s, "s", "time (decimated)");
+  out.write(bg + "/time/bit_rpm", T.bit_rpm, "rev/min", "bit speed at the common point");
+  if (!errors || !bc.boolean("amplitude_interval") || !(slope_se > 0) || interrupt_requested()) return;
+  const double a1 = compare_time_run(c, law, -1.959964 * slope_se, e.label, "time run at slope - 1.96 SE", ctx).amp;
+  const double a2 = interrupt_requested() ? kNaN
+                                          : compare_time_run(c, law, 1.959964 * slope_se, e.label, "time run at slope + 1.96 SE", ctx).amp;
+  // The range over the three slopes (the amplitude need not be monotone in the slope).
+  B.amp_lo = std::min({a1, a2, B.amp});
+  B.amp_hi = std::max({a1, a2, B.amp});
+}
+
+/// One bit through the window: torque slopes, the common point's verdict, the stability map with
+/// p_unstable and the stable area, the linear slope sensitivities for the comparison under
+/// errors, and the time runs.
+CompareBit compare_bit(const Case& c, Output& out, RunContext& ctx, const BitEntry& e, const CompareWindow& win,
+                       SceneWarnings& warn) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Eigen::VectorXd &rpm = win.rpm, &wob = win.wob;
+  const auto law = entry_law(c, e);
+  auto shifted = std::make_shared<cp::SlopeShiftLaw>(law);
+  const ds::DrillStringSystem sys = compare_system(c, shifted);
+  std::string note;
+  const std::unique_ptr<cp::SlopeErrors> errs = slope_errors(c, *law, &note);
+  if (!note.empty()) warn.add(e.label + ": " + note);
+  const std::string bg = "/bit_compare/bits/" + e.label;
+  out.attr(bg, "bit", law->bit().name);
+  out.attr(bg, "bit_file", case_relative(c, e.bit_file));
+  out.attr(bg, "map", law->forces().describe());
+  Eigen::MatrixXd S(wob.size(), rpm.size());
+  for (long i = 0; i < wob.size(); ++i)
+    for (long j = 0; j < rpm.size(); ++j) S(i, j) = cp::solve_at_wob(*law, rpm[j] * kRpm, wob[i]).slope;
+  out.write(bg + "/torque_slope_N_m_s", S, "N m s/rad", "dTOB/dOmega at constant WOB (wob x rpm)");
+  const cp::OperatingPoint P = cp::solve_at_wob(*law, win.rpm0 * kRpm, win.wob0);
+  // The common point's verdict first (its critical slope seeds the map's).
+  ds::StabilityAnalyzer an(sys, stab_opts(c), 5);
+  const ds::StabilityPoint Q = an.at(win.rpm0, win.wob0);
+  const cp::PointVerdict V0 = cp::point_verdict(an, *shifted, errs.get(), win.rpm0, win.wob0, Q.torque_slope, Q.max_growth_rate);
+  const GrowthMap M = growth_map(c, law, errs.get(), stab_opts(c), rpm, wob, ctx.threads(), ctx,
+                                 "bit_compare " + e.label + " map", V0.critical_slope);
+  out.write(bg + "/max_growth_rate_1_s", M.G, "1/s", "max Re(lambda) (wob x rpm); NaN = not computed");
+  out.write(bg + "/p_unstable", M.P, "-", "probability that the point is unstable given the force map's errors");
+  out.write(bg + "/slope_se_N_m_s", M.Se, "N m s/rad", "standard error of the torque slope at constant WOB");
+  long stable = 0, computed = 0;
+  double area_expected = 0;
+  for (long i = 0; i < M.G.size(); ++i) {
+    computed += std::isfinite(M.G(i)) ? 1 : 0;
+    stable += M.G(i) < 0 ? 1 : 0;
+    area_expected += win.weights(i) * (1 - M.P(i));
+  }
+  const double area = cp::stable_area(M.G, rpm, wob);
+  CompareBit B;
+  cp::WindowUnderErrors& W = B.window;
+  W.map_key = case_relative(c, e.map_file.empty() ? c.table("bit_rock").str("map_file") : e.map_file);
+  W.growth = M.G;
+  W.p_unstable = M.P;
+  W.critical_shift = M.Dstar;
+  W.point_slope = P.slope;
+  if (errs) {
+    const cp::MapLawErrors lin(*law);
+    W.data = &dynamic_cast<const cp::ForceMap&>(law->forces()).data();
     for (long i = 0; i < wob.size(); ++i)
-      for (long j = 0; j < rpm.size(); ++j) S(i, j) = cp::solve_at_wob(*law, rpm[j] * kRpm, wob[i]).slope;
-    out.write(bg + "/torque_slope_N_m_s", S, "N m s/rad", "dTOB/dOmega at constant WOB (wob x rpm)");
-    const cp::OperatingPoint P = cp::solve_at_wob(*law, rpm0 * kRpm, wob0);
-    // The common point's verdict first (its critical slope seeds the map's).
-    ds::StabilityAnalyzer an(sys, stab_opts(c), 5);
-    const ds::StabilityPoint Q = an.at(rpm0, wob0);
-    const coupling::PointVerdict V0 = coupling::point_verdict(an, *shifted, errs.get(), rpm0, wob0, Q.torque_slope, Q.max_growth_rate);
-    // Stability map, p_unstable and the stable area.
-    BitResult R;
-    R.map_key = case_relative(c, e.map_file.empty() ? c.table("bit_rock").str("map_file") : e.map_file);
-    R.M = growth_map(c, law, errs.get(), stab_opts(c), rpm, wob, ctx.threads(), ctx, "bit_compare " + e.label + " map",
-                     V0.critical_slope);
-    R.law = law;
-    const Eigen::MatrixXd& G = R.M.G;
-    out.write(bg + "/max_growth_rate_1_s", G, "1/s", "max Re(lambda) (wob x rpm); NaN = not computed");
-    out.write(bg + "/p_unstable", R.M.P, "-", "probability that the point is unstable given the force map's errors");
-    out.write(bg + "/slope_se_N_m_s", R.M.Se, "N m s/rad", "standard error of the torque slope at constant WOB");
-    long stable = 0, computed = 0;
-    for (long i = 0; i < G.size(); ++i) {
-      computed += std::isfinite(G(i)) ? 1 : 0;
-      stable += G(i) < 0 ? 1 : 0;
-    }
-    const double area = stable_area(G, rpm, wob);
-    double area_expected = 0;
-    for (long i = 0; i < G.size(); ++i) area_expected += Wt(i) * (1 - R.M.P(i));
-    if (errs) {
-      const cp::MapLawErrors lin(*law);
-      R.rho = lin.correlation();
-      R.data = &dynamic_cast<const cp::ForceMap&>(law->forces()).data();
-      for (long i = 0; i < wob.size(); ++i)
-        for (long j = 0; j < rpm.size(); ++j) R.sens.push_back(lin.at_wob(rpm[j] * kRpm, wob[i]).slope);
-      R.sens_point = lin.at_wob(rpm0 * kRpm, wob0).slope;
-    }
-    R.slope_point = P.slope;
-    // Short time runs at the common point: the HFTO amplitude, and with errors also at the
-    // slope shifted by ±1.96 SE (the amplitude's range over the slope's 95 % interval).
-    struct TimeResult {
-      double amp = kNaN, f_dom = kNaN, stick = kNaN;
-      std::vector<double> tk, wk;
-    };
-    auto time_run = [&](double shift, const std::string& what) {
-      TimeResult T;
-      auto sl = std::make_shared<cp::SlopeShiftLaw>(law);
-      sl->set_shift(shift);
-      const ds::DrillStringSystem tsys = compare_system(c, sl);
-      const CaseTable& tt = c.table("time");
-      const ds::TimeRunOptions o = time_run_options(c, tsys);
-      const int b = tsys.nodes() - 1;
-      Eigen::VectorXd y0 = tsys.steady_state();
-      y0[tsys.theta_index(b) + 1] += tt.real("perturbation_rad_s");
-      std::vector<double> ts, wb;
-      ctx.begin("bit_compare " + e.label + " " + what, o.duration_s, "s simulated");
-      std::string failure;
-      try {
-        ds::run_time(tsys, y0, o, [&](double t, const Eigen::VectorXd& y) {
-          ts.push_back(t);
-          wb.push_back(tsys.node_omega(y.data(), b));
-          return ctx.update(t);
-        });
-      } catch (const ds::IntegrationError& x) {
-        failure = x.what();
-      }
-      ctx.end();
-      if (!failure.empty()) throw RunError("bit_compare '" + e.label + "': integrator gave up: " + failure);
-      const Eigen::VectorXd Tv = vec(ts), W = vec(wb);
-      int i0 = 0;
-      const double m0 = tt.real("metrics_start_s") >= 0 ? tt.real("metrics_start_s") : 0.5 * (ts.empty() ? 0.0 : ts.back());
-      while (i0 < Tv.size() && Tv[i0] < m0) ++i0;
-      T.amp = ds::oscillation_amplitude(W, i0) / kRpm;
-      T.f_dom = ds::dominant_frequency(ds::amplitude_spectrum(W.tail(W.size() - i0), o.sample_rate_Hz), 0.0);
-      T.stick = ds::stick_fraction(W, 0.01 * rpm0 * kRpm, i0);
-      // Keep at most ~20000 samples of the bit speed for the plots.
-      const long step = std::max<long>(1, static_cast<long>(Tv.size()) / 20000);
-      for (long i = 0; i < Tv.size(); i += step) {
-        T.tk.push_back(Tv[i]);
-        T.wk.push_back(W[i] / kRpm);
-      }
-      return T;
-    };
-    double amp = kNaN, f_dom = kNaN, stick = kNaN;
-    if (bc.boolean("time_run") && !interrupt_requested()) {
-      const TimeResult T = time_run(0.0, "time run");
-      amp = T.amp;
-      f_dom = T.f_dom;
-      stick = T.stick;
-      out.write(bg + "/time/t_s", T.tk, "s", "time (decimated)");
-      out.write(bg + "/time/bit_rpm", T.wk, "rev/min", "bit speed at the common point");
-      if (errs && bc.boolean("amplitude_interval") && V0.slope_se > 0 && !interrupt_requested()) {
-        const double a1 = time_run(-1.959964 * V0.slope_se, "time run at slope - 1.96 SE").amp;
-        const double a2 = interrupt_requested() ? kNaN : time_run(1.959964 * V0.slope_se, "time run at slope + 1.96 SE").amp;
-        // The range over the three slopes (the amplitude need not be monotone in the slope).
-        R.amp_lo = std::min({a1, a2, amp});
-        R.amp_hi = std::max({a1, a2, amp});
-      }
-    }
-    R.amp = amp;
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double row[] = {P.slope, S.minCoeff(), S.maxCoeff(), computed ? static_cast<double>(stable) / static_cast<double>(computed) : kNaN,
-                          area, Q.max_growth_rate, amp, f_dom, stick, P.tob_N_m, wall,
-                          V0.slope_se, V0.p_unstable, area_expected, R.amp_lo, R.amp_hi};
-    for (std::size_t j = 0; j < cols.size(); ++j) table(static_cast<long>(k), static_cast<long>(j)) = row[j];
-    const std::string sk = "bit_compare." + e.label + ".";
-    out.summary(sk + "slope_at_point_N_m_s", P.slope);
-    out.summary(sk + "slope_se_at_point_N_m_s", V0.slope_se);
-    out.summary(sk + "p_unstable_at_point", V0.p_unstable);
-    out.summary(sk + "stable_fraction", row[3]);
-    out.summary(sk + "stable_area_rpm_kN", area / 1e3);
-    out.summary(sk + "expected_stable_area_rpm_kN", area_expected / 1e3);
-    out.summary(sk + "growth_rate_at_point_1_s", Q.max_growth_rate);
-    out.summary(sk + "hfto_amplitude_rpm", amp);
-    out.summary(sk + "hfto_amplitude_lo_rpm", R.amp_lo);
-    out.summary(sk + "hfto_amplitude_hi_rpm", R.amp_hi);
-    out.summary(sk + "dominant_frequency_Hz", f_dom);
-    out.summary(sk + "wall_s", wall);
-    results.push_back(std::move(R));
+      for (long j = 0; j < rpm.size(); ++j) W.sensitivities.push_back(lin.at_wob(rpm[j] * kRpm, wob[i]).slope);
+    W.point_sensitivity = lin.at_wob(win.rpm0 * kRpm, win.wob0).slope;
   }
-  // The comparison with errors: draws of the map errors (one draw per distinct map file, shared
-  // by the bits on that map, independent between maps), each bit's slopes moved linearly by the
-  // draw and each window point stable unless its slope shift is at or below the point's
-  // critical shift; the stable area, the slope at the common point and their differences per
-  // draw give the intervals and P(bit A has the larger stable area).
+  B.law = law;
+  double f_dom = kNaN, stick = kNaN;
+  compare_amplitudes(c, out, bg, e, law, errs != nullptr, V0.slope_se, ctx, B, &f_dom, &stick);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  B.row = {P.slope, S.minCoeff(), S.maxCoeff(), computed ? static_cast<double>(stable) / static_cast<double>(computed) : kNaN,
+           area, Q.max_growth_rate, B.amp, f_dom, stick, P.tob_N_m, wall,
+           V0.slope_se, V0.p_unstable, area_expected, B.amp_lo, B.amp_hi};
+  const std::string sk = "bit_compare." + e.label + ".";
+  out.summary(sk + "slope_at_point_N_m_s", P.slope);
+  out.summary(sk + "slope_se_at_point_N_m_s", V0.slope_se);
+  out.summary(sk + "p_unstable_at_point", V0.p_unstable);
+  out.summary(sk + "stable_fraction", B.row[3]);
+  out.summary(sk + "stable_area_rpm_kN", area / 1e3);
+  out.summary(sk + "expected_stable_area_rpm_kN", area_expected / 1e3);
+  out.summary(sk + "growth_rate_at_point_1_s", Q.max_growth_rate);
+  out.summary(sk + "hfto_amplitude_rpm", B.amp);
+  out.summary(sk + "hfto_amplitude_lo_rpm", B.amp_lo);
+  out.summary(sk + "hfto_amplitude_hi_rpm", B.amp_hi);
+  out.summary(sk + "dominant_frequency_Hz", f_dom);
+  out.summary(sk + "wall_s", wall);
+  return B;
+}
+
+/// The comparison under errors (coupling::window_draws): per bit the stable area's 95 %
+/// interval, per pair of bits the differences a - b with 95 % intervals and P(a has the larger
+/// stable area); the amplitude difference combines the two bits' intervals conservatively (no
+/// joint draw).
+void write_compare_pairs(const Case& c, Output& out, const std::vector<std::string>& labels,
+                         const std::vector<CompareBit>& bits, const Eigen::MatrixXd& weights) {
   const int draws = 4000;
-  const std::size_t nb = results.size();
-  std::vector<std::vector<double>> area_d(nb), slope_d(nb);
+  const std::size_t nb = bits.size();
+  std::vector<cp::WindowUnderErrors> windows;
+  for (const CompareBit& B : bits) windows.push_back(B.window);
   const auto seed0 = static_cast<std::uint64_t>(c.table("bit_rock").integer("map_error_seed"));
-  for (int r = 0; r < draws && nb > 0; ++r) {
-    std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> z;  // per map: (z_t, z_n)
-    for (const auto& R : results) {
-      if (!R.data || z.count(R.map_key)) continue;
-      const cp::ForceMapData q = cp::map_realisation(*R.data, cp::fnv1a64(R.map_key) + seed0 * 1000003u + static_cast<std::uint64_t>(r));
-      std::vector<double> zt(q.size(), 0.0), zn(q.size(), 0.0);
-      for (std::size_t k = 0; k < q.size(); ++k) {
-        if (R.data->ft_se_N_m[k] > 0) zt[k] = (q.ft_N_m[k] - R.data->ft_N_m[k]) / R.data->ft_se_N_m[k];
-        if (R.data->fn_se_N_m[k] > 0) zn[k] = (q.fn_N_m[k] - R.data->fn_N_m[k]) / R.data->fn_se_N_m[k];
-      }
-      z[R.map_key] = {std::move(zt), std::move(zn)};
-    }
-    for (std::size_t b = 0; b < nb; ++b) {
-      const auto& R = results[b];
-      auto shift = [&](const cp::Sensitivity& a) {
-        if (!R.data) return 0.0;
-        const auto& [zt, zn] = z.at(R.map_key);
-        double x = 0;
-        for (std::size_t k = 0; k < zt.size(); ++k) x += a.ft[k] * zt[k] + a.fn[k] * zn[k];
-        return x;
-      };
-      double A = 0;
-      for (long k = 0; k < R.M.G.size(); ++k) {
-        bool stable;
-        if (!R.data) stable = R.M.G(k) < 0;
-        else if (std::isnan(R.M.Dstar(k))) stable = R.M.P(k) < 0.5;
-        else stable = !(shift(R.sens[static_cast<std::size_t>(k)]) <= R.M.Dstar(k));
-        A += stable ? Wt(k) : 0.0;
-      }
-      area_d[b].push_back(A);
-      slope_d[b].push_back(R.slope_point + shift(R.sens_point));
-    }
-  }
-  auto quantile = [](std::vector<double> v, double q) {
-    if (v.empty()) return kNaN;
-    std::sort(v.begin(), v.end());
-    const double x = q * static_cast<double>(v.size() - 1);
-    const auto i = static_cast<std::size_t>(x);
-    return i + 1 < v.size() ? v[i] + (x - static_cast<double>(i)) * (v[i + 1] - v[i]) : v.back();
-  };
+  const cp::WindowDraws D = cp::window_draws(windows, weights, draws, seed0);
   for (std::size_t b = 0; b < nb; ++b) {
     const std::string sk = "bit_compare." + labels[b] + ".";
-    out.summary(sk + "stable_area_lo_rpm_kN", quantile(area_d[b], 0.025) / 1e3);
-    out.summary(sk + "stable_area_hi_rpm_kN", quantile(area_d[b], 0.975) / 1e3);
+    out.summary(sk + "stable_area_lo_rpm_kN", cp::quantile(D.stable_area[b], 0.025) / 1e3);
+    out.summary(sk + "stable_area_hi_rpm_kN", cp::quantile(D.stable_area[b], 0.975) / 1e3);
   }
   const std::vector<std::string> pcols{"bit_a", "bit_b", "slope_diff_N_m_s", "slope_diff_lo_N_m_s", "slope_diff_hi_N_m_s",
                                        "stable_area_diff_rpm_N", "stable_area_diff_lo_rpm_N", "stable_area_diff_hi_rpm_N",
@@ -712,28 +672,28 @@ void run_bit_compare(const Case& c, Output& out, RunContext& ctx) {
   std::vector<std::vector<double>> prow;
   for (std::size_t a = 0; a < nb; ++a)
     for (std::size_t b = a + 1; b < nb; ++b) {
-      std::vector<double> ds_, da;
+      std::vector<double> dslope, darea;
       double more = 0;
       for (int r = 0; r < draws; ++r) {
-        ds_.push_back(slope_d[a][r] - slope_d[b][r]);
-        da.push_back(area_d[a][r] - area_d[b][r]);
-        more += area_d[a][r] > area_d[b][r] ? 1.0 : area_d[a][r] == area_d[b][r] ? 0.5 : 0.0;
+        const double Aa = D.stable_area[a][r], Ab = D.stable_area[b][r];
+        dslope.push_back(D.point_slope[a][r] - D.point_slope[b][r]);
+        darea.push_back(Aa - Ab);
+        more += Aa > Ab ? 1.0 : Aa == Ab ? 0.5 : 0.0;
       }
-      const double pm = more / draws;
-      const auto& A = results[a];
-      const auto& B = results[b];
-      // Amplitude difference: the two bits' intervals combined conservatively (no joint draw).
+      const CompareBit &A = bits[a], &B = bits[b];
+      const double pm = more / draws, slope_d = A.window.point_slope - B.window.point_slope, area_d = A.row[4] - B.row[4];
       const double amp_d = A.amp - B.amp, amp_lo = A.amp_lo - B.amp_hi, amp_hi = A.amp_hi - B.amp_lo;
-      prow.push_back({static_cast<double>(a), static_cast<double>(b), A.slope_point - B.slope_point, quantile(ds_, 0.025),
-                      quantile(ds_, 0.975), table(static_cast<long>(a), 4) - table(static_cast<long>(b), 4),
-                      quantile(da, 0.025), quantile(da, 0.975), pm, amp_d, amp_lo, amp_hi});
+      const double s_lo = cp::quantile(dslope, 0.025), s_hi = cp::quantile(dslope, 0.975);
+      const double a_lo = cp::quantile(darea, 0.025), a_hi = cp::quantile(darea, 0.975);
+      prow.push_back({static_cast<double>(a), static_cast<double>(b), slope_d, s_lo, s_hi, area_d, a_lo, a_hi, pm, amp_d,
+                      amp_lo, amp_hi});
       const std::string pk = "bit_compare.pairs." + labels[a] + "_vs_" + labels[b] + ".";
-      out.summary(pk + "slope_diff_N_m_s", A.slope_point - B.slope_point);
-      out.summary(pk + "slope_diff_lo_N_m_s", quantile(ds_, 0.025));
-      out.summary(pk + "slope_diff_hi_N_m_s", quantile(ds_, 0.975));
-      out.summary(pk + "stable_area_diff_rpm_kN", (table(static_cast<long>(a), 4) - table(static_cast<long>(b), 4)) / 1e3);
-      out.summary(pk + "stable_area_diff_lo_rpm_kN", quantile(da, 0.025) / 1e3);
-      out.summary(pk + "stable_area_diff_hi_rpm_kN", quantile(da, 0.975) / 1e3);
+      out.summary(pk + "slope_diff_N_m_s", slope_d);
+      out.summary(pk + "slope_diff_lo_N_m_s", s_lo);
+      out.summary(pk + "slope_diff_hi_N_m_s", s_hi);
+      out.summary(pk + "stable_area_diff_rpm_kN", area_d / 1e3);
+      out.summary(pk + "stable_area_diff_lo_rpm_kN", a_lo / 1e3);
+      out.summary(pk + "stable_area_diff_hi_rpm_kN", a_hi / 1e3);
       out.summary(pk + "p_more_stable", pm);
       out.summary(pk + "hfto_amplitude_diff_rpm", amp_d);
       out.summary(pk + "hfto_amplitude_diff_lo_rpm", amp_lo);
@@ -742,17 +702,38 @@ void run_bit_compare(const Case& c, Output& out, RunContext& ctx) {
   Eigen::MatrixXd PT(static_cast<long>(prow.size()), static_cast<long>(pcols.size()));
   for (std::size_t i = 0; i < prow.size(); ++i)
     for (std::size_t j = 0; j < pcols.size(); ++j) PT(static_cast<long>(i), static_cast<long>(j)) = prow[i][j];
-  out.write(g + "/pairs", PT, "-",
+  out.write("/bit_compare/pairs", PT, "-",
             "one row per pair of bits (a < b, row indices of /bit_compare/table), columns named by 'pair_columns': "
             "differences a - b with 95 % intervals from draws of the map errors, P(a has the larger stable area)");
-  out.write_strings(g + "/pair_columns", pcols, "column names of /bit_compare/pairs");
+  out.write_strings("/bit_compare/pair_columns", pcols, "column names of /bit_compare/pairs");
   out.summary("bit_compare.error_draws", draws);
+}
+
+void run_bit_compare(const Case& c, Output& out, RunContext& ctx) {
+  const auto bits = bit_entries(c);
+  SceneWarnings warn("bit_compare");
+  const CompareWindow win = compare_window(c);
+  const std::string g = "/bit_compare";
+  out.write(g + "/rpm", win.rpm, "rev/min", "window speeds");
+  out.write(g + "/wob_N", win.wob, "N", "window WOB values");
+  out.attr(g, "common_rpm", win.rpm0);
+  out.attr(g, "common_wob_N", win.wob0);
+  std::vector<std::string> labels;
+  std::vector<CompareBit> results;
+  for (std::size_t k = 0; k < bits.size() && !interrupt_requested(); ++k) {
+    labels.push_back(bits[k].label);
+    results.push_back(compare_bit(c, out, ctx, bits[k], win, warn));
+  }
+  write_compare_pairs(c, out, labels, results, win.weights);
   warn.write(out);
-  out.write(g + "/table", Eigen::MatrixXd(table.topRows(static_cast<long>(labels.size()))), "-",
-            "one row per bit, columns named by the 'columns' dataset (units in their names)");
-  out.write_strings(g + "/columns", cols, "column names of /bit_compare/table");
+  Eigen::MatrixXd table(static_cast<long>(results.size()), static_cast<long>(kCompareColumns.size()));
+  for (std::size_t k = 0; k < results.size(); ++k)
+    for (std::size_t j = 0; j < kCompareColumns.size(); ++j) table(static_cast<long>(k), static_cast<long>(j)) = results[k].row[j];
+  out.write(g + "/table", table, "-", "one row per bit, columns named by the 'columns' dataset (units in their names)");
+  out.write_strings(g + "/columns", kCompareColumns, "column names of /bit_compare/table");
   out.write_strings(g + "/labels", labels, "row labels of /bit_compare/table");
   out.summary("bit_compare.bits", labels.size());
+  const double window = (win.rpm[win.rpm.size() - 1] - win.rpm[0]) * (win.wob[win.wob.size() - 1] - win.wob[0]);
   out.summary("bit_compare.window_area_rpm_kN", window / 1e3);
 }
 
