@@ -197,15 +197,8 @@ Plan plan_series(const Case& c, const CutSetup& cs) {
   return plan;
 }
 
-void run_series(const Case& c, Output& out, RunContext& ctx) {
-  const CutSetup cs = dem_cut_setup(c);
-  const CaseTable& t = c.table("cut_series");
-  const double zmin = t.real("trend_sigma");
-  Plan plan = plan_series(c, cs);
-  std::vector<Point>& pts = plan.pts;
-  const std::vector<Group>& groups = plan.groups;
-  const std::size_t ncell = plan.ncell, nrep = plan.nrep;
-
+/// One specimen per replicate (seeds specimen.seed, +1, ...).
+std::vector<ObtainedSpecimen> series_specimens(const Case& c, const CutSetup& cs, std::size_t nrep, RunContext& ctx) {
   ctx.begin("dem_cut_series: specimens", static_cast<double>(nrep), "");
   std::vector<ObtainedSpecimen> specs;
   for (std::size_t rep = 0; rep < nrep; ++rep) {
@@ -216,21 +209,31 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
     (void)ctx.update(static_cast<double>(rep + 1));
   }
   ctx.end();
-  const ObtainedSpecimen& spec = specs.front();
+  return specs;
+}
 
-  // Workers: each takes the next point; results land in the point's own slot.
+struct SeriesCost {
+  int workers = 1;
+  double wall_s = 0;
+  bool interrupted = false;
+  std::string first_error;
+};
+
+/// The cuts: workers take the next point; results land in the point's own slot. Stops early
+/// only for user interrupts; a refused point is reported with the others.
+SeriesCost run_series_points(const CutSetup& cs, std::vector<Point>& pts, const std::vector<ObtainedSpecimen>& specs,
+                             RunContext& ctx) {
+  SeriesCost cost;
   const int dem_threads = std::max(1, cs.dem.sim.threads);
-  const int workers = std::max(1, std::min<int>(static_cast<int>(pts.size()), ctx.threads() / dem_threads));
+  cost.workers = std::max(1, std::min<int>(static_cast<int>(pts.size()), ctx.threads() / dem_threads));
   std::atomic<std::size_t> finished{0};
   std::atomic<bool> stop{false};  // Ctrl-C: the running cuts stop at their next chunk
   std::mutex err_mu;
-  std::string first_error;
   const auto t_run = Clock::now();
-  ctx.begin("dem_cut_series (" + std::to_string(workers) + " workers)", static_cast<double>(pts.size()), "cuts");
+  ctx.begin("dem_cut_series (" + std::to_string(cost.workers) + " workers)", static_cast<double>(pts.size()), "cuts");
   coupling::PoolOptions po;
-  po.threads = workers;
+  po.threads = cost.workers;
   po.monitor_interval_ms = 200;
-  // Stop early only for user interrupts; a refused point is reported with the others.
   po.monitor = [&] {
     if (!ctx.update(static_cast<double>(finished.load()))) stop.store(true);
     return !stop.load();
@@ -251,7 +254,7 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
         p.failed = true;
         p.note = e.what();
         std::lock_guard<std::mutex> lk(err_mu);
-        if (first_error.empty()) first_error = e.what();
+        if (cost.first_error.empty()) cost.first_error = e.what();
       }
       p.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
       finished.fetch_add(1);
@@ -259,13 +262,17 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
     };
   });
   ctx.end();
-  const double wall = std::chrono::duration<double>(Clock::now() - t_run).count();
-  const bool interrupted = stop.load();
+  cost.wall_s = std::chrono::duration<double>(Clock::now() - t_run).count();
+  cost.interrupted = stop.load();
+  return cost;
+}
 
-  // Points table.
-  const std::string G = "/dem_cut_series", S = "dem_cut_series.";
+const std::string kSeriesGroup = "/dem_cut_series";
+
+/// The points table: one row per cut with its steady-window means and errors.
+void write_series_points(Output& out, const std::vector<Point>& pts) {
   SeriesWriter pw = out.series(
-      G + "/points",
+      kSeriesGroup + "/points",
       {"group", "rpm", "replicate", "speed_m_s", "target_force_N_m", "depth_m", "depth_se_m", "ft_N_m", "ft_se_N_m", "fn_N_m",
        "fn_se_N_m", "aggressiveness", "aggressiveness_se", "specific_energy_Pa", "specific_energy_se_Pa",
        "drilling_strength_Pa", "drilling_strength_se_Pa", "window_samples", "usable", "settled", "broken_tension",
@@ -300,17 +307,19 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
     pnote.push_back(note);
   }
   pw.flush();
-  out.write_strings(G + "/point_variant", pvar, "cutter variant per row of points");
-  out.write_strings(G + "/point_rate_model", prm, "rate model per row of points");
-  out.write_strings(G + "/point_notes", pnote, "warnings and refusals per row of points");
+  out.write_strings(kSeriesGroup + "/point_variant", pvar, "cutter variant per row of points");
+  out.write_strings(kSeriesGroup + "/point_rate_model", prm, "rate model per row of points");
+  out.write_strings(kSeriesGroup + "/point_notes", pnote, "warnings and refusals per row of points");
+}
 
-  // Per point: series and cutter-frame fields.
+/// Per point: its force series and (when on) its cutter-frame fields.
+void write_series_point_data(Output& out, const std::vector<Point>& pts) {
   for (std::size_t k = 0; k < pts.size(); ++k) {
     const Point& p = pts[k];
     if (p.failed) continue;
     char name[48];
     std::snprintf(name, sizeof name, "/point_%02zu", k);
-    const std::string pg = G + name;
+    const std::string pg = kSeriesGroup + name;
     const auto& ser = p.series;
     SeriesWriter sw = out.series(pg + "/series", {"time_s", "travel_m", "depth_m", "ft_N_m", "fn_N_m", "target_N_m"},
                                  {"s", "m", "m", "N/m", "N/m", "N/m"}, "force series of the cut (interval means)");
@@ -321,63 +330,57 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
     out.write_scalar(pg + "/window_end_m", p.sum.window.end_travel_m, "m", "steady window end (travel)");
     if (p.params.fields.enabled) dem_cut_write_fields(out, pg + "/fields", p.params.fields, p.fields, p.profile);
   }
+}
 
-  // Per (group, rpm) cell: the mean over its replicates. Its standard error is the larger of
-  // the replicate spread's (s/sqrt(n), n ≥ 2) and the window errors' sqrt(Σ se²)/n.
-  struct Cell {
-    std::size_t group = 0;
-    double rpm = 0;
-    std::size_t n = 0;
-    double m[4] = {0, 0, 0, 0}, se[4] = {0, 0, 0, 0}, spread_se[4] = {kNaN, kNaN, kNaN, kNaN};
-  };
+/// A (group, rpm) cell: Fn, Ft, aggressiveness and depth averaged over its finished replicates
+/// (dem::replicate_mean).
+struct Cell {
+  std::size_t group = 0;
+  double rpm = 0;
+  std::size_t n = 0;
+  dem::ReplicateMean q[4];  ///< fn_N_m, ft_N_m, aggressiveness, depth_m
+};
+
+std::vector<Cell> series_cells(const Plan& plan) {
   const dem::MeanEstimate dem::CuttingSummary::*qm[4] = {&dem::CuttingSummary::fn_N_m, &dem::CuttingSummary::ft_N_m,
                                                           &dem::CuttingSummary::aggressiveness,
                                                           &dem::CuttingSummary::depth_m};
-  std::vector<Cell> cells(ncell);
-  for (std::size_t gi = 0; gi < groups.size(); ++gi)
-    for (std::size_t k : groups[gi].points) {
-      cells[pts[k].cell].group = gi;
-      cells[pts[k].cell].rpm = pts[k].rpm;
+  std::vector<Cell> cells(plan.ncell);
+  for (std::size_t gi = 0; gi < plan.groups.size(); ++gi)
+    for (std::size_t k : plan.groups[gi].points) {
+      cells[plan.pts[k].cell].group = gi;
+      cells[plan.pts[k].cell].rpm = plan.pts[k].rpm;
     }
-  for (Cell& cl : cells) {
+  for (std::size_t ci = 0; ci < cells.size(); ++ci) {
     std::vector<const Point*> in;
-    for (const Point& p : pts)
-      if (p.cell == static_cast<std::size_t>(&cl - cells.data()) && p.done && !p.failed) in.push_back(&p);
-    cl.n = in.size();
+    for (const Point& p : plan.pts)
+      if (p.cell == ci && p.done && !p.failed) in.push_back(&p);
+    cells[ci].n = in.size();
     for (int q = 0; q < 4; ++q) {
-      if (in.empty()) {
-        cl.m[q] = cl.se[q] = kNaN;
-        continue;
-      }
-      double sum = 0, s2 = 0;
-      for (const Point* p : in) sum += (p->sum.*qm[q]).mean, s2 += (p->sum.*qm[q]).se * (p->sum.*qm[q]).se;
-      const double n = static_cast<double>(in.size());
-      cl.m[q] = sum / n;
-      double se = std::sqrt(s2) / n;
-      if (in.size() >= 2) {
-        double v = 0;
-        for (const Point* p : in) v += ((p->sum.*qm[q]).mean - cl.m[q]) * ((p->sum.*qm[q]).mean - cl.m[q]);
-        cl.spread_se[q] = std::sqrt(v / (n - 1) / n);
-        se = std::max(se, cl.spread_se[q]);
-      }
-      cl.se[q] = se;
+      std::vector<double> x, se;
+      for (const Point* p : in) x.push_back((p->sum.*qm[q]).mean), se.push_back((p->sum.*qm[q]).se);
+      cells[ci].q[q] = dem::replicate_mean(x, se);
     }
   }
-  {
-    SeriesWriter mw = out.series(
-        G + "/means",
-        {"group", "rpm", "n", "fn_N_m", "fn_se_N_m", "ft_N_m", "ft_se_N_m", "aggressiveness", "aggressiveness_se",
-         "depth_m", "depth_se_m", "fn_spread_se_N_m", "ft_spread_se_N_m"},
-        {"-", "rev/min", "-", "N/m", "N/m", "N/m", "N/m", "-", "-", "m", "m", "N/m", "N/m"},
-        "per (group, rpm): mean over the replicates; se = max(replicate spread s/sqrt(n), sqrt(sum se_i^2)/n); "
-        "spread_se NaN with one replicate");
-    for (const Cell& cl : cells)
-      mw.append({static_cast<double>(cl.group), cl.rpm, static_cast<double>(cl.n), cl.m[0], cl.se[0], cl.m[1], cl.se[1],
-                 cl.m[2], cl.se[2], cl.m[3], cl.se[3], cl.spread_se[0], cl.spread_se[1]});
-    mw.flush();
-  }
+  return cells;
+}
 
-  // Trends per group (through the cell means).
+void write_series_means(Output& out, const std::vector<Cell>& cells) {
+  SeriesWriter mw = out.series(
+      kSeriesGroup + "/means",
+      {"group", "rpm", "n", "fn_N_m", "fn_se_N_m", "ft_N_m", "ft_se_N_m", "aggressiveness", "aggressiveness_se",
+       "depth_m", "depth_se_m", "fn_spread_se_N_m", "ft_spread_se_N_m"},
+      {"-", "rev/min", "-", "N/m", "N/m", "N/m", "N/m", "-", "-", "m", "m", "N/m", "N/m"},
+      "per (group, rpm): mean over the replicates; se = max(replicate spread s/sqrt(n), sqrt(sum se_i^2)/n); "
+      "spread_se NaN with one replicate");
+  for (const Cell& cl : cells)
+    mw.append({static_cast<double>(cl.group), cl.rpm, static_cast<double>(cl.n), cl.q[0].mean, cl.q[0].se, cl.q[1].mean,
+               cl.q[1].se, cl.q[2].mean, cl.q[2].se, cl.q[3].mean, cl.q[3].se, cl.q[0].spread_se, cl.q[1].spread_se});
+  mw.flush();
+}
+
+/// Trends per group through the cell means against rpm (dem::fit_trend).
+void write_series_trends(Output& out, const std::vector<Group>& groups, const std::vector<Cell>& cells, double zmin) {
   struct Q {
     const char* key;
     int q;
@@ -388,11 +391,11 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
     const Group& g = groups[gi];
     char name[48];
     std::snprintf(name, sizeof name, "/trends/group_%02zu", gi);
-    const std::string tg = G + name;
-    out.attr(G + name, "rate_model", g.rate_model);
-    out.attr(G + name, "variant", g.variant);
-    out.attr(G + name, "target_force_N_m", g.force_N_m);
-    const std::string sk = S + "groups." + std::to_string(gi) + ".";
+    const std::string tg = kSeriesGroup + name;
+    out.attr(tg, "rate_model", g.rate_model);
+    out.attr(tg, "variant", g.variant);
+    out.attr(tg, "target_force_N_m", g.force_N_m);
+    const std::string sk = "dem_cut_series.groups." + std::to_string(gi) + ".";
     out.summary(sk + "rate_model", g.rate_model);
     out.summary(sk + "variant", g.variant);
     out.summary(sk + "target_force_N_m", g.force_N_m);
@@ -401,8 +404,8 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
       for (const Cell& cl : cells) {
         if (cl.group != gi || cl.n == 0) continue;
         x.push_back(cl.rpm);
-        y.push_back(cl.m[q.q]);
-        s.push_back(cl.se[q.q]);
+        y.push_back(cl.q[q.q].mean);
+        s.push_back(cl.q[q.q].se);
       }
       const dem::Trend tr = dem::fit_trend(x, y, s, zmin);
       const std::string qk = tg + "/" + q.key;
@@ -423,25 +426,43 @@ void run_series(const Case& c, Output& out, RunContext& ctx) {
       out.summary(sq + "verdict", tr.verdict);
     }
   }
+}
 
+void summarize_series(const Case& c, Output& out, const Plan& plan, const ObtainedSpecimen& spec, const SeriesCost& cost) {
+  const std::string& G = kSeriesGroup;
+  const std::string S = "dem_cut_series.";
+  const std::string& figure = c.table("cut_series").str("figure");
   std::size_t ndone = 0, nfailed = 0;
-  for (const Point& p : pts) ndone += p.done && !p.failed, nfailed += p.failed;
-  out.attr(G, "figure", t.str("figure"));
-  out.write_scalar(G + "/cost/wall_time_s", wall, "s", "wall time of the cuts");
-  out.write_int(G + "/cost/workers", workers, "concurrent cuts");
+  for (const Point& p : plan.pts) ndone += p.done && !p.failed, nfailed += p.failed;
+  out.attr(G, "figure", figure);
+  out.write_scalar(G + "/cost/wall_time_s", cost.wall_s, "s", "wall time of the cuts");
+  out.write_int(G + "/cost/workers", cost.workers, "concurrent cuts");
   out.write_int(G + "/specimen/particles", static_cast<long>(spec.specimen.size()), "particles");
-  out.write_int(G + "/interrupted", interrupted ? 1 : 0, "1: stopped by the user");
-  out.summary(S + "figure", t.str("figure"));
-  out.summary(S + "points", pts.size());
-  out.summary(S + "replicates", nrep);
+  out.write_int(G + "/interrupted", cost.interrupted ? 1 : 0, "1: stopped by the user");
+  out.summary(S + "figure", figure);
+  out.summary(S + "points", plan.pts.size());
+  out.summary(S + "replicates", plan.nrep);
   out.summary(S + "points_done", ndone);
   out.summary(S + "points_failed", nfailed);
-  out.summary(S + "groups_count", groups.size());
+  out.summary(S + "groups_count", plan.groups.size());
   out.summary(S + "particles", spec.specimen.size());
-  out.summary(S + "workers", workers);
-  out.summary(S + "wall_time_s", wall);
-  out.summary_bool(S + "interrupted", interrupted);
-  if (!first_error.empty()) out.summary(S + "first_error", first_error);
+  out.summary(S + "workers", cost.workers);
+  out.summary(S + "wall_time_s", cost.wall_s);
+  out.summary_bool(S + "interrupted", cost.interrupted);
+  if (!cost.first_error.empty()) out.summary(S + "first_error", cost.first_error);
+}
+
+void run_series(const Case& c, Output& out, RunContext& ctx) {
+  const CutSetup cs = dem_cut_setup(c);
+  Plan plan = plan_series(c, cs);
+  const std::vector<ObtainedSpecimen> specs = series_specimens(c, cs, plan.nrep, ctx);
+  const SeriesCost cost = run_series_points(cs, plan.pts, specs, ctx);
+  write_series_points(out, plan.pts);
+  write_series_point_data(out, plan.pts);
+  const std::vector<Cell> cells = series_cells(plan);
+  write_series_means(out, cells);
+  write_series_trends(out, plan.groups, cells, c.table("cut_series").real("trend_sigma"));
+  summarize_series(c, out, plan, specs.front(), cost);
 }
 
 }  // namespace

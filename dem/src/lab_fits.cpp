@@ -155,4 +155,21 @@ Trend fit_trend(const std::vector<double>& x, const std::vector<double>& y, cons
   return t;
 }
 
+ReplicateMean replicate_mean(const std::vector<double>& x, const std::vector<double>& s) {
+  ReplicateMean r;
+  if (x.empty()) return r;
+  double sum = 0, s2 = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) sum += x[i], s2 += s[i] * s[i];
+  const double n = static_cast<double>(x.size());
+  r.mean = sum / n;
+  r.se = std::sqrt(s2) / n;
+  if (x.size() >= 2) {
+    double v = 0;
+    for (double xi : x) v += (xi - r.mean) * (xi - r.mean);
+    r.spread_se = std::sqrt(v / (n - 1) / n);
+    r.se = std::max(r.se, r.spread_se);
+  }
+  return r;
+}
+
 }  // namespace drillsim::dem

@@ -1,5 +1,6 @@
 // Evaluation of lab tests and cut series (dem/lab_fits.hpp) against closed forms: moduli of a
-// known curve, the Mohr-Coulomb fit, and the weighted trend of means against the rate.
+// known curve, the Mohr-Coulomb fit, the weighted trend of means against the rate and the
+// mean over replicate specimens.
 #include "drillsim/dem/lab_fits.hpp"
 
 #include <catch2/catch.hpp>
@@ -74,4 +75,24 @@ TEST_CASE("dem evaluation: the weighted trend of means against the rate", "[dem]
   CHECK(fit_trend(x, y, {1, 0, 1}, 2.0).verdict == "n/a");
   CHECK(std::isnan(fit_trend({30}, {1}, {1}, 2.0).slope));
   CHECK(fit_trend({60, 60}, {1, 2}, {1, 1}, 2.0).verdict == "n/a");
+}
+
+TEST_CASE("dem evaluation: the replicate mean takes the larger of the window and spread errors", "[dem]") {
+  // Three specimens 10, 12, 14 +- 0.3: sample SD 2, spread SE 2/sqrt(3) = 1.155 > sqrt(3 x 0.09)/3.
+  ReplicateMean r = replicate_mean({10, 12, 14}, {0.3, 0.3, 0.3});
+  CHECK(r.mean == Approx(12.0).epsilon(1e-15));
+  CHECK(r.spread_se == Approx(2.0 / std::sqrt(3.0)).epsilon(1e-14));
+  CHECK(r.se == r.spread_se);
+  // Replicates that agree within their errors: the window errors' sqrt(sum se^2)/n wins.
+  r = replicate_mean({10.0, 10.1}, {3.0, 4.0});
+  CHECK(r.se == Approx(5.0 / 2.0).epsilon(1e-14));
+  CHECK(r.spread_se == Approx(0.05).epsilon(1e-12));
+  // One specimen: its own error, no spread; none: NaN.
+  r = replicate_mean({7.0}, {0.5});
+  CHECK(r.mean == 7.0);
+  CHECK(r.se == 0.5);
+  CHECK(std::isnan(r.spread_se));
+  r = replicate_mean({}, {});
+  CHECK(std::isnan(r.mean));
+  CHECK(std::isnan(r.se));
 }

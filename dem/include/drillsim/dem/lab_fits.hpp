@@ -68,4 +68,15 @@ struct Trend {
 };
 Trend fit_trend(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& s, double z_min);
 
+/// Mean of replicate estimates x_i ± se_i (the same quantity on n specimens) with the larger of
+/// two standard errors: the window errors' sqrt(Σ se_i²)/n and (n ≥ 2) the replicate spread's
+/// s/sqrt(n), s the sample standard deviation (one specimen's errors understate the
+/// specimen-to-specimen scatter). NaN mean and se for no estimates;
+/// spread_se NaN for fewer than two.
+struct ReplicateMean {
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  double mean = kNaN, se = kNaN, spread_se = kNaN;
+};
+ReplicateMean replicate_mean(const std::vector<double>& x, const std::vector<double>& se);
+
 }  // namespace drillsim::dem
