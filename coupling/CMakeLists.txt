@@ -4,6 +4,7 @@
 set(COUPLING_SOURCES
   src/bit_design.cpp
   src/cosim.cpp
+  src/dem_point.cpp
   src/force_map.cpp
   src/hermite.cpp
   src/map_bit_law.cpp

@@ -70,6 +70,7 @@ drillsim_test_executable(test_labtest labtest SOURCES ${TEST_LABTEST} LIBS drill
 set(TEST_COUPLING
   coupling/test_bit_law.cpp
   coupling/test_cosim.cpp
+  coupling/test_dem_point.cpp
   coupling/test_coupling_cli.cpp
   coupling/test_errors_cli.cpp
   coupling/test_interp.cpp

@@ -243,13 +243,7 @@ dem::CuttingParams dem_cutter_params(const CutSetup& cs, const cp::LiveGroup& g,
   p.target_force_N_m = cmd.target_fn_N_m;
   p.cut_length_m = 1e3;  // the coupled run decides how far it cuts
   p.fields.enabled = false;
-  if (g.wear_m > 0) {
-    dem::CutterGeometry w = dem::CutterGeometry::dull(g.wear_m);
-    w.diameter_m = p.cutter.diameter_m;
-    w.length_m = p.cutter.length_m;
-    w.back_rake_deg = p.cutter.back_rake_deg;
-    p.cutter = w;
-  }
+  if (g.wear_m > 0) p.cutter = p.cutter.worn(g.wear_m);
   p.conveyor.tile.seed = p.conveyor.tile.seed + 7919u * static_cast<std::uint64_t>(k);
   return p;
 }

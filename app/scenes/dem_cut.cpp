@@ -8,6 +8,7 @@
 #include "dem_snapshots.hpp"
 #include "dem_specimen.hpp"
 #include "drillsim/app/run.hpp"
+#include "drillsim/coupling/dem_point.hpp"
 #include "drillsim/util/text.hpp"
 
 #include <algorithm>
@@ -17,7 +18,6 @@
 #include <limits>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <optional>
 
 namespace drillsim::app {
@@ -194,39 +194,9 @@ dem::CutterGeometry geometry_of(const CaseTable& t, const std::string& variant) 
   return g;
 }
 
-CutSetup cut_setup(const Case& c) {
-  CutSetup cs;
-  cs.dem = dem_setup(c);
-  const CaseTable& t = c.table("cut");
-  dem::CuttingParams& p = cs.params;
-  p.sim = cs.dem.sim;
-  cs.variant = t.str("variant");
-  p.cutter = geometry_of(t, cs.variant);
-  // Cutter and walls as stiff as the grains (no smaller Δt), with the rock's dashpots.
-  for (dem::WallLaw* w : {&p.cutter_law, &p.wall_law}) {
-    w->modulus_Pa = cs.dem.model.linear.modulus_Pa;
-    w->stiffness_ratio = cs.dem.model.linear.stiffness_ratio;
-  }
-  p.cutter_law.friction = t.real("cutter_friction");
-  p.wall_law.friction = t.real("wall_friction");
-  p.speed = t.real("speed_m_s") > 0 ? dem::CuttingSpeed::direct(t.real("speed_m_s"))
-                                    : dem::CuttingSpeed::from_rpm(t.real("rpm"), t.real("track_radius_m"));
-  const bool force = t.str("mode") == "constant_force";
-  p.control = force ? dem::AxialControl::ConstantForce : dem::AxialControl::ConstantDepth;
-  p.depth_of_cut_m = t.real("doc_m");
-  p.target_force_N_m = t.real("force_N_m");
-  if (force && !(p.target_force_N_m > 0)) t.fail("force_N_m", "> 0 in mode constant_force [N/m]", "target Fn per unit length");
-  fill(t, dem::ServoGains::descriptor(), p.servo);
-  p.rate = dem_cut_rate_choice(c, cs.dem, "", "rock.rate_model").model;
-  p.pressure_Pa = t.real("pressure_Pa");
-  p.pressure_redetect_every = static_cast<std::size_t>(t.integer("pressure_redetect_every_steps"));
-  p.allow_shallow_cut = t.boolean("allow_shallow_cut");
-  p.clamp_to_walls = t.boolean("clamp_to_walls");
-  p.cut_length_m = t.real("cut_length_m");
-  if (t.real("duration_s") > 0) p.cut_length_m = p.speed.value() * t.real("duration_s");
-  if (!(p.cut_length_m > 0)) t.fail("cut_length_m", "> 0 [m] (or duration_s > 0)", "cutter travel");
-  p.start_gap_m = t.real("start_gap_m");
-  p.sample_every = static_cast<std::size_t>(t.integer("sample_every_steps"));
+/// [cut]'s steady window, checked against the cut: one that starts or ends after the cut would
+/// be empty, a skipped transient as long as the cut would leave none.
+void read_steady_window(const CaseTable& t, dem::CuttingParams& p) {
   fill(t, dem::SteadyWindowParams::descriptor(), p.steady);
   if ((p.steady.user_start_m >= 0) != (p.steady.user_end_m >= 0))
     t.fail(p.steady.user_start_m >= 0 ? "steady_end_m" : "steady_start_m", ">= 0 together with the other window end [m]");
@@ -244,14 +214,13 @@ CutSetup cut_setup(const Case& c) {
              "a transient shorter than cut_length_m = " + format_number(p.cut_length_m) + " [m]",
              "the skipped transient (" + format_number(skip) + " m) would leave no steady window");
   }
-  fill(t, dem::FieldGridParams::descriptor(), p.fields);
-  if (!(p.fields.x_max_m > p.fields.x_min_m)) t.fail("field_x_max_m", "> field_x_min_m = " + format_number(p.fields.x_min_m) + " [m]");
-  if (!(p.fields.y_max_m > p.fields.y_min_m)) t.fail("field_y_max_m", "> field_y_min_m = " + format_number(p.fields.y_min_m) + " [m]");
-  p.min_chip_particles = static_cast<std::size_t>(t.integer("min_chip_particles"));
-  p.settle_max_steps = static_cast<std::size_t>(t.integer("settle_max_steps"));
-  p.settle_final_steps = static_cast<std::size_t>(t.integer("settle_final_steps"));
-  fill(t, dem::CuttingsRemovalParams::descriptor(), p.cuttings);
-  fill(t, dem::ConveyorParams::descriptor(), p.conveyor);
+}
+
+/// The steady-state domain of [cut] (domain = "conveyor"): its zones against the block, before
+/// any work (the run checks again on the relaxed block); the specimen made is the block plus
+/// the first ribbon.
+void read_conveyor(const CaseTable& t, CutSetup& cs) {
+  dem::CuttingParams& p = cs.params;
   p.conveyor.enabled = t.str("domain") == "conveyor";
   p.conveyor.tile = cs.dem.specimen;  // same grains, porosity, height and confining pressure
   if (p.conveyor.enabled && !p.cuttings.enabled)
@@ -289,6 +258,51 @@ CutSetup cut_setup(const Case& c) {
     p.conveyor.block_width_m = cs.dem.specimen.width_m;
     cs.dem.specimen.width_m += p.conveyor.ribbon_length_m;
   }
+}
+
+CutSetup cut_setup(const Case& c) {
+  CutSetup cs;
+  cs.dem = dem_setup(c);
+  const CaseTable& t = c.table("cut");
+  dem::CuttingParams& p = cs.params;
+  p.sim = cs.dem.sim;
+  cs.variant = t.str("variant");
+  p.cutter = geometry_of(t, cs.variant);
+  // Cutter and walls as stiff as the grains (no smaller Δt), with the rock's dashpots.
+  for (dem::WallLaw* w : {&p.cutter_law, &p.wall_law}) {
+    w->modulus_Pa = cs.dem.model.linear.modulus_Pa;
+    w->stiffness_ratio = cs.dem.model.linear.stiffness_ratio;
+  }
+  p.cutter_law.friction = t.real("cutter_friction");
+  p.wall_law.friction = t.real("wall_friction");
+  p.speed = t.real("speed_m_s") > 0 ? dem::CuttingSpeed::direct(t.real("speed_m_s"))
+                                    : dem::CuttingSpeed::from_rpm(t.real("rpm"), t.real("track_radius_m"));
+  const bool force = t.str("mode") == "constant_force";
+  p.control = force ? dem::AxialControl::ConstantForce : dem::AxialControl::ConstantDepth;
+  p.depth_of_cut_m = t.real("doc_m");
+  p.target_force_N_m = t.real("force_N_m");
+  if (force && !(p.target_force_N_m > 0)) t.fail("force_N_m", "> 0 in mode constant_force [N/m]", "target Fn per unit length");
+  fill(t, dem::ServoGains::descriptor(), p.servo);
+  p.rate = dem_cut_rate_choice(c, cs.dem, "", "rock.rate_model").model;
+  p.pressure_Pa = t.real("pressure_Pa");
+  p.pressure_redetect_every = static_cast<std::size_t>(t.integer("pressure_redetect_every_steps"));
+  p.allow_shallow_cut = t.boolean("allow_shallow_cut");
+  p.clamp_to_walls = t.boolean("clamp_to_walls");
+  p.cut_length_m = t.real("cut_length_m");
+  if (t.real("duration_s") > 0) p.cut_length_m = p.speed.value() * t.real("duration_s");
+  if (!(p.cut_length_m > 0)) t.fail("cut_length_m", "> 0 [m] (or duration_s > 0)", "cutter travel");
+  p.start_gap_m = t.real("start_gap_m");
+  p.sample_every = static_cast<std::size_t>(t.integer("sample_every_steps"));
+  read_steady_window(t, p);
+  fill(t, dem::FieldGridParams::descriptor(), p.fields);
+  if (!(p.fields.x_max_m > p.fields.x_min_m)) t.fail("field_x_max_m", "> field_x_min_m = " + format_number(p.fields.x_min_m) + " [m]");
+  if (!(p.fields.y_max_m > p.fields.y_min_m)) t.fail("field_y_max_m", "> field_y_min_m = " + format_number(p.fields.y_min_m) + " [m]");
+  p.min_chip_particles = static_cast<std::size_t>(t.integer("min_chip_particles"));
+  p.settle_max_steps = static_cast<std::size_t>(t.integer("settle_max_steps"));
+  p.settle_final_steps = static_cast<std::size_t>(t.integer("settle_final_steps"));
+  fill(t, dem::CuttingsRemovalParams::descriptor(), p.cuttings);
+  fill(t, dem::ConveyorParams::descriptor(), p.conveyor);
+  read_conveyor(t, cs);
   // Depth of cut against the block: a cheap check before the specimen exists (the run checks
   // again on the relaxed block).
   if (!(p.depth_of_cut_m < 0.5 * cs.dem.specimen.height_m))
@@ -339,68 +353,77 @@ Eigen::MatrixXd grid(const std::vector<double>& v, std::size_t nx, std::size_t n
   return M;
 }
 
-void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
-  CutSetup cs = cut_setup(c);
-  cs.dem.use_run_threads(ctx.threads(), ctx.threads_given());
-  cs.params.sim.threads = cs.dem.sim.threads;
-  const dem::CuttingParams& p = cs.params;
-  const std::string G = "/dem_cut", S = "dem_cut.";
-  const auto t0 = Clock::now();
+/// dem_cut's problem: the specimen, the cut set up and settled on it, and (snapshot_every > 0)
+/// the snapshot writer with the first snapshot written.
+struct CutProblem {
+  ObtainedSpecimen spec;
+  std::unique_ptr<dem::CuttingRun> run;
+  std::optional<SnapshotWriter> snaps;
+  double setup_wall_s = 0;
+};
+
+CutProblem cut_problem(const Case& c, const CutSetup& cs, Output& out, RunContext& ctx) {
   ctx.begin("dem_cut: specimen", 0.0, "");
-  const ObtainedSpecimen spec = obtain_specimen(c, cs.dem);
+  CutProblem pb{obtain_specimen(c, cs.dem), nullptr, std::nullopt, 0.0};
   ctx.end();
   ctx.begin("dem_cut: set-up and settling", 0.0, "");
   const auto t_setup = Clock::now();
-  std::unique_ptr<dem::CuttingRun> run = make_cutting_run(c, spec.specimen, p);
-  const double setup_wall = std::chrono::duration<double>(Clock::now() - t_setup).count();
+  pb.run = make_cutting_run(c, pb.spec.specimen, cs.params);
+  pb.setup_wall_s = std::chrono::duration<double>(Clock::now() - t_setup).count();
   ctx.end();
-
-  std::optional<SnapshotWriter> snaps;
-  const long snap_every = cs.dem.snapshot_every;
-  if (snap_every > 0) {
+  if (cs.dem.snapshot_every > 0) {
     const fs::path h5(out.h5_path());
     const std::string stem = h5.stem().string() + "_dem_cut";
-    snaps.emplace((h5.parent_path() / (stem + "_snapshots.h5")).string(), cs.dem.snapshot_bonds);
-    snaps->add_outline("cutter", run->cutter_wall(), true);  // the profile is a closed mesh (cutter_mesh)
-    snaps->begin_test("cut", (h5.parent_path() / (stem + "_cut.xmf")).string(), run->simulation());
-    snaps->write(run->simulation(), spec.info.porosity, 0);
+    pb.snaps.emplace((h5.parent_path() / (stem + "_snapshots.h5")).string(), cs.dem.snapshot_bonds);
+    pb.snaps->add_outline("cutter", pb.run->cutter_wall(), true);  // the profile is a closed mesh (cutter_mesh)
+    pb.snaps->begin_test("cut", (h5.parent_path() / (stem + "_cut.xmf")).string(), pb.run->simulation());
+    pb.snaps->write(pb.run->simulation(), pb.spec.info.porosity, 0);
   }
+  return pb;
+}
 
-  // The cut: progress on the travel; Ctrl-C stops it and the outputs cover what was cut.
-  const auto t_cut = Clock::now();
+/// The cut as it went: cost along the travel (is the cost per millimetre constant?), one row
+/// per chunk of steps; a Ctrl-C or a domain failure ends it and the outputs cover what was cut.
+struct CutProgress {
+  std::vector<double> travel, wall, psteps, particles;
   bool interrupted = false;
-  ctx.begin("dem_cut", p.cut_length_m * 1e3, "mm");
+  std::string domain_failure;
+  double cut_wall_s = 0;
+};
+
+CutProgress cut(const CutSetup& cs, CutProblem& pb, RunContext& ctx) {
+  CutProgress pr;
+  const auto t_cut = Clock::now();
+  ctx.begin("dem_cut", cs.params.cut_length_m * 1e3, "mm");
+  const long snap_every = cs.dem.snapshot_every;
   const std::size_t chunk = snap_every > 0 ? static_cast<std::size_t>(snap_every) : 5000;
   long steps = 0;
-  std::string domain_failure;
-  // Cost along the travel (is the cost per millimetre constant?): one row per chunk.
-  std::vector<double> cost_travel, cost_wall, cost_psteps, cost_particles;
-  const double psteps0 = static_cast<double>(run->counters().particle_steps);
+  const double psteps0 = static_cast<double>(pb.run->counters().particle_steps);
   try {
-  run->run(
-      [&](const dem::CuttingRun& r) {
-        steps += static_cast<long>(chunk);
-        cost_travel.push_back(r.travel_m());
-        cost_wall.push_back(std::chrono::duration<double>(Clock::now() - t_cut).count());
-        cost_psteps.push_back(static_cast<double>(r.counters().particle_steps) - psteps0);
-        cost_particles.push_back(static_cast<double>(r.simulation().size()));
-        if (snaps) snaps->write(r.simulation(), spec.info.porosity, steps);
-        if (!ctx.update(r.travel_m() * 1e3)) {
-          interrupted = true;
-          return false;
-        }
-        return true;
-      },
-      chunk);
+    pb.run->run(
+        [&](const dem::CuttingRun& r) {
+          steps += static_cast<long>(chunk);
+          pr.travel.push_back(r.travel_m());
+          pr.wall.push_back(std::chrono::duration<double>(Clock::now() - t_cut).count());
+          pr.psteps.push_back(static_cast<double>(r.counters().particle_steps) - psteps0);
+          pr.particles.push_back(static_cast<double>(r.simulation().size()));
+          if (pb.snaps) pb.snaps->write(r.simulation(), pb.spec.info.porosity, steps);
+          if (!ctx.update(r.travel_m() * 1e3)) {
+            pr.interrupted = true;
+            return false;
+          }
+          return true;
+        },
+        chunk);
   } catch (const dem::DomainError& e) {
-    domain_failure = e.what();  // the outputs below keep what was cut; the run is then marked failed
+    pr.domain_failure = e.what();  // the outputs keep what was cut; the run is then marked failed
   }
   ctx.end();
-  const double cut_wall = std::chrono::duration<double>(Clock::now() - t_cut).count();
-  const dem::CuttingSummary sum = run->summary();
-  const dem::CuttingSeries& ser = run->series();
+  pr.cut_wall_s = std::chrono::duration<double>(Clock::now() - t_cut).count();
+  return pr;
+}
 
-  // Series.
+void write_cut_series(Output& out, const std::string& G, const dem::CuttingSeries& ser) {
   SeriesWriter sw = out.series(
       G + "/series",
       {"time_s", "travel_m", "tip_x_m", "tip_y_m", "depth_m", "speed_m_s", "vy_m_s", "ft_N_m", "fn_N_m",
@@ -415,8 +438,10 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
                static_cast<double>(ser.broken_tension[k]), static_cast<double>(ser.broken_shear[k]),
                static_cast<double>(ser.particles[k])});
   sw.flush();
+}
 
-  // Steady window statistics (seed §2.2: SE = Ft/(d t), DS = Fn/(d t), t = 1 m).
+/// Steady window statistics (seed §2.2: SE = Ft/(d t), DS = Fn/(d t), t = 1 m).
+void write_cut_steady(Output& out, const std::string& G, const dem::CuttingSummary& sum) {
   const std::string st = G + "/steady";
   write_estimate(out, st, "ft_N_m", sum.ft_N_m, "N/m", "tangential force per unit length");
   write_estimate(out, st, "fn_N_m", sum.fn_N_m, "N/m", "normal force per unit length");
@@ -433,10 +458,9 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   out.write_int(st + "/settled", sum.window.settled ? 1 : 0, "1: the window halves agree within 2 standard errors");
   out.write_int(st + "/user_window", sum.window.user ? 1 : 0, "1: window given in the case");
   out.write_string(st + "/note", sum.window.note, "window detection note");
+}
 
-  dem_cut_write_steady_domain(out, G, sum, run->removals());
-
-  // Damage and chips.
+void write_cut_damage(Output& out, const std::string& G, const dem::CuttingSummary& sum) {
   const std::string dg = G + "/damage";
   out.write_int(dg + "/broken_tension", static_cast<long>(sum.broken_tension), "bonds broken in tension (whole cut)");
   out.write_int(dg + "/broken_shear", static_cast<long>(sum.broken_shear), "bonds broken in shear (whole cut)");
@@ -447,68 +471,81 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   out.write_int(dg + "/fragments", static_cast<long>(sum.chips.fragments), "pieces cracked off below the cut layer");
   out.write_int(dg + "/grains", static_cast<long>(sum.chips.grains), "separated clusters below min_chip_particles");
   out.write_int(dg + "/grain_particles", static_cast<long>(sum.chips.grain_particles), "particles in grains");
-  {
-    std::vector<double> sizes(sum.chips.chip_sizes.begin(), sum.chips.chip_sizes.end());
-    out.write(dg + "/chip_sizes", sizes, "-", "particles per chip, descending");
-    std::vector<double> hist(sum.chips.size_histogram.begin(), sum.chips.size_histogram.end());
-    out.write(dg + "/size_histogram", hist, "-", "separated clusters with size in [2^k, 2^(k+1))");
-  }
+  std::vector<double> sizes(sum.chips.chip_sizes.begin(), sum.chips.chip_sizes.end());
+  out.write(dg + "/chip_sizes", sizes, "-", "particles per chip, descending");
+  std::vector<double> hist(sum.chips.size_histogram.begin(), sum.chips.size_histogram.end());
+  out.write(dg + "/size_histogram", hist, "-", "separated clusters with size in [2^k, 2^(k+1))");
+}
 
-  // Cutter-frame fields (seed Fig. 8, 13).
-  if (p.fields.enabled) dem_cut_write_fields(out, G + "/fields", p.fields, run->fields(), run->profile());
-
-  // Set-up geometry, cost, warnings.
+void write_cut_setup(const Case& c, Output& out, const std::string& G, const CutSetup& cs, const dem::CuttingRun& run) {
+  const dem::CuttingParams& p = cs.params;
   const std::string sg = G + "/setup";
-  out.write_scalar(sg + "/top_surface_m", run->top_surface_m(), "m", "rock top surface y_top");
-  out.write_scalar(sg + "/left_surface_m", run->left_surface_m(), "m", "rock left surface");
-  out.write_scalar(sg + "/mean_diameter_m", run->mean_diameter_m(), "m", "mean particle diameter");
-  out.write_scalar(sg + "/time_step_s", run->simulation().time_step(), "s", "DEM time step");
-  out.write_scalar(sg + "/rolling_substeps", static_cast<double>(run->simulation().rolling_substeps()), "-",
+  out.write_scalar(sg + "/top_surface_m", run.top_surface_m(), "m", "rock top surface y_top");
+  out.write_scalar(sg + "/left_surface_m", run.left_surface_m(), "m", "rock left surface");
+  out.write_scalar(sg + "/mean_diameter_m", run.mean_diameter_m(), "m", "mean particle diameter");
+  out.write_scalar(sg + "/time_step_s", run.simulation().time_step(), "s", "DEM time step");
+  out.write_scalar(sg + "/rolling_substeps", static_cast<double>(run.simulation().rolling_substeps()), "-",
                    "sub-steps of the rolling springs per time step (1: single rate)");
   out.write_scalar(sg + "/speed_m_s", p.speed.value(), "m/s", "cutting speed");
   out.write_scalar(sg + "/depth_of_cut_m", p.depth_of_cut_m, "m", "requested (start) depth of cut");
   out.write_scalar(sg + "/pressure_Pa", p.pressure_Pa, "Pa", "hydrostatic pressure");
-  out.write_int(sg + "/settle_steps", static_cast<long>(run->settle_steps()), "settling steps before the cut");
-  out.write_int(sg + "/clamped_particles", static_cast<long>(run->clamped_particles()),
+  out.write_int(sg + "/settle_steps", static_cast<long>(run.settle_steps()), "settling steps before the cut");
+  out.write_int(sg + "/clamped_particles", static_cast<long>(run.clamped_particles()),
                 "grains held at rest on the right and bottom walls (cut.clamp_to_walls)");
   out.attr(G, "variant", cs.variant);
   out.attr(G, "mode", c.table("cut").str("mode"));
   out.attr(G, "rate_model", dem::rate_model_name(cs.dem.rate.kind));
+}
+
+void write_cut_cost(Output& out, const std::string& G, const dem::CuttingSummary& sum, const CutProblem& pb,
+                    const CutProgress& pr, double wall) {
   const double psteps = static_cast<double>(sum.cost.particle_steps);
-  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
   out.write_scalar(G + "/cost/wall_time_s", wall, "s", "wall time of the scene (specimen included)");
-  out.write_scalar(G + "/cost/setup_wall_s", setup_wall, "s", "set-up and settling");
-  out.write_scalar(G + "/cost/cut_wall_s", cut_wall, "s", "the cut");
+  out.write_scalar(G + "/cost/setup_wall_s", pb.setup_wall_s, "s", "set-up and settling");
+  out.write_scalar(G + "/cost/cut_wall_s", pr.cut_wall_s, "s", "the cut");
   out.write_scalar(G + "/cost/steps", static_cast<double>(sum.cost.steps), "-", "DEM steps of the cut");
   out.write_scalar(G + "/cost/particle_steps", psteps, "-", "sum of particles over the cut's steps");
-  out.write_scalar(G + "/cost/particle_steps_per_s", psteps / std::max(cut_wall, 1e-9), "1/s", "throughput of the cut");
-  out.write(G + "/cost/progress_travel_m", cost_travel, "m", "cutter travel at each progress check (every chunk of steps)");
-  out.write(G + "/cost/progress_wall_s", cost_wall, "s", "wall time of the cut at that check");
-  out.write(G + "/cost/progress_particle_steps", cost_psteps, "-", "particle-steps of the cut at that check");
-  out.write(G + "/cost/progress_particles", cost_particles, "-", "grains in the domain at that check");
+  out.write_scalar(G + "/cost/particle_steps_per_s", psteps / std::max(pr.cut_wall_s, 1e-9), "1/s", "throughput of the cut");
+  out.write(G + "/cost/progress_travel_m", pr.travel, "m", "cutter travel at each progress check (every chunk of steps)");
+  out.write(G + "/cost/progress_wall_s", pr.wall, "s", "wall time of the cut at that check");
+  out.write(G + "/cost/progress_particle_steps", pr.psteps, "-", "particle-steps of the cut at that check");
+  out.write(G + "/cost/progress_particles", pr.particles, "-", "grains in the domain at that check");
+}
+
+/// The library's warnings, the specimen's provenance, the window's verdict when the library
+/// gave none, an interrupt or a failure; written and logged.
+std::vector<std::string> write_cut_warnings(Output& out, const std::string& G, const dem::CuttingSummary& sum,
+                                            const CutProblem& pb, const CutProgress& pr) {
   std::vector<std::string> warnings = sum.warnings;
-  if (!spec.matches_case) warnings.push_back("the specimen file was generated with other parameters than this case's");
+  if (!pb.spec.matches_case) warnings.push_back("the specimen file was generated with other parameters than this case's");
   const bool lib_window_warning = std::any_of(warnings.begin(), warnings.end(),
                                               [](const std::string& w) { return w.rfind("steady window", 0) == 0; });
   if (!lib_window_warning && !sum.window.usable)
     warnings.push_back("steady window has fewer than steady_min_samples rows: " + sum.window.note);
   else if (!lib_window_warning && !sum.window.settled)
     warnings.push_back("steady window not settled (halves disagree): " + sum.window.note);
-  if (interrupted) warnings.push_back("interrupted: the cut is shorter than cut_length_m");
-  if (!domain_failure.empty()) warnings.push_back("failed: " + domain_failure);
+  if (pr.interrupted) warnings.push_back("interrupted: the cut is shorter than cut_length_m");
+  if (!pr.domain_failure.empty()) warnings.push_back("failed: " + pr.domain_failure);
   out.write_strings(G + "/warnings", warnings, "resolution and window warnings");
   for (const std::string& w : warnings) out.warning("dem_cut", w);
-  out.write_int(G + "/interrupted", interrupted ? 1 : 0, "1: stopped by the user");
+  out.write_int(G + "/interrupted", pr.interrupted ? 1 : 0, "1: stopped by the user");
+  return warnings;
+}
 
-  // Specimen.
+void write_cut_specimen(Output& out, const std::string& G, const ObtainedSpecimen& spec) {
   out.write_scalar(G + "/specimen/porosity", spec.info.porosity, "-", "porosity of the packing");
   out.write_int(G + "/specimen/particles", static_cast<long>(spec.specimen.size()), "particles");
   out.write_int(G + "/specimen/bonds", static_cast<long>(spec.specimen.bonds.size()), "parallel bonds");
   out.attr(G + "/specimen", "hash", spec.info.hash);
   out.attr(G + "/specimen", "source", spec.source);
   out.attr(G + "/specimen", "file", spec.path);
+}
 
-  // summary.json
+void summarize_cut(const Case& c, Output& out, const CutSetup& cs, const dem::CuttingSummary& sum, std::size_t rows,
+                   const CutProblem& pb, const CutProgress& pr, const std::vector<std::string>& warnings, double wall) {
+  const std::string S = "dem_cut.";
+  const dem::CuttingParams& p = cs.params;
+  const ObtainedSpecimen& spec = pb.spec;
   out.summary(S + "particles", spec.specimen.size());
   out.summary(S + "specimen_source", spec.source);
   out.summary(S + "specimen_file", spec.path);
@@ -519,7 +556,7 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   out.summary(S + "doc_m", p.depth_of_cut_m);
   out.summary(S + "pressure_Pa", p.pressure_Pa);
   out.summary(S + "travel_m", sum.travel_m);
-  out.summary(S + "rows", ser.size());
+  out.summary(S + "rows", rows);
   auto est = [&](const std::string& k, const dem::MeanEstimate& e) {
     out.summary(S + k, e.mean);
     out.summary(S + k + "_se", e.se);
@@ -540,20 +577,44 @@ void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
   out.summary(S + "chips", sum.chips.chips);
   out.summary(S + "chip_particles", sum.chips.chip_particles);
   dem_cut_summary_steady_domain(out, S, sum, p);
+  const double psteps = static_cast<double>(sum.cost.particle_steps);
   out.summary(S + "wall_time_s", wall);
-  out.summary(S + "cut_wall_s", cut_wall);
+  out.summary(S + "cut_wall_s", pr.cut_wall_s);
   out.summary(S + "specimen_generation_wall_s", spec.source == "generated" ? spec.info.generation_wall_s : 0.0);
   out.summary(S + "steps", sum.cost.steps);
   out.summary(S + "particle_steps", psteps);
-  out.summary(S + "particle_steps_per_s", psteps / std::max(cut_wall, 1e-9));
+  out.summary(S + "particle_steps_per_s", psteps / std::max(pr.cut_wall_s, 1e-9));
   out.summary(S + "threads", cs.dem.sim.threads);
   out.summary(S + "warnings", warnings.empty() ? std::string("none") : util::join(warnings, "; "));
-  out.summary_bool(S + "interrupted", interrupted);
-  if (snaps) {
-    out.summary(S + "snapshots", snaps->snapshots());
-    out.summary(S + "snapshots_h5", fs::path(snaps->h5_path()).filename().string());
+  out.summary_bool(S + "interrupted", pr.interrupted);
+  if (pb.snaps) {
+    out.summary(S + "snapshots", pb.snaps->snapshots());
+    out.summary(S + "snapshots_h5", fs::path(pb.snaps->h5_path()).filename().string());
   }
-  if (!domain_failure.empty()) throw std::runtime_error(domain_failure);
+}
+
+void run_dem_cut(const Case& c, Output& out, RunContext& ctx) {
+  CutSetup cs = cut_setup(c);
+  cs.dem.use_run_threads(ctx.threads(), ctx.threads_given());
+  cs.params.sim.threads = cs.dem.sim.threads;
+  const auto t0 = Clock::now();
+  CutProblem pb = cut_problem(c, cs, out, ctx);
+  const CutProgress pr = cut(cs, pb, ctx);
+  const dem::CuttingSummary sum = pb.run->summary();
+  const std::string G = "/dem_cut";
+  write_cut_series(out, G, pb.run->series());
+  write_cut_steady(out, G, sum);
+  dem_cut_write_steady_domain(out, G, sum, pb.run->removals());
+  write_cut_damage(out, G, sum);
+  // Cutter-frame fields (seed Fig. 8, 13).
+  if (cs.params.fields.enabled) dem_cut_write_fields(out, G + "/fields", cs.params.fields, pb.run->fields(), pb.run->profile());
+  write_cut_setup(c, out, G, cs, *pb.run);
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  write_cut_cost(out, G, sum, pb, pr, wall);
+  const std::vector<std::string> warnings = write_cut_warnings(out, G, sum, pb, pr);
+  write_cut_specimen(out, G, pb.spec);
+  summarize_cut(c, out, cs, sum, pb.run->series().size(), pb, pr, warnings, wall);
+  if (!pr.domain_failure.empty()) throw std::runtime_error(pr.domain_failure);
 }
 
 }  // namespace
@@ -589,8 +650,8 @@ void dem_cut_write_fields(Output& out, const std::string& fg, const dem::FieldGr
   out.write(fg + "/cutter_y_m", pr.y_m, "m", "cutter profile vertices (cutter frame)");
 }
 
-void dem_cut_write_steady_domain(Output& out, const std::string& G, const dem::CuttingSummary& sum,
-                                 const std::vector<dem::RemovalEvent>& ev) {
+namespace {
+void write_stationarity(Output& out, const std::string& G, const dem::CuttingSummary& sum) {
   const dem::Stationarity& st = sum.stationarity;
   const std::string g = G + "/stationarity";
   auto drift = [&](const std::string& n, const dem::DriftEstimate& d) {
@@ -621,7 +682,10 @@ void dem_cut_write_steady_domain(Output& out, const std::string& G, const dem::C
   out.write(g + "/stretch_fn_se_N_m", fnse, "N/m", "its standard error");
   out.write(g + "/stretch_ft_N_m", ft, "N/m", "mean Ft per stretch");
   out.write(g + "/stretch_ft_se_N_m", ftse, "N/m", "its standard error");
+}
 
+void write_cuttings(Output& out, const std::string& G, const dem::CuttingSummary& sum,
+                    const std::vector<dem::RemovalEvent>& ev) {
   const dem::DomainStats& d = sum.domain;
   const std::string c = G + "/cuttings";
   out.write_int(c + "/removed_particles", static_cast<long>(d.removed_particles), "grains removed as cuttings");
@@ -644,6 +708,10 @@ void dem_cut_write_steady_domain(Output& out, const std::string& G, const dem::C
   out.write(c + "/event_clusters", ec, "-", "clusters removed in the event");
   out.write(c + "/event_mass_kg", em, "kg", "mass removed in the event");
   out.write(c + "/event_recycled", er, "-", "1: intact slab deleted behind the cutter (conveyor), 0: cuttings");
+}
+
+void write_domain(Output& out, const std::string& G, const dem::CuttingSummary& sum) {
+  const dem::DomainStats& d = sum.domain;
   const std::string m = G + "/domain";
   out.write_int(m + "/recycled_tiles", static_cast<long>(d.recycled_tiles), "fresh tiles added ahead of the cutter");
   out.write_int(m + "/particles_start", static_cast<long>(d.particles_start), "grains at the start of the cut");
@@ -684,7 +752,14 @@ void dem_cut_write_steady_domain(Output& out, const std::string& G, const dem::C
   };
   joins("ribbon", sum.joins_ribbon);
   joins("generated", sum.joins_generated);
+}
+}  // namespace
 
+void dem_cut_write_steady_domain(Output& out, const std::string& G, const dem::CuttingSummary& sum,
+                                 const std::vector<dem::RemovalEvent>& ev) {
+  write_stationarity(out, G, sum);
+  write_cuttings(out, G, sum, ev);
+  write_domain(out, G, sum);
 }
 
 void dem_cut_summary_steady_domain(Output& out, const std::string& S, const dem::CuttingSummary& sum,
@@ -737,77 +812,21 @@ void register_dem_cut() {
 }
 
 
-/// force_map point runner "dem_cut": one constant-DOC cut per (speed, DOC, wear, rate model, seed)
-/// point on the case's relaxed specimen, loaded or generated once (on the first point) and
-/// shared read-only; each point builds its own CuttingRun, so the runner is thread-safe.
+/// force_map point runner "dem_cut": coupling::dem_point_runner with the case's [cut] as the
+/// base cut and its relaxed specimen, loaded or generated on the first point and shared
+/// read-only.
 coupling::PointRunner make_dem_cut_point_runner(const Case& c, std::string* doc) {
-  struct Shared {
-    Case c;
-    CutSetup cs;
-    CutRateChoice rate;
-    std::once_flag once;
-    std::optional<ObtainedSpecimen> spec;
-  };
-  auto sh = std::make_shared<Shared>();
-  sh->c = c;
-  sh->cs = cut_setup(c);
+  CutSetup cs = cut_setup(c);
   // The map's rate model is force_map.rate_model, decided like every cut's (refused when it
   // cannot run as named) and recorded as it ran.
-  sh->rate = dem_cut_rate_choice(c, sh->cs.dem, c.table("force_map").str("rate_model"), "force_map.rate_model");
-  if (sh->rate.elastoplastic) sh->cs.params.sim.contact.elastoplastic.enabled = true;
-  sh->cs.params.rate = sh->rate.model;
+  const CutRateChoice rate = dem_cut_rate_choice(c, cs.dem, c.table("force_map").str("rate_model"), "force_map.rate_model");
+  if (rate.elastoplastic) cs.params.sim.contact.elastoplastic.enabled = true;
+  cs.params.rate = rate.model;
   if (doc)
-    *doc = "DEM single cutter (dem_cut): constant-DOC cut of " + format_number(sh->cs.params.cut_length_m) +
-           " m, variant " + sh->cs.variant + ", back rake " + format_number(sh->cs.params.cutter.back_rake_deg) +
-           " deg, pressure " + format_number(sh->cs.params.pressure_Pa) + " Pa; rate model " + sh->rate.describe();
-  return [sh](const coupling::SweepPoint& pt) {
-    std::call_once(sh->once, [&] { sh->spec.emplace(obtain_specimen(sh->c, sh->cs.dem)); });
-    coupling::PointResult res;
-    const auto t0 = Clock::now();
-    dem::CuttingParams p = sh->cs.params;
-    p.control = dem::AxialControl::ConstantDepth;
-    p.speed = dem::CuttingSpeed::direct(pt.speed_m_s);
-    p.depth_of_cut_m = pt.doc_m;
-    p.allow_shallow_cut = true;  // the map spans shallow cuts; they carry a note
-    if (pt.wear_m > 0) p.cutter = [&] {
-        dem::CutterGeometry g = dem::CutterGeometry::dull(pt.wear_m);
-        g.diameter_m = p.cutter.diameter_m;
-        g.length_m = p.cutter.length_m;
-        g.back_rake_deg = p.cutter.back_rake_deg;
-        return g;
-      }();
-    if (!(pt.speed_m_s > 0)) {  // a DEM cut needs motion (CuttingSpeed 0 would mean "from rpm")
-      res.ft_N_m = res.fn_N_m = res.ft_se_N_m = res.fn_se_N_m = kNaN;
-      res.note = "not run: cutting speed must be > 0";
-      return res;
-    }
-    if (pt.seed != 0) {
-      p.sim.seed = pt.seed;
-      p.conveyor.tile.seed = pt.seed;
-    }
-    try {
-      dem::CuttingRun run(sh->spec->specimen, p);
-      run.run();
-      const dem::CuttingSummary s = run.summary();
-      res.ft_N_m = s.ft_N_m.mean;
-      res.fn_N_m = s.fn_N_m.mean;
-      res.ft_se_N_m = s.ft_N_m.se;
-      res.fn_se_N_m = s.fn_N_m.se;
-      res.ft_fn_corr = s.ft_fn_error_corr;
-      res.work = static_cast<double>(s.cost.particle_steps);
-      std::vector<std::string> w = s.warnings;
-      if (!s.window.usable) w.push_back("steady window not usable: " + s.window.note);
-      res.note = util::join(w, "; ");
-    } catch (const dem::ParameterError& e) {
-      res.ft_N_m = res.fn_N_m = res.ft_se_N_m = res.fn_se_N_m = kNaN;
-      res.note = std::string("refused: ") + e.what();
-    } catch (const dem::DomainError& e) {
-      res.ft_N_m = res.fn_N_m = res.ft_se_N_m = res.fn_se_N_m = kNaN;
-      res.note = std::string("failed: ") + e.what();
-    }
-    res.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
-    return res;
-  };
+    *doc = "DEM single cutter (dem_cut): constant-DOC cut of " + format_number(cs.params.cut_length_m) +
+           " m, variant " + cs.variant + ", back rake " + format_number(cs.params.cutter.back_rake_deg) +
+           " deg, pressure " + format_number(cs.params.pressure_Pa) + " Pa; rate model " + rate.describe();
+  return coupling::dem_point_runner(cs.params, [c, dem = cs.dem] { return obtain_specimen(c, dem).specimen; });
 }
 
 }  // namespace drillsim::app

@@ -52,6 +52,14 @@ struct CutterGeometry {
     g.wear_flat_m = wear_flat_m;
     return g;
   }
+  /// This cutter worn: dull(wear_m) with this diameter, length and back rake.
+  CutterGeometry worn(double wear_m) const {
+    CutterGeometry g = dull(wear_m);
+    g.diameter_m = diameter_m;
+    g.length_m = length_m;
+    g.back_rake_deg = back_rake_deg;
+    return g;
+  }
   /// Throws ParameterError (back rake out of range, chamfer larger than the cutter, wear flat
   /// longer than the profile allows, ...).
   void validate(const std::string& prefix = "cutter.") const;
