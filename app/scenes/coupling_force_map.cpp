@@ -24,7 +24,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <mutex>
 #include <sstream>
 
 namespace drillsim::app {
@@ -271,31 +270,30 @@ void write_slices(Output& out, const std::string& g, const cp::SweepAxes& a, con
   }
 }
 
-void run_force_map(const Case& c, Output& out, RunContext& ctx) {
-  const mpi::World w = mpi::world();
-  const CaseTable& t = c.table("force_map");
-  const PointRunnerFactory& f = *find_runner(t.str("runner"));
-  std::string runner_doc;
-  const cp::PointRunner runner = f.make(c, &runner_doc);
-  const cp::SweepAxes axes = sweep_axes(c);
-  const std::vector<cp::SweepPoint> pts = cp::sweep_points(axes);
-  const std::string fp = fingerprint(c, f);
-
-  // Rank 0 decides the paths and the points left; a problem there stops every rank.
-  std::string map_path, status;
+/// Rank 0's decisions, broadcast to every rank: the map path, the points left (their indices)
+/// and the results of earlier runs (rank 0 only). A problem there stops every rank.
+struct SweepPlan {
+  std::string map_path;
   Loaded loaded;
   std::vector<double> todo_idx;
+};
+
+SweepPlan plan_sweep(const Case& c, const PointRunnerFactory& f, const std::vector<cp::SweepPoint>& pts,
+                     const std::string& fp, const mpi::World& w) {
+  const CaseTable& t = c.table("force_map");
+  SweepPlan plan;
+  std::string status;
   if (w.rank == 0) {
     try {
-      map_path = map_output_path(c);
+      plan.map_path = map_output_path(c);
       check_map_output(c, f);  // again: the directory may have changed since the validation
-      const std::string dir = map_path + ".points";
+      const std::string dir = plan.map_path + ".points";
       if (t.str("restart") == "fresh") fs::remove_all(dir);
       fs::create_directories(dir);
-      loaded = read_results(dir, fp, pts, c.file());
+      plan.loaded = read_results(dir, fp, pts, c.file());
       const std::size_t cap = t.integer("max_new_points") > 0 ? static_cast<std::size_t>(t.integer("max_new_points")) : pts.size();
       for (const auto& p : pts)
-        if (!loaded.results.count(p.index) && todo_idx.size() < cap) todo_idx.push_back(static_cast<double>(p.index));
+        if (!plan.loaded.results.count(p.index) && plan.todo_idx.size() < cap) plan.todo_idx.push_back(static_cast<double>(p.index));
     } catch (const InputError& e) {
       status = std::string("I") + e.what();
     } catch (const std::exception& e) {
@@ -307,22 +305,31 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
     if (status[0] == 'I') throw InputError(status.substr(1));
     throw RunError(status.substr(1));
   }
-  mpi::bcast(map_path);
-  mpi::bcast(todo_idx);
+  mpi::bcast(plan.map_path);
+  mpi::bcast(plan.todo_idx);
+  return plan;
+}
 
-  // This rank's share.
+/// This rank's share of the points left (every size-th) and what became of them.
+struct RankShare {
   std::vector<cp::SweepPoint> mine;
-  for (std::size_t k = static_cast<std::size_t>(w.rank); k < todo_idx.size(); k += static_cast<std::size_t>(w.size))
-    mine.push_back(pts[static_cast<std::size_t>(todo_idx[k])]);
+  std::vector<std::optional<cp::PointResult>> res;  ///< per point of mine; empty: not finished
   std::string failure;
-  std::vector<std::optional<cp::PointResult>> res;
-  // Every failure on this rank is caught so that all ranks reach the gather below.
-  // Progress: rank 0 reports the whole sweep, counting the points every rank has written to
-  // its results file (read only when a line is due); the other ranks log their own share.
+};
+
+/// Runs this rank's share on its threads, each finished point appended to the rank's results
+/// file. Every failure is caught so that all ranks reach the gather. Progress: rank 0 reports the
+/// whole sweep, counting the points every rank has written to its results file (read only when
+/// a line is due); the other ranks log their own share.
+RankShare run_share(const Case& c, const SweepPlan& plan, const cp::PointRunner& runner,
+                    const std::vector<cp::SweepPoint>& pts, const std::string& fp, const mpi::World& w, RunContext& ctx) {
+  RankShare s;
+  for (std::size_t k = static_cast<std::size_t>(w.rank); k < plan.todo_idx.size(); k += static_cast<std::size_t>(w.size))
+    s.mine.push_back(pts[static_cast<std::size_t>(plan.todo_idx[k])]);
   ctx.begin(w.size > 1 && w.rank == 0 ? "force_map sweep, " + std::to_string(w.size) + " ranks" : "force_map sweep",
-            static_cast<double>(w.rank == 0 ? todo_idx.size() : mine.size()), "points");
+            static_cast<double>(w.rank == 0 ? plan.todo_idx.size() : s.mine.size()), "points");
   try {
-    ResultsFile file(map_path + ".points/rank" + std::to_string(w.rank) + ".txt", fp);
+    ResultsFile file(plan.map_path + ".points/rank" + std::to_string(w.rank) + ".txt", fp);
     cp::SweepRunOptions o;
     o.threads = ctx.threads();
     std::size_t shown = 0;
@@ -335,49 +342,47 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
       }
       ctx.update([&] {
         try {
-          const Loaded now = read_results(map_path + ".points", fp, pts, c.file());
-          return static_cast<double>(now.results.size() - std::min(now.results.size(), loaded.results.size()));
+          const Loaded now = read_results(plan.map_path + ".points", fp, pts, c.file());
+          return static_cast<double>(now.results.size() - std::min(now.results.size(), plan.loaded.results.size()));
         } catch (const std::exception&) {
           return static_cast<double>(shown);  // a file being written: this rank's count
         }
       });
     };
     o.keep_going = [](std::size_t) { return !interrupt_requested(); };
-    (void)cp::run_points(mine, runner, o, res);  // fills res as points finish, also on failure
+    (void)cp::run_points(s.mine, runner, o, s.res);  // fills res as points finish, also on failure
   } catch (const std::exception& e) {
-    failure = e.what();
+    s.failure = e.what();
   }
-  res.resize(mine.size());
+  s.res.resize(s.mine.size());
   ctx.end();
-  // Gather: [failed, (index, ft, fn, ft_se, fn_se, wall, work, corr)*].
-  std::vector<double> send{failure.empty() ? 0.0 : 1.0};
-  for (std::size_t k = 0; k < mine.size(); ++k)
-    if (res[k]) {
-      const cp::PointResult& r = *res[k];
-      send.insert(send.end(), {static_cast<double>(mine[k].index), r.ft_N_m, r.fn_N_m, r.ft_se_N_m, r.fn_se_N_m, r.wall_s, r.work, r.ft_fn_corr});
-    }
-  const auto all = mpi::gather(send);
-  const std::string g = "/force_map";
-  out.attr(g, "runner", f.name);
-  out.attr(g, "runner_doc", runner_doc);
-  out.attr(g, "fingerprint", fp);
-  out.attr_int(g, "rank", w.rank);
-  out.attr_int(g, "ranks", w.size);
-  out.summary("force_map.runner", f.name);
-  out.summary("force_map.ranks", w.size);
-  out.summary("force_map.threads", ctx.threads());
-  out.summary("force_map.points_this_rank", mine.size());
-  if (w.rank != 0) {
-    if (!failure.empty()) throw RunError("force_map (rank " + std::to_string(w.rank) + "): " + failure);
-    return;  // rank 0 merges and writes the map
-  }
+  return s;
+}
 
-  std::map<std::size_t, cp::PointResult> merged = loaded.results;
+/// Rank 0's merge of every rank's share with the earlier results. The gathered vectors are
+/// [failed, (index, ft, fn, ft_se, fn_se, wall, work, corr)*].
+struct Merged {
+  std::map<std::size_t, cp::PointResult> results;
   std::size_t ran_now = 0;
-  std::vector<int> failed_ranks;
-  for (std::size_t r = 0; r < all.size(); ++r) {
-    const auto& v = all[r];
-    if (!v.empty() && v[0] != 0.0) failed_ranks.push_back(static_cast<int>(r));
+  std::size_t failed_ranks = 0;
+};
+
+std::vector<double> pack_share(const RankShare& s) {
+  std::vector<double> send{s.failure.empty() ? 0.0 : 1.0};
+  for (std::size_t k = 0; k < s.mine.size(); ++k)
+    if (s.res[k]) {
+      const cp::PointResult& r = *s.res[k];
+      send.insert(send.end(), {static_cast<double>(s.mine[k].index), r.ft_N_m, r.fn_N_m, r.ft_se_N_m, r.fn_se_N_m, r.wall_s,
+                               r.work, r.ft_fn_corr});
+    }
+  return send;
+}
+
+Merged merge_shares(const std::vector<std::vector<double>>& all, const Loaded& loaded) {
+  Merged m;
+  m.results = loaded.results;
+  for (const auto& v : all) {
+    if (!v.empty() && v[0] != 0.0) ++m.failed_ranks;
     for (std::size_t k = 1; k + 8 <= v.size(); k += 8) {
       cp::PointResult p;
       p.ft_N_m = v[k + 1];
@@ -387,14 +392,19 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
       p.wall_s = v[k + 5];
       p.work = v[k + 6];
       p.ft_fn_corr = v[k + 7];
-      merged[static_cast<std::size_t>(v[k])] = p;
-      ++ran_now;
+      m.results[static_cast<std::size_t>(v[k])] = p;
+      ++m.ran_now;
     }
   }
-  const std::size_t n = pts.size();
+  return m;
+}
+
+/// The sweep's node values so far (NaN: not run) into the output, with the cost summary.
+void write_sweep_results(Output& out, const cp::SweepAxes& axes, std::size_t n, const Merged& m, const SweepPlan& plan) {
+  const std::string g = "/force_map";
   std::vector<double> ft(n, NAN), fn(n, NAN), fts(n, NAN), fns(n, NAN), wall(n, NAN);
   double cost = 0, se_rel = 0;
-  for (const auto& [i, r] : merged) {
+  for (const auto& [i, r] : m.results) {
     ft[i] = r.ft_N_m;
     fn[i] = r.fn_N_m;
     fts[i] = r.ft_se_N_m;
@@ -413,24 +423,20 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
   write_slices(out, g, axes, fns, "fn_se_N_m", "standard error of fn");
   out.write(g + "/point_wall_s", wall, "s", "wall time per point (index order); NaN = not run");
   out.summary("force_map.points", n);
-  out.summary("force_map.points_done", merged.size());
-  out.summary("force_map.points_from_file", loaded.results.size());
-  out.summary("force_map.points_run_now", ran_now);
-  out.summary("force_map.torn_lines_ignored", loaded.torn);
+  out.summary("force_map.points_done", m.results.size());
+  out.summary("force_map.points_from_file", plan.loaded.results.size());
+  out.summary("force_map.points_run_now", m.ran_now);
+  out.summary("force_map.torn_lines_ignored", plan.loaded.torn);
   out.summary("force_map.cost_s", cost);
-  out.summary("force_map.seconds_per_point", merged.empty() ? 0.0 : cost / static_cast<double>(merged.size()));
+  out.summary("force_map.seconds_per_point", m.results.empty() ? 0.0 : cost / static_cast<double>(m.results.size()));
   out.summary("force_map.max_relative_se", se_rel);
-  out.summary("force_map.map_file", map_path);
-  if (!failed_ranks.empty() || !failure.empty())
-    throw RunError("force_map: a point runner failed" + (failure.empty() ? std::string() : ": " + failure) +
-                   (failed_ranks.empty() ? std::string() : " (ranks with failures: " + std::to_string(failed_ranks.size()) + ")") +
-                   "; the finished points are kept in " + map_path + ".points for a restart");
-  if (merged.size() < n) {
-    out.summary_bool("force_map.complete", false);
-    // Not finished (max_new_points or Ctrl-C): the run counts as interrupted; run it again.
-    request_interrupt();
-    return;
-  }
+  out.summary("force_map.map_file", plan.map_path);
+}
+
+/// The complete map with its provenance into the map file.
+void write_complete_map(const Case& c, Output& out, const PointRunnerFactory& f, const std::string& runner_doc,
+                        const cp::SweepAxes& axes, const Merged& m, const std::string& map_path) {
+  const CaseTable& t = c.table("force_map");
   cp::Provenance prov;
   prov.case_file = c.file();
   prov.case_hash = cp::hex64(cp::fnv1a64(c.text() + "\n--set\n" + c.overrides_text()));
@@ -439,14 +445,54 @@ void run_force_map(const Case& c, Output& out, RunContext& ctx) {
   prov.runner_doc = runner_doc;
   prov.back_rake_deg = t.real("back_rake_deg") >= 0 ? t.real("back_rake_deg") : NAN;
   prov.chamfer_m = t.real("chamfer_m") >= 0 ? t.real("chamfer_m") : NAN;
-  cp::ForceMapData m = cp::assemble_map(axes, merged, prov);
+  cp::ForceMapData data = cp::assemble_map(axes, m.results, prov);
   // How the errors were estimated (docs/COUPLING.md, "Errors through the chain").
-  m.provenance.error_model = !m.has_errors() ? "none" : f.name == "analytic" ? "pseudo_noise" : "window_se";
-  if (f.name == "analytic") m.ft_fn_corr.clear();  // independent pseudo-noise
-  out.attr(g, "error_model", m.provenance.error_model);
-  out.summary("force_map.error_model", m.provenance.error_model);
-  write_map_file(map_path, m);
+  data.provenance.error_model = !data.has_errors() ? "none" : f.name == "analytic" ? "pseudo_noise" : "window_se";
+  if (f.name == "analytic") data.ft_fn_corr.clear();  // independent pseudo-noise
+  out.attr("/force_map", "error_model", data.provenance.error_model);
+  out.summary("force_map.error_model", data.provenance.error_model);
+  write_map_file(map_path, data);
   out.summary_bool("force_map.complete", true);
+}
+
+void run_force_map(const Case& c, Output& out, RunContext& ctx) {
+  const mpi::World w = mpi::world();
+  const PointRunnerFactory& f = *find_runner(c.table("force_map").str("runner"));
+  std::string runner_doc;
+  const cp::PointRunner runner = f.make(c, &runner_doc);
+  const cp::SweepAxes axes = sweep_axes(c);
+  const std::vector<cp::SweepPoint> pts = cp::sweep_points(axes);
+  const std::string fp = fingerprint(c, f);
+  const SweepPlan plan = plan_sweep(c, f, pts, fp, w);
+  const RankShare share = run_share(c, plan, runner, pts, fp, w, ctx);
+  const auto all = mpi::gather(pack_share(share));
+  const std::string g = "/force_map";
+  out.attr(g, "runner", f.name);
+  out.attr(g, "runner_doc", runner_doc);
+  out.attr(g, "fingerprint", fp);
+  out.attr_int(g, "rank", w.rank);
+  out.attr_int(g, "ranks", w.size);
+  out.summary("force_map.runner", f.name);
+  out.summary("force_map.ranks", w.size);
+  out.summary("force_map.threads", ctx.threads());
+  out.summary("force_map.points_this_rank", share.mine.size());
+  if (w.rank != 0) {
+    if (!share.failure.empty()) throw RunError("force_map (rank " + std::to_string(w.rank) + "): " + share.failure);
+    return;  // rank 0 merges and writes the map
+  }
+  const Merged m = merge_shares(all, plan.loaded);
+  write_sweep_results(out, axes, pts.size(), m, plan);
+  if (m.failed_ranks > 0 || !share.failure.empty())
+    throw RunError("force_map: a point runner failed" + (share.failure.empty() ? std::string() : ": " + share.failure) +
+                   (m.failed_ranks == 0 ? std::string() : " (ranks with failures: " + std::to_string(m.failed_ranks) + ")") +
+                   "; the finished points are kept in " + plan.map_path + ".points for a restart");
+  if (m.results.size() < pts.size()) {
+    out.summary_bool("force_map.complete", false);
+    // Not finished (max_new_points or Ctrl-C): the run counts as interrupted; run it again.
+    request_interrupt();
+    return;
+  }
+  write_complete_map(c, out, f, runner_doc, axes, m, plan.map_path);
 }
 
 }  // namespace
