@@ -389,9 +389,7 @@ void write_rate(Output& out, const std::string& q, const std::string& unit, cons
   out.write_int(g + "/n", f.linear.n, "tests in the fit");
 }
 
-void run(const Case& c, Output& out, RunContext& ctx) {
-  const Setup s = setup(c);
-  const std::vector<CaseTable>& tests = c.array(kTests);
+void write_cutter(Output& out, const Setup& s) {
   const lt::CutterGeometry& geo = s.profile->geometry();
   out.write_scalar("/cutter_test/cutter/diameter_m", geo.diameter_m, "m", "cutter diameter");
   out.write_scalar("/cutter_test/cutter/chamfer_m", geo.chamfer_width_m, "m",
@@ -400,44 +398,38 @@ void run(const Case& c, Output& out, RunContext& ctx) {
                    "chamfer angle");
   out.write_scalar("/cutter_test/cutter/back_rake_deg", geo.back_rake_rad / kDeg, "deg",
                    "back rake");
-  {
-    const int m = 201;
-    const double rr = s.profile->radius_m();
-    Eigen::VectorXd y = Eigen::VectorXd::LinSpaced(m, -rr, rr), h(m);
-    for (int i = 0; i < m; ++i) h[i] = s.profile->height(y[i]);
-    out.write("/cutter_test/cutter/outline_y_m", y, "m", "lateral offset of the lower outline");
-    out.write("/cutter_test/cutter/outline_height_m", h, "m",
-              "height of the lower outline above its lowest point");
-    Eigen::VectorXd d = Eigen::VectorXd::LinSpaced(m, 0, 0.5 * rr), a(m);
-    for (int i = 0; i < m; ++i) a[i] = s.profile->segment_area(d[i]);
-    out.write("/cutter_test/cutter/segment_depth_m", d, "m", "penetration into a flat surface");
-    out.write("/cutter_test/cutter/segment_area_m2", a, "m2", "area cut from a flat surface S(h)");
-  }
-  out.write_scalar("/cutter_test/options/cutoff_Hz", s.opt.cutoff_Hz, "Hz", "low-pass cutoff");
-  out.write_int("/cutter_test/options/filter_order", s.opt.filter_order,
-                "Butterworth order per pass");
-  out.write_int("/cutter_test/options/drop_revolutions", s.opt.drop_revolutions,
-                "revolutions dropped");
-  out.write_int("/cutter_test/options/blocks_per_revolution", s.opt.blocks_per_revolution,
-                "regression points per revolution");
-  out.write_string("/cutter_test/options/model", s.opt.through_origin ? "proportional" : "affine",
-                   "regression model");
-  out.write_scalar("/cutter_test/options/confidence", s.opt.confidence, "-", "confidence level");
+  const int m = 201;
+  const double rr = s.profile->radius_m();
+  Eigen::VectorXd y = Eigen::VectorXd::LinSpaced(m, -rr, rr), h(m);
+  for (int i = 0; i < m; ++i) h[i] = s.profile->height(y[i]);
+  out.write("/cutter_test/cutter/outline_y_m", y, "m", "lateral offset of the lower outline");
+  out.write("/cutter_test/cutter/outline_height_m", h, "m",
+            "height of the lower outline above its lowest point");
+  Eigen::VectorXd d = Eigen::VectorXd::LinSpaced(m, 0, 0.5 * rr), a(m);
+  for (int i = 0; i < m; ++i) a[i] = s.profile->segment_area(d[i]);
+  out.write("/cutter_test/cutter/segment_depth_m", d, "m", "penetration into a flat surface");
+  out.write("/cutter_test/cutter/segment_area_m2", a, "m2", "area cut from a flat surface S(h)");
+}
 
+void write_options(Output& out, const lt::AnalysisOptions& o) {
+  out.write_scalar("/cutter_test/options/cutoff_Hz", o.cutoff_Hz, "Hz", "low-pass cutoff");
+  out.write_int("/cutter_test/options/filter_order", o.filter_order, "Butterworth order per pass");
+  out.write_int("/cutter_test/options/drop_revolutions", o.drop_revolutions, "revolutions dropped");
+  out.write_int("/cutter_test/options/blocks_per_revolution", o.blocks_per_revolution,
+                "regression points per revolution");
+  out.write_string("/cutter_test/options/model", o.through_origin ? "proportional" : "affine",
+                   "regression model");
+  out.write_scalar("/cutter_test/options/confidence", o.confidence, "-", "confidence level");
+}
+
+/// Per test: its speed and the quantities whose rate sensitivity is fitted.
+struct RateTable {
   std::vector<double> rpm, rpm_nom, ds, ds_se, ds_ci, se, se_se, se_ci, ag, ag_se, ag_ci, z, z_se;
   std::vector<std::string> labels;
-  ctx.begin("cutter_test", static_cast<double>(tests.size()), "tests");
-  for (std::size_t k = 0; k < tests.size(); ++k) {
-    const CaseTable& t = tests[k];
-    const lt::Record rec = load_test(c, s, t);
-    const lt::TestResult r = lt::analyse_test(rec, *s.profile, s.opt);
-    char key[32];
-    std::snprintf(key, sizeof key, "test_%02zu", k);
-    write_test(out, std::string("/cutter_test/") + key, c, t, rec, r, s.opt);
-    summarise_test(out, std::string("cutter_test.") + key, label_of(t), t.real("rpm"), r);
-    labels.push_back(label_of(t));
+  void add(const std::string& label, double rpm_nominal, const lt::TestResult& r) {
+    labels.push_back(label);
     rpm.push_back(r.rpm_measured);
-    rpm_nom.push_back(t.real("rpm"));
+    rpm_nom.push_back(rpm_nominal);
     ds.push_back(r.drilling_strength_Pa);
     ds_se.push_back(r.drilling_strength_se_Pa);
     ds_ci.push_back(r.drilling_strength_ci_Pa);
@@ -447,43 +439,62 @@ void run(const Case& c, Output& out, RunContext& ctx) {
     ag.push_back(r.aggressiveness);
     ag_se.push_back(r.aggressiveness_se);
     ag_ci.push_back(r.aggressiveness_ci);
-    // zeta = DS / SE, the drill-string law's ds_ratio; delta-method error with Cov(DS, SE).
-    const double zz = r.drilling_strength_Pa / r.specific_energy_Pa;
-    const double rel2 = std::pow(r.drilling_strength_se_Pa / r.drilling_strength_Pa, 2) +
-                        std::pow(r.specific_energy_se_Pa / r.specific_energy_Pa, 2) -
-                        2 * r.cov_ds_se_Pa2 / (r.drilling_strength_Pa * r.specific_energy_Pa);
-    z.push_back(zz);
-    z_se.push_back(std::fabs(zz) * std::sqrt(std::max(0.0, rel2)));
+    const lt::Ratio zeta = lt::strength_ratio(r);  // the drill-string law's ds_ratio
+    z.push_back(zeta.value);
+    z_se.push_back(zeta.se);
+  }
+};
+
+/// Each test evaluated and written; Ctrl-C stops between tests.
+RateTable evaluate_tests(const Case& c, const Setup& s, Output& out, RunContext& ctx) {
+  const std::vector<CaseTable>& tests = c.array(kTests);
+  RateTable rt;
+  ctx.begin("cutter_test", static_cast<double>(tests.size()), "tests");
+  for (std::size_t k = 0; k < tests.size(); ++k) {
+    const CaseTable& t = tests[k];
+    const lt::Record rec = load_test(c, s, t);
+    const lt::TestResult r = lt::analyse_test(rec, *s.profile, s.opt);
+    char key[32];
+    std::snprintf(key, sizeof key, "test_%02zu", k);
+    write_test(out, std::string("/cutter_test/") + key, c, t, rec, r, s.opt);
+    summarise_test(out, std::string("cutter_test.") + key, label_of(t), t.real("rpm"), r);
+    rt.add(label_of(t), t.real("rpm"), r);
     if (!ctx.update(static_cast<double>(k + 1))) break;
   }
   ctx.end();
+  return rt;
+}
+
+void write_rate_table(Output& out, const RateTable& rt) {
+  const std::string g = "/cutter_test/rate";
+  out.write_strings(g + "/label", rt.labels, "test labels");
+  out.write(g + "/rpm", rt.rpm, "rev/min", "measured mean rock speed of each test");
+  out.write(g + "/rpm_nominal", rt.rpm_nom, "rev/min", "nominal rock speed of each test");
+  out.write(g + "/drilling_strength_Pa", rt.ds, "Pa", "DS of each test");
+  out.write(g + "/drilling_strength_ci_Pa", rt.ds_ci, "Pa", "CI half-width of DS");
+  out.write(g + "/specific_energy_Pa", rt.se, "Pa", "SE of each test");
+  out.write(g + "/specific_energy_ci_Pa", rt.se_ci, "Pa", "CI half-width of SE");
+  out.write(g + "/aggressiveness", rt.ag, "-", "aggressiveness SE / DS of each test");
+  out.write(g + "/aggressiveness_ci", rt.ag_ci, "-", "CI half-width of the aggressiveness");
+  out.write(g + "/zeta", rt.z, "-", "DS / SE of each test (bit_rock.ds_ratio)");
+  out.write(g + "/zeta_se", rt.z_se, "-", "standard error of DS / SE");
+  out.write_int(g + "/tests", static_cast<long>(rt.rpm.size()), "tests evaluated");
+  out.summary("cutter_test.tests", rt.rpm.size());
+}
+
+/// The rate fits of DS, SE, aggressiveness and zeta, and the values for the drill-string
+/// bit-rock law (bit_rock table): SE as a weighted mean over the tests, zeta = DS / SE at the
+/// reference speed and its relative slope beta.
+void write_rate_fits(Output& out, const Setup& s, const RateTable& rt) {
   const auto vec = [](const std::vector<double>& v) {
     return Eigen::VectorXd(
         Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
   };
-  const std::string g = "/cutter_test/rate";
-  out.write_strings(g + "/label", labels, "test labels");
-  out.write(g + "/rpm", rpm, "rev/min", "measured mean rock speed of each test");
-  out.write(g + "/rpm_nominal", rpm_nom, "rev/min", "nominal rock speed of each test");
-  out.write(g + "/drilling_strength_Pa", ds, "Pa", "DS of each test");
-  out.write(g + "/drilling_strength_ci_Pa", ds_ci, "Pa", "CI half-width of DS");
-  out.write(g + "/specific_energy_Pa", se, "Pa", "SE of each test");
-  out.write(g + "/specific_energy_ci_Pa", se_ci, "Pa", "CI half-width of SE");
-  out.write(g + "/aggressiveness", ag, "-", "aggressiveness SE / DS of each test");
-  out.write(g + "/aggressiveness_ci", ag_ci, "-", "CI half-width of the aggressiveness");
-  out.write(g + "/zeta", z, "-", "DS / SE of each test (bit_rock.ds_ratio)");
-  out.write(g + "/zeta_se", z_se, "-", "standard error of DS / SE");
-  out.write_int(g + "/tests", static_cast<long>(rpm.size()), "tests evaluated");
-  out.summary("cutter_test.tests", rpm.size());
-  if (rpm.size() < 2) {
-    out.summary("cutter_test.rate.note", "rate sensitivity needs at least 2 tests");
-    return;
-  }
   const double conf = s.opt.confidence, ref = s.reference_rpm;
-  const lt::RateFit fds = lt::fit_rate(vec(rpm), vec(ds), vec(ds_se), ref, conf);
-  const lt::RateFit fse = lt::fit_rate(vec(rpm), vec(se), vec(se_se), ref, conf);
-  const lt::RateFit fag = lt::fit_rate(vec(rpm), vec(ag), vec(ag_se), ref, conf);
-  const lt::RateFit fz = lt::fit_rate(vec(rpm), vec(z), vec(z_se), ref, conf);
+  const lt::RateFit fds = lt::fit_rate(vec(rt.rpm), vec(rt.ds), vec(rt.ds_se), ref, conf);
+  const lt::RateFit fse = lt::fit_rate(vec(rt.rpm), vec(rt.se), vec(rt.se_se), ref, conf);
+  const lt::RateFit fag = lt::fit_rate(vec(rt.rpm), vec(rt.ag), vec(rt.ag_se), ref, conf);
+  const lt::RateFit fz = lt::fit_rate(vec(rt.rpm), vec(rt.z), vec(rt.z_se), ref, conf);
   write_rate(out, "drilling_strength", "Pa", fds);
   write_rate(out, "specific_energy", "Pa", fse);
   write_rate(out, "aggressiveness", "-", fag);
@@ -501,20 +512,25 @@ void run(const Case& c, Output& out, RunContext& ctx) {
   out.summary(k + "aggressiveness_per_rpm_ci", fag.linear_slope_ci);
   out.summary(k + "aggressiveness_per_ln_rpm", fag.log.slope);
   out.summary(k + "aggressiveness_per_ln_rpm_ci", fag.log_slope_ci);
-  // Values for the drill-string bit-rock law (bit_rock table): SE as a weighted mean over the
-  // tests, zeta = DS / SE at the reference speed and its relative slope beta.
-  double sw = 0, swx = 0;
-  for (std::size_t i = 0; i < se.size(); ++i) {
-    const double w = std::isfinite(se_se[i]) && se_se[i] > 0 ? 1.0 / (se_se[i] * se_se[i]) : 1.0;
-    sw += w;
-    swx += w * se[i];
-  }
   const std::string cal = "cutter_test.calibration.";
   out.summary(cal + "reference_rpm", ref);
-  out.summary(cal + "specific_energy_Pa", swx / sw);
+  out.summary(cal + "specific_energy_Pa", lt::weighted_mean(rt.se, rt.se_se));
   out.summary(cal + "ds_ratio", fz.value_ref);
   out.summary(cal + "ds_ratio_se", fz.value_ref_se);
   out.summary(cal + "rate_sensitivity", fz.relative_slope);
+}
+
+void run(const Case& c, Output& out, RunContext& ctx) {
+  const Setup s = setup(c);
+  write_cutter(out, s);
+  write_options(out, s.opt);
+  const RateTable rt = evaluate_tests(c, s, out, ctx);
+  write_rate_table(out, rt);
+  if (rt.rpm.size() < 2) {
+    out.summary("cutter_test.rate.note", "rate sensitivity needs at least 2 tests");
+    return;
+  }
+  write_rate_fits(out, s, rt);
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 // The lab-test library (app/labtest): cutter geometry against closed forms and a brute-force
 // shadow, the zero-phase filter, noise statistics, the regression and its confidence intervals
-// (coverage over many synthetic tests), record reading.
+// (coverage over many synthetic tests), record reading, the DS / SE ratio and the weighted mean.
 #include "drillsim/labtest/analysis.hpp"
 
 #include "../support/labtest_synth.hpp"
@@ -340,3 +340,27 @@ TEST_CASE("cutter_test regression: affine model and the rate fit", "[labtest]") 
   CHECK(lt::fit_rate(rpm, dl, se, 60.0, 0.95).log.slope == Approx(20e6).epsilon(1e-9));
 }
 
+
+TEST_CASE("cutter_test zeta: DS / SE with the delta-method error of correlated slopes", "[labtest]") {
+  lt::TestResult r;
+  r.drilling_strength_Pa = 150e6;
+  r.drilling_strength_se_Pa = 3e6;  // 2 %
+  r.specific_energy_Pa = 100e6;
+  r.specific_energy_se_Pa = 1.5e6;  // 1.5 %
+  r.cov_ds_se_Pa2 = 0.0;
+  lt::Ratio z = lt::strength_ratio(r);
+  CHECK(z.value == Approx(1.5).epsilon(1e-15));
+  CHECK(z.se == Approx(1.5 * 0.025).epsilon(1e-12));  // sqrt(0.02^2 + 0.015^2) = 2.5 %
+  // Fully correlated errors of equal relative size cancel in the ratio.
+  r.specific_energy_se_Pa = 2e6;
+  r.cov_ds_se_Pa2 = 3e6 * 2e6;
+  z = lt::strength_ratio(r);
+  CHECK(z.se == Approx(0.0).margin(1e-6));  // uncorrelated it would be 1.5 x 2.8 % = 0.042
+}
+
+TEST_CASE("cutter_test calibration: the inverse-variance weighted mean", "[labtest]") {
+  CHECK(lt::weighted_mean({1.0, 3.0}, {1.0, 1.0}) == Approx(2.0).epsilon(1e-15));
+  CHECK(lt::weighted_mean({1.0, 3.0}, {1.0, 2.0}) == Approx((1.0 + 3.0 / 4) / 1.25).epsilon(1e-15));
+  // A test without a usable error weighs 1.
+  CHECK(lt::weighted_mean({1.0, 3.0}, {1.0, std::nan("")}) == Approx(2.0).epsilon(1e-15));
+}

@@ -200,4 +200,24 @@ RateFit fit_rate(const Eigen::VectorXd& rpm, const Eigen::VectorXd& value,
   return f;
 }
 
+Ratio strength_ratio(const TestResult& r) {
+  Ratio z;
+  z.value = r.drilling_strength_Pa / r.specific_energy_Pa;
+  const double rel2 = std::pow(r.drilling_strength_se_Pa / r.drilling_strength_Pa, 2) +
+                      std::pow(r.specific_energy_se_Pa / r.specific_energy_Pa, 2) -
+                      2 * r.cov_ds_se_Pa2 / (r.drilling_strength_Pa * r.specific_energy_Pa);
+  z.se = std::fabs(z.value) * std::sqrt(std::max(0.0, rel2));
+  return z;
+}
+
+double weighted_mean(const std::vector<double>& value, const std::vector<double>& se) {
+  double sw = 0, swx = 0;
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    const double w = std::isfinite(se[i]) && se[i] > 0 ? 1.0 / (se[i] * se[i]) : 1.0;
+    sw += w;
+    swx += w * value[i];
+  }
+  return swx / sw;
+}
+
 }  // namespace drillsim::labtest

@@ -107,4 +107,16 @@ struct RateFit {
 RateFit fit_rate(const Eigen::VectorXd& rpm, const Eigen::VectorXd& value,
                  const Eigen::VectorXd& se, double reference_rpm, double confidence);
 
+/// zeta = DS / SE of one test (the drill-string law's ds_ratio) with its delta-method standard
+/// error from the two slopes' errors and their covariance:
+/// (se_zeta / zeta)^2 = (se_DS / DS)^2 + (se_SE / SE)^2 - 2 Cov(DS, SE) / (DS SE).
+struct Ratio {
+  double value = kNaN, se = kNaN;
+};
+Ratio strength_ratio(const TestResult& r);
+
+/// Inverse-variance weighted mean of values with standard errors (weight 1 where an error is
+/// not positive and finite): SE of the bit-rock law over the tests.
+double weighted_mean(const std::vector<double>& value, const std::vector<double>& se);
+
 }  // namespace drillsim::labtest
