@@ -16,6 +16,7 @@
 #include "drillsim/coupling/worker_pool.hpp"
 #include "drillsim/coupling/operating_point.hpp"
 #include "drillsim/coupling/synthetic.hpp"
+#include "drillsim/coupling/window_stats.hpp"
 #include "drillsim/drillstring/stability.hpp"
 
 #include <chrono>
@@ -148,101 +149,87 @@ void validate_resolution(const Case& c) {
   (void)study_bit(c);
 }
 
-void run_resolution(const Case& c, Output& out, RunContext& ctx) {
+/// The study: the exact law through the bit, the [stability] window, the boundary WOB values.
+struct Study {
+  cp::SyntheticRateLaw exact;
+  cp::BitDesign bit;
+  cp::MapLawOptions lo;
+  Eigen::VectorXd rpm, wob, bwob;
+  double tol = 0;
+  int threads = 1;
+};
+
+Study study(const Case& c, int threads) {
   const CaseTable& t = c.table("map_resolution");
   const CaseTable& st = c.table("stability");
-  const cp::SyntheticRateLaw exact(runner_params(c));
-  const cp::BitDesign bit = study_bit(c);
-  cp::MapLawOptions lo;
-  lo.regularisation_rad_s = c.table("bit_rock").str("stick") == "event" ? 0.0 : c.table("bit_rock").real("regularisation_rad_s");
-  const Eigen::VectorXd rpm = Eigen::VectorXd::LinSpaced(st.integer("rpm_count"), st.real("rpm_min"), st.real("rpm_max"));
-  const Eigen::VectorXd wob = Eigen::VectorXd::LinSpaced(st.integer("wob_count"), st.real("wob_min_N"), st.real("wob_max_N"));
-  const Eigen::VectorXd bwob =
-      Eigen::VectorXd::LinSpaced(t.integer("boundary_wob_count"), st.real("wob_min_N"), st.real("wob_max_N"));
-  const double tol = t.real("boundary_tol_rpm");
-  const int threads = ctx.threads();
-  const auto ns = t.list("speed_counts"), nd = t.list("doc_counts");
-  ctx.begin("map_resolution", static_cast<double>(ns.size() + 1), "laws");
-  const LawResult ref =
-      analyse(c, std::make_shared<cp::MapBitLaw>(std::make_shared<cp::SyntheticRateLaw>(exact), bit, lo, "exact"), rpm, wob,
-              bwob, tol, threads);
-  ctx.update(1);
-  const double smax = ref.slope.cwiseAbs().maxCoeff();
-  const std::vector<std::string> cols{"speed_nodes", "doc_nodes", "points", "slope_max_rel_err", "slope_rms_rel_err",
-                                      "boundary_max_err_rpm", "boundary_mean_err_rpm", "growth_max_err_1_s", "growth_max_rel_err",
-                                      "build_s", "analysis_s"};
-  Eigen::MatrixXd table(static_cast<long>(ns.size()), static_cast<long>(cols.size()));
-  long done_rows = 0;
-  std::vector<std::string> failures;
-  for (std::size_t k = 0; k < ns.size() && !interrupt_requested(); ++k) {
-    const auto t0 = std::chrono::steady_clock::now();
-    cp::SweepAxes ax;
-    ax.speed_m_s = axis(t.real("speed_min_m_s"), t.real("speed_max_m_s"), static_cast<long>(ns[k]), false);
-    ax.doc_m = axis(t.real("doc_min_m"), t.real("doc_max_m"), static_cast<long>(nd[k]), t.str("doc_spacing") == "geometric");
-    ax.wear_m = t.list("wear_m");
-    std::map<std::size_t, cp::PointResult> res;
-    for (const auto& p : cp::sweep_points(ax)) res[p.index] = exact.run(p);
-    const auto map = std::make_shared<cp::ForceMap>(cp::assemble_map(ax, res, {}), map_options(c, "resolution map"));
-    const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    LawResult R;
-    try {
-      R = analyse(c, std::make_shared<cp::MapBitLaw>(map, bit, lo, "map"), rpm, wob, bwob, tol, threads);
-    } catch (const std::invalid_argument& e) {
-      // A map too coarse to carry the window (e.g. WOB(d) not monotone): a row of NaN errors.
-      failures.push_back(std::to_string(static_cast<long>(ns[k])) + " x " + std::to_string(static_cast<long>(nd[k])) +
-                         ": " + e.what());
-      const double row[] = {ns[k], nd[k], static_cast<double>(res.size())};
-      for (std::size_t j = 0; j < cols.size(); ++j) table(static_cast<long>(k), static_cast<long>(j)) = j < 3 ? row[j] : NAN;
-      ++done_rows;
-      ctx.update(static_cast<double>(k + 2));
-      continue;
-    }
-    const Eigen::MatrixXd de = R.slope - ref.slope;
-    double bmax = 0, bsum = 0;
-    long bn = 0;
-    bool matched = true;
-    for (std::size_t b = 0; b < ref.crossings.size(); ++b) {
-      if (R.crossings[b].size() != ref.crossings[b].size()) {
-        matched = false;
-        continue;
-      }
-      for (std::size_t q = 0; q < ref.crossings[b].size(); ++q) {
-        const double e = std::abs(R.crossings[b][q] - ref.crossings[b][q]);
-        bmax = std::max(bmax, e);
-        bsum += e;
-        ++bn;
-      }
-    }
-    const double row[] = {ns[k], nd[k], static_cast<double>(res.size()), de.cwiseAbs().maxCoeff() / smax,
-                          std::sqrt(de.squaredNorm() / static_cast<double>(de.size())) / smax,
-                          matched ? bmax : std::numeric_limits<double>::infinity(), bn ? bsum / static_cast<double>(bn) : 0.0,
-                          (R.growth - ref.growth).cwiseAbs().maxCoeff(),
-                          (R.growth - ref.growth).cwiseAbs().maxCoeff() / ref.growth.cwiseAbs().maxCoeff(), build_s, R.wall_s};
-    for (std::size_t j = 0; j < cols.size(); ++j) table(static_cast<long>(k), static_cast<long>(j)) = row[j];
-    ++done_rows;
-    ctx.update(static_cast<double>(k + 2));
+  Study s{cp::SyntheticRateLaw(runner_params(c)), study_bit(c), {}, {}, {}, {}, t.real("boundary_tol_rpm"), threads};
+  s.lo.regularisation_rad_s = c.table("bit_rock").str("stick") == "event" ? 0.0 : c.table("bit_rock").real("regularisation_rad_s");
+  s.rpm = Eigen::VectorXd::LinSpaced(st.integer("rpm_count"), st.real("rpm_min"), st.real("rpm_max"));
+  s.wob = Eigen::VectorXd::LinSpaced(st.integer("wob_count"), st.real("wob_min_N"), st.real("wob_max_N"));
+  s.bwob = Eigen::VectorXd::LinSpaced(t.integer("boundary_wob_count"), st.real("wob_min_N"), st.real("wob_max_N"));
+  return s;
+}
+
+const std::vector<std::string> kResolutionColumns{
+    "speed_nodes", "doc_nodes", "points", "slope_max_rel_err", "slope_rms_rel_err", "boundary_max_err_rpm",
+    "boundary_mean_err_rpm", "growth_max_err_1_s", "growth_max_rel_err", "build_s", "analysis_s"};
+
+/// One map resolution (speed x depth nodes) against the exact law: its row of the table (NaN
+/// errors, and the reason in *failure, when the map cannot carry the window, e.g. WOB(d) not
+/// monotone).
+std::vector<double> resolution_row(const Case& c, const Study& s, const LawResult& ref, long n_speed, long n_doc,
+                                   std::string* failure) {
+  const CaseTable& t = c.table("map_resolution");
+  const auto t0 = std::chrono::steady_clock::now();
+  cp::SweepAxes ax;
+  ax.speed_m_s = axis(t.real("speed_min_m_s"), t.real("speed_max_m_s"), n_speed, false);
+  ax.doc_m = axis(t.real("doc_min_m"), t.real("doc_max_m"), n_doc, t.str("doc_spacing") == "geometric");
+  ax.wear_m = t.list("wear_m");
+  std::map<std::size_t, cp::PointResult> res;
+  for (const auto& p : cp::sweep_points(ax)) res[p.index] = s.exact.run(p);
+  const auto map = std::make_shared<cp::ForceMap>(cp::assemble_map(ax, res, {}), map_options(c, "resolution map"));
+  const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double points = static_cast<double>(res.size());
+  LawResult R;
+  try {
+    R = analyse(c, std::make_shared<cp::MapBitLaw>(map, s.bit, s.lo, "map"), s.rpm, s.wob, s.bwob, s.tol, s.threads);
+  } catch (const std::invalid_argument& e) {
+    *failure = std::to_string(n_speed) + " x " + std::to_string(n_doc) + ": " + e.what();
+    std::vector<double> row(kResolutionColumns.size(), NAN);
+    row[0] = static_cast<double>(n_speed), row[1] = static_cast<double>(n_doc), row[2] = points;
+    return row;
   }
-  ctx.end();
+  const double smax = ref.slope.cwiseAbs().maxCoeff();
+  const Eigen::MatrixXd de = R.slope - ref.slope;
+  const cp::BoundaryError be = cp::boundary_error(R.crossings, ref.crossings);
+  return {static_cast<double>(n_speed), static_cast<double>(n_doc), points, de.cwiseAbs().maxCoeff() / smax,
+          std::sqrt(de.squaredNorm() / static_cast<double>(de.size())) / smax, be.max_rpm, be.mean_rpm,
+          (R.growth - ref.growth).cwiseAbs().maxCoeff(),
+          (R.growth - ref.growth).cwiseAbs().maxCoeff() / ref.growth.cwiseAbs().maxCoeff(), build_s, R.wall_s};
+}
+
+void write_resolution(Output& out, const Study& s, const LawResult& ref, const Eigen::MatrixXd& table,
+                      const std::vector<std::string>& failures) {
   const std::string g = "/map_resolution";
-  out.write(g + "/table", Eigen::MatrixXd(table.topRows(done_rows)), "-", "one row per map resolution; columns in 'columns'");
-  out.write_strings(g + "/columns", cols, "column names of /map_resolution/table (units in the names)");
-  out.write(g + "/rpm", rpm, "rev/min", "window speeds");
-  out.write(g + "/wob_N", wob, "N", "window WOB values");
-  out.write(g + "/boundary_wob_N", bwob, "N", "WOB values of the boundary search");
+  out.write(g + "/table", table, "-", "one row per map resolution; columns in 'columns'");
+  out.write_strings(g + "/columns", kResolutionColumns, "column names of /map_resolution/table (units in the names)");
+  out.write(g + "/rpm", s.rpm, "rev/min", "window speeds");
+  out.write(g + "/wob_N", s.wob, "N", "window WOB values");
+  out.write(g + "/boundary_wob_N", s.bwob, "N", "WOB values of the boundary search");
   out.write(g + "/exact/slope_N_m_s", ref.slope, "N m s/rad", "torque slope of the exact law (wob x rpm)");
   out.write(g + "/exact/max_growth_rate_1_s", ref.growth, "1/s", "growth rate of the exact law (wob x rpm)");
   std::vector<double> bc;
   for (const auto& v : ref.crossings) bc.push_back(v.empty() ? std::nan("") : v.front());
   out.write(g + "/exact/boundary_rpm", bc, "rev/min", "first sign change of the growth rate per boundary WOB (NaN: none)");
-  out.attr(g, "law", exact.describe());
-  out.summary("map_resolution.maps", done_rows);
+  out.attr(g, "law", s.exact.describe());
+  out.summary("map_resolution.maps", table.rows());
   out.summary("map_resolution.maps_failed", failures.size());
   if (!failures.empty()) {
     out.write_strings(g + "/failures", failures, "maps that could not carry the window, with the reason");
     out.summary("map_resolution.first_failure", failures.front());
   }
-  out.summary("map_resolution.exact_slope_max_N_m_s", smax);
-  for (long k = 0; k < done_rows; ++k) {
+  out.summary("map_resolution.exact_slope_max_N_m_s", ref.slope.cwiseAbs().maxCoeff());
+  for (long k = 0; k < table.rows(); ++k) {
     const std::string key = "map_resolution.map_" + std::to_string(static_cast<long>(table(k, 0))) + "x" +
                             std::to_string(static_cast<long>(table(k, 1))) + ".";
     out.summary(key + "slope_max_rel_err", table(k, 3));
@@ -250,6 +237,30 @@ void run_resolution(const Case& c, Output& out, RunContext& ctx) {
     out.summary(key + "growth_max_err_1_s", table(k, 7));
     out.summary(key + "growth_max_rel_err", table(k, 8));
   }
+}
+
+void run_resolution(const Case& c, Output& out, RunContext& ctx) {
+  const CaseTable& t = c.table("map_resolution");
+  const Study s = study(c, ctx.threads());
+  const auto ns = t.list("speed_counts"), nd = t.list("doc_counts");
+  ctx.begin("map_resolution", static_cast<double>(ns.size() + 1), "laws");
+  const LawResult ref =
+      analyse(c, std::make_shared<cp::MapBitLaw>(std::make_shared<cp::SyntheticRateLaw>(s.exact), s.bit, s.lo, "exact"),
+              s.rpm, s.wob, s.bwob, s.tol, s.threads);
+  ctx.update(1);
+  Eigen::MatrixXd table(static_cast<long>(ns.size()), static_cast<long>(kResolutionColumns.size()));
+  long done_rows = 0;
+  std::vector<std::string> failures;
+  for (std::size_t k = 0; k < ns.size() && !interrupt_requested(); ++k) {
+    std::string failure;
+    const std::vector<double> row = resolution_row(c, s, ref, static_cast<long>(ns[k]), static_cast<long>(nd[k]), &failure);
+    if (!failure.empty()) failures.push_back(failure);
+    for (std::size_t j = 0; j < row.size(); ++j) table(static_cast<long>(k), static_cast<long>(j)) = row[j];
+    ++done_rows;
+    ctx.update(static_cast<double>(k + 2));
+  }
+  ctx.end();
+  write_resolution(out, s, ref, Eigen::MatrixXd(table.topRows(done_rows)), failures);
 }
 
 }  // namespace

@@ -50,6 +50,28 @@ std::vector<double> variance_shares(const Sensitivity& s, const std::vector<doub
   return share;
 }
 
+BoundaryError boundary_error(const std::vector<std::vector<double>>& crossings,
+                             const std::vector<std::vector<double>>& reference) {
+  BoundaryError e;
+  double sum = 0;
+  long n = 0;
+  for (std::size_t b = 0; b < reference.size(); ++b) {
+    if (crossings[b].size() != reference[b].size()) {
+      e.matched = false;
+      continue;
+    }
+    for (std::size_t q = 0; q < reference[b].size(); ++q) {
+      const double d = std::abs(crossings[b][q] - reference[b][q]);
+      e.max_rpm = std::max(e.max_rpm, d);
+      sum += d;
+      ++n;
+    }
+  }
+  e.mean_rpm = n ? sum / static_cast<double>(n) : 0.0;
+  if (!e.matched) e.max_rpm = std::numeric_limits<double>::infinity();
+  return e;
+}
+
 WindowDraws window_draws(const std::vector<WindowUnderErrors>& bits, const Eigen::MatrixXd& weights, int draws,
                          std::uint64_t seed) {
   const std::size_t nb = bits.size();

@@ -97,3 +97,16 @@ TEST_CASE("window draws: stable areas and slopes sample the map's normal errors"
   CHECK(window_draws({a}, w, 50, 7).stable_area[0] == window_draws({a}, w, 50, 7).stable_area[0]);
   CHECK(window_draws({a}, w, 50, 7).point_slope[0] != window_draws({a}, w, 50, 8).point_slope[0]);
 }
+
+TEST_CASE("boundary error: largest and mean shift of matched crossings, +inf when unmatched", "[window]") {
+  const std::vector<std::vector<double>> ref{{60.0, 120.0}, {80.0}, {}};
+  BoundaryError e = boundary_error({{61.0, 118.5}, {80.5}, {}}, ref);
+  CHECK(e.matched);
+  CHECK(e.max_rpm == 1.5);
+  CHECK(e.mean_rpm == Approx(3.0 / 3.0).epsilon(1e-15));
+  e = boundary_error({{61.0, 118.5}, {}, {}}, ref);  // the second WOB lost its crossing
+  CHECK_FALSE(e.matched);
+  CHECK(std::isinf(e.max_rpm));
+  CHECK(e.mean_rpm == Approx(2.5 / 2.0).epsilon(1e-15));
+  CHECK(boundary_error({{}, {}, {}}, {{}, {}, {}}).mean_rpm == 0.0);
+}

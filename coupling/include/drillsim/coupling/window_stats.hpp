@@ -1,7 +1,7 @@
 #pragma once
 // Statistics over an operating window (a WOB x RPM grid, rows WOB, columns RPM): trapezoidal
 // area weights, the stable area, empirical quantiles, the share of a quantity's variance from
-// each force-map node, and the stable area and torque slope of several bits under joint draws
+// each force-map node, the error of stability-boundary speeds, and the stable area and torque slope of several bits under joint draws
 // of their force maps' errors (docs/COUPLING.md §9).
 #include "drillsim/coupling/uncertainty.hpp"
 
@@ -26,6 +26,17 @@ double quantile(std::vector<double> v, double q);
 /// Share of var(q) = variance(s, rho) from each map node k alone (its own Ft, Fn and their
 /// correlation); all 0 when the variance is 0. The shares sum to 1.
 std::vector<double> variance_shares(const Sensitivity& s, const std::vector<double>& rho);
+
+/// Distance of stability-boundary speeds from reference ones (per WOB value, the speeds where
+/// the growth rate changes sign along RPM, ascending): the largest and the mean |difference|
+/// over the WOB values with as many crossings in both [rpm]. max_rpm is +inf when some WOB
+/// value has a different number of crossings (matched false); mean_rpm 0 without any.
+struct BoundaryError {
+  double max_rpm = 0.0, mean_rpm = 0.0;
+  bool matched = true;
+};
+BoundaryError boundary_error(const std::vector<std::vector<double>>& crossings,
+                             const std::vector<std::vector<double>>& reference);
 
 /// One bit's window for the comparison under errors.
 struct WindowUnderErrors {
