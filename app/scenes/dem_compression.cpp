@@ -242,6 +242,63 @@ void put_test_summary(Output& out, const std::string& k, const TestResult& r, do
   out.summary(k + ".wall_time_s", r.wall_s);
 }
 
+/// dem_ucs: the single test's curve metrics and stop.
+void summarize_ucs(Output& out, const std::string& S, const TestResult& u, const dem::PlatenLoading& L) {
+  out.summary(S + "ucs_Pa", u.lab.metrics.peak_q_Pa);
+  out.summary(S + "peak_strain", u.lab.metrics.peak_strain);
+  out.summary(S + "youngs_modulus_secant_Pa", u.lab.metrics.secant_modulus_Pa);
+  out.summary(S + "youngs_modulus_tangent_Pa", u.lab.metrics.tangent_modulus_Pa);
+  out.summary(S + "poisson_ratio", u.lab.metrics.poisson_ratio);
+  out.summary(S + "max_kinetic_ratio", u.lab.max_kinetic_ratio);
+  out.summary_bool(S + "quasi_static", u.lab.max_kinetic_ratio <= L.max_kinetic_ratio);
+  out.summary(S + "broken_tension", u.lab.broken_tension);
+  out.summary(S + "broken_shear", u.lab.broken_shear);
+  out.summary(S + "stop_reason", u.lab.stop);
+  out.summary_bool(S + "peak_reached", u.lab.peak_reached);
+}
+
+/// dem_biaxial: headline numbers from the least confined test (the UCS when σ3 = 0 is in the
+/// list), then each test's.
+void summarize_confined(Output& out, const std::string& S, const std::vector<TestResult>& tests, const dem::PlatenLoading& L) {
+  const auto lo = std::min_element(tests.begin(), tests.end(),
+                                   [](const TestResult& a, const TestResult& b) { return a.lab.sigma3_Pa < b.lab.sigma3_Pa; });
+  if (lo->lab.sigma3_Pa == 0.0) out.summary(S + "ucs_Pa", lo->lab.metrics.peak_q_Pa);
+  out.summary(S + "youngs_modulus_secant_Pa", lo->lab.metrics.secant_modulus_Pa);
+  out.summary(S + "youngs_modulus_tangent_Pa", lo->lab.metrics.tangent_modulus_Pa);
+  out.summary(S + "poisson_ratio", lo->lab.metrics.poisson_ratio);
+  double ke = 0.0;
+  for (const auto& t : tests) ke = std::max(ke, t.lab.max_kinetic_ratio);
+  out.summary(S + "max_kinetic_ratio", ke);
+  out.summary_bool(S + "quasi_static", ke <= L.max_kinetic_ratio);
+  for (std::size_t k = 0; k < tests.size(); ++k) put_test_summary(out, S + "test_" + std::to_string(k), tests[k], L.max_kinetic_ratio);
+}
+
+/// dem_biaxial: the Mohr-Coulomb line through the peaks of the tests that reached theirs
+/// (dem::fit_mohr_coulomb).
+void write_mohr_coulomb(Output& out, const std::string& S, const std::vector<TestResult>& tests) {
+  std::vector<double> s3, s1;
+  for (const auto& t : tests)
+    if (t.lab.peak_reached) s3.push_back(t.lab.sigma3_Pa), s1.push_back(t.lab.metrics.peak_q_Pa + t.lab.sigma3_Pa);
+  const dem::MohrCoulombFit f = dem::fit_mohr_coulomb(s3, s1);
+  const std::string m = "/dem_biaxial/mohr_coulomb/";
+  out.write(m + "sigma3_Pa", s3, "Pa", "confining pressure of each test that reached its peak");
+  out.write(m + "sigma1_peak_Pa", s1, "Pa", "peak axial stress of each test that reached its peak");
+  out.write_scalar(m + "intercept_Pa", f.valid ? f.intercept_Pa : kNaN, "Pa", "a in sigma1 = a + b sigma3 (the fitted UCS)");
+  out.write_scalar(m + "slope", f.valid ? f.slope : kNaN, "-", "b = (1 + sin phi)/(1 - sin phi)");
+  out.write_scalar(m + "cohesion_Pa", f.valid ? f.cohesion_Pa : kNaN, "Pa", "c = a / (2 sqrt(b))");
+  out.write_scalar(m + "friction_angle_deg", f.valid ? f.friction_angle_deg : kNaN, "deg", "phi = asin((b - 1)/(b + 1))");
+  out.write_scalar(m + "residual_rms_Pa", f.valid ? f.residual_rms_Pa : kNaN, "Pa", "RMS of the sigma1 residuals");
+  out.write_int(m + "points", static_cast<long>(s3.size()), "tests in the fit");
+  if (f.valid) {
+    out.summary(S + "cohesion_Pa", f.cohesion_Pa);
+    out.summary(S + "friction_angle_deg", f.friction_angle_deg);
+    out.summary(S + "mohr_coulomb_intercept_Pa", f.intercept_Pa);
+    out.summary(S + "mohr_coulomb_residual_rms_Pa", f.residual_rms_Pa);
+  } else {
+    out.summary(S + "mohr_coulomb", s3.size() < 2 ? "needs >= 2 tests that reached their peak" : "no friction (slope <= 1)");
+  }
+}
+
 void run_compression(const Case& c, Output& out, RunContext& ctx, const std::string& scene, std::vector<double> pressures) {
   DemSetup s = dem_setup(c);
   s.use_run_threads(ctx.threads(), ctx.threads_given());
@@ -257,8 +314,6 @@ void run_compression(const Case& c, Output& out, RunContext& ctx, const std::str
     if (tests.back().lab.interrupted) break;
   }
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
-  double psteps = 0, steps = 0;
-  for (const auto& t : tests) psteps += t.lab.particle_steps, steps += static_cast<double>(t.lab.steps);
   const std::string S = scene + ".";
   out.summary(S + "particles", spec.specimen.size());
   out.summary(S + "bonds", spec.specimen.bonds.size());
@@ -266,65 +321,16 @@ void run_compression(const Case& c, Output& out, RunContext& ctx, const std::str
   out.summary(S + "specimen_width_m", s.specimen.width_m);
   out.summary(S + "specimen_height_m", s.specimen.height_m);
   put_setup_summary(out, scene, spec, s, L);
-  if (!tests.empty()) {
-    const TestResult& u = tests.front();
-    if (scene == "dem_ucs") {
-      out.summary(S + "ucs_Pa", u.lab.metrics.peak_q_Pa);
-      out.summary(S + "peak_strain", u.lab.metrics.peak_strain);
-      out.summary(S + "youngs_modulus_secant_Pa", u.lab.metrics.secant_modulus_Pa);
-      out.summary(S + "youngs_modulus_tangent_Pa", u.lab.metrics.tangent_modulus_Pa);
-      out.summary(S + "poisson_ratio", u.lab.metrics.poisson_ratio);
-      out.summary(S + "max_kinetic_ratio", u.lab.max_kinetic_ratio);
-      out.summary_bool(S + "quasi_static", u.lab.max_kinetic_ratio <= L.max_kinetic_ratio);
-      out.summary(S + "broken_tension", u.lab.broken_tension);
-      out.summary(S + "broken_shear", u.lab.broken_shear);
-      out.summary(S + "stop_reason", u.lab.stop);
-      out.summary_bool(S + "peak_reached", u.lab.peak_reached);
-    } else {
-      // Headline numbers from the least confined test (the UCS when σ3 = 0 is in the list).
-      const auto lo = std::min_element(tests.begin(), tests.end(),
-                                       [](const TestResult& a, const TestResult& b) { return a.lab.sigma3_Pa < b.lab.sigma3_Pa; });
-      if (lo->lab.sigma3_Pa == 0.0) out.summary(S + "ucs_Pa", lo->lab.metrics.peak_q_Pa);
-      out.summary(S + "youngs_modulus_secant_Pa", lo->lab.metrics.secant_modulus_Pa);
-      out.summary(S + "youngs_modulus_tangent_Pa", lo->lab.metrics.tangent_modulus_Pa);
-      out.summary(S + "poisson_ratio", lo->lab.metrics.poisson_ratio);
-      double ke = 0.0;
-      for (const auto& t : tests) ke = std::max(ke, t.lab.max_kinetic_ratio);
-      out.summary(S + "max_kinetic_ratio", ke);
-      out.summary_bool(S + "quasi_static", ke <= L.max_kinetic_ratio);
-      for (std::size_t k = 0; k < tests.size(); ++k) put_test_summary(out, S + "test_" + std::to_string(k), tests[k], L.max_kinetic_ratio);
-    }
-  }
-  if (scene == "dem_biaxial") {
-    std::vector<double> s3, s1;
-    for (const auto& t : tests)
-      if (t.lab.peak_reached) s3.push_back(t.lab.sigma3_Pa), s1.push_back(t.lab.metrics.peak_q_Pa + t.lab.sigma3_Pa);
-    const dem::MohrCoulombFit f = dem::fit_mohr_coulomb(s3, s1);
-    const std::string m = "/dem_biaxial/mohr_coulomb/";
-    out.write(m + "sigma3_Pa", s3, "Pa", "confining pressure of each test that reached its peak");
-    out.write(m + "sigma1_peak_Pa", s1, "Pa", "peak axial stress of each test that reached its peak");
-    out.write_scalar(m + "intercept_Pa", f.valid ? f.intercept_Pa : kNaN, "Pa", "a in sigma1 = a + b sigma3 (the fitted UCS)");
-    out.write_scalar(m + "slope", f.valid ? f.slope : kNaN, "-", "b = (1 + sin phi)/(1 - sin phi)");
-    out.write_scalar(m + "cohesion_Pa", f.valid ? f.cohesion_Pa : kNaN, "Pa", "c = a / (2 sqrt(b))");
-    out.write_scalar(m + "friction_angle_deg", f.valid ? f.friction_angle_deg : kNaN, "deg", "phi = asin((b - 1)/(b + 1))");
-    out.write_scalar(m + "residual_rms_Pa", f.valid ? f.residual_rms_Pa : kNaN, "Pa", "RMS of the sigma1 residuals");
-    out.write_int(m + "points", static_cast<long>(s3.size()), "tests in the fit");
-    if (f.valid) {
-      out.summary(S + "cohesion_Pa", f.cohesion_Pa);
-      out.summary(S + "friction_angle_deg", f.friction_angle_deg);
-      out.summary(S + "mohr_coulomb_intercept_Pa", f.intercept_Pa);
-      out.summary(S + "mohr_coulomb_residual_rms_Pa", f.residual_rms_Pa);
-    } else {
-      out.summary(S + "mohr_coulomb", s3.size() < 2 ? "needs >= 2 tests that reached their peak" : "no friction (slope <= 1)");
-    }
-  }
+  if (!tests.empty() && scene == "dem_ucs") summarize_ucs(out, S, tests.front(), L);
+  if (!tests.empty() && scene != "dem_ucs") summarize_confined(out, S, tests, L);
+  if (scene == "dem_biaxial") write_mohr_coulomb(out, S, tests);
+  double psteps = 0, steps = 0, test_wall = 0;
+  for (const auto& t : tests) psteps += t.lab.particle_steps, steps += static_cast<double>(t.lab.steps), test_wall += t.wall_s;
   out.summary(S + "tests", tests.size());
   out.summary(S + "steps", steps);
   out.summary(S + "particle_steps", psteps);
   out.summary(S + "wall_time_s", wall);
   out.summary(S + "specimen_generation_wall_s", spec.source == "generated" ? spec.info.generation_wall_s : 0.0);
-  double test_wall = 0;
-  for (const auto& t : tests) test_wall += t.wall_s;
   out.summary(S + "particle_steps_per_s", psteps / std::max(test_wall, 1e-9));
   put_threads_summary(out, S, s, snaps ? &*snaps : nullptr);
 }
