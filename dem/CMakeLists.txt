@@ -18,7 +18,8 @@ set(DEM_SOURCES
   src/removal.cpp
   src/simulation.cpp
   src/specimen.cpp
-  src/state.cpp)
+  src/state.cpp
+  src/step_estimate.cpp)
 drillsim_add_library(dem ${DEM_SOURCES})
 find_package(Threads REQUIRED)
 # OpenMP parallelises the per-contact and per-particle loops; the reduction order is fixed, so

@@ -55,6 +55,7 @@ set(TEST_DEM
   dem/test_rolling_substeps.cpp
   dem/test_state.cpp
   dem/test_steady_domain.cpp
+  dem/test_step_estimate.cpp
   dem/test_bonds.cpp)
 drillsim_test_executable(test_dem dem SOURCES ${TEST_DEM} LIBS drillsim::dem)
 

@@ -7,6 +7,7 @@
 #include "dem_specimen.hpp"
 #include "drillsim/app/described.hpp"
 #include "drillsim/app/run.hpp"
+#include "drillsim/dem/step_estimate.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -222,20 +223,9 @@ CaseTable rock_table(const Case& c) {
   return merged;
 }
 
-DemSetup dem_setup(const Case& c) {
-  CaseTable rk = rock_table(c), sp = c.table("specimen"), dm = c.table("dem");
-  DemSetup s;
-  s.file = c.file();
-  s.fidelity = dm.str("fidelity");
-  const FidelityPreset fp = fidelity_preset(s.fidelity);
-  preset(rk, "radius_m", described_default(specimen_desc(), "radius_m") * fp.radius_scale);
-  preset(rk, "radius_spread_m", described_default(specimen_desc(), "radius_spread_m") * fp.radius_scale);
-  preset(sp, "width_m", fp.width_m);
-  preset(sp, "height_m", fp.height_m);
-  preset(dm, "time_step_factor", fp.time_step_factor);
-
-  // Contact model: every field from its descriptor.
-  dem::ContactModel& m = s.model;
+namespace {
+/// Contact model of [rock]: every field from its descriptor.
+void read_contact_model(CaseTable& rk, dem::ContactModel& m) {
   fill(rk, dem::LinearContactParams::descriptor(), m.linear);
   fill(rk, dem::ElastoplasticParams::descriptor(), m.elastoplastic);
   fill(rk, dem::RollingParams::descriptor(), m.rolling);
@@ -245,9 +235,12 @@ DemSetup dem_setup(const Case& c) {
             "alpha_f is normal cut at +-3 sd and every draw must be > 0");
   fill(rk, dem::DampingParams::descriptor(), m.damping);
   fill(rk, dem::BondParams::descriptor(), m.bond);
+}
 
-  // Rate dependency (seed §3.4): the model evaluates only the slope of its own strategy.
+/// Rate dependency (seed §3.4): the model evaluates only the slope of its own strategy.
+void read_rate_model(CaseTable& rk, DemSetup& s) {
   using RM = dem::RateModel;
+  const dem::ContactModel& m = s.model;
   fill(rk, dem::CuttingRateModel::descriptor(), s.rate);
   s.rate.yield_overlap_ref_m = m.elastoplastic.yield_overlap_m;
   if (s.rate.kind == RM::YieldOverlap && !m.elastoplastic.enabled)
@@ -260,54 +253,62 @@ DemSetup dem_setup(const Case& c) {
     rk.fail("rate_yield_overlap_slope_s", "!= 0 [s] with rate_model = \"D\"",
             "a zero slope is rate-independent under the name D (or set rate_model = \"none\")");
   s.rate_speed_m_s = rk.real("rate_speed_m_s") < 0 ? s.rate.reference_speed_m_s : rk.real("rate_speed_m_s");
+}
 
-  // Specimen (generating parameters): the grains from [rock], the box and packing from [specimen].
-  dem::SpecimenParams& g = s.specimen;
-  fill(rk, specimen_desc(), g);
-  fill(sp, specimen_desc(), g);
-  s.specimen_file = sp.str("file");
-  s.cache_dir = specimen_cache_dir(c);
-  s.reuse = sp.boolean("reuse");
-
-  // Numerics.
+/// Numerics of [dem] (the contact model and the specimen's seed and threads with them).
+void read_numerics(const CaseTable& dm, DemSetup& s) {
   dem::SimulationParams& n = s.sim;
-  n.contact = m;
+  n.contact = s.model;
   fill(dm, dem::SimulationParams::descriptor(), n);
-  g.threads = n.threads;
+  s.specimen.threads = n.threads;
   s.threads_given = dm.given("threads");
-  n.seed = g.seed;
+  n.seed = s.specimen.seed;
   n.track_energy = false;  // kinetic and elastic energy are state functions; no dissipation account needed
   s.snapshot_every = dm.integer("snapshot_every_steps");
   s.snapshot_bonds = dm.boolean("snapshot_bonds");
+}
 
+/// The engine's checks, and a given time step against the critical step of the smallest grain
+/// (dem::smallest_grain_critical_step: the run's own check can then only be less strict).
+void validate_dem(const Case& c, const CaseTable& dm, DemSetup& s) {
   try {
-    m.validate();
-    g.validate("specimen.");
-    n.validate();
+    s.model.validate();
+    s.specimen.validate("specimen.");
+    s.sim.validate();
     s.rate.validate();
     (void)lab_rate_factors(s);
-    // Critical step of the smallest particle the distribution allows (2 % below it: the
-    // generator's stress installation scales radii by < 1 %), bonded, against a platen-like
-    // wall: the run's own check can then only be less strict than this one.
-    dem::SimulationParams probe = n;
-    probe.time_step_s = 0.0;
-    dem::Simulation sim(probe);
-    const double r = 0.98 * g.radius_m.min_value();
-    sim.add_particle(0.0, 0.0, r, g.density_kg_m3);
-    sim.add_particle(2.0 * r, 0.0, r, g.density_kg_m3);
-    if (m.bond.enabled) sim.add_bond(0, 1, m.bond.tensile_strength_Pa.mean, m.bond.shear_strength_Pa.mean);
-    dem::LineWall w;
-    w.py_m = -2.0 * r;
-    w.law.modulus_Pa = m.linear.modulus_Pa;
-    sim.add_wall(w);
-    s.critical_step_s = sim.critical_time_step();
-    if (n.time_step_s > s.critical_step_s)
+    s.critical_step_s = dem::smallest_grain_critical_step(s.sim, s.specimen);
+    if (s.sim.time_step_s > s.critical_step_s)
       dm.fail("time_step_s", "<= the critical time step " + format_number(s.critical_step_s) + " [s]",
               "min sqrt(m/k) of the smallest particle with its stiffest contact, bond and rolling spring; "
               "0 uses time_step_factor");
   } catch (const dem::ParameterError& e) {
     throw_input_error(c, e);
   }
+}
+}  // namespace
+
+DemSetup dem_setup(const Case& c) {
+  CaseTable rk = rock_table(c), sp = c.table("specimen"), dm = c.table("dem");
+  DemSetup s;
+  s.file = c.file();
+  s.fidelity = dm.str("fidelity");
+  const FidelityPreset fp = fidelity_preset(s.fidelity);
+  preset(rk, "radius_m", described_default(specimen_desc(), "radius_m") * fp.radius_scale);
+  preset(rk, "radius_spread_m", described_default(specimen_desc(), "radius_spread_m") * fp.radius_scale);
+  preset(sp, "width_m", fp.width_m);
+  preset(sp, "height_m", fp.height_m);
+  preset(dm, "time_step_factor", fp.time_step_factor);
+  read_contact_model(rk, s.model);
+  read_rate_model(rk, s);
+  // Specimen (generating parameters): the grains from [rock], the box and packing from [specimen].
+  fill(rk, specimen_desc(), s.specimen);
+  fill(sp, specimen_desc(), s.specimen);
+  s.specimen_file = sp.str("file");
+  s.cache_dir = specimen_cache_dir(c);
+  s.reuse = sp.boolean("reuse");
+  read_numerics(dm, s);
+  validate_dem(c, dm, s);
   check_specimen_source(c, s);
   return s;
 }
