@@ -256,11 +256,8 @@ void write_noise(Output& out, const std::string& g, const lt::ChannelNoise& n) {
   out.write_int(g + "/tone", n.tone.tone ? 1 : 0, "1: peak_to_floor_dB > threshold_dB");
 }
 
-void write_test(Output& out, const std::string& g, const Case& c, const CaseTable& t,
-                const lt::Record& rec, const lt::TestResult& r, const lt::AnalysisOptions& o) {
-  out.attr(g, "label", label_of(t));
-  out.attr(g, "file", record_path(c, t));
-  out.attr(g, "rock", t.str("rock"));
+/// One test's signals and its regression points (block means).
+void write_test_series(Output& out, const std::string& g, const lt::Record& rec, const lt::TestResult& r) {
   const std::string s = g + "/series";
   out.write(s + "/time_s", rec.time_s, "s", "time");
   out.write(s + "/revolution", r.revolution, "rev", "rock revolutions since the first contact");
@@ -286,6 +283,10 @@ void write_test(Output& out, const std::string& g, const Case& c, const CaseTabl
   out.write(b + "/fr_N", r.blocks.fr_N, "N", "block mean smoothed radial force");
   out.write(b + "/samples", Eigen::VectorXd(r.blocks.samples.cast<double>()), "-",
             "samples per block");
+}
+
+/// One test's regression: DS, SE, aggressiveness with their errors and intervals.
+void write_test_fit(Output& out, const std::string& g, const lt::TestResult& r, const lt::AnalysisOptions& o) {
   const std::string f = g + "/fit";
   out.write_scalar(f + "/drilling_strength_Pa", r.drilling_strength_Pa, "Pa",
                    "DS: slope of Fn on the area of cut");
@@ -315,6 +316,15 @@ void write_test(Output& out, const std::string& g, const Case& c, const CaseTabl
   out.write_int(f + "/dof", r.fn_fit.dof, "residual degrees of freedom of the fits");
   out.write_scalar(f + "/t_factor", r.t_factor, "-", "Student-t factor of the intervals");
   out.write_scalar(f + "/confidence", o.confidence, "-", "confidence level of the intervals");
+}
+
+void write_test(Output& out, const std::string& g, const Case& c, const CaseTable& t,
+                const lt::Record& rec, const lt::TestResult& r, const lt::AnalysisOptions& o) {
+  out.attr(g, "label", label_of(t));
+  out.attr(g, "file", record_path(c, t));
+  out.attr(g, "rock", t.str("rock"));
+  write_test_series(out, g, rec, r);
+  write_test_fit(out, g, r, o);
   for (const lt::ChannelNoise& n : r.noise) write_noise(out, g + "/noise/" + n.name, n);
   out.write_scalar(g + "/rpm_nominal", t.real("rpm"), "rev/min", "nominal rock speed (case)");
   out.write_scalar(g + "/rpm_measured", r.rpm_measured, "rev/min",
