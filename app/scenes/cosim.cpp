@@ -248,85 +248,92 @@ dem::CuttingParams dem_cutter_params(const CutSetup& cs, const cp::LiveGroup& g,
   return p;
 }
 
-void run_cosim(const Case& c, Output& out, RunContext& ctx) {
-  const auto t_all = Clock::now();
-  const ds::DrillStringSystem sys = make_system(c);
-  const cp::MapBitLaw& law = map_law_of(c, sys);
-  const CaseTable& t = c.table("cosim");
-  const int K = live_count(c, law);
-  const std::vector<cp::LiveGroup> groups = cp::live_groups(law, K);
-  SceneWarnings warn("cosim");
-  const Eigen::VectorXd y0 = start_state(c, sys);
-  const bool dem_cutters = t.str("cutter") == "dem";
-  const double d0 = start_doc(sys, y0);
-  const double w0 = sys.node_omega(y0.data(), sys.nodes() - 1);
-  const double eps = law.options().regularisation_rad_s;
-  double Wtot = 0;
-  for (const auto& g : groups) Wtot += g.wob_weight_m;
-  for (const auto& g : groups)
+/// What the coupled run starts from: the map law's live groups (with a warning for a group
+/// standing for cutters of different wear), the start state, its depth per revolution and bit
+/// speed, the regularisation and the groups' total WOB weight.
+struct CosimStart {
+  std::vector<cp::LiveGroup> groups;
+  Eigen::VectorXd y0;
+  double d0 = 0, w0 = 0, eps = 0, wob_weight = 0;
+  bool dem_cutters = false;
+};
+
+CosimStart cosim_start(const Case& c, const ds::DrillStringSystem& sys, const cp::MapBitLaw& law, SceneWarnings& warn) {
+  CosimStart s;
+  s.groups = cp::live_groups(law, live_count(c, law));
+  s.y0 = start_state(c, sys);
+  s.dem_cutters = c.table("cosim").str("cutter") == "dem";
+  s.d0 = start_doc(sys, s.y0);
+  s.w0 = sys.node_omega(s.y0.data(), sys.nodes() - 1);
+  s.eps = law.options().regularisation_rad_s;
+  for (const auto& g : s.groups) s.wob_weight += g.wob_weight_m;
+  for (const auto& g : s.groups)
     if (g.mixed_wear)
       warn.add("live cutter at r = " + format_number(g.radius_m) + " m stands for cutters of different wear flats; it cuts with their "
                "torque-weighted mean " + format_number(g.wear_m) + " m");
-  // MPI: live cutter k runs on rank k mod ranks, rank 0 integrates the string and writes
-  // everything (cosim_mpi.hpp).
-  const mpi::World world = mpi::world();
-  // A checkpoint to continue from (rank 0 decides, verified again: OUT may have changed since
-  // the validation), shared with the other ranks: 'F' fresh, 'R' + payload, 'A' rank 0 stopped.
-  const std::string ck_path = checkpoint_path(c);
-  const std::string fp = cosim_fingerprint(c);
+  return s;
+}
+
+InputError restore_error(const Case& c, const std::string& ck_path, const std::exception& e) {
+  return InputError(ck_path + ": does not fit this case (" + std::string(e.what()) + "): " + checkpoint_hint(c));
+}
+
+/// A checkpoint to continue from: rank 0 decides (verified again: OUT may have changed since
+/// the validation) and shares it with the other ranks: 'F' fresh, 'R' + payload, 'A' rank 0
+/// stopped.
+std::optional<cp::CoSimulation::Checkpoint> agreed_checkpoint(const Case& c, const std::string& ck_path, std::size_t groups,
+                                                              const mpi::World& world) {
   std::optional<cp::CoSimulation::Checkpoint> resume;
   std::string shared = "F";
-  if (world.rank == 0) {
-    try {
-      if (const std::optional<CheckpointFile> f = existing_checkpoint(c)) {
-        try {
-          resume = decode(f->payload);
-        } catch (const dem::StateError& e) {
-          throw InputError(ck_path + ": does not read back (" + e.what() + "): " + checkpoint_hint(c));
-        }
-        if (resume->cutters.size() != groups.size())
-          throw InputError(ck_path + ": holds " + std::to_string(resume->cutters.size()) + " live cutters, the case " +
-                           std::to_string(groups.size()) + ": " + checkpoint_hint(c));
-        if (world.size > 1) shared = "R" + f->payload;
-      } else if (t.str("restart") == "fresh") {
-        std::error_code ec;
-        std::filesystem::remove(ck_path, ec);  // an older checkpoint must not outlive this run's start
-      }
-    } catch (...) {
-      shared = "A";
-      mpi::bcast(shared);
-      throw;
-    }
-    mpi::bcast(shared);
-  } else {
+  if (world.rank != 0) {
     mpi::bcast(shared);
     if (shared[0] == 'A') throw RunError("cosim: rank 0 stopped before the set-up");
     if (shared[0] == 'R') resume = decode(shared.substr(1));
-    shared.clear();
+    return resume;
   }
-  auto restore_error = [&](const std::exception& e) {
-    return InputError(ck_path + ": does not fit this case (" + std::string(e.what()) + "): " + checkpoint_hint(c));
-  };
-  // Set-up: the cutters at the start kinematics, or as the checkpoint left them. Rank 0 makes
-  // the stand-ins of the other ranks' cutters first, so that any failure releases them all.
-  std::vector<std::unique_ptr<cp::LiveCutter>> cutters(groups.size());
-  auto mine = [&](std::size_t k) { return cosim_rank_of(k, world.size) == world.rank; };
-  if (world.rank == 0)
-    for (std::size_t k = 0; k < groups.size(); ++k)
-      if (!mine(k)) cutters[k] = remote_cutter(cosim_rank_of(k, world.size), k);
-  ctx.begin(resume ? "cosim: restoring the checkpoint" : "cosim: set-up", 0.0, "");
-  std::string setup_error;
   try {
-    if (dem_cutters) {
+    if (const std::optional<CheckpointFile> f = existing_checkpoint(c)) {
+      try {
+        resume = decode(f->payload);
+      } catch (const dem::StateError& e) {
+        throw InputError(ck_path + ": does not read back (" + e.what() + "): " + checkpoint_hint(c));
+      }
+      if (resume->cutters.size() != groups)
+        throw InputError(ck_path + ": holds " + std::to_string(resume->cutters.size()) + " live cutters, the case " +
+                         std::to_string(groups) + ": " + checkpoint_hint(c));
+      if (world.size > 1) shared = "R" + f->payload;
+    } else if (c.table("cosim").str("restart") == "fresh") {
+      std::error_code ec;
+      std::filesystem::remove(ck_path, ec);  // an older checkpoint must not outlive this run's start
+    }
+  } catch (...) {
+    shared = "A";
+    mpi::bcast(shared);
+    throw;
+  }
+  mpi::bcast(shared);
+  return resume;
+}
+
+/// This rank's cutters at the start kinematics, or as the checkpoint left them (the other
+/// ranks' slots stay as they are). A failure on rank 0 throws; on another rank it is returned,
+/// to be reported to rank 0.
+std::string make_local_cutters(const Case& c, const ds::DrillStringSystem& sys, const CosimStart& st,
+                               const std::optional<cp::CoSimulation::Checkpoint>& resume, const std::string& ck_path,
+                               const mpi::World& world, std::vector<std::unique_ptr<cp::LiveCutter>>& cutters) {
+  auto mine = [&](std::size_t k) { return cosim_rank_of(k, world.size) == world.rank; };
+  const auto& groups = st.groups;
+  try {
+    if (st.dem_cutters) {
       CutSetup cs = dem_cut_setup(c);
       std::optional<ObtainedSpecimen> spec;
       for (std::size_t k = 0; k < groups.size(); ++k) {
         if (!mine(k)) continue;
         cp::CutterCommand cmd;
-        cmd.speed_m_s = groups[k].radius_m * std::sqrt(w0 * w0 + eps * eps);
+        cmd.speed_m_s = groups[k].radius_m * std::sqrt(st.w0 * st.w0 + st.eps * st.eps);
         cmd.force_control = !sys.has_axial();
-        cmd.depth_end_m = cmd.force_control ? d0 : groups[k].share * d0;
-        cmd.target_fn_N_m = cmd.force_control ? sys.params().axial.wob_N / Wtot : 0.0;
+        cmd.depth_end_m = cmd.force_control ? st.d0 : groups[k].share * st.d0;
+        cmd.target_fn_N_m = cmd.force_control ? sys.params().axial.wob_N / st.wob_weight : 0.0;
         const dem::CuttingParams p = dem_cutter_params(cs, groups[k], k, cmd);
         if (!resume) {
           if (!spec) spec = obtain_specimen(c, cs.dem);
@@ -337,7 +344,7 @@ void run_cosim(const Case& c, Output& out, RunContext& ctx) {
         try {
           cutters[k] = cp::DemCutter::restore(p, is);
         } catch (const dem::StateError& e) {
-          throw restore_error(e);
+          throw restore_error(c, ck_path, e);
         }
       }
     } else {
@@ -345,38 +352,40 @@ void run_cosim(const Case& c, Output& out, RunContext& ctx) {
       for (std::size_t k = 0; k < groups.size(); ++k) {
         if (!mine(k)) continue;
         const cp::LiveGroup& g = groups[k];
-        cutters[k] = std::make_unique<cp::AnalyticCutter>(model, g.wear_m, g.share * d0);
+        cutters[k] = std::make_unique<cp::AnalyticCutter>(model, g.wear_m, g.share * st.d0);
         if (!resume) continue;
         std::istringstream is(resume->cutters[k]);
         try {
           cutters[k]->load_state(is);
         } catch (const dem::StateError& e) {
-          throw restore_error(e);
+          throw restore_error(c, ck_path, e);
         }
       }
     }
   } catch (const std::exception& e) {
     if (world.rank == 0) throw;
-    setup_error = e.what();
+    return e.what();
   }
-  if (world.rank > 0) {
-    // This rank runs its cutters for rank 0 until rank 0 releases them; it writes nothing.
-    std::vector<std::pair<std::size_t, std::unique_ptr<cp::LiveCutter>>> own;
-    for (std::size_t k = 0; k < groups.size(); ++k)
-      if (mine(k)) own.emplace_back(k, std::move(cutters[k]));
-    ctx.end();
-    resume.reset();
-    const std::string failed = serve_cutters(own, setup_error);
-    out.summary("cosim.rank_cutters", static_cast<long>(own.size()));
-    if (!setup_error.empty()) throw RunError("cosim: " + setup_error);
-    if (!failed.empty()) throw RunError("cosim: a live cutter of this rank failed: " + failed);
-    return;
-  }
-  for (auto& x : cutters)
-    if (x->remote()) await_remote_setup(*x);
-  ctx.end();
-  const double setup_wall = std::chrono::duration<double>(Clock::now() - t_all).count();
-  // The coupling interval: a whole number of DEM steps.
+  return "";
+}
+
+/// A rank other than 0 runs its cutters for rank 0 until rank 0 releases them; it writes nothing.
+void serve_rank(Output& out, const std::vector<cp::LiveGroup>& groups, std::vector<std::unique_ptr<cp::LiveCutter>>& cutters,
+                const mpi::World& world, const std::string& setup_error) {
+  std::vector<std::pair<std::size_t, std::unique_ptr<cp::LiveCutter>>> own;
+  for (std::size_t k = 0; k < groups.size(); ++k)
+    if (cosim_rank_of(k, world.size) == world.rank) own.emplace_back(k, std::move(cutters[k]));
+  const std::string failed = serve_cutters(own, setup_error);
+  out.summary("cosim.rank_cutters", static_cast<long>(own.size()));
+  if (!setup_error.empty()) throw RunError("cosim: " + setup_error);
+  if (!failed.empty()) throw RunError("cosim: a live cutter of this rank failed: " + failed);
+}
+
+/// The co-simulation's options; the coupling interval a whole number of the cutters' DEM steps.
+cp::CosimOptions cosim_options(const Case& c, const ds::DrillStringSystem& sys,
+                               const std::vector<std::unique_ptr<cp::LiveCutter>>& cutters, double eps, int threads,
+                               SceneWarnings& warn) {
+  const CaseTable& t = c.table("cosim");
   const double h_req = t.real("coupling_interval_s");
   double dt = 0;
   for (const auto& x : cutters) dt = std::max(dt, x->time_step_s());
@@ -389,73 +398,49 @@ void run_cosim(const Case& c, Output& out, RunContext& ctx) {
   o.duration_s = t.real("duration_s");
   o.scheme = t.str("scheme") == "extrapolate" ? cp::CouplingScheme::Extrapolate : cp::CouplingScheme::Hold;
   o.regularisation_rad_s = eps;
-  o.threads = std::max(1, ctx.threads());
+  o.threads = std::max(1, threads);
   o.integrator = integrator_options(c, sys);
-  cp::CoSimulation cs(sys, groups, std::move(cutters), o, y0);
+  return o;
+}
 
-  const std::vector<std::string> cols{"t_s", "omega_top_rad_s", "omega_bit_rad_s", "omega_bit_mean_rad_s", "tob_applied_N_m",
-                                      "wob_applied_N", "tob_cutters_N_m", "wob_cutters_N", "doc_m", "top_torque_N_m",
-                                      "v_bit_m_s", "work_string_J", "work_cutters_J"};
-  const std::vector<std::string> units{"s", "rad/s", "rad/s", "rad/s", "N m", "N", "N m", "N", "m", "N m", "m/s", "J", "J"};
-  SeriesWriter ser = out.series("/cosim/series", cols, units,
-                                "per coupling interval (values at its end; applied loads and cutter loads are interval means; "
-                                "work cumulative)");
-  std::string failure;
-  bool interrupted = false;
-  const auto t_warm = Clock::now();
-  long resumed_at = 0;
-  double resumed_t = 0;
-  if (resume) {
-    try {
-      cs.resume(resume->master);
-    } catch (const dem::StateError& e) {
-      throw restore_error(e);
-    } catch (const std::invalid_argument& e) {
-      throw restore_error(e);
-    }
-    resumed_at = cs.intervals_done();
-    resumed_t = cs.time_s();
-    resume.reset();  // the cutters hold their states now
-  } else {
-    ctx.begin("cosim: warm-up", 0.0, "");
-    try {
-      cs.start(dem_cutters ? t.real("warmup_m") : 0.0);
-    } catch (const cp::CutterFailure& e) {
-      failure = e.what();
-    }
-    ctx.end();
-  }
-  // Checkpoints: every N intervals, after checkpoint_wall_s of wall time, at the end and when
-  // interrupted (not after a failure: the last good one stays).
-  const long ck_every = t.integer("checkpoint_every_intervals");
-  const double ck_wall = t.real("checkpoint_wall_s");
-  long ck_written = 0;
-  double ck_bytes = 0, ck_wall_total = 0;
-  auto ck_last = Clock::now();
-  std::string ck_error;
-  auto write_ck = [&] {
+/// Checkpoints of the run (not after a failure: the last good one stays); a write that fails
+/// is warned about once and the run goes on.
+struct Checkpointer {
+  std::string path, fingerprint;
+  long written = 0;
+  double bytes = 0, wall_s = 0;
+  Clock::time_point last = Clock::now();
+  std::string error;
+
+  void write(const cp::CoSimulation& cs, SceneWarnings& warn) {
     const auto t0 = Clock::now();
     CheckpointFile f;
     f.kind = kCheckpointKind;
-    f.fingerprint = fp;
+    f.fingerprint = fingerprint;
     char prog[160];
     std::snprintf(prog, sizeof prog, "%ld of %ld intervals, t = %.9g s", cs.intervals_done(), cs.intervals_total(), cs.time_s());
     f.progress = prog;
     f.payload = encode(cs.checkpoint());
-    const std::string err = write_checkpoint(ck_path, f);
+    const std::string err = write_checkpoint(path, f);
     if (!err.empty()) {
-      if (ck_error.empty()) warn.add("checkpoint not written (the run goes on; an earlier checkpoint is kept): " + err);
-      ck_error = err;
+      if (error.empty()) warn.add("checkpoint not written (the run goes on; an earlier checkpoint is kept): " + err);
+      error = err;
     } else {
-      ++ck_written;
-      ck_bytes = static_cast<double>(f.payload.size());
+      ++written;
+      bytes = static_cast<double>(f.payload.size());
     }
-    ck_last = Clock::now();
-    ck_wall_total += std::chrono::duration<double>(ck_last - t0).count();
-  };
-  const double warm_wall = std::chrono::duration<double>(Clock::now() - t_warm).count();
-  const auto t_run = Clock::now();
-  ctx.begin("cosim", o.duration_s, "s simulated");
+    last = Clock::now();
+    wall_s += std::chrono::duration<double>(last - t0).count();
+  }
+};
+
+/// The intervals to the end (or Ctrl-C, or a failure), each appended to /cosim/series with the
+/// cumulative work; checkpoints every N intervals and after checkpoint_wall_s of wall time.
+void run_intervals(const Case& c, cp::CoSimulation& cs, SeriesWriter& ser, Checkpointer& ck, SceneWarnings& warn,
+                   RunContext& ctx, std::string& failure) {
+  const CaseTable& t = c.table("cosim");
+  const long ck_every = t.integer("checkpoint_every_intervals");
+  const double ck_wall = t.real("checkpoint_wall_s");
   double ws = 0, wc = 0;
   std::size_t written = 0;
   auto append_new = [&] {
@@ -475,13 +460,10 @@ void run_cosim(const Case& c, Output& out, RunContext& ctx) {
         cs.step();
         append_new();
         if (written % 50 == 0) ser.flush();
-        if (!ctx.update(cs.time_s())) {
-          interrupted = true;
-          break;
-        }
+        if (!ctx.update(cs.time_s())) break;  // the run context marks the run interrupted
         if ((ck_every > 0 && cs.intervals_done() % ck_every == 0) ||
-            (ck_wall > 0 && std::chrono::duration<double>(Clock::now() - ck_last).count() >= ck_wall))
-          write_ck();
+            (ck_wall > 0 && std::chrono::duration<double>(Clock::now() - ck.last).count() >= ck_wall))
+          ck.write(cs, warn);
       }
     } catch (const cp::CutterFailure& e) {
       failure = e.what();
@@ -491,11 +473,11 @@ void run_cosim(const Case& c, Output& out, RunContext& ctx) {
   }
   append_new();
   ser.flush();
-  ctx.end();
-  const double run_wall = std::chrono::duration<double>(Clock::now() - t_run).count();
-  if (failure.empty()) write_ck();  // complete or interrupted: the state after the last interval
+}
 
-  // Per cutter, per interval.
+/// Per live cutter and interval: speed, forces, their in-interval spread and depth; the
+/// groups; returns the first cutter's DEM steps (0 for analytic cutters).
+long write_cosim_cutters(Output& out, const cp::CoSimulation& cs, const std::vector<cp::LiveGroup>& groups, bool dem_cutters) {
   const std::size_t n = cs.records().size();
   const std::size_t nk = groups.size();
   Eigen::MatrixXd sp(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(nk));
@@ -541,40 +523,53 @@ void run_cosim(const Case& c, Output& out, RunContext& ctx) {
   std::vector<std::string> desc;
   for (const auto& x : cs.cutters()) desc.push_back(x->describe());
   out.write_strings(G + "describe", desc, "what each live cutter is");
+  return dem_steps;
+}
 
+/// Where the run's wall time went, and where it started (a resumed run did the intervals
+/// before its checkpoint earlier).
+struct CosimCost {
+  double setup_wall_s = 0, warmup_wall_s = 0, run_wall_s = 0, resumed_t_s = 0;
+  long resumed_at = 0;
+};
+
+void summarize_cosim(const Case& c, Output& out, const cp::CoSimulation& cs, const cp::CosimOptions& o, long dem_steps,
+                     std::size_t live, const CosimCost& cost, const Checkpointer& ck, int ranks) {
   const double sim_s = cs.time_s();
   const double erel = cs.energy_balance_rel_error();
-  out.write_scalar("/cosim/coupling_interval_s", h, "s", "coupling interval (whole DEM steps)");
-  out.write_scalar("/cosim/coupling_interval_requested_s", h_req, "s", "cosim.coupling_interval_s as given");
+  out.write_scalar("/cosim/coupling_interval_s", o.interval_s, "s", "coupling interval (whole DEM steps)");
+  out.write_scalar("/cosim/coupling_interval_requested_s", c.table("cosim").real("coupling_interval_s"), "s",
+                   "cosim.coupling_interval_s as given");
   out.write_string("/cosim/scheme", cp::to_string(o.scheme), "hold (order 1) or extrapolate (order 2)");
   out.write_scalar("/cosim/energy/work_string_J", cs.work_string_J(), "J", "work of the applied TOB and WOB on the bit");
   out.write_scalar("/cosim/energy/work_cutters_J", cs.work_cutters_J(), "J", "work of the cutter forces in their domains, scaled");
   out.write_scalar("/cosim/energy/balance_rel_error", erel, "-", "|work_cutters - work_string| / |work_string|");
-  out.summary("cosim.intervals", static_cast<long>(n));
-  out.summary("cosim.cutters", static_cast<long>(nk));
-  out.summary("cosim.coupling_interval_s", h);
+  out.summary("cosim.intervals", static_cast<long>(cs.records().size()));
+  out.summary("cosim.cutters", static_cast<long>(live));
+  out.summary("cosim.coupling_interval_s", o.interval_s);
   out.summary("cosim.dem_steps", dem_steps);
   out.summary("cosim.energy_balance_rel_error", erel);
   out.summary("cosim.simulated_s", sim_s);
-  // Of this run's part (a resumed run did the intervals before its checkpoint earlier).
-  out.summary("cosim.wall_s_per_simulated_ms", sim_s > resumed_t ? run_wall / ((sim_s - resumed_t) * 1e3) : kNaN);
+  out.summary("cosim.wall_s_per_simulated_ms",
+              sim_s > cost.resumed_t_s ? cost.run_wall_s / ((sim_s - cost.resumed_t_s) * 1e3) : kNaN);
   out.summary("cosim.scheme", cp::to_string(o.scheme));
-  out.summary("cosim.cutter", t.str("cutter"));
-  out.summary("cosim.setup_wall_s", setup_wall);
-  out.summary("cosim.warmup_wall_s", warm_wall);
+  out.summary("cosim.cutter", c.table("cosim").str("cutter"));
+  out.summary("cosim.setup_wall_s", cost.setup_wall_s);
+  out.summary("cosim.warmup_wall_s", cost.warmup_wall_s);
   out.summary("cosim.work_string_J", cs.work_string_J());
   out.summary("cosim.work_cutters_J", cs.work_cutters_J());
   out.summary("cosim.reversed_intervals", cs.reversed_intervals());
   out.summary("cosim.string_steps", cs.integrator_steps());
-  out.summary("cosim.resumed_from_intervals", resumed_at);
-  out.summary("cosim.ranks", static_cast<long>(world.size));
-  out.summary("cosim.checkpoints_written", ck_written);
-  out.summary("cosim.checkpoint_bytes", ck_bytes);
-  out.summary("cosim.checkpoint_wall_s", ck_wall_total);
-  out.write_string("/cosim/checkpoint/file", ck_path, "the checkpoint this run wrote (docs/COUPLING.md section 10)");
-  out.write_scalar("/cosim/checkpoint/resumed_from_intervals", static_cast<double>(resumed_at), "-",
+  out.summary("cosim.resumed_from_intervals", cost.resumed_at);
+  out.summary("cosim.ranks", static_cast<long>(ranks));
+  out.summary("cosim.checkpoints_written", ck.written);
+  out.summary("cosim.checkpoint_bytes", ck.bytes);
+  out.summary("cosim.checkpoint_wall_s", ck.wall_s);
+  out.write_string("/cosim/checkpoint/file", ck.path, "the checkpoint this run wrote (docs/COUPLING.md section 10)");
+  out.write_scalar("/cosim/checkpoint/resumed_from_intervals", static_cast<double>(cost.resumed_at), "-",
                    "intervals the run took from an earlier run's checkpoint (0: a fresh run)");
-  out.write_string("/cosim/checkpoint/fingerprint", fp, "what decides the numbers (tables and inputs, docs/COUPLING.md section 10)");
+  out.write_string("/cosim/checkpoint/fingerprint", ck.fingerprint,
+                   "what decides the numbers (tables and inputs, docs/COUPLING.md section 10)");
   if (!cs.records().empty()) {
     out.summary("cosim.tob_mean_N_m", [&] {
       double s = 0;
@@ -584,12 +579,86 @@ void run_cosim(const Case& c, Output& out, RunContext& ctx) {
       return m ? s / static_cast<double>(m) : kNaN;
     }());
   }
+}
+
+void run_cosim(const Case& c, Output& out, RunContext& ctx) {
+  const auto t_all = Clock::now();
+  const ds::DrillStringSystem sys = make_system(c);
+  const cp::MapBitLaw& law = map_law_of(c, sys);
+  SceneWarnings warn("cosim");
+  const CosimStart st = cosim_start(c, sys, law, warn);
+  // MPI: live cutter k runs on rank k mod ranks, rank 0 integrates the string and writes
+  // everything (cosim_mpi.hpp).
+  const mpi::World world = mpi::world();
+  Checkpointer ck;
+  ck.path = checkpoint_path(c);
+  ck.fingerprint = cosim_fingerprint(c);
+  std::optional<cp::CoSimulation::Checkpoint> resume = agreed_checkpoint(c, ck.path, st.groups.size(), world);
+  // Set-up: rank 0 makes the stand-ins of the other ranks' cutters first, so that any failure
+  // releases them all.
+  std::vector<std::unique_ptr<cp::LiveCutter>> cutters(st.groups.size());
+  if (world.rank == 0)
+    for (std::size_t k = 0; k < st.groups.size(); ++k)
+      if (cosim_rank_of(k, world.size) != 0) cutters[k] = remote_cutter(cosim_rank_of(k, world.size), k);
+  ctx.begin(resume ? "cosim: restoring the checkpoint" : "cosim: set-up", 0.0, "");
+  const std::string setup_error = make_local_cutters(c, sys, st, resume, ck.path, world, cutters);
+  if (world.rank > 0) {
+    ctx.end();
+    resume.reset();
+    return serve_rank(out, st.groups, cutters, world, setup_error);
+  }
+  for (auto& x : cutters)
+    if (x->remote()) await_remote_setup(*x);
+  ctx.end();
+  CosimCost cost;
+  cost.setup_wall_s = std::chrono::duration<double>(Clock::now() - t_all).count();
+  const cp::CosimOptions o = cosim_options(c, sys, cutters, st.eps, ctx.threads(), warn);
+  cp::CoSimulation cs(sys, st.groups, std::move(cutters), o, st.y0);
+  const std::vector<std::string> cols{"t_s", "omega_top_rad_s", "omega_bit_rad_s", "omega_bit_mean_rad_s", "tob_applied_N_m",
+                                      "wob_applied_N", "tob_cutters_N_m", "wob_cutters_N", "doc_m", "top_torque_N_m",
+                                      "v_bit_m_s", "work_string_J", "work_cutters_J"};
+  const std::vector<std::string> units{"s", "rad/s", "rad/s", "rad/s", "N m", "N", "N m", "N", "m", "N m", "m/s", "J", "J"};
+  SeriesWriter ser = out.series("/cosim/series", cols, units,
+                                "per coupling interval (values at its end; applied loads and cutter loads are interval means; "
+                                "work cumulative)");
+  std::string failure;
+  const auto t_warm = Clock::now();
+  if (resume) {
+    try {
+      cs.resume(resume->master);
+    } catch (const dem::StateError& e) {
+      throw restore_error(c, ck.path, e);
+    } catch (const std::invalid_argument& e) {
+      throw restore_error(c, ck.path, e);
+    }
+    cost.resumed_at = cs.intervals_done();
+    cost.resumed_t_s = cs.time_s();
+    resume.reset();  // the cutters hold their states now
+  } else {
+    ctx.begin("cosim: warm-up", 0.0, "");
+    try {
+      cs.start(st.dem_cutters ? c.table("cosim").real("warmup_m") : 0.0);
+    } catch (const cp::CutterFailure& e) {
+      failure = e.what();
+    }
+    ctx.end();
+  }
+  ck.last = Clock::now();
+  cost.warmup_wall_s = std::chrono::duration<double>(Clock::now() - t_warm).count();
+  const auto t_run = Clock::now();
+  ctx.begin("cosim", o.duration_s, "s simulated");
+  run_intervals(c, cs, ser, ck, warn, ctx, failure);
+  ctx.end();
+  cost.run_wall_s = std::chrono::duration<double>(Clock::now() - t_run).count();
+  if (failure.empty()) ck.write(cs, warn);  // complete or interrupted: the state after the last interval
+  const long dem_steps = write_cosim_cutters(out, cs, st.groups, st.dem_cutters);
+  summarize_cosim(c, out, cs, o, dem_steps, st.groups.size(), cost, ck, world.size);
   if (cs.reversed_intervals() > 0)
     warn.add(std::to_string(cs.reversed_intervals()) + " intervals with the bit turning backwards: the live cutters cut forward at r|Omega| "
              "and the torque took the sign of Omega (the map law's convention)");
   warn.write(out);
-  (void)interrupted;  // the run context marks the run interrupted; everything computed is written
-  if (!failure.empty()) throw RunError("cosim: " + failure + " (the string history up to t = " + format_number(sim_s) + " s is kept)");
+  if (!failure.empty())
+    throw RunError("cosim: " + failure + " (the string history up to t = " + format_number(cs.time_s()) + " s is kept)");
 }
 
 }  // namespace
