@@ -84,28 +84,38 @@ void write_map_file(const std::string& path, const cp::ForceMapData& m) {
   f.commit();
 }
 
-cp::ForceMapData read_map_file(const std::string& path, const std::string& what) {
-  const std::string head = path + ": ";
-  auto fail = [&](const std::string& msg) -> void { throw InputError(head + msg + " (" + what + ")"); };
-  std::error_code ec;
-  if (!fs::exists(path, ec)) fail("force-map file not found");
-  if (fs::is_directory(path, ec)) fail("is a directory, not a force-map file");
-  h5::quiet();
-  if (H5Fis_hdf5(path.c_str()) <= 0) fail("not an HDF5 file (a force map is written by the force_map scene)");
-  Handle f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!f) fail("cannot open the HDF5 file");
-  const auto schema = h5::read_attr_string(f.get(), "schema");
-  if (!schema)
-    fail(std::string("not a drillsim force map: the root attribute 'schema' is missing (expected '") + kSchema + "')");
-  if (*schema != kSchema)
-    fail("not a drillsim force map: root attribute 'schema' is '" + *schema + "', expected '" + kSchema + "'");
-  const auto ver = h5::read_attr_number(f.get(), "schema_version");
-  if (!ver || *ver != static_cast<double>(kSchemaVersion))
-    fail("force-map schema_version " + (ver ? num(*ver) : std::string("(missing)")) + " is not supported (this build reads " +
-         std::to_string(kSchemaVersion) + ")");
+namespace {
+/// An open force-map file with the checks of its reading: every failure is an InputError
+/// naming the file and what asked for it.
+struct MapReader {
+  std::string path, what;
+  Handle f;
 
-  auto exists = [&](const std::string& p) { return h5::exists(f.get(), p); };
-  auto read = [&](const std::string& p, const std::string& unit, std::vector<hsize_t>* dims_out) {
+  [[noreturn]] void fail(const std::string& msg) const { throw InputError(path + ": " + msg + " (" + what + ")"); }
+  bool exists(const std::string& p) const { return h5::exists(f.get(), p); }
+
+  /// The file, its schema and version.
+  void open() {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) fail("force-map file not found");
+    if (fs::is_directory(path, ec)) fail("is a directory, not a force-map file");
+    h5::quiet();
+    if (H5Fis_hdf5(path.c_str()) <= 0) fail("not an HDF5 file (a force map is written by the force_map scene)");
+    f = Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+    if (!f) fail("cannot open the HDF5 file");
+    const auto schema = h5::read_attr_string(f.get(), "schema");
+    if (!schema)
+      fail(std::string("not a drillsim force map: the root attribute 'schema' is missing (expected '") + kSchema + "')");
+    if (*schema != kSchema)
+      fail("not a drillsim force map: root attribute 'schema' is '" + *schema + "', expected '" + kSchema + "'");
+    const auto ver = h5::read_attr_number(f.get(), "schema_version");
+    if (!ver || *ver != static_cast<double>(kSchemaVersion))
+      fail("force-map schema_version " + (ver ? num(*ver) : std::string("(missing)")) + " is not supported (this build reads " +
+           std::to_string(kSchemaVersion) + ")");
+  }
+
+  /// A numeric dataset with its unit checked; its shape into *dims_out.
+  std::vector<double> read(const std::string& p, const std::string& unit, std::vector<hsize_t>* dims_out) const {
     Handle d(H5Dopen2(f.get(), p.c_str(), H5P_DEFAULT), H5Dclose);
     if (!d) fail("'" + p + "' is not a dataset");
     Handle s(H5Dget_space(d.get()), H5Sclose);
@@ -124,47 +134,53 @@ cp::ForceMapData read_map_file(const std::string& path, const std::string& what)
     if (*u != unit) fail("'" + p + "' has unit '" + *u + "', expected '" + unit + "'");
     if (dims_out) *dims_out = dims;
     return v;
-  };
-  cp::ForceMapData m;
-  struct AxisSpec {
-    const char* path;
-    const char* desc;
-    std::vector<double>* out;
-  };
-  for (const AxisSpec& a : {AxisSpec{"/axes/speed_m_s", "cutting speed [m/s]", &m.speed_m_s},
-                            AxisSpec{"/axes/doc_m", "depth of cut [m]", &m.doc_m}}) {
-    if (!exists(a.path)) fail(std::string("the force map lacks the axis '") + a.path + "' (" + a.desc + ")");
-    std::vector<hsize_t> dims;
-    *a.out = read(a.path, std::string(a.path) == "/axes/doc_m" ? "m" : "m/s", &dims);
-    if (dims.size() != 1) fail(std::string("axis '") + a.path + "' must be one-dimensional");
   }
-  const bool wear = exists("/axes/wear_m");
-  if (wear) m.wear_m = read("/axes/wear_m", "m", nullptr);
-  std::vector<hsize_t> want{m.speed_m_s.size(), m.doc_m.size()};
-  if (wear && m.wear_m.size() > 1) want.push_back(m.wear_m.size());
-  auto shape_text = [](const std::vector<hsize_t>& d) {
-    std::string s;
-    for (std::size_t i = 0; i < d.size(); ++i) s += (i ? " x " : "") + std::to_string(d[i]);
-    return s.empty() ? std::string("scalar") : s;
-  };
-  for (auto [name, out] : std::vector<std::pair<std::string, std::vector<double>*>>{
-           {"/ft_N_m", &m.ft_N_m}, {"/fn_N_m", &m.fn_N_m}, {"/ft_se_N_m", &m.ft_se_N_m}, {"/fn_se_N_m", &m.fn_se_N_m}}) {
-    if (!exists(name)) fail("the force map lacks the dataset '" + name + "'");
-    std::vector<hsize_t> dims;
-    *out = read(name, "N/m", &dims);
-    if (dims != want)
-      fail("'" + name + "' has shape " + shape_text(dims) + "; the axes (speed, doc" + (want.size() == 3 ? ", wear" : "") +
-           ") need " + shape_text(want));
+
+  /// The speed and depth axes, and the wear axis when there is one.
+  void read_axes(cp::ForceMapData& m) const {
+    struct AxisSpec {
+      const char* path;
+      const char* desc;
+      std::vector<double>* out;
+    };
+    for (const AxisSpec& a : {AxisSpec{"/axes/speed_m_s", "cutting speed [m/s]", &m.speed_m_s},
+                              AxisSpec{"/axes/doc_m", "depth of cut [m]", &m.doc_m}}) {
+      if (!exists(a.path)) fail(std::string("the force map lacks the axis '") + a.path + "' (" + a.desc + ")");
+      std::vector<hsize_t> dims;
+      *a.out = read(a.path, std::string(a.path) == "/axes/doc_m" ? "m" : "m/s", &dims);
+      if (dims.size() != 1) fail(std::string("axis '") + a.path + "' must be one-dimensional");
+    }
+    if (exists("/axes/wear_m")) m.wear_m = read("/axes/wear_m", "m", nullptr);
   }
-  if (exists("/ft_fn_corr")) {
-    std::vector<hsize_t> dims;
-    m.ft_fn_corr = read("/ft_fn_corr", "-", &dims);
-    if (dims != want)
-      fail("'/ft_fn_corr' has shape " + shape_text(dims) + "; the axes need " + shape_text(want));
+
+  /// The node values, each of the axes' shape.
+  void read_values(cp::ForceMapData& m) const {
+    std::vector<hsize_t> want{m.speed_m_s.size(), m.doc_m.size()};
+    if (m.wear_m.size() > 1) want.push_back(m.wear_m.size());
+    auto shape_text = [](const std::vector<hsize_t>& d) {
+      std::string s;
+      for (std::size_t i = 0; i < d.size(); ++i) s += (i ? " x " : "") + std::to_string(d[i]);
+      return s.empty() ? std::string("scalar") : s;
+    };
+    for (auto [name, out] : std::vector<std::pair<std::string, std::vector<double>*>>{
+             {"/ft_N_m", &m.ft_N_m}, {"/fn_N_m", &m.fn_N_m}, {"/ft_se_N_m", &m.ft_se_N_m}, {"/fn_se_N_m", &m.fn_se_N_m}}) {
+      if (!exists(name)) fail("the force map lacks the dataset '" + name + "'");
+      std::vector<hsize_t> dims;
+      *out = read(name, "N/m", &dims);
+      if (dims != want)
+        fail("'" + name + "' has shape " + shape_text(dims) + "; the axes (speed, doc" + (want.size() == 3 ? ", wear" : "") +
+             ") need " + shape_text(want));
+    }
+    if (exists("/ft_fn_corr")) {
+      std::vector<hsize_t> dims;
+      m.ft_fn_corr = read("/ft_fn_corr", "-", &dims);
+      if (dims != want) fail("'/ft_fn_corr' has shape " + shape_text(dims) + "; the axes need " + shape_text(want));
+    }
   }
-  if (exists("/provenance")) {
+
+  void read_provenance(cp::Provenance& p) const {
+    if (!exists("/provenance")) return;
     Handle pg(H5Gopen2(f.get(), "/provenance", H5P_DEFAULT), H5Gclose);
-    cp::Provenance& p = m.provenance;
     auto s = [&](const char* k) { return h5::read_attr_string(pg.get(), k).value_or(""); };
     auto d = [&](const char* k, double def) { return h5::read_attr_number(pg.get(), k).value_or(def); };
     p.case_file = s("case_file");
@@ -180,12 +196,22 @@ cp::ForceMapData read_map_file(const std::string& path, const std::string& what)
     p.wear_flat_m = d("wear_flat_m", 0.0);
     p.cost_s = d("cost_s", 0.0);
   }
+};
+}  // namespace
+
+cp::ForceMapData read_map_file(const std::string& path, const std::string& what) {
+  MapReader r{path, what, {}};
+  r.open();
+  cp::ForceMapData m;
+  r.read_axes(m);
+  r.read_values(m);
+  r.read_provenance(m.provenance);
   if (m.wear_m.size() == 1) m.provenance.wear_flat_m = m.wear_m[0];
   if (!std::isfinite(m.provenance.wear_flat_m)) m.provenance.wear_flat_m = 0.0;
   try {
     cp::validate(m);
   } catch (const std::invalid_argument& e) {
-    fail(std::string("invalid force map: ") + e.what());
+    r.fail(std::string("invalid force map: ") + e.what());
   }
   return m;
 }
@@ -215,40 +241,25 @@ std::string line_of(const toml::node& n) {
 
 }  // namespace
 
-cp::BitDesign read_bit_file(const std::string& path, const std::string& what) {
-  const std::string head = path + ": ";
-  auto fail = [&](const std::string& msg) -> void { throw InputError(head + msg + " (" + what + ")"); };
-  std::error_code ec;
-  if (!fs::exists(path, ec)) fail("bit design file not found");
-  toml::table root;
-  try {
-    root = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    throw InputError(path + ":" + std::to_string(e.source().begin.line) + ":" + std::to_string(e.source().begin.column) +
-                     ": TOML syntax error: " + std::string(e.description()) + " (" + what + ")");
-  }
-  auto real = [&](const toml::node& n, const std::string& key) -> double {
+namespace {
+/// The checks of a bit design file's reading: every failure is an InputError naming the file
+/// and what asked for it.
+struct BitReader {
+  std::string path, what;
+
+  [[noreturn]] void fail(const std::string& msg) const { throw InputError(path + ": " + msg + " (" + what + ")"); }
+  double real(const toml::node& n, const std::string& key) const {
     if (auto v = n.value<double>()) return *v;
     fail("'" + key + "'" + line_of(n) + " must be a number");
-    return 0;
-  };
-  auto integer = [&](const toml::node& n, const std::string& key) -> int {
+  }
+  int integer(const toml::node& n, const std::string& key) const {
     if (n.is_integer()) return static_cast<int>(*n.value<int64_t>());
     fail("'" + key + "'" + line_of(n) + " must be an integer");
-    return 0;
-  };
-  for (auto&& [k, v] : root)
-    if (!BitKeys::top().count(std::string(k.str())))
-      fail("unknown key '" + std::string(k.str()) + "'" + line_of(v) + "; allowed: " + keys_text(BitKeys::top()));
-  cp::BitDesign b;
-  b.name = root["name"].value_or(fs::path(path).stem().string());
-  if (auto* n = root.get("radius_m")) b.radius_m = real(*n, "radius_m");
-  else fail("missing 'radius_m' (bit radius [m])");
-  if (auto* n = root.get("blades")) b.blades = integer(*n, "blades");
-  else fail("missing 'blades' (number of blades)");
-  cp::Cutter def;
-  def.width_m = 0;
-  auto read_cutter = [&](const toml::table& t, cp::Cutter c, const std::string& where, std::vector<int>* blades) {
+  }
+
+  /// One cutter's fields over c (the defaults); blades: its blade indices ([defaults]: null,
+  /// where blade keys are not allowed).
+  cp::Cutter cutter(const toml::table& t, cp::Cutter c, const std::string& where, std::vector<int>* blades) const {
     for (auto&& [k, v] : t) {
       const std::string key(k.str());
       if (!BitKeys::cutter().count(key) || (blades == nullptr && (key == "blade" || key == "blades")))
@@ -268,33 +279,63 @@ cp::BitDesign read_bit_file(const std::string& path, const std::string& what) {
       }
     }
     return c;
-  };
-  if (auto* d = root.get("defaults")) {
-    if (!d->is_table()) fail("'defaults'" + line_of(*d) + " must be a table of cutter fields");
-    def = read_cutter(*d->as_table(), def, "[defaults]", nullptr);
   }
-  const toml::node* cs = root.get("cutter");
-  if (!cs) fail("no [[cutter]] entries");
-  const toml::array* arr = cs->as_array();
-  if (!arr || !arr->is_array_of_tables()) fail("'cutter'" + line_of(*cs) + " must be an array of tables ([[cutter]])");
-  int entry = 0;
-  for (const toml::node& n : *arr) {
-    ++entry;
-    const std::string where = "[[cutter]] entry " + std::to_string(entry) + line_of(n);
-    std::vector<int> blades;
-    const cp::Cutter c = read_cutter(*n.as_table(), def, where, &blades);
-    if (!n.as_table()->contains("radius_m")) fail(where + ": missing 'radius_m'");
-    if (blades.empty()) fail(where + ": missing 'blade' (or 'blades = [...]')");
-    for (int bl : blades) {
-      cp::Cutter x = c;
-      x.blade = bl;
-      b.cutters.push_back(x);
+
+  /// The [[cutter]] entries over the defaults, one cutter per listed blade, in file order.
+  void cutters(const toml::table& root, const cp::Cutter& def, cp::BitDesign& b) const {
+    const toml::node* cs = root.get("cutter");
+    if (!cs) fail("no [[cutter]] entries");
+    const toml::array* arr = cs->as_array();
+    if (!arr || !arr->is_array_of_tables()) fail("'cutter'" + line_of(*cs) + " must be an array of tables ([[cutter]])");
+    int entry = 0;
+    for (const toml::node& n : *arr) {
+      ++entry;
+      const std::string where = "[[cutter]] entry " + std::to_string(entry) + line_of(n);
+      std::vector<int> blades;
+      const cp::Cutter c = cutter(*n.as_table(), def, where, &blades);
+      if (!n.as_table()->contains("radius_m")) fail(where + ": missing 'radius_m'");
+      if (blades.empty()) fail(where + ": missing 'blade' (or 'blades = [...]')");
+      for (int bl : blades) {
+        cp::Cutter x = c;
+        x.blade = bl;
+        b.cutters.push_back(x);
+      }
     }
   }
+};
+}  // namespace
+
+cp::BitDesign read_bit_file(const std::string& path, const std::string& what) {
+  const BitReader r{path, what};
+  std::error_code ec;
+  if (!fs::exists(path, ec)) r.fail("bit design file not found");
+  toml::table root;
+  try {
+    root = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    throw InputError(path + ":" + std::to_string(e.source().begin.line) + ":" + std::to_string(e.source().begin.column) +
+                     ": TOML syntax error: " + std::string(e.description()) + " (" + what + ")");
+  }
+  for (auto&& [k, v] : root)
+    if (!BitKeys::top().count(std::string(k.str())))
+      r.fail("unknown key '" + std::string(k.str()) + "'" + line_of(v) + "; allowed: " + keys_text(BitKeys::top()));
+  cp::BitDesign b;
+  b.name = root["name"].value_or(fs::path(path).stem().string());
+  if (auto* n = root.get("radius_m")) b.radius_m = r.real(*n, "radius_m");
+  else r.fail("missing 'radius_m' (bit radius [m])");
+  if (auto* n = root.get("blades")) b.blades = r.integer(*n, "blades");
+  else r.fail("missing 'blades' (number of blades)");
+  cp::Cutter def;
+  def.width_m = 0;
+  if (auto* d = root.get("defaults")) {
+    if (!d->is_table()) r.fail("'defaults'" + line_of(*d) + " must be a table of cutter fields");
+    def = r.cutter(*d->as_table(), def, "[defaults]", nullptr);
+  }
+  r.cutters(root, def, b);
   try {
     cp::validate(b);
   } catch (const cp::BitDesignError& e) {
-    fail(std::string(e.what()) + " (cutters are numbered in file order, one per listed blade)");
+    r.fail(std::string(e.what()) + " (cutters are numbered in file order, one per listed blade)");
   }
   return b;
 }
