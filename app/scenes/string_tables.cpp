@@ -17,9 +17,9 @@ namespace drillsim::app {
 
 namespace {
 constexpr double inf = std::numeric_limits<double>::infinity();
-}
 
-void register_string_tables(SchemaRegistry& r) {
+/// The string, its sections, the top drive, axial condition and bit.
+void register_structure_tables(SchemaRegistry& r) {
   // The fields the drillstring/ structs describe come from their descriptors; the model and
   // solver options (ds::ModelOptions, ds::IntegratorOptions) are still listed here.
   r.add_table({"string", "Drill-string discretisation.", false, 0, 1,
@@ -33,6 +33,10 @@ void register_string_tables(SchemaRegistry& r) {
                fields_of(ds::TopDrive::descriptor())});
   r.add_table({"axial", "Axial boundary condition.", false, 0, 1, fields_of(ds::Axial::descriptor())});
   r.add_table({"bit", "Bit geometry and inertia.", false, 0, 1, fields_of(ds::Bit::descriptor())});
+}
+
+/// The bit-rock law.
+void register_bit_rock_table(SchemaRegistry& r) {
   r.add_table({"bit_rock", "Bit-rock law (Detournay & Defourny 1992 with optional rate dependence, or a force map + bit design).", false, 0, 1,
                join_fields({{choice("law", "rate_dependent", {"detournay", "rate_dependent", "map"},
                        "detournay: rate-independent; rate_dependent: drilling strength rises with speed; "
@@ -64,6 +68,10 @@ void register_string_tables(SchemaRegistry& r) {
                 integer("map_error_seed", 1, 0, 1000000000, "law = map, sampled: seed of the realisations"),
                 real("map_coverage_warn", "-", 0.05, 0, 1,
                      "law = map: warn when this share of the bit torque comes from cutters outside the map's data")}})});
+}
+
+/// Depth-of-cut model and damping.
+void register_model_tables(SchemaRegistry& r) {
   r.add_table({"depth_of_cut", "Depth-of-cut model (axial modes).", false, 0, 1,
                {choice("model", "quasi_static", {"quasi_static", "regenerative"},
                        "quasi_static: d = 2 pi V / W; regenerative: Richard-Germay-Detournay delay"),
@@ -87,6 +95,10 @@ void register_string_tables(SchemaRegistry& r) {
                              real("rayleigh_f1_Hz", "Hz", 1.0, 0, 1e4, "rayleigh: first matching frequency", true),
                              real("rayleigh_f2_Hz", "Hz", 200.0, 0, 1e5, "rayleigh: second matching frequency", true)},
                             fields_of(ds::Damping::descriptor(), {"torsional_viscous_N_m_s", "axial_viscous_N_s_m2"})})});
+}
+
+/// Solver, modes, stability and time-run tables.
+void register_analysis_tables(SchemaRegistry& r) {
   r.add_table({"solver", "Time integration.", false, 0, 1,
                {choice("method", "bdf", {"bdf", "adams", "dopri5"},
                        "CVODE BDF (stiff), CVODE Adams, or Boost.odeint Dormand-Prince"),
@@ -147,6 +159,14 @@ void register_string_tables(SchemaRegistry& r) {
                      "start of the growth-fit window (-1: one demodulation window after t = 0, past the kick transient)"),
                 real("growth_window_s", "s", -1.0, -1, 1e5,
                      "end of the growth-fit window (-1: where the envelope reaches 30 % of its peak or 5 % of the bit speed)")}});
+}
+}  // namespace
+
+void register_string_tables(SchemaRegistry& r) {
+  register_structure_tables(r);
+  register_bit_rock_table(r);
+  register_model_tables(r);
+  register_analysis_tables(r);
 }
 
 ds::StringParams string_params(const Case& c) {
