@@ -4,6 +4,7 @@
 set(COUPLING_SOURCES
   src/bit_design.cpp
   src/cosim.cpp
+  src/dem_point.cpp
   src/force_map.cpp
   src/hermite.cpp
   src/map_bit_law.cpp
@@ -12,6 +13,7 @@ set(COUPLING_SOURCES
   src/sweep.cpp
   src/synthetic.cpp
   src/uncertainty.cpp
+  src/window_stats.cpp
   src/worker_pool.cpp)
 drillsim_add_library(coupling ${COUPLING_SOURCES})
 find_package(Threads REQUIRED)

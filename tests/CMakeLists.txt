@@ -36,7 +36,8 @@ set(TEST_DRILLSTRING
   drillstring/test_modes.cpp
   drillstring/test_regenerative.cpp
   drillstring/test_stability.cpp
-  drillstring/test_time_domain.cpp)
+  drillstring/test_time_domain.cpp
+  drillstring/test_yield_metrics.cpp)
 drillsim_test_executable(test_drillstring drillstring SOURCES ${TEST_DRILLSTRING} LIBS drillsim::drillstring)
 
 set(TEST_DEM
@@ -54,6 +55,7 @@ set(TEST_DEM
   dem/test_rolling_substeps.cpp
   dem/test_state.cpp
   dem/test_steady_domain.cpp
+  dem/test_step_estimate.cpp
   dem/test_bonds.cpp)
 drillsim_test_executable(test_dem dem SOURCES ${TEST_DEM} LIBS drillsim::dem)
 
@@ -69,6 +71,7 @@ drillsim_test_executable(test_labtest labtest SOURCES ${TEST_LABTEST} LIBS drill
 set(TEST_COUPLING
   coupling/test_bit_law.cpp
   coupling/test_cosim.cpp
+  coupling/test_dem_point.cpp
   coupling/test_coupling_cli.cpp
   coupling/test_errors_cli.cpp
   coupling/test_interp.cpp
@@ -76,6 +79,7 @@ set(TEST_COUPLING
   coupling/test_stability_grid.cpp
   coupling/test_sweep.cpp
   coupling/test_uncertainty.cpp
+  coupling/test_window_stats.cpp
   coupling/test_worker_pool.cpp)
 drillsim_test_executable(test_coupling coupling CLI SOURCES ${TEST_COUPLING}
                          LIBS drillsim::coupling drillsim::app drillsim_test_outputs)

@@ -4,6 +4,7 @@
 #include "drillsim/app/described.hpp"
 #include "drillsim/app/run.hpp"
 #include "drillsim/drillstring/stability.hpp"
+#include "drillsim/drillstring/yield.hpp"
 #include "drillsim/util/text.hpp"
 
 #include <algorithm>
@@ -16,9 +17,9 @@ namespace drillsim::app {
 
 namespace {
 constexpr double inf = std::numeric_limits<double>::infinity();
-}
 
-void register_string_tables(SchemaRegistry& r) {
+/// The string, its sections, the top drive, axial condition and bit.
+void register_structure_tables(SchemaRegistry& r) {
   // The fields the drillstring/ structs describe come from their descriptors; the model and
   // solver options (ds::ModelOptions, ds::IntegratorOptions) are still listed here.
   r.add_table({"string", "Drill-string discretisation.", false, 0, 1,
@@ -32,6 +33,10 @@ void register_string_tables(SchemaRegistry& r) {
                fields_of(ds::TopDrive::descriptor())});
   r.add_table({"axial", "Axial boundary condition.", false, 0, 1, fields_of(ds::Axial::descriptor())});
   r.add_table({"bit", "Bit geometry and inertia.", false, 0, 1, fields_of(ds::Bit::descriptor())});
+}
+
+/// The bit-rock law.
+void register_bit_rock_table(SchemaRegistry& r) {
   r.add_table({"bit_rock", "Bit-rock law (Detournay & Defourny 1992 with optional rate dependence, or a force map + bit design).", false, 0, 1,
                join_fields({{choice("law", "rate_dependent", {"detournay", "rate_dependent", "map"},
                        "detournay: rate-independent; rate_dependent: drilling strength rises with speed; "
@@ -63,6 +68,10 @@ void register_string_tables(SchemaRegistry& r) {
                 integer("map_error_seed", 1, 0, 1000000000, "law = map, sampled: seed of the realisations"),
                 real("map_coverage_warn", "-", 0.05, 0, 1,
                      "law = map: warn when this share of the bit torque comes from cutters outside the map's data")}})});
+}
+
+/// Depth-of-cut model and damping.
+void register_model_tables(SchemaRegistry& r) {
   r.add_table({"depth_of_cut", "Depth-of-cut model (axial modes).", false, 0, 1,
                {choice("model", "quasi_static", {"quasi_static", "regenerative"},
                        "quasi_static: d = 2 pi V / W; regenerative: Richard-Germay-Detournay delay"),
@@ -86,6 +95,10 @@ void register_string_tables(SchemaRegistry& r) {
                              real("rayleigh_f1_Hz", "Hz", 1.0, 0, 1e4, "rayleigh: first matching frequency", true),
                              real("rayleigh_f2_Hz", "Hz", 200.0, 0, 1e5, "rayleigh: second matching frequency", true)},
                             fields_of(ds::Damping::descriptor(), {"torsional_viscous_N_m_s", "axial_viscous_N_s_m2"})})});
+}
+
+/// Solver, modes, stability and time-run tables.
+void register_analysis_tables(SchemaRegistry& r) {
   r.add_table({"solver", "Time integration.", false, 0, 1,
                {choice("method", "bdf", {"bdf", "adams", "dopri5"},
                        "CVODE BDF (stiff), CVODE Adams, or Boost.odeint Dormand-Prince"),
@@ -147,6 +160,14 @@ void register_string_tables(SchemaRegistry& r) {
                 real("growth_window_s", "s", -1.0, -1, 1e5,
                      "end of the growth-fit window (-1: where the envelope reaches 30 % of its peak or 5 % of the bit speed)")}});
 }
+}  // namespace
+
+void register_string_tables(SchemaRegistry& r) {
+  register_structure_tables(r);
+  register_bit_rock_table(r);
+  register_model_tables(r);
+  register_analysis_tables(r);
+}
 
 ds::StringParams string_params(const Case& c) {
   ds::StringParams p;
@@ -207,22 +228,11 @@ void SceneWarnings::write(Output& out) const {
   out.summary(scene_ + ".warnings", items_.empty() ? std::string("none") : util::join(items_, "; "));
 }
 
-double steady_yield_ratio(const ds::DrillStringSystem& sys, double tob_N_m, std::string* where) {
-  const ds::StringParams& p = sys.params();
-  const double omega = sys.operating_point().omega_rad_s;
-  double below = 0, worst = 0;  // string length below the current section's top
-  for (const ds::Section& s : p.sections) below += s.length_m;
-  for (std::size_t i = 0; i < p.sections.size(); ++i) {
-    const ds::Section& s = p.sections[i];
-    const double T = std::abs(tob_N_m) + p.damping.torsional_viscous_N_m_s * std::abs(omega) * below;
-    const double r = T / s.torsional_yield_torque_N_m();
-    if (r > worst) {
-      worst = r;
-      if (where) *where = "string.section[" + std::to_string(i) + "] (" + s.name + ")";
-    }
-    below -= s.length_m;
-  }
-  return worst;
+double section_yield_ratio(const ds::DrillStringSystem& sys, double tob_N_m, std::string* where) {
+  const ds::YieldRatio y = ds::steady_yield_ratio(sys, tob_N_m);
+  if (where && y.section >= 0)
+    *where = "string.section[" + std::to_string(y.section) + "] (" + sys.params().sections[static_cast<std::size_t>(y.section)].name + ")";
+  return y.ratio;
 }
 
 void report_delay_resolution(const Case& c, Output& out, SceneWarnings& warn, const std::string& scene,
