@@ -252,18 +252,12 @@ TEST_CASE("dem_calibrate rejects bad targets and parameters with exit code 2 nam
                           Contains("at least one sigma3 > 0 with cohesion_Pa or friction_angle_deg"));
     CHECK_FALSE(fs::exists(t.path / "bad"));
   }
-  for (const Bad& b : bad_tri) {
-    const Result r = run(tri, t.path / "bad", {b.set});
-    INFO("--set " << b.set << "\nstderr: " << r.err);
-    CHECK(r.code == 2);
-    CHECK_THAT(r.err, Contains(b.text));
-    CHECK_FALSE(fs::exists(t.path / "bad"));
-  }
-  for (const Bad& b : bad) {
-    const Result r = run(kase, t.path / "bad", {b.set});
-    INFO("--set " << b.set << "\nstderr: " << r.err);
-    CHECK(r.code == 2);
-    CHECK_THAT(r.err, Contains(b.text));
-    CHECK_FALSE(fs::exists(t.path / "bad"));
-  }
+  for (const auto& [c, list] : {std::pair{tri, bad_tri}, std::pair{kase, bad}})
+    for (const Bad& b : list) {
+      const Result r = run(c, t.path / "bad", {b.set});
+      INFO("--set " << b.set << "\nstderr: " << r.err);
+      CHECK(r.code == 2);
+      CHECK_THAT(r.err, Contains(b.text));
+      CHECK_FALSE(fs::exists(t.path / "bad"));
+    }
 }
